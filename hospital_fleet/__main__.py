@@ -1,0 +1,3 @@
+from hospital_fleet.cli import main
+
+raise SystemExit(main())

@@ -1,0 +1,3 @@
+"""The one source of truth for the program's version."""
+
+__version__ = "0.1.0"
