@@ -1,0 +1,52 @@
+"""Immutable pictures of the world that `Engine.step` returns (safe to hand to another thread)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+from fsm.task import Task
+
+
+@dataclass(frozen=True)
+class RobotSnapshot:
+    name: str
+    model: str
+    x_m: float
+    y_m: float
+    yaw_rad: float  # body heading, map frame
+    speed_mps: float
+    footprint: tuple[str, float, float]  # ("circle", radius_m, radius_m) or ("rect", length_m, width_m)
+    state: str  # leaf state by its paper name, e.g. "YIELD"
+    state_since_s: float
+    task_id: int | None
+    task_priority: int | None
+    goal_id: str | None
+    path_xy: tuple[tuple[float, float], ...]  # the remaining planned path, map frame [m]
+    giving_way_to: str | None  # the robot this one yields/passes for
+    giving_way_priority: int | None
+    path_length_m: float  # total distance driven
+    queue_ids: tuple[int, ...]  # pending task ids in execution order
+    lidar_ranges_m: tuple[float, ...] | None = None  # only when asked for
+    lidar_angles_rad: tuple[float, ...] | None = None  # robot frame, same length as ranges
+
+
+@dataclass(frozen=True)
+class Snapshot:
+    sim_time_s: float
+    step_index: int
+    robots: tuple[RobotSnapshot, ...]
+    task_updates: tuple[Task, ...]  # copies of tasks whose record changed since the last snapshot
+    events: tuple[dict[str, Any], ...]  # events.jsonl records emitted since the last snapshot
+    emergency_stop: bool
+    robot_robot_collisions: int
+    robot_wall_collisions: int
+    finished: bool  # every task known to the engine reached a final status, none scheduled
+    real_time_factor: float = 0.0  # sim seconds per wall second over the last interval
+    extra: dict[str, Any] = field(default_factory=dict)
+
+    def robot(self, name: str) -> RobotSnapshot:
+        for r in self.robots:
+            if r.name == name:
+                return r
+        raise KeyError(name)
