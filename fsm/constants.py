@@ -24,3 +24,8 @@ CROSSING_LOOKAHEAD_M = 2.0
 # ... "and an absolute value of an intersection angle is in the range of 1.47 to 2.87".
 CROSSING_ANGLE_MIN_RAD = 1.47
 CROSSING_ANGLE_MAX_RAD = 2.87
+
+# Ours (not in the paper): rounding tolerance of the segment-intersection orientation test used by
+# the PASS rule, in m^2 (a cross product of two lengths). Segments that merely touch count as
+# intersecting; this only absorbs floating-point noise, far below any physical distance.
+SEGMENT_TOUCH_TOLERANCE_M2 = 1e-9
