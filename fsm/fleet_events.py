@@ -1,0 +1,53 @@
+"""What the task manager tells its observers: one immutable `FleetEvent` per change.
+
+Every event is delivered after its change is committed to the task store, in commit order, on
+the thread that made the change. `task` is a copy taken at that moment (never the manager's own
+object). The same kinds name the rows of the audit table.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from fsm.task import Task
+
+__all__ = [
+    "FleetEvent",
+    "EVENT_KINDS",
+    "TASK_EVENT_KINDS",
+    "ROBOT_EVENT_KINDS",
+    "FLEET_EVENT_KINDS",
+]
+
+# Events about one task (`task` and `robot` are set).
+TASK_EVENT_KINDS: frozenset[str] = frozenset({
+    "assigned",  # operator assigned a new task; it is pending in its robot's queue
+    "started",  # robot began the task (pending -> ongoing)
+    "arrived",  # robot reached the task's station (may wait there for wait_time)
+    "completed",  # robot finished the task (ongoing -> completed)
+    "cancelled",  # operator cancelled a pending or ongoing task
+    "failed",  # robot gave up on the task (ongoing -> failed; `detail` is the reason)
+    "preempted",  # an ongoing task went back to pending (front of its priority) for a more urgent one
+    "reprioritised",  # operator changed a task's priority (`detail`: "old -> new")
+    "restored",  # on startup, a task that was ongoing when the manager stopped is pending again
+})
+# Events about one robot (`robot` set, `task` None).
+ROBOT_EVENT_KINDS: frozenset[str] = frozenset({"robot_paused", "robot_resumed"})
+# Events about the whole fleet (`robot` and `task` None).
+FLEET_EVENT_KINDS: frozenset[str] = frozenset({"emergency_stop", "emergency_released"})
+EVENT_KINDS: frozenset[str] = TASK_EVENT_KINDS | ROBOT_EVENT_KINDS | FLEET_EVENT_KINDS
+
+
+@dataclass(frozen=True)
+class FleetEvent:
+    """One change in the fleet, as observers and the audit table see it."""
+
+    kind: str  # one of EVENT_KINDS
+    time_s: float  # fleet clock when it happened [s]
+    robot: str | None  # robot concerned; None for fleet-wide events
+    task: Task | None  # copy of the task after the change; None for robot/fleet events
+    detail: str | None = None  # reason, "preempted by task 7", "5 -> 8", ...
+
+    def __post_init__(self) -> None:
+        if self.kind not in EVENT_KINDS:
+            raise ValueError(f"unknown fleet event kind {self.kind!r}")

@@ -1,0 +1,290 @@
+"""Durable storage of every task and an audit trail, on SQLite.
+
+One database file holds three tables:
+
+* `meta` (key, value): `schema` = "hospital-fleet-tasks", `schema_version`, `next_task_id`, and
+  fleet state (`emergency_stopped`, `paused_robots`) the manager restores on startup;
+* `tasks`: every field of `fsm.task.Task` plus `queue_seq`, the pending task's sequence number in
+  its robot's queue (NULL when not queued);
+* `audit`: one row per command or status change: wall time (ISO-8601 UTC), fleet time, action,
+  task id, robot, operator, detail.
+
+The file runs with `journal_mode=WAL` and `synchronous=FULL`: each write method is one
+transaction (`BEGIN IMMEDIATE` ... `COMMIT`), durable on disk before the method returns, so a
+crash or SIGKILL loses nothing that a caller was told about. Task ids come from the `next_task_id`
+counter in `meta`, raised in the same transaction that inserts the task, so ids stay unique across
+restarts. One `TaskManager` per database file at a time.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import sqlite3
+import threading
+from collections.abc import Iterable, Iterator
+from contextlib import contextmanager
+from dataclasses import dataclass
+from datetime import datetime, timezone
+from typing import Any
+
+from fsm.errors import ConfigError
+from fsm.task import Task, TaskStatus
+
+__all__ = ["TaskStore", "AuditEntry", "AuditRow", "SCHEMA_NAME", "SCHEMA_VERSION"]
+
+SCHEMA_NAME = "hospital-fleet-tasks"
+SCHEMA_VERSION = 1
+
+_TASK_COLUMNS = ("id", "goal_id", "task_type", "robot_name", "priority", "wait_time", "status",
+                 "reason", "assigned_at", "started_at", "arrived_at", "finished_at")
+
+_SCHEMA = f"""
+CREATE TABLE meta (
+    key   TEXT PRIMARY KEY,
+    value TEXT NOT NULL
+);
+CREATE TABLE tasks (
+    id          INTEGER PRIMARY KEY,
+    goal_id     TEXT    NOT NULL,
+    task_type   TEXT    NOT NULL,
+    robot_name  TEXT    NOT NULL,
+    priority    INTEGER NOT NULL,
+    wait_time   REAL,
+    status      TEXT    NOT NULL CHECK (status IN ({", ".join(repr(s.value) for s in TaskStatus)})),
+    reason      TEXT,
+    assigned_at REAL,
+    started_at  REAL,
+    arrived_at  REAL,
+    finished_at REAL,
+    queue_seq   INTEGER
+);
+CREATE TABLE audit (
+    id           INTEGER PRIMARY KEY AUTOINCREMENT,
+    wall_time    TEXT    NOT NULL,
+    fleet_time_s REAL,
+    action       TEXT    NOT NULL,
+    task_id      INTEGER,
+    robot        TEXT,
+    operator     TEXT,
+    detail       TEXT
+);
+CREATE INDEX audit_task ON audit (task_id);
+"""
+
+
+@dataclass(frozen=True)
+class AuditEntry:
+    """An audit row to write; the store adds the id and the wall time."""
+
+    action: str  # e.g. "assigned", "cancelled", "robot_paused" (the FleetEvent kinds)
+    fleet_time_s: float | None  # fleet clock [s]
+    task_id: int | None = None
+    robot: str | None = None
+    operator: str | None = None  # who gave the command; None for robot notifications
+    detail: str | None = None
+
+
+@dataclass(frozen=True)
+class AuditRow:
+    """An audit row as stored."""
+
+    id: int
+    wall_time: str  # ISO-8601 UTC, e.g. "2024-05-01T12:00:00.123+00:00"
+    fleet_time_s: float | None
+    action: str
+    task_id: int | None
+    robot: str | None
+    operator: str | None
+    detail: str | None
+
+
+def _utc_now_iso() -> str:
+    return datetime.now(timezone.utc).isoformat(timespec="milliseconds")
+
+
+class TaskStore:
+    """SQLite-backed task table and audit trail. `path=":memory:"` keeps everything in memory.
+
+    Thread-safe (one lock around the connection). A file that is not a task store raises
+    `ConfigError` naming it.
+    """
+
+    def __init__(self, path: str | os.PathLike[str] = ":memory:") -> None:
+        self.path = os.fspath(path)
+        self._lock = threading.RLock()
+        try:
+            self._conn = sqlite3.connect(self.path, isolation_level=None, check_same_thread=False)
+        except sqlite3.Error as exc:
+            raise ConfigError(f"cannot open task store: {exc}", file=self.path) from None
+        try:
+            self._open()
+        except sqlite3.DatabaseError as exc:
+            self._conn.close()
+            raise ConfigError(f"not a hospital-fleet task store ({exc})", file=self.path) from None
+        except BaseException:
+            self._conn.close()
+            raise
+
+    # -- opening ---------------------------------------------------------------------------------
+    def _open(self) -> None:
+        conn = self._conn
+        conn.execute("PRAGMA busy_timeout = 5000")
+        tables = {row[0] for row in conn.execute(
+            "SELECT name FROM sqlite_master WHERE type = 'table' AND name NOT LIKE 'sqlite_%'")}
+        if not tables:
+            conn.execute("PRAGMA journal_mode = WAL")
+            conn.execute("PRAGMA synchronous = FULL")
+            with self._transaction() as cur:  # executescript would COMMIT early
+                for statement in _SCHEMA.split(";"):
+                    if statement.strip():
+                        cur.execute(statement)
+                cur.executemany("INSERT INTO meta (key, value) VALUES (?, ?)", [
+                    ("schema", SCHEMA_NAME), ("schema_version", str(SCHEMA_VERSION)),
+                    ("next_task_id", "1")])
+            return
+        if not {"meta", "tasks", "audit"} <= tables:
+            raise ConfigError("not a hospital-fleet task store (tables: "
+                              f"{', '.join(sorted(tables))})", file=self.path)
+        meta = dict(conn.execute("SELECT key, value FROM meta"))
+        if meta.get("schema") != SCHEMA_NAME:
+            raise ConfigError("not a hospital-fleet task store (no schema marker)", file=self.path)
+        try:
+            version = int(meta.get("schema_version", ""))
+        except ValueError:
+            raise ConfigError("task store has an unreadable schema_version", file=self.path) from None
+        if version > SCHEMA_VERSION:
+            raise ConfigError(f"task store schema version {version} is newer than this program "
+                              f"supports ({SCHEMA_VERSION})", file=self.path)
+        conn.execute("PRAGMA journal_mode = WAL")
+        conn.execute("PRAGMA synchronous = FULL")
+
+    @contextmanager
+    def _transaction(self) -> Iterator[sqlite3.Cursor]:
+        with self._lock:
+            cur = self._conn.cursor()
+            cur.execute("BEGIN IMMEDIATE")
+            try:
+                yield cur
+            except BaseException:
+                cur.execute("ROLLBACK")
+                raise
+            else:
+                cur.execute("COMMIT")
+            finally:
+                cur.close()
+
+    # -- writes ----------------------------------------------------------------------------------
+    def next_task_id(self) -> int:
+        """The id the next inserted task should take (not reserved; `insert_task` raises it)."""
+        with self._lock:
+            (value,) = self._conn.execute(
+                "SELECT value FROM meta WHERE key = 'next_task_id'").fetchone()
+            return int(value)
+
+    def write(self, *, insert: Iterable[tuple[Task, int | None]] = (),
+              update: Iterable[tuple[Task, int | None]] = (),
+              audit: Iterable[AuditEntry] = (), state: dict[str, Any] | None = None) -> None:
+        """Apply several changes in one transaction: new tasks, changed tasks, audit rows, and
+        fleet-state values (JSON-encoded into `meta`). Either all of it is committed or nothing."""
+        with self._transaction() as cur:
+            for task, seq in insert:
+                cur.execute(f"INSERT INTO tasks ({', '.join(_TASK_COLUMNS)}, queue_seq) "
+                            f"VALUES ({', '.join('?' * (len(_TASK_COLUMNS) + 1))})",
+                            (*self._task_values(task), seq))
+                cur.execute("UPDATE meta SET value = CAST(MAX(CAST(value AS INTEGER), ?) AS TEXT) "
+                            "WHERE key = 'next_task_id'", (task.id + 1,))
+            for task, seq in update:
+                cur.execute(f"UPDATE tasks SET {', '.join(c + ' = ?' for c in _TASK_COLUMNS[1:])}, "
+                            "queue_seq = ? WHERE id = ?",
+                            (*self._task_values(task)[1:], seq, task.id))
+                if cur.rowcount != 1:
+                    raise KeyError(f"task {task.id} is not in the store")
+            for key, value in (state or {}).items():
+                cur.execute("INSERT INTO meta (key, value) VALUES (?, ?) ON CONFLICT (key) "
+                            "DO UPDATE SET value = excluded.value", (f"state.{key}", json.dumps(value)))
+            rows = [(_utc_now_iso(), e.fleet_time_s, e.action, e.task_id, e.robot, e.operator,
+                     e.detail) for e in audit]
+            cur.executemany("INSERT INTO audit (wall_time, fleet_time_s, action, task_id, robot, "
+                            "operator, detail) VALUES (?, ?, ?, ?, ?, ?, ?)", rows)
+
+    def insert_task(self, task: Task, queue_seq: int | None,
+                    audit: AuditEntry | Iterable[AuditEntry] = ()) -> None:
+        """Store a new task (its id must be unused) and its audit rows in one transaction."""
+        self.write(insert=[(task, queue_seq)], audit=_entries(audit))
+
+    def update_task(self, task: Task, queue_seq: int | None,
+                    audit: AuditEntry | Iterable[AuditEntry] = ()) -> None:
+        """Overwrite a stored task and add its audit rows in one transaction."""
+        self.write(update=[(task, queue_seq)], audit=_entries(audit))
+
+    def record(self, action: str, fleet_time_s: float | None = None, *, task_id: int | None = None,
+               robot: str | None = None, operator: str | None = None, detail: str | None = None,
+               state: dict[str, Any] | None = None) -> None:
+        """Add one audit row (a command that changes no task), optionally with fleet state."""
+        self.write(audit=[AuditEntry(action, fleet_time_s, task_id, robot, operator, detail)],
+                   state=state)
+
+    # -- reads -----------------------------------------------------------------------------------
+    @staticmethod
+    def _task_values(task: Task) -> tuple[Any, ...]:
+        return tuple(getattr(task, c).value if c == "status" else getattr(task, c)
+                     for c in _TASK_COLUMNS)
+
+    def load_tasks(self) -> list[tuple[Task, int | None]]:
+        """Every stored task with its queue sequence number, in id order."""
+        with self._lock:
+            rows = self._conn.execute(
+                f"SELECT {', '.join(_TASK_COLUMNS)}, queue_seq FROM tasks ORDER BY id").fetchall()
+        out = []
+        for row in rows:
+            values = dict(zip(_TASK_COLUMNS, row[:-1]))
+            values["status"] = TaskStatus(values["status"])
+            out.append((Task(**values), row[-1]))
+        return out
+
+    def state(self, key: str, default: Any = None) -> Any:
+        """A fleet-state value stored by `write(state=...)` / `record(state=...)`."""
+        with self._lock:
+            row = self._conn.execute("SELECT value FROM meta WHERE key = ?",
+                                     (f"state.{key}",)).fetchone()
+        return default if row is None else json.loads(row[0])
+
+    def audit_rows(self, task_id: int | None = None) -> list[AuditRow]:
+        """The audit trail in write order (only one task's rows if `task_id` is given)."""
+        query = ("SELECT id, wall_time, fleet_time_s, action, task_id, robot, operator, detail "
+                 "FROM audit")
+        params: tuple[Any, ...] = ()
+        if task_id is not None:
+            query += " WHERE task_id = ?"
+            params = (task_id,)
+        with self._lock:
+            rows = self._conn.execute(query + " ORDER BY id", params).fetchall()
+        return [AuditRow(*row) for row in rows]
+
+    def integrity_ok(self) -> bool:
+        """`PRAGMA integrity_check` reports "ok"."""
+        with self._lock:
+            rows = self._conn.execute("PRAGMA integrity_check").fetchall()
+        return rows == [("ok",)]
+
+    def journal_mode(self) -> str:
+        """The SQLite journal mode in effect ("wal" for files, "memory" for ":memory:")."""
+        with self._lock:
+            return self._conn.execute("PRAGMA journal_mode").fetchone()[0]
+
+    # -- lifetime --------------------------------------------------------------------------------
+    def close(self) -> None:
+        """Close the database (idempotent)."""
+        with self._lock:
+            self._conn.close()
+
+    def __enter__(self) -> TaskStore:
+        return self
+
+    def __exit__(self, *exc_info: object) -> None:
+        self.close()
+
+
+def _entries(audit: AuditEntry | Iterable[AuditEntry]) -> list[AuditEntry]:
+    return [audit] if isinstance(audit, AuditEntry) else list(audit)
