@@ -1,0 +1,586 @@
+"""The task manager (paper Sect. 3): owns every task and each robot's queue, validates operator
+commands, takes robot notifications, persists and audits every change, and tells observers.
+
+Flow of one command: validate (a bad argument raises `TaskRejected` naming the field, and nothing
+changes) -> write the change and its audit rows to the `TaskStore` in one transaction -> apply it
+in memory -> deliver `FleetEvent`s to observers -> return. Events are delivered in commit order:
+if an observer calls back into the manager (a robot state machine starting its next task on
+"assigned"), the new change is committed at once but its events are queued behind the ones still
+being delivered, so every observer sees the same order.
+
+Preemption (`preempt=True`): whenever a robot's most urgent pending task has a strictly higher
+priority than its ongoing one, the ongoing task goes back to pending at the front of its priority
+and a "preempted" event follows the event that caused it ("assigned" or "reprioritised"). The
+robot's state machine reacts to "preempted" by dropping its navigation and asking `next_task`.
+
+Robot notifications with a wrong status are programming errors and raise `ValueError`.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import getpass
+import logging
+import math
+import numbers
+import threading
+import time
+from collections import deque
+from collections.abc import Callable
+from typing import Any
+
+from fsm.constants import PRIORITY_MAX, PRIORITY_MIN
+from fsm.errors import TaskRejected
+from fsm.fleet_config import FleetConfig
+from fsm.fleet_events import FleetEvent
+from fsm.task import Task, TaskStatus
+from fsm.task_queue import RobotQueue
+from fsm.task_store import AuditEntry, AuditRow, TaskStore
+
+__all__ = ["TaskManager", "Observer"]
+
+logger = logging.getLogger(__name__)
+
+Observer = Callable[[FleetEvent], None]
+
+_STATE_PAUSED = "paused_robots"
+_STATE_ESTOP = "emergency_stopped"
+
+
+def _default_operator() -> str:
+    try:
+        return getpass.getuser()
+    except Exception:  # no USER/LOGNAME and no passwd entry (containers, some Windows setups)
+        return "unknown"
+
+
+def _known(names: Any) -> str:
+    names = list(names)
+    shown = ", ".join(str(n) for n in names[:12])
+    return shown + (", ..." if len(names) > 12 else "") if names else "none"
+
+
+class _Change:
+    """One transaction being planned: task versions to write, events, and in-memory steps."""
+
+    def __init__(self, time_s: float, operator: str | None) -> None:
+        self.time_s = time_s
+        self.operator = operator
+        self.inserts: dict[int, tuple[Task, int | None]] = {}
+        self.updates: dict[int, tuple[Task, int | None]] = {}
+        self.events: list[FleetEvent] = []
+        self.operators: list[str | None] = []
+        self.apply: list[Callable[[], None]] = []
+        self.state: dict[str, Any] | None = None
+
+    def event(self, kind: str, robot: str | None, task: Task | None, detail: str | None = None,
+              *, operator: str | None | bool = True) -> None:
+        self.events.append(FleetEvent(kind, self.time_s, robot, task.copy() if task else None,
+                                      detail))
+        self.operators.append(self.operator if operator is True else operator or None)
+
+    def audit(self) -> list[AuditEntry]:
+        return [AuditEntry(e.kind, e.time_s, e.task.id if e.task else None, e.robot, op, e.detail)
+                for e, op in zip(self.events, self.operators)]
+
+
+class TaskManager:
+    """Validates and applies commands, owns all tasks and queues, tells observers.
+
+    `store`: where tasks live (None: a fresh in-memory store); the manager owns it and closes it
+    in `close()`. Constructing a manager on a store that already holds tasks restores them: final
+    tasks stay final, ongoing ones become pending at the front of their priority ("restored"),
+    queues come back in their exact order. `clock` gives fleet time [s] (sim seconds in a
+    simulation). `operator` is written into the audit (default: the OS user name).
+    """
+
+    def __init__(self, config: FleetConfig, store: TaskStore | None = None,
+                 clock: Callable[[], float] = time.time, operator: str | None = None,
+                 preempt: bool = True) -> None:
+        self._config = config
+        self._store = store if store is not None else TaskStore()
+        self._clock = clock
+        self.operator = operator if operator is not None else _default_operator()
+        self.preempt = preempt
+        self._lock = threading.RLock()
+        self._tasks: dict[int, Task] = {}
+        self._queues: dict[str, RobotQueue] = {name: RobotQueue(name) for name in config.robots}
+        self._ongoing: dict[str, Task | None] = {name: None for name in config.robots}
+        self._paused: set[str] = set()
+        self._estop = False
+        self._observers: list[Observer] = []
+        self._outbox: deque[FleetEvent] = deque()
+        self._dispatching = False
+        self._next_id = self._store.next_task_id()
+        self._restored: tuple[FleetEvent, ...] = ()
+        self._restore()
+
+    # ------------------------------------------------------------------------------ restart
+    def _restore(self) -> None:
+        stored = self._store.load_tasks()
+        orphans: dict[str, int] = {}
+        was_ongoing: list[Task] = []
+        pending: list[tuple[int, Task]] = []
+        for task, seq in stored:
+            self._tasks[task.id] = task
+            self._next_id = max(self._next_id, task.id + 1)
+            if task.robot_name not in self._queues:
+                orphans[task.robot_name] = orphans.get(task.robot_name, 0) + 1
+            if task.status is TaskStatus.ONGOING:
+                was_ongoing.append(task)
+            elif task.status is TaskStatus.PENDING and task.robot_name in self._queues:
+                pending.append((task.id if seq is None else seq, task))
+        for robot, count in sorted(orphans.items()):
+            logger.warning("task store holds %d task(s) for robot %r, which is not in the fleet "
+                           "configuration; they are kept but not queued", count, robot)
+        for seq, task in sorted(pending, key=lambda item: item[0]):
+            queue = self._queues[task.robot_name]
+            queue.insert(task, seq if seq not in _seqs(queue) else queue.next_back_seq())
+        change = _Change(self._clock(), None)
+        fronts = {name: queue.next_front_seq() for name, queue in self._queues.items()}
+        for task in sorted(was_ongoing, key=lambda t: t.id, reverse=True):
+            version = dataclasses.replace(task, status=TaskStatus.PENDING, started_at=None,
+                                          arrived_at=None)
+            seq = fronts.get(task.robot_name)
+            if seq is not None:  # normally one ongoing task per robot; more get earlier seqs
+                fronts[task.robot_name] = seq - 1
+            change.updates[task.id] = (version, seq)
+            change.event("restored", task.robot_name, version,
+                         "was ongoing when the manager stopped", operator=None)
+            change.apply.append(self._step_requeue_front(task, version, seq))
+        change.events.reverse()  # report in id order
+        change.operators.reverse()
+        self._paused = set(self._store.state(_STATE_PAUSED, [])) & set(self._queues)
+        self._estop = bool(self._store.state(_STATE_ESTOP, False))
+        if self._estop:
+            logger.warning("the fleet was emergency-stopped when the manager stopped; still stopped")
+        if change.updates:
+            self._write(change)
+            self._restored = tuple(change.events)
+
+    @property
+    def restored_events(self) -> tuple[FleetEvent, ...]:
+        """The "restored" events of startup (they happened before anyone could subscribe)."""
+        return self._restored
+
+    # ------------------------------------------------------------------------------ plumbing
+    def _write(self, change: _Change) -> None:
+        """Commit `change` to the store, then apply it in memory (a store failure changes nothing)."""
+        self._store.write(insert=list(change.inserts.values()),
+                          update=list(change.updates.values()),
+                          audit=change.audit(), state=change.state)
+        for step in change.apply:
+            step()
+
+    def _commit(self, change: _Change) -> None:
+        self._write(change)
+        self._emit(change.events)
+
+    def _emit(self, events: list[FleetEvent]) -> None:
+        self._outbox.extend(events)
+        if self._dispatching:
+            return  # an observer called back into us; the outer loop delivers these next
+        self._dispatching = True
+        try:
+            while self._outbox:
+                event = self._outbox.popleft()
+                for callback in list(self._observers):
+                    try:
+                        callback(event)
+                    except Exception:
+                        logger.exception("fleet observer %r failed on %s event", callback,
+                                         event.kind)
+        finally:
+            self._dispatching = False
+
+    def _step_requeue_front(self, task: Task, version: Task, seq: int | None) -> Callable[[], None]:
+        def step() -> None:
+            _copy_fields(version, task)
+            if self._ongoing.get(task.robot_name) is task:
+                self._ongoing[task.robot_name] = None
+            if seq is not None:
+                self._queues[task.robot_name].insert(task, seq)
+        return step
+
+    def _plan_preemption(self, change: _Change, robot: str, top_pending: int | None,
+                         ongoing_version: Task | None, cause: str) -> None:
+        """If the robot's best pending priority outranks its ongoing task, send that back."""
+        ongoing = self._ongoing.get(robot)
+        if not self.preempt or ongoing is None or top_pending is None:
+            return
+        current = ongoing_version if ongoing_version is not None else ongoing
+        if top_pending <= current.priority:
+            return
+        version = dataclasses.replace(current, status=TaskStatus.PENDING, started_at=None,
+                                      arrived_at=None)
+        seq = self._queues[robot].next_front_seq()
+        change.updates[ongoing.id] = (version, seq)
+        change.event("preempted", robot, version, cause)
+        change.apply.append(self._step_requeue_front(ongoing, version, seq))
+
+    def subscribe(self, callback: Observer) -> Callable[[], None]:
+        """Call `callback(event)` after every committed change; returns an unsubscribe function."""
+        with self._lock:
+            self._observers.append(callback)
+
+        def unsubscribe() -> None:
+            with self._lock:
+                if callback in self._observers:
+                    self._observers.remove(callback)
+        return unsubscribe
+
+    # ------------------------------------------------------------------------------ validation
+    def _check_robot(self, robot: Any, field: str = "robot") -> str:
+        if not isinstance(robot, str) or robot not in self._config.robots:
+            raise TaskRejected(f"unknown robot {robot!r} (known: {_known(self._config.robots)})",
+                               field=field)
+        return robot
+
+    def _check_station(self, station: Any) -> str:
+        if not isinstance(station, str) or station not in self._config.stations:
+            raise TaskRejected(f"unknown station {station!r} "
+                               f"(known: {_known(self._config.stations)})", field="station")
+        return station
+
+    def _check_task_type(self, task_type: Any) -> str:
+        if not isinstance(task_type, str) or task_type not in self._config.task_types:
+            raise TaskRejected(f"unknown task type {task_type!r} "
+                               f"(known: {_known(self._config.task_types)})", field="task_type")
+        return task_type
+
+    @staticmethod
+    def _check_priority(priority: Any) -> int:
+        if (isinstance(priority, bool) or not isinstance(priority, numbers.Integral)
+                or not PRIORITY_MIN <= priority <= PRIORITY_MAX):
+            raise TaskRejected(f"must be an integer from {PRIORITY_MIN} to {PRIORITY_MAX}, "
+                               f"got {priority!r}", field="priority")
+        return int(priority)
+
+    @staticmethod
+    def _check_wait_time(wait_time: Any) -> float | None:
+        if wait_time is None:
+            return None
+        if (isinstance(wait_time, bool) or not isinstance(wait_time, numbers.Real)
+                or not math.isfinite(wait_time) or wait_time < 0):
+            raise TaskRejected(f"must be empty or a number of seconds >= 0, got {wait_time!r}",
+                               field="wait_time")
+        return float(wait_time)
+
+    def _check_task_id(self, task_id: Any) -> Task:
+        if isinstance(task_id, bool) or not isinstance(task_id, numbers.Integral):
+            raise TaskRejected(f"must be a task id (an integer), got {task_id!r}", field="task_id")
+        task = self._tasks.get(int(task_id))
+        if task is None:
+            raise TaskRejected(f"no task with id {task_id}", field="task_id")
+        return task
+
+    def _notified(self, task_id: Any, *allowed: TaskStatus) -> Task:
+        task = self._tasks.get(task_id) if isinstance(task_id, int) else None
+        if task is None:
+            raise ValueError(f"no task with id {task_id!r}")
+        if task.status not in allowed:
+            raise ValueError(f"task {task.id} is {task.status.value}, expected "
+                             f"{' or '.join(s.value for s in allowed)}")
+        return task
+
+    # ------------------------------------------------------------------------------ commands
+    def assign(self, robot: str, station: str, priority: int, task_type: str,
+               wait_time: float | None = None) -> Task:
+        """Create a pending task for `robot` to go to `station` (paper Sect. 3); returns a copy."""
+        with self._lock:
+            robot = self._check_robot(robot)
+            station = self._check_station(station)
+            priority = self._check_priority(priority)
+            task_type = self._check_task_type(task_type)
+            wait = self._check_wait_time(wait_time)
+            change = _Change(self._clock(), self.operator)
+            task = Task(id=self._next_id, goal_id=station, task_type=task_type, robot_name=robot,
+                        priority=priority, wait_time=wait, assigned_at=change.time_s)
+            queue = self._queues[robot]
+            seq = queue.next_back_seq()
+            change.inserts[task.id] = (task, seq)
+            change.event("assigned", robot, task)
+
+            def step() -> None:
+                self._tasks[task.id] = task
+                self._next_id = task.id + 1
+                queue.insert(task, seq)
+            change.apply.append(step)
+            top = max(priority, queue.peek().priority) if len(queue) else priority
+            self._plan_preemption(change, robot, top, None, f"preempted by task {task.id}")
+            self._commit(change)
+            return task.copy()
+
+    def cancel(self, task_id: int, reason: str = "cancelled by operator") -> Task:
+        """Cancel a pending or ongoing task; returns a copy."""
+        with self._lock:
+            task = self._check_task_id(task_id)
+            if not isinstance(reason, str) or not reason.strip():
+                raise TaskRejected(f"must be a non-empty text, got {reason!r}", field="reason")
+            if task.status.is_final:
+                raise TaskRejected(f"task {task.id} is already {task.status.value}",
+                                   field="task_id")
+            change = _Change(self._clock(), self.operator)
+            version = dataclasses.replace(task, status=TaskStatus.CANCELLED, reason=reason,
+                                          finished_at=change.time_s)
+            change.updates[task.id] = (version, None)
+            change.event("cancelled", task.robot_name, version, reason)
+
+            def step() -> None:
+                queue = self._queues.get(task.robot_name)
+                if queue is not None and task.id in queue:
+                    queue.remove(task.id)
+                if self._ongoing.get(task.robot_name) is task:
+                    self._ongoing[task.robot_name] = None
+                _copy_fields(version, task)
+            change.apply.append(step)
+            self._commit(change)
+            return task.copy()
+
+    def reprioritise(self, task_id: int, priority: int) -> Task:
+        """Change the priority of a pending task (it moves to the back of its new priority) or of
+        an ongoing one; with preemption on, the robot's queue may then preempt its ongoing task."""
+        with self._lock:
+            task = self._check_task_id(task_id)
+            priority = self._check_priority(priority)
+            if task.status.is_final:
+                raise TaskRejected(f"task {task.id} is already {task.status.value}",
+                                   field="task_id")
+            if priority == task.priority:
+                raise TaskRejected(f"task {task.id} already has priority {priority}",
+                                   field="priority")
+            robot = task.robot_name
+            queue = self._queues.get(robot)
+            change = _Change(self._clock(), self.operator)
+            version = dataclasses.replace(task, priority=priority)
+            detail = f"{task.priority} -> {priority}"
+            if queue is not None and task.id in queue:
+                seq = queue.next_back_seq()
+                change.updates[task.id] = (version, seq)
+                change.event("reprioritised", robot, version, detail)
+                change.apply.append(lambda: queue.reprioritise(task.id, priority, seq=seq))
+                others = [t.priority for t in queue.ordered() if t.id != task.id]
+                self._plan_preemption(change, robot, max(others + [priority]), None,
+                                      f"preempted by task {task.id}")
+            else:  # ongoing, or pending for a robot no longer configured
+                change.updates[task.id] = (version, None)
+                change.event("reprioritised", robot, version, detail)
+                change.apply.append(lambda: setattr(task, "priority", priority))
+                if queue is not None and self._ongoing.get(robot) is task and len(queue):
+                    top = queue.peek()
+                    self._plan_preemption(change, robot, top.priority, version,
+                                          f"preempted by task {top.id}")
+            self._commit(change)
+            return task.copy()
+
+    def pause_robot(self, name: str) -> None:
+        """Hold a robot: `next_task(name)` gives None until resumed. No-op if already paused."""
+        with self._lock:
+            name = self._check_robot(name)
+            if name in self._paused:
+                return
+            self._set_paused(name, True)
+
+    def resume_robot(self, name: str) -> None:
+        """Let a paused robot run tasks again. No-op if not paused."""
+        with self._lock:
+            name = self._check_robot(name)
+            if name not in self._paused:
+                return
+            self._set_paused(name, False)
+
+    def _set_paused(self, name: str, paused: bool) -> None:
+        change = _Change(self._clock(), self.operator)
+        after = (self._paused | {name}) if paused else (self._paused - {name})
+        change.state = {_STATE_PAUSED: sorted(after)}
+        change.event("robot_paused" if paused else "robot_resumed", name, None)
+        change.apply.append(lambda: setattr(self, "_paused", after))
+        self._commit(change)
+
+    def emergency_stop(self) -> None:
+        """Stop the whole fleet: `next_task` gives None for every robot until released."""
+        with self._lock:
+            if not self._estop:
+                self._set_estop(True)
+
+    def release_emergency_stop(self) -> None:
+        """Release the emergency stop. No-op if not stopped."""
+        with self._lock:
+            if self._estop:
+                self._set_estop(False)
+
+    def _set_estop(self, stopped: bool) -> None:
+        change = _Change(self._clock(), self.operator)
+        change.state = {_STATE_ESTOP: stopped}
+        change.event("emergency_stop" if stopped else "emergency_released", None, None)
+        change.apply.append(lambda: setattr(self, "_estop", stopped))
+        self._commit(change)
+
+    # ------------------------------------------------------------------------------ robot side
+    def next_task(self, robot: str) -> Task | None:
+        """The task `robot` should run now (a copy, still pending), or None: queue empty, robot
+        paused, or the fleet emergency-stopped."""
+        with self._lock:
+            if robot not in self._queues:
+                raise ValueError(f"unknown robot {robot!r}")
+            if self._estop or robot in self._paused:
+                return None
+            top = self._queues[robot].peek()
+            return top.copy() if top is not None else None
+
+    def notify_started(self, task_id: int) -> Task:
+        """The robot began `task_id`: pending -> ongoing, started_at set, out of the queue."""
+        with self._lock:
+            task = self._notified(task_id, TaskStatus.PENDING)
+            robot = task.robot_name
+            queue = self._queues.get(robot)
+            if queue is None:
+                raise ValueError(f"task {task.id} is for {robot!r}, which is not in the fleet")
+            current = self._ongoing[robot]
+            if current is not None:
+                raise ValueError(f"robot {robot} is already running task {current.id}")
+            change = _Change(self._clock(), None)
+            version = dataclasses.replace(task, status=TaskStatus.ONGOING,
+                                          started_at=change.time_s, arrived_at=None)
+            change.updates[task.id] = (version, None)
+            change.event("started", robot, version)
+
+            def step() -> None:
+                queue.remove(task.id)
+                _copy_fields(version, task)
+                self._ongoing[robot] = task
+            change.apply.append(step)
+            self._commit(change)
+            return task.copy()
+
+    def notify_arrived(self, task_id: int) -> Task:
+        """The robot reached the task's station (it may now wait `wait_time`)."""
+        with self._lock:
+            task = self._notified(task_id, TaskStatus.ONGOING)
+            change = _Change(self._clock(), None)
+            version = dataclasses.replace(task, arrived_at=change.time_s)
+            return self._finish_notification(change, task, version, "arrived")
+
+    def notify_executed(self, task_id: int) -> Task:
+        """The robot completed the task: ongoing -> completed, finished_at set."""
+        with self._lock:
+            task = self._notified(task_id, TaskStatus.ONGOING)
+            change = _Change(self._clock(), None)
+            version = dataclasses.replace(task, status=TaskStatus.COMPLETED,
+                                          finished_at=change.time_s)
+            return self._finish_notification(change, task, version, "completed")
+
+    def notify_failed(self, task_id: int, reason: str) -> Task:
+        """The robot gave up on the task: ongoing -> failed with `reason`."""
+        with self._lock:
+            task = self._notified(task_id, TaskStatus.ONGOING)
+            change = _Change(self._clock(), None)
+            version = dataclasses.replace(task, status=TaskStatus.FAILED, reason=str(reason),
+                                          finished_at=change.time_s)
+            return self._finish_notification(change, task, version, "failed", str(reason))
+
+    def _finish_notification(self, change: _Change, task: Task, version: Task, kind: str,
+                             detail: str | None = None) -> Task:
+        change.updates[task.id] = (version, None)
+        change.event(kind, task.robot_name, version, detail)
+
+        def step() -> None:
+            _copy_fields(version, task)
+            if version.status.is_final and self._ongoing.get(task.robot_name) is task:
+                self._ongoing[task.robot_name] = None
+        change.apply.append(step)
+        self._commit(change)
+        return task.copy()
+
+    # ------------------------------------------------------------------------------ queries
+    def tasks(self) -> list[Task]:
+        """Copies of every task, in id order (including tasks of robots no longer configured)."""
+        with self._lock:
+            return [self._tasks[i].copy() for i in sorted(self._tasks)]
+
+    def task(self, task_id: int) -> Task:
+        """A copy of one task; an unknown id is `TaskRejected` (field task_id)."""
+        with self._lock:
+            return self._check_task_id(task_id).copy()
+
+    def queue(self, robot: str) -> list[Task]:
+        """Copies of the robot's pending tasks, in execution order."""
+        with self._lock:
+            return [t.copy() for t in self._queues[self._check_robot(robot)].ordered()]
+
+    def queue_sequence(self, task_id: int) -> int | None:
+        """A pending task's sequence number in its queue (None if not queued)."""
+        with self._lock:
+            task = self._check_task_id(task_id)
+            queue = self._queues.get(task.robot_name)
+            return queue.sequence_of(task.id) if queue is not None and task.id in queue else None
+
+    def ongoing(self, robot: str) -> Task | None:
+        """A copy of the robot's ongoing task, or None."""
+        with self._lock:
+            task = self._ongoing[self._check_robot(robot)]
+            return task.copy() if task is not None else None
+
+    def finished(self, robot: str) -> list[Task]:
+        """Copies of the robot's completed, cancelled and failed tasks, oldest finish first."""
+        with self._lock:
+            robot = self._check_robot(robot)
+            done = [t for t in self._tasks.values() if t.robot_name == robot and t.status.is_final]
+            done.sort(key=lambda t: (t.finished_at if t.finished_at is not None else -math.inf,
+                                     t.id))
+            return [t.copy() for t in done]
+
+    def is_paused(self, name: str) -> bool:
+        with self._lock:
+            return self._check_robot(name) in self._paused
+
+    @property
+    def paused_robots(self) -> frozenset[str]:
+        return frozenset(self._paused)
+
+    @property
+    def emergency_stopped(self) -> bool:
+        return self._estop
+
+    @property
+    def robots(self) -> tuple[str, ...]:
+        """Robot names, in configuration order."""
+        return tuple(self._config.robots)
+
+    @property
+    def stations(self) -> tuple[str, ...]:
+        """Station ids, in configuration order."""
+        return tuple(self._config.stations)
+
+    @property
+    def task_types(self) -> tuple[str, ...]:
+        return self._config.task_types
+
+    @property
+    def config(self) -> FleetConfig:
+        return self._config
+
+    def audit_rows(self, task_id: int | None = None) -> list[AuditRow]:
+        """The audit trail (see `TaskStore.audit_rows`)."""
+        return self._store.audit_rows(task_id)
+
+    # ------------------------------------------------------------------------------ lifetime
+    def close(self) -> None:
+        """Close the store."""
+        with self._lock:
+            self._store.close()
+
+    def __enter__(self) -> TaskManager:
+        return self
+
+    def __exit__(self, *exc_info: object) -> None:
+        self.close()
+
+
+def _copy_fields(source: Task, target: Task) -> None:
+    for field in dataclasses.fields(Task):
+        setattr(target, field.name, getattr(source, field.name))
+
+
+def _seqs(queue: RobotQueue) -> set[int]:
+    return {queue.sequence_of(t.id) for t in queue.ordered()}
