@@ -219,7 +219,9 @@ def _types_text(types: tuple[type, ...]) -> str:
                 names.append("a number")
             continue
         names.append(_TYPE_NAMES.get(kind, f"a {kind.__name__}"))
-    return " or ".join(names)
+    if len(names) <= 2:
+        return " or ".join(names)
+    return ", ".join(names[:-1]) + " or " + names[-1]
 
 
 def _as_types(types: type | tuple[type, ...]) -> tuple[type, ...]:
