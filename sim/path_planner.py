@@ -1,0 +1,344 @@
+"""Global path planning on an `OccupancyGrid` for a disc robot: Dijkstra cost-to-go fields on a
+coarse planning grid, then line-of-sight shortcutting.
+
+* Hard constraint: the robot's centre stays on cells whose clearance (distance to the nearest
+  blocked cell of the map, `OccupancyGrid.distance_to_obstacle_m`) is at least ``robot_radius_m``
+  (the same test as `OccupancyGrid.inflated`). Isolated SLAM speckles simply inflate to small
+  discs, so speckled maps plan fine without cleaning.
+* Soft cost: each step costs its length times ``1 + wall_cost * exp(-(clearance - radius) /
+  wall_decay_m)``, so paths run down the middle of corridors rather than along walls.
+* Search: one ``scipy.sparse.csgraph.dijkstra`` from the GOAL gives a cost-to-go field; following
+  its predecessor links from any start is a path. Fields are cached per goal cell (goals are mostly
+  stations: after the first request every start to that station costs only the path walk and the
+  smoothing). The search is limited to a cost bound that grows until the start is reached, so near
+  goals are cheap even uncached.
+* Smoothing: greedy line-of-sight shortcuts on the fine map. A shortcut must keep a clearance of
+  ``radius + margin`` or at least as much as the grid path it replaces had (through a door the grid
+  path itself may be closer than ``radius + margin``), so smoothed paths are not staircase-shaped
+  and still stay off walls.
+* A start inside the inflation (a robot brushed a wall) escapes to the nearest free cell; a goal
+  inside it snaps to the nearest free cell within ``goal_snap_m``.
+* ``blocked`` circles (other robots) are extra hard obstacles for one request (not cached). A
+  circle that already contains the start or the goal is ignored, so a robot can always leave.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+from collections import OrderedDict
+from dataclasses import dataclass
+
+import numpy as np
+from scipy import ndimage
+from scipy.sparse import csr_matrix
+from scipy.sparse.csgraph import dijkstra
+
+from sim.occupancy_grid import OccupancyGrid
+
+log = logging.getLogger(__name__)
+
+_BLOCKED_WEIGHT = 1e7
+_STEPS = ((0, 1), (1, 0), (1, 1), (1, -1))  # (dy, dx); each edge stored in both directions
+
+
+@dataclass(frozen=True)
+class Path:
+    """A planned path: ``points`` shape (N, 2) [m] from start to goal, ``length_m`` [m]."""
+
+    points: np.ndarray
+    length_m: float
+
+    @staticmethod
+    def from_points(points: np.ndarray) -> "Path":
+        pts = np.asarray(points, dtype=float).reshape(-1, 2)
+        length = float(np.sum(np.hypot(*np.diff(pts, axis=0).T))) if len(pts) > 1 else 0.0
+        pts.setflags(write=False)
+        return Path(pts, length)
+
+
+class GridPlanner:
+    """Plans collision-free paths for a disc robot on ``grid``; see the module docstring."""
+
+    def __init__(self, grid: OccupancyGrid, robot_radius_m: float, margin_m: float = 0.1,
+                 planning_resolution_m: float = 0.1, *, wall_cost: float = 4.0,
+                 wall_decay_m: float = 0.35, goal_snap_m: float = 0.3,
+                 cache_size: int = 64) -> None:
+        """
+        grid: the map; robot_radius_m: radius of the robot's enclosing disc [m];
+        margin_m: extra clearance [m] smoothed paths keep where the grid path had it;
+        planning_resolution_m: cell size [m] of the search grid, rounded to a multiple of the
+        map's resolution; wall_cost, wall_decay_m: soft-cost weight and decay length [m];
+        goal_snap_m: how far [m] a goal inside the inflation may move to a free cell;
+        cache_size: how many cost-to-go fields (goal cells) to keep.
+        """
+        if robot_radius_m < 0 or margin_m < 0 or planning_resolution_m <= 0:
+            raise ValueError("robot_radius_m, margin_m must be >= 0, planning_resolution_m > 0")
+        self.grid = grid
+        self.robot_radius_m = float(robot_radius_m)
+        self.margin_m = float(margin_m)
+        self.wall_cost = float(wall_cost)
+        self.wall_decay_m = float(wall_decay_m)
+        self.goal_snap_m = float(goal_snap_m)
+        self._cache_size = int(cache_size)
+        self._cache: OrderedDict[int, tuple[np.ndarray, np.ndarray, float]] = OrderedDict()
+
+        self.factor = max(1, int(round(planning_resolution_m / grid.resolution_m)))
+        self.resolution_m = self.factor * grid.resolution_m
+        # clearance of the fine map, and the hard threshold matching OccupancyGrid.inflated
+        self._fine_clear = grid.distance_to_obstacle_m()
+        self._hard_m = self.robot_radius_m + 0.5 * grid.resolution_m
+        # coarse clearance: the worst fine cell of each block (off-map = 0)
+        k = self.factor
+        ny, nx = -(-grid.ny // k), -(-grid.nx // k)
+        padded = np.zeros((ny * k, nx * k))
+        padded[:grid.ny, :grid.nx] = self._fine_clear
+        self.clearance = padded.reshape(ny, k, nx, k).min(axis=(1, 3))
+        self.free = self.clearance >= self._hard_m
+        self.shape = (ny, nx)
+        self._build_graph()
+        # nearest free coarse cell of every coarse cell, for escaping / snapping
+        if self.free.any():
+            dist, (iy, ix) = ndimage.distance_transform_edt(~self.free, return_indices=True)
+            self._escape_dist_m = dist * self.resolution_m
+            self._escape_node = self._node_of[iy, ix]
+        else:
+            self._escape_dist_m = np.full(self.shape, np.inf)
+            self._escape_node = np.full(self.shape, -1)
+
+    # --- graph ----------------------------------------------------------------------------------
+    def _build_graph(self) -> None:
+        ny, nx = self.shape
+        node_of = np.full(self.shape, -1, dtype=np.int64)
+        n = int(self.free.sum())
+        node_of[self.free] = np.arange(n)
+        self._node_of = node_of
+        self._node_iy, self._node_ix = np.nonzero(self.free)
+        excess = np.clip(self.clearance - self.robot_radius_m, 0.0, None)
+        cost = 1.0 + self.wall_cost * np.exp(-excess / self.wall_decay_m)
+        rows, cols, weights = [], [], []
+        for dy, dx in _STEPS:
+            a = node_of[0:ny - dy, max(0, -dx):nx - max(0, dx)]
+            b = node_of[dy:ny, max(0, dx):nx + min(0, dx)]
+            ok = (a >= 0) & (b >= 0)
+            if dy and dx:  # diagonal: both side cells must be free (no corner cutting)
+                side1 = node_of[0:ny - dy, max(0, dx):nx + min(0, dx)]
+                side2 = node_of[dy:ny, max(0, -dx):nx - max(0, dx)]
+                ok &= (side1 >= 0) & (side2 >= 0)
+            ca = cost[0:ny - dy, max(0, -dx):nx - max(0, dx)][ok]
+            cb = cost[dy:ny, max(0, dx):nx + min(0, dx)][ok]
+            w = math.hypot(dy, dx) * self.resolution_m * 0.5 * (ca + cb)
+            rows += [a[ok], b[ok]]
+            cols += [b[ok], a[ok]]
+            weights += [w, w]
+        r = np.concatenate(rows) if rows else np.zeros(0, np.int64)
+        c = np.concatenate(cols) if cols else np.zeros(0, np.int64)
+        w = np.concatenate(weights) if weights else np.zeros(0)
+        self._graph = csr_matrix((w, (r, c)), shape=(n, n))
+        self._graph.sort_indices()
+        self.n_nodes = n
+
+    def _node_at(self, x: float, y: float) -> tuple[int, float]:
+        """(node, escape distance [m]) of the free coarse cell nearest to (x, y); (-1, inf) off-map."""
+        ix = int(math.floor((x - self.grid.origin_x_m) / self.resolution_m))
+        iy = int(math.floor((y - self.grid.origin_y_m) / self.resolution_m))
+        if not (0 <= ix < self.shape[1] and 0 <= iy < self.shape[0]):
+            return -1, math.inf
+        if self.free[iy, ix]:
+            return int(self._node_of[iy, ix]), 0.0
+        return int(self._escape_node[iy, ix]), float(self._escape_dist_m[iy, ix])
+
+    def node_center(self, node: int) -> tuple[float, float]:
+        """World centre [m] of a planning-grid node."""
+        return (self.grid.origin_x_m + (self._node_ix[node] + 0.5) * self.resolution_m,
+                self.grid.origin_y_m + (self._node_iy[node] + 0.5) * self.resolution_m)
+
+    # --- fields ---------------------------------------------------------------------------------
+    def _field(self, goal: int, start: int, graph: csr_matrix | None = None
+               ) -> tuple[np.ndarray, np.ndarray] | None:
+        """Cost-to-go (dist, predecessors) from ``goal`` reaching ``start``; None if unreachable."""
+        cached = self._cache.get(goal) if graph is None else None
+        if cached is not None:
+            dist, pred, limit = cached
+            if np.isfinite(dist[start]) or math.isinf(limit):
+                self._cache.move_to_end(goal)
+                return (dist, pred) if np.isfinite(dist[start]) else None
+        g = self._graph if graph is None else graph
+        gx, gy = self.node_center(goal)
+        sx, sy = self.node_center(start)
+        limit = max(4.0, 3.0 * math.hypot(gx - sx, gy - sy)) * (1.0 + self.wall_cost)
+        while True:
+            dist, pred = dijkstra(g, directed=True, indices=goal, return_predecessors=True,
+                                  limit=limit)
+            if np.count_nonzero(np.isfinite(dist)) == self.n_nodes:
+                limit = math.inf  # the whole graph was reached: the field is complete
+            if np.isfinite(dist[start]) or math.isinf(limit):
+                break
+            limit = limit * 4.0 if limit < 1e4 else math.inf
+        if graph is None:
+            self._cache[goal] = (dist, pred, limit)
+            self._cache.move_to_end(goal)
+            while len(self._cache) > self._cache_size:
+                self._cache.popitem(last=False)
+        if not np.isfinite(dist[start]) or dist[start] >= _BLOCKED_WEIGHT:
+            return None
+        return dist, pred
+
+    def warm(self, goals_xy: list[tuple[float, float]]) -> None:
+        """Precompute full cost-to-go fields for these goals (e.g. every station)."""
+        for x, y in goals_xy:
+            goal, snap = self._node_at(x, y)
+            if goal < 0 or snap > self.goal_snap_m:
+                continue
+            dist, pred = dijkstra(self._graph, directed=True, indices=goal,
+                                  return_predecessors=True)
+            self._cache[goal] = (dist, pred, math.inf)
+            while len(self._cache) > self._cache_size:
+                self._cache.popitem(last=False)
+
+    def _blocked_graph(self, blocked: list[tuple[float, float, float]], start_xy, goal_xy
+                       ) -> csr_matrix | None:
+        """A copy of the graph whose edges into cells covered by ``blocked`` are prohibitive."""
+        mask = np.zeros(self.n_nodes, dtype=bool)
+        cx = self.grid.origin_x_m + (self._node_ix + 0.5) * self.resolution_m
+        cy = self.grid.origin_y_m + (self._node_iy + 0.5) * self.resolution_m
+        for bx, by, br in blocked:
+            reach = float(br) + self.robot_radius_m
+            if (math.hypot(start_xy[0] - bx, start_xy[1] - by) < reach
+                    or math.hypot(goal_xy[0] - bx, goal_xy[1] - by) < reach):
+                continue
+            near = (np.abs(cx - bx) < reach) & (np.abs(cy - by) < reach)
+            idx = np.nonzero(near)[0]
+            inside = np.hypot(cx[idx] - bx, cy[idx] - by) < reach
+            mask[idx[inside]] = True
+        if not mask.any():
+            return None
+        g = self._graph.copy()
+        g.data[mask[g.indices]] += _BLOCKED_WEIGHT
+        return g
+
+    # --- planning -------------------------------------------------------------------------------
+    def plan(self, start_xy: tuple[float, float], goal_xy: tuple[float, float],
+             blocked: list[tuple[float, float, float]] | None = None) -> Path | None:
+        """A smoothed path from ``start_xy`` to ``goal_xy`` [m], or None when unreachable.
+
+        ``blocked``: circles (x, y, radius) [m] to keep the robot's disc out of for this request.
+        """
+        sx, sy = float(start_xy[0]), float(start_xy[1])
+        gx, gy = float(goal_xy[0]), float(goal_xy[1])
+        start, _escape = self._node_at(sx, sy)
+        goal, snap = self._node_at(gx, gy)
+        if start < 0 or goal < 0 or snap > self.goal_snap_m:
+            return None
+        goal_point = (gx, gy) if snap == 0.0 else self.node_center(goal)
+        graph = self._blocked_graph(blocked, (sx, sy), (gx, gy)) if blocked else None
+        if start == goal:
+            return Path.from_points(np.array([[sx, sy], goal_point]))
+        field = self._field(goal, start, graph)
+        if field is None:
+            return None
+        _dist, pred = field
+        nodes = [start]
+        node = start
+        limit = self.n_nodes
+        while node != goal and limit > 0:
+            node = int(pred[node])
+            if node < 0:
+                return None
+            nodes.append(node)
+            limit -= 1
+        nodes_arr = np.array(nodes)
+        xs = self.grid.origin_x_m + (self._node_ix[nodes_arr] + 0.5) * self.resolution_m
+        ys = self.grid.origin_y_m + (self._node_iy[nodes_arr] + 0.5) * self.resolution_m
+        raw = np.column_stack([xs, ys])
+        raw_clear = self.clearance[self._node_iy[nodes_arr], self._node_ix[nodes_arr]]
+        # the exact start and goal replace their cells' centres (start keeps its centre when it
+        # had to escape: the first leg leaves the inflation straight to the free cell)
+        if _escape == 0.0:
+            raw[0] = (sx, sy)
+        else:
+            raw = np.vstack([[sx, sy], raw])
+            raw_clear = np.concatenate([[0.0], raw_clear])
+        raw[-1] = goal_point
+        pts = self._shortcut(raw, raw_clear, escape=_escape > 0.0, blocked_graph=graph is not None,
+                             blocked=blocked)
+        return Path.from_points(pts)
+
+    def _segment_clearance(self, a: np.ndarray, b: np.ndarray) -> float:
+        """Smallest fine-map clearance [m] sampled along segment a-b."""
+        length = float(np.hypot(*(b - a)))
+        n = max(2, int(math.ceil(length / (0.5 * self.grid.resolution_m))) + 1)
+        t = np.linspace(0.0, 1.0, n)
+        px = a[0] + t * (b[0] - a[0])
+        py = a[1] + t * (b[1] - a[1])
+        ix = np.floor((px - self.grid.origin_x_m) / self.grid.resolution_m).astype(np.int64)
+        iy = np.floor((py - self.grid.origin_y_m) / self.grid.resolution_m).astype(np.int64)
+        if ix.min() < 0 or iy.min() < 0 or ix.max() >= self.grid.nx or iy.max() >= self.grid.ny:
+            return 0.0
+        return float(self._fine_clear[iy, ix].min())
+
+    def _clear_of_blocked(self, a: np.ndarray, b: np.ndarray, blocked) -> bool:
+        if not blocked:
+            return True
+        d = b - a
+        dd = float(d @ d)
+        for bx, by, br in blocked:
+            reach = float(br) + self.robot_radius_m
+            c = np.array([bx, by])
+            t = 0.0 if dd == 0 else float(np.clip((c - a) @ d / dd, 0.0, 1.0))
+            if np.hypot(*(a + t * d - c)) < reach:
+                # a circle around the start/goal is ignored by the search as well
+                if np.hypot(*(a - c)) < reach or np.hypot(*(b - c)) < reach:
+                    continue
+                return False
+        return True
+
+    def _shortcut(self, raw: np.ndarray, raw_clear: np.ndarray, *, escape: bool,
+                  blocked_graph: bool, blocked) -> np.ndarray:
+        """Greedy line-of-sight shortcuts along the grid path ``raw`` (galloping search for the
+        farthest visible point from each anchor; every accepted segment is verified)."""
+        n = len(raw)
+        if n <= 2:
+            return raw
+        want = self.robot_radius_m + self.margin_m
+        out = [raw[0]]
+        i = 0
+        if escape:  # leave the inflation along the escape leg first
+            out.append(raw[1])
+            i = 1
+        circles = blocked if blocked_graph else None
+
+        def visible(a: int, b: int) -> bool:
+            need = max(min(want, float(raw_clear[a:b + 1].min())), self._hard_m)
+            if self._segment_clearance(raw[a], raw[b]) < need:
+                return False
+            return self._clear_of_blocked(raw[a], raw[b], circles)
+
+        while i < n - 1:
+            best = i + 1
+            step = 1
+            hi = None
+            while True:  # gallop
+                j = i + step * 2
+                if j >= n - 1:
+                    j = n - 1
+                if visible(i, j):
+                    best = j
+                    if j == n - 1:
+                        break
+                    step *= 2
+                else:
+                    hi = j
+                    break
+            if hi is not None:  # binary search between best (visible) and hi (not)
+                lo = best
+                while hi - lo > 1:
+                    mid = (lo + hi) // 2
+                    if visible(i, mid):
+                        lo = mid
+                    else:
+                        hi = mid
+                best = lo
+            out.append(raw[best])
+            i = best
+        return np.array(out)
