@@ -1,0 +1,186 @@
+"""Planar lidar scans for many robots in one ``rayTestBatch`` (numpy-built rays, no per-ray Python).
+
+Conventions:
+* ``angles(spec)`` are in the robot frame, counter-clockwise from +x, evenly spread over the field of
+  view and centred on 0 (``-fov/2 .. +fov/2``; a full 360-degree sensor does not repeat its end ray).
+* A range is measured from the sensor (``model.lidar_offset_x_m`` ahead of the robot centre) [m];
+  a ray that hits nothing reports ``spec.range_m``.
+* Own body: every ray starts just outside the robot's own footprint (``START_MARGIN_M`` beyond the
+  point where it leaves the cylinder/box), so it cannot hit its own body, and the distance skipped
+  is added back. Consequence: an obstacle closer than that to the sensor (i.e. touching the robot)
+  reads as the start distance at best.
+* Rays run horizontally at half the height of the lowest robot (or wall), so they hit every robot
+  body and wall in the world.
+* pybullet accepts at most ``pybullet.MAX_RAY_INTERSECTION_BATCH_SIZE`` (16384) rays per call; larger
+  scans are split into chunks of that size, in order (results are independent of chunking).
+"""
+
+from __future__ import annotations
+
+import math
+from functools import lru_cache
+from typing import Sequence
+
+import numpy as np
+import pybullet
+
+from fsm.errors import ConfigError
+from sim.physics import PhysicsWorld
+from sim.robot_model import LidarSpec, RobotModel
+
+#: Rays start this far outside the robot's own footprint [m].
+START_MARGIN_M = 0.01
+MAX_BATCH = int(getattr(pybullet, "MAX_RAY_INTERSECTION_BATCH_SIZE", 16384))
+
+
+@lru_cache(maxsize=64)
+def _angles_cached(fov_rad: float, rays: int) -> np.ndarray:
+    if rays == 1:
+        a = np.zeros(1)
+    elif fov_rad >= 2 * math.pi - 1e-9:
+        a = np.linspace(-math.pi, math.pi, rays, endpoint=False)
+    else:
+        a = np.linspace(-0.5 * fov_rad, 0.5 * fov_rad, rays)
+    a.setflags(write=False)
+    return a
+
+
+def angles(spec: LidarSpec) -> np.ndarray:
+    """Ray angles of ``spec`` in the robot frame [rad] (read-only array of ``spec.rays``)."""
+    return _angles_cached(float(spec.fov_rad), int(spec.rays))
+
+
+@lru_cache(maxsize=64)
+def _start_offsets(kind: str, radius_m: float, length_m: float, width_m: float, offset_x_m: float,
+                   fov_rad: float, rays: int, range_m: float) -> np.ndarray:
+    """Distance from the sensor to just outside the own footprint, per ray [m]."""
+    a = _angles_cached(fov_rad, rays)
+    dx, dy = np.cos(a), np.sin(a)
+    if kind == "circle":
+        b = offset_x_m * dx
+        c = offset_x_m ** 2 - radius_m ** 2  # < 0: the sensor is inside
+        t = -b + np.sqrt(np.maximum(b * b - c, 0.0))
+    else:
+        hx, hy = 0.5 * length_m, 0.5 * width_m
+        with np.errstate(divide="ignore", invalid="ignore"):
+            tx = np.where(np.abs(dx) > 1e-12, (np.sign(dx) * hx - offset_x_m) / dx, np.inf)
+            ty = np.where(np.abs(dy) > 1e-12, (np.sign(dy) * hy) / dy, np.inf)
+        t = np.minimum(tx, ty)
+    t = np.clip(t + START_MARGIN_M, 0.0, range_m)
+    t.setflags(write=False)
+    return t
+
+
+def start_offsets(model: RobotModel, spec: LidarSpec | None = None) -> np.ndarray:
+    spec = spec or model.lidar
+    return _start_offsets(model.footprint_kind, model.radius_m, model.length_m, model.width_m,
+                          model.lidar_offset_x_m, float(spec.fov_rad), int(spec.rays), float(spec.range_m))
+
+
+class LidarScanner:
+    """Casts the lidars of any subset of the robots in ``physics`` in one batch."""
+
+    def __init__(self, physics: PhysicsWorld, num_threads: int = 0) -> None:
+        """``num_threads``: pybullet ray threads, 0 = all cores (measured 1.4-1.8x faster than 1)."""
+        self.physics = physics
+        self.num_threads = int(num_threads)
+        self.rays_cast = 0
+
+    def ray_height_m(self) -> float:
+        heights = [m.height_m for m in self.physics.models.values()]
+        return 0.5 * min(heights + [self.physics.wall_height_m])
+
+    @staticmethod
+    def angles(spec: LidarSpec) -> np.ndarray:
+        return angles(spec)
+
+    def scan(self, names: Sequence[str], specs: Sequence[LidarSpec], poses: np.ndarray) -> list[np.ndarray]:
+        """Ranges [m] per robot: ``names[i]`` with ``specs[i]`` at ``poses[i]`` = (x, y, yaw)."""
+        poses = np.asarray(poses, dtype=float).reshape(-1, 3)
+        if not (len(names) == len(specs) == len(poses)):
+            raise ConfigError(f"names, specs and poses differ in length ({len(names)}, {len(specs)}, "
+                              f"{len(poses)})", field="lidar scan")
+        if len(names) == 0:
+            return []
+        z = self.ray_height_m()
+        starts, ends, t0s, maxes, counts = [], [], [], [], []
+        for name, spec, (x, y, yaw) in zip(names, specs, poses.tolist()):
+            model = self.physics.models.get(name)
+            if model is None:
+                raise ConfigError(f"unknown robot {name!r}", field="lidar scan")
+            a = angles(spec)
+            t0 = start_offsets(model, spec)
+            ox = model.lidar_offset_x_m
+            sx, sy = x + ox * math.cos(yaw), y + ox * math.sin(yaw)
+            wa = a + yaw
+            d = np.column_stack([np.cos(wa), np.sin(wa)])
+            n = len(a)
+            s = np.empty((n, 3))
+            s[:, :2] = (sx, sy) + d * t0[:, None]
+            s[:, 2] = z
+            e = np.empty((n, 3))
+            e[:, :2] = (sx, sy) + d * spec.range_m
+            e[:, 2] = z
+            starts.append(s)
+            ends.append(e)
+            t0s.append(t0)
+            maxes.append(np.full(n, float(spec.range_m)))
+            counts.append(n)
+        fr = np.concatenate(starts)
+        to = np.concatenate(ends)
+        t0 = np.concatenate(t0s)
+        rmax = np.concatenate(maxes)
+        frac = np.empty(len(fr))
+        hit = np.empty(len(fr), dtype=bool)
+        c = self.physics.client_id
+        for k in range(0, len(fr), MAX_BATCH):
+            res = pybullet.rayTestBatch(fr[k:k + MAX_BATCH], to[k:k + MAX_BATCH], numThreads=self.num_threads,
+                                        physicsClientId=c)
+            frac[k:k + len(res)] = [r[2] for r in res]
+            hit[k:k + len(res)] = [r[0] >= 0 for r in res]
+        self.rays_cast += len(fr)
+        ranges = np.where(hit, t0 + frac * (rmax - t0), rmax)
+        return np.split(ranges, np.cumsum(counts)[:-1])
+
+    def scan_robots(self, names: Sequence[str] | None = None, rays: int | None = None) -> list[np.ndarray]:
+        """Scan ``names`` (default: all) at their current poses with their models' lidars.
+
+        ``rays`` overrides the ray count (same field of view), e.g. a coarse scan for the obstacle check.
+        """
+        phys = self.physics
+        names = list(phys.robot_names if names is None else names)
+        specs = [phys.models[n].lidar if rays is None else phys.models[n].with_lidar_rays(rays).lidar
+                 for n in names]
+        all_poses = phys.pose_array()
+        index = {n: i for i, n in enumerate(phys.robot_names)}
+        poses = all_poses[[index[n] for n in names]] if names else np.zeros((0, 3))
+        return self.scan(names, specs, poses)
+
+
+def nearest_ahead(ranges: np.ndarray, angles: np.ndarray, half_width_m: float, direction_rad: float = 0.0,
+                  sensor_offset_x_m: float = 0.0, max_range_m: float | None = None) -> float:
+    """Nearest obstacle ahead inside a corridor, as distance from the robot centre along the corridor [m].
+
+    The corridor starts at the robot centre, points along ``direction_rad`` (robot frame; 0 = straight
+    ahead, pi/2 = left, e.g. the direction of motion of a strafing robot) and is ``2 * half_width_m``
+    wide. Lidar points are ``ranges`` at ``angles`` from the sensor, ``sensor_offset_x_m`` ahead of the
+    centre. Rays at or beyond ``max_range_m`` (no return) are ignored. Returns ``inf`` if the corridor
+    is clear. Subtract the footprint's extent in that direction for the free gap.
+    """
+    r = np.asarray(ranges, dtype=float)
+    a = np.asarray(angles, dtype=float)
+    valid = np.isfinite(r)
+    if max_range_m is not None:
+        valid &= r < max_range_m - 1e-6
+    if not valid.any():
+        return math.inf
+    r, a = r[valid], a[valid]
+    px = sensor_offset_x_m + r * np.cos(a)
+    py = r * np.sin(a)
+    c, s = math.cos(direction_rad), math.sin(direction_rad)
+    along = px * c + py * s
+    lateral = -px * s + py * c
+    inside = (along > 0.0) & (np.abs(lateral) <= half_width_m)
+    if not inside.any():
+        return math.inf
+    return float(along[inside].min())

@@ -1,0 +1,346 @@
+"""Path following controllers: pure pursuit (differential drive) and holonomic (omnidirectional).
+
+Both produce world-frame velocity commands for ``PhysicsWorld.set_velocity_command`` and honour the
+model's max speed, accel/decel, yaw-rate and yaw-accel limits *relative to the current velocity
+passed in* (pass the measured velocity, e.g. ``PhysicsWorld.velocity``; when the robot moves as
+commanded the command series itself respects the limits).
+
+* ``PurePursuitFollower`` (differential): v along the heading and a yaw rate ``v * curvature``
+  towards a lookahead point ``LOOKAHEAD_MIN_M + LOOKAHEAD_GAIN_S * |v|`` ahead along the path
+  (capped at ``LOOKAHEAD_MAX_M``). It turns in place when the heading error exceeds
+  ``TURN_IN_PLACE_ENTER_RAD`` (until it falls below ``TURN_IN_PLACE_EXIT_RAD``), slows for curvature
+  (yaw-rate and lateral-acceleration caps) and approaching the goal (a stopping profile at 80 % of
+  the decel limit). Never drives backwards.
+* ``HolonomicFollower`` (omnidirectional): a velocity vector towards the lookahead point, slowed for
+  direction changes and approaching the goal; the yaw turns gradually to the direction of motion
+  (``align_yaw_to_motion=True``, the default for paths) or to ``final_yaw`` / the current yaw while
+  strafing (``align_yaw_to_motion=False``, what ``goto_pose`` uses).
+
+Arrival: the position is reached once within ``ARRIVAL_TOLERANCE_M`` (0.10 m, about a third of a
+TIAGo Base radius and within a 0.05 m map cell or two) of the last path point (latched); then the
+robot brakes (decel limit), turns to ``final_yaw`` if one was given (within
+``ARRIVAL_YAW_TOLERANCE_RAD``) and ``done`` becomes true once the command is zero.
+
+Short manoeuvres (the YIELD side-step: turn 90 degrees to the HPR's direction of motion and move
+0.7 m): ``goto_pose(x0, y0, x, y, yaw)`` = ``reset([[x0, y0], [x, y]], final_yaw=yaw, ...)``. The
+differential robot turns in place to face the target, drives there, then turns to ``yaw``; the
+omnidirectional robot strafes straight there while turning to ``yaw`` (or keeping its heading).
+"""
+
+from __future__ import annotations
+
+import math
+from abc import ABC, abstractmethod
+from dataclasses import dataclass
+
+import numpy as np
+
+from fsm.errors import ConfigError
+from sim.robot_model import RobotModel
+
+ARRIVAL_TOLERANCE_M = 0.10
+ARRIVAL_YAW_TOLERANCE_RAD = 0.10
+LOOKAHEAD_MIN_M = 0.35
+LOOKAHEAD_GAIN_S = 0.8
+LOOKAHEAD_MAX_M = 1.5
+TURN_IN_PLACE_ENTER_RAD = 0.9
+TURN_IN_PLACE_EXIT_RAD = 0.3
+#: Lateral acceleration cap when curving (comfort / stability; an assumption) [m/s^2].
+MAX_LATERAL_ACCEL_MPS2 = 0.6
+#: Fraction of the decel/yaw-accel limit used by the stopping profiles (margin for discretisation).
+PROFILE_MARGIN = 0.8
+#: Minimum speed target while not yet within tolerance, so the stopping profile cannot stall [m/s].
+CREEP_SPEED_MPS = 0.05
+#: Proportional yaw gain used near a yaw target (below the sqrt stopping profile) [1/s].
+YAW_GAIN = 2.5
+#: How far ahead of the current progress the nearest-point search looks [m].
+_PROJECTION_WINDOW_M = 3.0
+_STOPPED = 1e-9
+#: Speed fraction kept through a corner of 90 degrees or more (cos(turn) above that) [-].
+CORNER_MIN_FRACTION = 0.35
+
+
+@dataclass(frozen=True)
+class VelocityCommand:
+    vx_world: float
+    vy_world: float
+    yaw_rate: float
+    done: bool
+
+
+def _wrap(a: float) -> float:
+    return (a + math.pi) % (2.0 * math.pi) - math.pi
+
+
+def _clamp(v: float, lo: float, hi: float) -> float:
+    return lo if v < lo else hi if v > hi else v
+
+
+class PathFollower(ABC):
+    """Common path bookkeeping: projection, progress, lookahead, limits."""
+
+    def __init__(self, model: RobotModel, arrival_tolerance_m: float = ARRIVAL_TOLERANCE_M,
+                 arrival_yaw_tolerance_rad: float = ARRIVAL_YAW_TOLERANCE_RAD) -> None:
+        self.model = model
+        self.arrival_tolerance_m = float(arrival_tolerance_m)
+        self.arrival_yaw_tolerance_rad = float(arrival_yaw_tolerance_rad)
+        self._pts = np.zeros((1, 2))
+        self._cum = np.zeros(1)
+        self.final_yaw: float | None = None
+        self.align_yaw_to_motion = True
+        self.progress_m = 0.0
+        self._reached = True
+        self._active = False
+
+    # ---------------------------------------------------------------- path
+    def reset(self, path_points: np.ndarray, final_yaw: float | None = None,
+              align_yaw_to_motion: bool = True) -> None:
+        """Follow ``path_points`` (N, 2) [m] from its start; optionally end facing ``final_yaw`` [rad]."""
+        pts = np.asarray(path_points, dtype=float)
+        if pts.ndim != 2 or pts.shape[1] != 2 or len(pts) == 0:
+            raise ConfigError(f"must be an (N, 2) array with N >= 1, got shape {pts.shape}", field="path_points")
+        if not np.isfinite(pts).all():
+            raise ConfigError("must be finite", field="path_points")
+        if final_yaw is not None and not math.isfinite(final_yaw):
+            raise ConfigError(f"must be finite, got {final_yaw!r}", field="final_yaw")
+        keep = np.ones(len(pts), dtype=bool)
+        keep[1:] = np.hypot(*np.diff(pts, axis=0).T) > 1e-9
+        pts = pts[keep]
+        self._pts = pts
+        seg = np.hypot(*np.diff(pts, axis=0).T) if len(pts) > 1 else np.zeros(0)
+        self._cum = np.concatenate([[0.0], np.cumsum(seg)])
+        self.final_yaw = None if final_yaw is None else float(final_yaw)
+        self.align_yaw_to_motion = bool(align_yaw_to_motion)
+        self.progress_m = 0.0
+        self._reached = False
+        self._active = True
+        self._reset_state()
+
+    def goto_pose(self, x0: float, y0: float, x: float, y: float, yaw: float | None = None) -> None:
+        """A short straight manoeuvre from (x0, y0) to (x, y), ending at ``yaw`` if given."""
+        self.reset(np.array([[x0, y0], [x, y]], dtype=float), final_yaw=yaw, align_yaw_to_motion=False)
+
+    def _reset_state(self) -> None:
+        pass
+
+    @property
+    def path_length_m(self) -> float:
+        return float(self._cum[-1])
+
+    @property
+    def goal(self) -> tuple[float, float]:
+        return float(self._pts[-1, 0]), float(self._pts[-1, 1])
+
+    def _project(self, x: float, y: float) -> tuple[float, float]:
+        """(arc length of the nearest path point within the search window, distance to it)."""
+        pts, cum = self._pts, self._cum
+        if len(pts) == 1:
+            return 0.0, math.hypot(x - pts[0, 0], y - pts[0, 1])
+        i0 = max(0, int(np.searchsorted(cum, self.progress_m, side="right")) - 1)
+        i1 = int(np.searchsorted(cum, self.progress_m + _PROJECTION_WINDOW_M, side="right"))
+        i1 = min(max(i1, i0 + 1), len(pts) - 1)
+        a = pts[i0:i1]
+        b = pts[i0 + 1:i1 + 1]
+        ab = b - a
+        l2 = np.einsum("ij,ij->i", ab, ab)
+        t = np.clip(np.einsum("ij,ij->i", np.array([x, y]) - a, ab) / np.maximum(l2, 1e-18), 0.0, 1.0)
+        q = a + ab * t[:, None]
+        d = np.hypot(q[:, 0] - x, q[:, 1] - y)
+        k = int(np.argmin(d))
+        s = float(cum[i0 + k] + t[k] * math.sqrt(l2[k]))
+        return max(s, self.progress_m), float(d[k])
+
+    def _point_at(self, s: float) -> tuple[float, float]:
+        cum, pts = self._cum, self._pts
+        if s >= cum[-1]:
+            return float(pts[-1, 0]), float(pts[-1, 1])
+        i = max(0, int(np.searchsorted(cum, s, side="right")) - 1)
+        seg = cum[i + 1] - cum[i]
+        t = (s - cum[i]) / seg if seg > 0 else 0.0
+        p = pts[i] + t * (pts[i + 1] - pts[i])
+        return float(p[0]), float(p[1])
+
+    def remaining_length_m(self, x: float, y: float) -> float:
+        """Path length still to drive from (x, y): to the path, then along it to the goal [m]."""
+        if not self._active:
+            return 0.0
+        s, d = self._project(x, y)
+        return float(self._cum[-1] - s + d)
+
+    def _update_progress(self, x: float, y: float) -> float:
+        s, d = self._project(x, y)
+        self.progress_m = s
+        return float(self._cum[-1] - s + d)
+
+    # ---------------------------------------------------------------- limits
+    def _limit_speed(self, target: float, current: float, dt: float) -> float:
+        m = self.model
+        if target >= current:
+            return min(target, current + m.max_accel_mps2 * dt)
+        return max(target, current - m.max_decel_mps2 * dt)
+
+    def _limit_yaw_rate(self, target: float, current: float, dt: float) -> float:
+        m = self.model
+        step = m.max_yaw_accel_radps2 * dt
+        w = _clamp(target, current - step, current + step)
+        return _clamp(w, -m.max_yaw_rate_radps, m.max_yaw_rate_radps)
+
+    def _yaw_rate_towards(self, err: float) -> float:
+        m = self.model
+        mag = min(m.max_yaw_rate_radps, math.sqrt(2.0 * PROFILE_MARGIN * m.max_yaw_accel_radps2 * abs(err)),
+                  YAW_GAIN * abs(err))
+        return math.copysign(mag, err)
+
+    def _stop_speed(self, remaining_m: float) -> float:
+        return math.sqrt(2.0 * PROFILE_MARGIN * self.model.max_decel_mps2 * max(remaining_m, 0.0))
+
+    def _lookahead(self, speed: float) -> float:
+        return _clamp(LOOKAHEAD_MIN_M + LOOKAHEAD_GAIN_S * abs(speed), LOOKAHEAD_MIN_M, LOOKAHEAD_MAX_M)
+
+    def _corner_speed(self, cap: float, lookahead_m: float) -> float:
+        """Speed cap for the path's heading change between here and the lookahead point."""
+        s = self.progress_m
+        if s + lookahead_m >= self.path_length_m + lookahead_m * 0.5 or len(self._pts) < 3:
+            return cap
+        ax, ay = self._point_at(s)
+        bx, by = self._point_at(s + 0.1)
+        cx, cy = self._point_at(s + lookahead_m - 0.1)
+        dx, dy = self._point_at(s + lookahead_m)
+        h0 = math.atan2(by - ay, bx - ax)
+        h1 = math.atan2(dy - cy, dx - cx)
+        turn = abs(_wrap(h1 - h0))
+        return cap * max(CORNER_MIN_FRACTION, math.cos(min(turn, math.pi / 2)))
+
+    def _speed_cap(self, speed_limit_mps: float | None) -> float:
+        cap = self.model.max_speed_mps
+        if speed_limit_mps is not None:
+            cap = min(cap, max(0.0, float(speed_limit_mps)))
+        return cap
+
+    # ---------------------------------------------------------------- control
+    def command(self, x: float, y: float, yaw: float, current_vx: float, current_vy: float, current_wz: float,
+                dt: float, speed_limit_mps: float | None = None) -> VelocityCommand:
+        """The next velocity command (world frame) for a robot at (x, y, yaw) moving at the given velocity."""
+        if not dt > 0:
+            raise ConfigError(f"must be > 0, got {dt!r}", field="dt")
+        if not self._active:
+            return self._brake(yaw, current_vx, current_vy, current_wz, dt, final=True)
+        remaining = self._update_progress(x, y)
+        gx, gy = self.goal
+        if not self._reached and math.hypot(gx - x, gy - y) <= self.arrival_tolerance_m:
+            self._reached = True
+        if self._reached:
+            return self._brake(yaw, current_vx, current_vy, current_wz, dt, final=True)
+        return self._track(x, y, yaw, current_vx, current_vy, current_wz, dt, remaining,
+                           self._speed_cap(speed_limit_mps))
+
+    def _brake(self, yaw: float, vx: float, vy: float, wz: float, dt: float, final: bool) -> VelocityCommand:
+        vx_c, vy_c = self._brake_linear(yaw, vx, vy, dt)
+        w_t = 0.0
+        yaw_ok = True
+        if final and self.final_yaw is not None and self._active:
+            err = _wrap(self.final_yaw - yaw)
+            yaw_ok = abs(err) <= self.arrival_yaw_tolerance_rad
+            if not yaw_ok:
+                w_t = self._yaw_rate_towards(err)
+        w = self._limit_yaw_rate(w_t, wz, dt)
+        done = yaw_ok and math.hypot(vx_c, vy_c) <= _STOPPED and abs(w) <= _STOPPED
+        return VelocityCommand(vx_c, vy_c, w, done)
+
+    @abstractmethod
+    def _brake_linear(self, yaw: float, vx: float, vy: float, dt: float) -> tuple[float, float]:
+        ...
+
+    @abstractmethod
+    def _track(self, x: float, y: float, yaw: float, vx: float, vy: float, wz: float, dt: float,
+               remaining: float, cap: float) -> VelocityCommand:
+        ...
+
+
+class PurePursuitFollower(PathFollower):
+    """Differential drive: forward speed along the heading plus yaw rate (see the module docstring)."""
+
+    def _reset_state(self) -> None:
+        self.turning_in_place = False
+
+    def _brake_linear(self, yaw: float, vx: float, vy: float, dt: float) -> tuple[float, float]:
+        v = max(0.0, vx * math.cos(yaw) + vy * math.sin(yaw))
+        v = self._limit_speed(0.0, v, dt)
+        return v * math.cos(yaw), v * math.sin(yaw)
+
+    def _track(self, x, y, yaw, vx, vy, wz, dt, remaining, cap):
+        m = self.model
+        v_cur = vx * math.cos(yaw) + vy * math.sin(yaw)
+        lx, ly = self._point_at(self.progress_m + self._lookahead(v_cur))
+        dx, dy = lx - x, ly - y
+        ld = math.hypot(dx, dy)
+        alpha = _wrap(math.atan2(dy, dx) - yaw) if ld > 1e-9 else 0.0
+        if self.turning_in_place:
+            if abs(alpha) < TURN_IN_PLACE_EXIT_RAD:
+                self.turning_in_place = False
+        elif abs(alpha) > TURN_IN_PLACE_ENTER_RAD:
+            self.turning_in_place = True
+        if self.turning_in_place:
+            v = self._limit_speed(0.0, max(v_cur, 0.0), dt)
+            w = self._limit_yaw_rate(self._yaw_rate_towards(alpha), wz, dt)
+            return VelocityCommand(v * math.cos(yaw), v * math.sin(yaw), w, False)
+        curvature = 2.0 * math.sin(alpha) / max(ld, 1e-6)
+        v_t = min(self._corner_speed(cap, self._lookahead(v_cur)), self._stop_speed(remaining))
+        if abs(curvature) > 1e-9:
+            v_t = min(v_t, m.max_yaw_rate_radps / abs(curvature),
+                      math.sqrt(MAX_LATERAL_ACCEL_MPS2 / abs(curvature)))
+        if cap > 0:
+            v_t = max(v_t, min(CREEP_SPEED_MPS, cap))
+        v = max(0.0, self._limit_speed(v_t, v_cur, dt))
+        w = self._limit_yaw_rate(v * curvature, wz, dt)
+        return VelocityCommand(v * math.cos(yaw), v * math.sin(yaw), w, False)
+
+
+class HolonomicFollower(PathFollower):
+    """Omnidirectional drive: a world-frame velocity vector plus an independent yaw rate."""
+
+    def _limit_vector(self, tx: float, ty: float, vx: float, vy: float, dt: float) -> tuple[float, float]:
+        m = self.model
+        limit = (m.max_accel_mps2 if math.hypot(tx, ty) >= math.hypot(vx, vy) else m.max_decel_mps2) * dt
+        dx, dy = tx - vx, ty - vy
+        n = math.hypot(dx, dy)
+        if n > limit:
+            dx, dy = dx * limit / n, dy * limit / n
+        nx, ny = vx + dx, vy + dy
+        sp = math.hypot(nx, ny)
+        if sp > m.max_speed_mps:
+            nx, ny = nx * m.max_speed_mps / sp, ny * m.max_speed_mps / sp
+        return nx, ny
+
+    def _brake_linear(self, yaw, vx, vy, dt):
+        return self._limit_vector(0.0, 0.0, vx, vy, dt)
+
+    def _track(self, x, y, yaw, vx, vy, wz, dt, remaining, cap):
+        speed = math.hypot(vx, vy)
+        lx, ly = self._point_at(self.progress_m + self._lookahead(speed))
+        dx, dy = lx - x, ly - y
+        d = math.hypot(dx, dy)
+        ux, uy = (dx / d, dy / d) if d > 1e-9 else (0.0, 0.0)
+        s_t = min(self._corner_speed(cap, self._lookahead(speed)), self._stop_speed(remaining))
+        if speed > 1e-6:
+            turn = math.acos(_clamp((vx * ux + vy * uy) / speed, -1.0, 1.0))
+            s_t = min(s_t, cap * max(0.3, math.cos(turn)))
+        if cap > 0:
+            s_t = max(s_t, min(CREEP_SPEED_MPS, cap))
+        nvx, nvy = self._limit_vector(ux * s_t, uy * s_t, vx, vy, dt)
+        if self.align_yaw_to_motion:
+            yaw_t = math.atan2(uy, ux) if d > 1e-9 else None
+        else:
+            yaw_t = self.final_yaw
+        w_t = self._yaw_rate_towards(_wrap(yaw_t - yaw)) if yaw_t is not None else 0.0
+        w = self._limit_yaw_rate(w_t, wz, dt)
+        return VelocityCommand(nvx, nvy, w, False)
+
+
+def make_follower(model: RobotModel, **kwargs) -> PathFollower:
+    """The follower for ``model.drive``: pure pursuit (differential) or holonomic (omnidirectional)."""
+    if model.drive == "differential":
+        return PurePursuitFollower(model, **kwargs)
+    if model.drive == "omnidirectional":
+        return HolonomicFollower(model, **kwargs)
+    raise ConfigError(f"unknown drive {model.drive!r}", field="drive")
