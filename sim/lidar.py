@@ -11,7 +11,7 @@ Conventions:
   reads as the start distance at best.
 * Rays run horizontally at half the height of the lowest robot (or wall), so they hit every robot
   body and wall in the world.
-* pybullet accepts at most ``pybullet.MAX_RAY_INTERSECTION_BATCH_SIZE`` (16384) rays per call; larger
+* pybullet accepts at most ``MAX_BATCH`` (16383, one less than its declared limit) rays per call; larger
   scans are split into chunks of that size, in order (results are independent of chunking).
 """
 
@@ -30,7 +30,10 @@ from sim.robot_model import LidarSpec, RobotModel
 
 #: Rays start this far outside the robot's own footprint [m].
 START_MARGIN_M = 0.01
-MAX_BATCH = int(getattr(pybullet, "MAX_RAY_INTERSECTION_BATCH_SIZE", 16384))
+#: Rays per ``rayTestBatch`` call. pybullet 3.2.7 declares MAX_RAY_INTERSECTION_BATCH_SIZE = 16384 but
+#: (measured) returns an EMPTY result for exactly 16384 numpy rays and truncates a 16384-item list to
+#: 16383 results; 16383 works. Each call's result length is checked.
+MAX_BATCH = int(getattr(pybullet, "MAX_RAY_INTERSECTION_BATCH_SIZE", 16384)) - 1
 
 
 @lru_cache(maxsize=64)
@@ -136,6 +139,8 @@ class LidarScanner:
         for k in range(0, len(fr), MAX_BATCH):
             res = pybullet.rayTestBatch(fr[k:k + MAX_BATCH], to[k:k + MAX_BATCH], numThreads=self.num_threads,
                                         physicsClientId=c)
+            if len(res) != min(MAX_BATCH, len(fr) - k):
+                raise RuntimeError(f"rayTestBatch returned {len(res)} results for {min(MAX_BATCH, len(fr) - k)} rays")
             frac[k:k + len(res)] = [r[2] for r in res]
             hit[k:k + len(res)] = [r[0] >= 0 for r in res]
         self.rays_cast += len(fr)
