@@ -167,6 +167,21 @@ class PathFollower(ABC):
         s, d = self._project(x, y)
         return float(self._cum[-1] - s + d)
 
+    def lookahead_point(self, x: float, y: float) -> tuple[float, float] | None:
+        """The point the controller steers at from (x, y) at rest; None when no path is active."""
+        if not self._active:
+            return None
+        s, _ = self._project(x, y)
+        return self._point_at(s + self._lookahead(0.0))
+
+    def remaining_points(self, x: float, y: float) -> np.ndarray:
+        """The path still ahead of (x, y): its projection followed by the later vertices (M, 2) [m]."""
+        if not self._active:
+            return np.zeros((0, 2))
+        s, _ = self._project(x, y)
+        later = self._pts[self._cum > s]
+        return np.vstack([np.array(self._point_at(s)), later]) if len(later) else np.array([self._point_at(s)])
+
     def _update_progress(self, x: float, y: float) -> float:
         s, d = self._project(x, y)
         self.progress_m = s
