@@ -16,6 +16,7 @@ the emergency stop; each machine picks that up on the first `tick`.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 
 from fsm.fleet_config import FleetConfig
@@ -55,7 +56,7 @@ class Fleet:
     def _clock(self) -> float:
         return self._now_s
 
-    def _collector(self, name: str):  # type: ignore[no-untyped-def]
+    def _collector(self, name: str) -> Callable[[StateChange], None]:
         def collect(change: StateChange) -> None:
             self._changes.append(RobotStateChange(name, change))
         return collect

@@ -146,16 +146,19 @@ TRANSITIONS: list[dict[str, Any]] = [
     # Fleet emergency stop (ours)
     {"trigger": "emergency_stop", "source": [WAIT_FOR_GOAL, TASK, PAUSED], "dest": EMERGENCY_STOP,
      "before": "_suspend_estop"},
-    {"trigger": "release", "source": EMERGENCY_STOP, "dest": PAUSED, "conditions": "_still_paused"},
+    {"trigger": "release", "source": EMERGENCY_STOP, "dest": PAUSED, "conditions": "_still_paused",
+     "before": "_note_release"},
     *[{"trigger": "release", "source": EMERGENCY_STOP, "dest": dest,
-       "conditions": "_is_resume_target"} for dest in _WORKING],
+       "conditions": "_is_resume_target", "unless": "_still_paused", "before": "_note_release"}
+      for dest in _WORKING],
 ]
 
 
 class TaskManagerPort(Protocol):
     """What the machine needs of the task manager (fsm.task_manager.TaskManager provides it)."""
 
-    emergency_stopped: bool
+    @property
+    def emergency_stopped(self) -> bool: ...
 
     def next_task(self, robot: str) -> Task | None: ...
     def ongoing(self, robot: str) -> Task | None: ...
@@ -434,11 +437,10 @@ class RobotStateMachine:
         return self._task is not None
 
     def _is_resume_target(self, event: Any) -> bool:
-        return not self._still_paused(event) and event.transition.dest == self._resume_to
+        return event.transition.dest == self._resume_to
 
     def _still_paused(self, event: Any) -> bool:
-        # Only release consults the pause flag (resume clears it in its `before`).
-        return event.event.name == "release" and self._paused
+        return self._paused
 
     def _begin_next_task(self, event: Any) -> None:
         task = self.manager.next_task(self.name)
@@ -523,8 +525,12 @@ class RobotStateMachine:
 
     def _unmark_paused(self, event: Any) -> None:
         self._paused = False
+        self._cause = "operator resume"
 
     def _suspend_estop(self, event: Any) -> None:
         if self.full_state != PAUSED:  # from PAUSED: keep what the pause interrupted
             self._resume_to = self.full_state
         self._cause = "emergency stop"
+
+    def _note_release(self, event: Any) -> None:
+        self._cause = "emergency stop released"
