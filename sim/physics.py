@@ -73,11 +73,6 @@ def _validate_boxes(wall_boxes: Sequence[Sequence[float]]) -> np.ndarray:
     return arr
 
 
-def _yaw_from_quaternion(q: Sequence[float]) -> float:
-    x, y, z, w = q
-    return math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
-
-
 class PhysicsWorld:
     """A planar pybullet world of static walls and velocity-driven robots. Use as a context manager."""
 
@@ -106,6 +101,7 @@ class PhysicsWorld:
         self._body_to_name: dict[int, str] = {}
         self.models: dict[str, RobotModel] = {}
         self._z: list[float] = []
+        self._z_arr = np.zeros(0)
         self._pose = np.zeros((0, 3))
         self._prev_pose = np.zeros((0, 3))
         self._cmd = np.zeros((0, 3))
@@ -172,6 +168,7 @@ class PhysicsWorld:
         self._body_to_name[body] = name
         self.models[name] = model
         self._z.append(z)
+        self._z_arr = np.array(self._z)
         pose = np.array([[x, y, math.atan2(math.sin(yaw), math.cos(yaw))]], dtype=float)
         self._pose = np.vstack([self._pose, pose])
         self._prev_pose = np.vstack([self._prev_pose, pose])
@@ -214,15 +211,17 @@ class PhysicsWorld:
         for body, (vx, vy, wz) in zip(bodies, cmd):
             reset_vel(body, (vx, vy, 0.0), (0.0, 0.0, wz), physicsClientId=c)
         pybullet.stepSimulation(physicsClientId=c)
-        self._prev_pose, self._pose = self._pose, np.empty_like(self._pose)
-        pose = self._pose
-        for i, body in enumerate(bodies):
-            (x, y, z), q = get_pose(body, physicsClientId=c)
-            yaw = _yaw_from_quaternion(q)
-            pose[i] = (x, y, yaw)
-            if abs(z - self._z[i]) > _Z_TOLERANCE_M or abs(q[0]) > 1e-9 or abs(q[1]) > 1e-9:
+        self._prev_pose = self._pose
+        if bodies:
+            raw = np.array([pos + q for pos, q in [get_pose(b, physicsClientId=c) for b in bodies]])
+            qx, qy, qz, qw = raw[:, 3], raw[:, 4], raw[:, 5], raw[:, 6]
+            yaw = np.arctan2(2.0 * (qw * qz + qx * qy), 1.0 - 2.0 * (qy * qy + qz * qz))
+            self._pose = np.column_stack([raw[:, 0], raw[:, 1], yaw])
+            drift = (np.abs(raw[:, 2] - self._z_arr) > _Z_TOLERANCE_M) | (np.abs(qx) > 1e-9) | (np.abs(qy) > 1e-9)
+            for i in np.flatnonzero(drift).tolist():  # contacts pushed it off the plane (rare)
+                x, y, a = self._pose[i].tolist()
                 pybullet.resetBasePositionAndOrientation(
-                    body, (x, y, self._z[i]), (0.0, 0.0, math.sin(0.5 * yaw), math.cos(0.5 * yaw)),
+                    bodies[i], (x, y, self._z[i]), (0.0, 0.0, math.sin(0.5 * a), math.cos(0.5 * a)),
                     physicsClientId=c)
         self.step_count += 1
         self._update_contacts()
