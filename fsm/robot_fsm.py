@@ -31,7 +31,7 @@ task and notifies it (`notify_started`, `notify_arrived`, `notify_executed`, `no
 Operator commands reach the machine as manager events (`robot_paused`, `cancelled`, ...), so
 they are persisted there first.
 
-Invalid triggers are ignored (logged at debug level): the simulator may fire `clear()` or
+Invalid triggers are ignored (logged at debug level only): the simulator may fire `clear()` or
 `arrived()` a step late without harm. With several higher-priority robots, the machine keeps the
 first one it gave way to until `clear()` (paper Sect. 4.2); `yield_to`/`pass_for` while already
 in YIELD or PASS are ignored.
@@ -154,6 +154,22 @@ TRANSITIONS: list[dict[str, Any]] = [
 ]
 
 
+def _valid_triggers() -> dict[str, frozenset[str]]:
+    """For each leaf (full name): the triggers with a transition from it or from its parent."""
+    leaves = [WAIT_FOR_GOAL, *(_in_task(c["name"]) for c in STATES[1]["children"]), PAUSED,
+              EMERGENCY_STOP]
+    valid: dict[str, set[str]] = {leaf: set() for leaf in leaves}
+    for t in TRANSITIONS:
+        for source in t["source"] if isinstance(t["source"], list) else [t["source"]]:
+            for leaf in leaves:
+                if leaf == source or leaf.startswith(source + SEPARATOR):
+                    valid[leaf].add(t["trigger"])
+    return {leaf: frozenset(triggers) for leaf, triggers in valid.items()}
+
+
+_VALID_TRIGGERS = _valid_triggers()
+
+
 class TaskManagerPort(Protocol):
     """What the machine needs of the task manager (fsm.task_manager.TaskManager provides it)."""
 
@@ -230,11 +246,12 @@ class RobotStateMachine:
         self._source_state = WAIT_FOR_GOAL
         self._cause: str | None = None
         self._listeners: list[Callable[[StateChange], None]] = []
+        self._firing = False
         self._machine = _Machine(
             model=self, states=STATES, transitions=TRANSITIONS, initial=WAIT_FOR_GOAL,
             model_attribute="full_state", auto_transitions=False, queued=True, send_event=True,
             ignore_invalid_triggers=True, prepare_event="_prepare_event",
-            after_state_change="_publish", name=f"{name}: ")
+            after_state_change="_publish", name=name)
         manager.subscribe(self._on_fleet_event)
 
     # ---- what the simulator reads --------------------------------------------------------
@@ -378,7 +395,19 @@ class RobotStateMachine:
 
     def _fire(self, trigger: str, *args: Any) -> None:
         # queued=True: inside a callback this only enqueues, so there is no useful result.
-        self._machine.trigger_event(self, trigger, *args)
+        if self._firing:  # nested: the state may change before it runs; let transitions decide
+            self._machine.trigger_event(self, trigger, *args)
+            return
+        if trigger not in _VALID_TRIGGERS[self.full_state]:
+            # transitions would log a warning for every ignored trigger; the simulator may fire
+            # clear() / arrived() a step late, which is normal.
+            _LOGGER.debug("%s: %s ignored in %s", self.name, trigger, self.state)
+            return
+        self._firing = True
+        try:
+            self._machine.trigger_event(self, trigger, *args)
+        finally:
+            self._firing = False
 
     # ---- manager events ------------------------------------------------------------------
     def _on_fleet_event(self, event: FleetEvent) -> None:

@@ -2,9 +2,10 @@
 
 from __future__ import annotations
 
+import logging
 import random
 from collections import deque
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 
 import pytest
 
@@ -175,6 +176,24 @@ class FakeManager:
         self._ongoing[task.robot_name] = None
         self._emit("failed", task.robot_name, task, reason)
         return task.copy()
+
+
+@pytest.fixture(autouse=True)
+def _no_warnings_from_transitions(caplog: pytest.LogCaptureFixture) -> Iterator[None]:
+    """Ignored triggers are normal; they must not flood the log with transitions' warnings."""
+    yield
+    noisy = [r for r in caplog.records
+             if r.name.startswith("transitions") and r.levelno >= logging.WARNING]
+    assert not noisy, noisy[0].getMessage()
+
+
+def test_resume_and_release_causes(robot: RobotStateMachine, mgr: FakeManager) -> None:
+    mgr.pause_robot("r1")
+    mgr.resume_robot("r1")
+    mgr.estop()
+    mgr.release_estop()
+    assert [c.cause for c in robot.history] == [
+        "operator pause", "operator resume", "emergency stop", "emergency stop released"]
 
 
 @pytest.fixture
