@@ -136,7 +136,8 @@ class PathFollower(ABC):
         pts, cum = self._pts, self._cum
         if len(pts) == 1:
             return 0.0, math.hypot(x - pts[0, 0], y - pts[0, 1])
-        i0 = max(0, int(np.searchsorted(cum, self.progress_m, side="right")) - 1)
+        # the last segment at the latest: progress at the very end must still project onto it
+        i0 = min(max(0, int(np.searchsorted(cum, self.progress_m, side="right")) - 1), len(pts) - 2)
         i1 = int(np.searchsorted(cum, self.progress_m + _PROJECTION_WINDOW_M, side="right"))
         i1 = min(max(i1, i0 + 1), len(pts) - 1)
         a = pts[i0:i1]
