@@ -267,8 +267,8 @@ class RobotStateMachine:
 
     @property
     def current_task(self) -> Task | None:
-        """The ongoing task (a copy), kept while PAUSED / EMERGENCY_STOP; None when idle."""
-        return self._task
+        """A copy of the ongoing task, kept while PAUSED / EMERGENCY_STOP; None when idle."""
+        return None if self._task is None else self._task.copy()
 
     @property
     def priority(self) -> int | None:
