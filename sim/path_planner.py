@@ -32,7 +32,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy import ndimage
 from scipy.sparse import csr_matrix
-from scipy.sparse.csgraph import dijkstra
+from scipy.sparse.csgraph import connected_components, dijkstra
 
 from sim.occupancy_grid import OccupancyGrid
 
@@ -137,6 +137,11 @@ class GridPlanner:
         self._graph = csr_matrix((w, (r, c)), shape=(n, n))
         self._graph.sort_indices()
         self.n_nodes = n
+        # connected components: a goal in another component is refused without any search
+        if n:
+            _count, self._component = connected_components(self._graph, directed=False)
+        else:
+            self._component = np.zeros(0, dtype=np.int32)
 
     def _node_at(self, x: float, y: float) -> tuple[int, float]:
         """(node, escape distance [m]) of the free coarse cell nearest to (x, y); (-1, inf) off-map."""
@@ -163,10 +168,14 @@ class GridPlanner:
             if np.isfinite(dist[start]) or math.isinf(limit):
                 self._cache.move_to_end(goal)
                 return (dist, pred) if np.isfinite(dist[start]) else None
+        if self._component[goal] != self._component[start]:
+            return None
         g = self._graph if graph is None else graph
         gx, gy = self.node_center(goal)
         sx, sy = self.node_center(start)
-        limit = max(4.0, 3.0 * math.hypot(gx - sx, gy - sy)) * (1.0 + self.wall_cost)
+        # a bounded search first (cost-to-go rarely exceeds 3x the straight line on building
+        # maps; a bounded search costs about the area it covers), then an unbounded one
+        limit = 3.0 * math.hypot(gx - sx, gy - sy) + 5.0
         while True:
             dist, pred = dijkstra(g, directed=True, indices=goal, return_predecessors=True,
                                   limit=limit)
@@ -174,7 +183,7 @@ class GridPlanner:
                 limit = math.inf  # the whole graph was reached: the field is complete
             if np.isfinite(dist[start]) or math.isinf(limit):
                 break
-            limit = limit * 4.0 if limit < 1e4 else math.inf
+            limit = math.inf
         if graph is None:
             self._cache[goal] = (dist, pred, limit)
             self._cache.move_to_end(goal)
