@@ -1,0 +1,52 @@
+"""Open the operator console (PySide6) on a scenario."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+DB_FILE_NAME = "console.sqlite3"
+
+
+def default_db_path() -> Path:
+    """The task database in the user's data directory (created on first use)."""
+    import platformdirs
+
+    return Path(platformdirs.user_data_dir("hospital-fleet")) / DB_FILE_NAME
+
+
+def configure(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("scenario", nargs="?", type=Path, metavar="SCENARIO.yaml",
+                        help="scenario to open (default: the bundled hospital with the paper's three robots)")
+    parser.add_argument("--db", type=Path, metavar="PATH",
+                        help=f"task database; reopening it restores every task (default: {default_db_path()})")
+    parser.add_argument("--smoke-test", action="store_true",
+                        help="open the window offscreen, run a few sim seconds with a task, close, exit 0")
+
+
+def run(args: argparse.Namespace) -> int:
+    from fsm.errors import ConfigError
+
+    if args.scenario is not None and not args.scenario.is_file():
+        raise ConfigError("no such scenario file", file=str(args.scenario))
+    db_path = args.db if args.db is not None else default_db_path()
+    db_path.parent.mkdir(parents=True, exist_ok=True)
+
+    from console.app import ensure_application, run_smoke_test
+    from console.main_window import create_main_window
+
+    app = ensure_application(offscreen=args.smoke_test)
+    window = create_main_window(args.scenario, db_path)
+    if args.smoke_test:
+        return run_smoke_test(window)
+    if window.failure:  # the scenario could not be loaded: say why, where the user looks
+        from PySide6.QtWidgets import QMessageBox
+
+        print(f"hospital-fleet console: error: {window.failure}", file=sys.stderr)
+        QMessageBox.critical(window, "hospital-fleet console", window.failure)
+        window.close()
+        return 2
+    code = app.exec()
+    window.shutdown()
+    return int(code)

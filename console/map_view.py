@@ -1,0 +1,396 @@
+"""The live map (pyqtgraph): occupancy image, rooms, stations, robots, paths, give-way lines, lidar.
+
+Every plot item is made once and then fed with ``setData``; the whole fleet is one item
+(`FleetItem`, painted with QPainter), all planned paths one curve, all give-way lines one curve,
+all lidar rays one curve. Snapshots only replace `_latest`; a QTimer repaints from the latest one
+at up to `max_fps`, so the map costs the same whatever the physics rate. Auto-range is off: the view
+moves only when the operator zooms/pans, presses "Fit", or follows a robot.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections import deque
+from typing import Any
+
+import numpy as np
+import pyqtgraph as pg
+from PySide6.QtCore import QPointF, QRectF, Qt, QTimer, Signal
+from PySide6.QtGui import QBrush, QColor, QFont, QPainter, QPen, QPolygonF
+from PySide6.QtWidgets import QCheckBox, QComboBox, QHBoxLayout, QLabel, QPushButton, QVBoxLayout, QWidget
+
+from console.state_colors import STATE_COLORS, state_qcolor
+from console.world_info import RoomInfo, StationInfo
+
+FREE_RGBA = (250, 250, 247, 255)
+OCCUPIED_RGBA = (69, 90, 100, 255)
+NOBODY = "Nobody"
+
+
+def occupancy_rgba(occupied: np.ndarray) -> np.ndarray:
+    """RGBA uint8 image ``[iy, ix, 4]`` of a bool occupancy array (row 0 at the bottom)."""
+    occ = np.asarray(occupied, dtype=bool)
+    out = np.empty(occ.shape + (4,), dtype=np.uint8)
+    out[...] = FREE_RGBA
+    out[occ] = OCCUPIED_RGBA
+    return out
+
+
+class FleetItem(pg.GraphicsObject):
+    """Every robot as its true footprint (rectangle or circle) with a heading nose, coloured by state."""
+
+    def __init__(self, bounds: QRectF) -> None:
+        super().__init__()
+        self._bounds = QRectF(bounds)
+        self._robots: tuple = ()
+        self._highlight: str | None = None
+        self.setZValue(20)
+
+    def set_robots(self, robots: tuple, highlight: str | None = None) -> None:
+        self._robots = robots
+        self._highlight = highlight
+        self.update()
+
+    def robots(self) -> tuple:
+        return self._robots
+
+    def boundingRect(self) -> QRectF:  # noqa: N802 (Qt override)
+        return self._bounds
+
+    def paint(self, painter: QPainter, option: Any, widget: Any = None) -> None:
+        painter.setRenderHint(QPainter.RenderHint.Antialiasing)
+        outline = QPen(QColor("#263238"), 1.5)
+        outline.setCosmetic(True)
+        bold = QPen(QColor("#000000"), 3.0)
+        bold.setCosmetic(True)
+        nose_pen = QPen(QColor("#ffffff"), 2.0)
+        nose_pen.setCosmetic(True)
+        for r in self._robots:
+            kind, a, b = r.footprint
+            painter.save()
+            painter.translate(r.x_m, r.y_m)
+            painter.rotate(math.degrees(r.yaw_rad))
+            painter.setPen(bold if r.name == self._highlight else outline)
+            painter.setBrush(QBrush(state_qcolor(r.state, 230)))
+            if kind == "circle":
+                painter.drawEllipse(QPointF(0, 0), a, a)
+                front = a
+            else:
+                painter.drawRect(QRectF(-a / 2, -b / 2, a, b))
+                front = a / 2
+            # heading: a white line from the centre to the front and a small arrowhead
+            painter.setPen(nose_pen)
+            painter.drawLine(QPointF(0, 0), QPointF(front, 0))
+            size = max(0.08, 0.35 * min(front, b / 2 if kind != "circle" else a))
+            painter.setBrush(QBrush(QColor("#ffffff")))
+            painter.drawPolygon(QPolygonF([QPointF(front, 0), QPointF(front - size, size * 0.6),
+                                           QPointF(front - size, -size * 0.6)]))
+            painter.restore()
+
+
+class FleetMapView(pg.PlotWidget):
+    """The map plot itself (objectName ``mapView``)."""
+
+    station_clicked = Signal(str)
+    """The operator clicked a station; carries its id."""
+    frame_rendered = Signal()
+    """One repaint from a new snapshot was done."""
+
+    def __init__(self, parent: QWidget | None = None, max_fps: float = 30.0) -> None:
+        super().__init__(parent, background="#ffffff")
+        self.setObjectName("mapView")
+        self.setAntialiasing(True)
+        plot = self.getPlotItem()
+        plot.setMenuEnabled(False)
+        plot.hideButtons()
+        plot.setLabel("bottom", "x", units="m")
+        plot.setLabel("left", "y", units="m")
+        self._vb = plot.getViewBox()
+        self._vb.setAspectLocked(True)
+        self._vb.disableAutoRange()
+        self._bounds = QRectF(0, 0, 10, 10)
+        self._image = pg.ImageItem(axisOrder="row-major")
+        self._image.setZValue(-10)
+        plot.addItem(self._image)
+        self._room_labels: list[pg.TextItem] = []
+        self._station_labels: list[pg.TextItem] = []
+        self._stations = pg.ScatterPlotItem(symbol="s", size=13, pen=pg.mkPen("#004d40", width=1.5),
+                                            brush=pg.mkBrush("#26a69a"), hoverable=True,
+                                            hoverBrush=pg.mkBrush("#ffca28"), tip=None)
+        self._stations.setZValue(10)
+        self._stations.sigClicked.connect(self._station_clicked)
+        plot.addItem(self._stations)
+        self._paths = pg.PlotCurveItem(pen=pg.mkPen(QColor(30, 136, 229, 170), width=2, style=Qt.PenStyle.DashLine),
+                                       connect="finite")
+        self._paths.setZValue(15)
+        plot.addItem(self._paths)
+        self._give_way = pg.PlotCurveItem(pen=pg.mkPen(QColor("#d84315"), width=3), connect="pairs")
+        self._give_way.setZValue(25)
+        plot.addItem(self._give_way)
+        self._lidar = pg.PlotCurveItem(pen=pg.mkPen(QColor(229, 57, 53, 90), width=1), connect="pairs")
+        self._lidar.setZValue(12)
+        plot.addItem(self._lidar)
+        self._fleet = FleetItem(self._bounds)
+        plot.addItem(self._fleet)
+        self._robot_labels: dict[str, pg.TextItem] = {}
+        self._label_font = QFont(self.font())
+        self._label_font.setBold(True)
+
+        self._latest: Any = None
+        self._dirty = False
+        self._follow: str | None = None
+        self._frame_times: deque[float] = deque(maxlen=240)
+        self.frames_rendered = 0
+        self._timer = QTimer(self)
+        self._timer.setInterval(max(1, int(1000 / max_fps)))
+        self._timer.timeout.connect(self.render_latest)
+        self._timer.start()
+
+    # --- static world ----------------------------------------------------------------------------
+    def set_world(self, grid: Any, rooms: list[RoomInfo], stations: list[StationInfo]) -> None:
+        """Draw the occupancy grid, room names and stations (once per world)."""
+        plot = self.getPlotItem()
+        self._image.setImage(occupancy_rgba(grid.occupied), autoLevels=False, levels=(0, 255))
+        x0, y0 = grid.origin_x_m, grid.origin_y_m
+        w, h = grid.occupied.shape[1] * grid.resolution_m, grid.occupied.shape[0] * grid.resolution_m
+        self._image.setRect(QRectF(x0, y0, w, h))
+        self._bounds = QRectF(x0, y0, w, h)
+        self._fleet.prepareGeometryChange()
+        self._fleet._bounds = self._bounds.adjusted(-5, -5, 5, 5)
+        for item in self._room_labels + self._station_labels:
+            plot.removeItem(item)
+        self._room_labels = []
+        room_font = QFont(self.font())
+        room_font.setItalic(True)
+        for room in rooms:
+            label = pg.TextItem(room.name, color="#78909c", anchor=(0.5, 0.5))
+            label.setFont(room_font)
+            label.setPos((room.x0_m + room.x1_m) / 2, (room.y0_m + room.y1_m) / 2)
+            label.setZValue(-5)
+            plot.addItem(label)
+            self._room_labels.append(label)
+        self._station_labels = []
+        self._station_ids = [s.id for s in stations]
+        self._stations.setData(x=[s.x_m for s in stations], y=[s.y_m for s in stations], data=self._station_ids)
+        for s in stations:
+            label = pg.TextItem(s.id, color="#004d40", anchor=(-0.15, 1.1), fill=pg.mkBrush(255, 255, 255, 190))
+            label.setToolTip(s.label)
+            label.setPos(s.x_m, s.y_m)
+            label.setZValue(11)
+            plot.addItem(label)
+            self._station_labels.append(label)
+        self.fit()
+
+    def fit(self) -> None:
+        """Show the whole map."""
+        self._vb.setRange(self._bounds, padding=0.02)
+
+    # --- live data -------------------------------------------------------------------------------
+    def set_snapshot(self, snapshot: Any) -> None:
+        """Remember the latest snapshot; the next timer tick draws it."""
+        self._latest = snapshot
+        self._dirty = True
+
+    def set_follow(self, robot: str | None) -> None:
+        self._follow = robot
+        self._dirty = True
+
+    def follow(self) -> str | None:
+        return self._follow
+
+    def set_lidar_visible(self, visible: bool) -> None:
+        self._lidar.setVisible(visible)
+        if not visible:
+            self._lidar.setData([], [])
+
+    def frame_rate(self) -> float:
+        """Frames drawn per second over the last ~2 s (0 when nothing changed)."""
+        now = time.perf_counter()
+        recent = [t for t in self._frame_times if now - t <= 2.0]
+        if len(recent) < 2:
+            return 0.0
+        return (len(recent) - 1) / max(1e-6, now - recent[0]) if now - recent[-1] < 0.5 else 0.0
+
+    def stop(self) -> None:
+        """Stop the repaint timer (before the window goes away)."""
+        self._timer.stop()
+
+    def render_latest(self) -> None:
+        """Draw the latest snapshot if it is new (the timer's slot)."""
+        if not self._dirty or self._latest is None:
+            return
+        self._dirty = False
+        snap = self._latest
+        robots = snap.robots
+        self._fleet.set_robots(robots, self._follow)
+        self._update_paths(robots)
+        self._update_give_way(robots)
+        if self._lidar.isVisible():
+            self._update_lidar(robots)
+        self._update_labels(robots)
+        if self._follow:
+            for r in robots:
+                if r.name == self._follow:
+                    center = self._vb.viewRect().center()
+                    self._vb.translateBy(x=r.x_m - center.x(), y=r.y_m - center.y())
+                    break
+        self.frames_rendered += 1
+        self._frame_times.append(time.perf_counter())
+        self.frame_rendered.emit()
+
+    def _update_paths(self, robots: tuple) -> None:
+        chunks_x, chunks_y = [], []
+        for r in robots:
+            if not r.path_xy:
+                continue
+            pts = np.asarray(((r.x_m, r.y_m),) + tuple(r.path_xy), dtype=float)
+            chunks_x += [pts[:, 0], [np.nan]]
+            chunks_y += [pts[:, 1], [np.nan]]
+        if chunks_x:
+            self._paths.setData(np.concatenate(chunks_x), np.concatenate(chunks_y))
+        else:
+            self._paths.setData([], [])
+
+    def _update_give_way(self, robots: tuple) -> None:
+        by_name = {r.name: r for r in robots}
+        xs, ys = [], []
+        for r in robots:
+            other = by_name.get(r.giving_way_to) if r.giving_way_to else None
+            if other is not None:
+                xs += [r.x_m, other.x_m]
+                ys += [r.y_m, other.y_m]
+        self._give_way.setData(np.asarray(xs, dtype=float), np.asarray(ys, dtype=float))
+
+    def _update_lidar(self, robots: tuple) -> None:
+        chunks_x, chunks_y = [], []
+        for r in robots:
+            if not r.lidar_ranges_m or not r.lidar_angles_rad:
+                continue
+            ranges = np.asarray(r.lidar_ranges_m, dtype=float)
+            angles = np.asarray(r.lidar_angles_rad, dtype=float) + r.yaw_rad
+            ok = np.isfinite(ranges)
+            ranges, angles = ranges[ok], angles[ok]
+            n = len(ranges)
+            xs = np.empty(2 * n)
+            ys = np.empty(2 * n)
+            xs[0::2], ys[0::2] = r.x_m, r.y_m
+            xs[1::2] = r.x_m + ranges * np.cos(angles)
+            ys[1::2] = r.y_m + ranges * np.sin(angles)
+            chunks_x.append(xs)
+            chunks_y.append(ys)
+        if chunks_x:
+            self._lidar.setData(np.concatenate(chunks_x), np.concatenate(chunks_y))
+        else:
+            self._lidar.setData([], [])
+
+    def _update_labels(self, robots: tuple) -> None:
+        plot = self.getPlotItem()
+        for r in robots:
+            label = self._robot_labels.get(r.name)
+            if label is None:
+                label = pg.TextItem(r.name, color="#102027", anchor=(0.5, 1.25), fill=pg.mkBrush(255, 255, 255, 200))
+                label.setFont(self._label_font)
+                label.setZValue(30)
+                plot.addItem(label)
+                self._robot_labels[r.name] = label
+            label.setPos(r.x_m, r.y_m)
+
+    def _station_clicked(self, item: Any, points: Any, ev: Any = None) -> None:
+        if len(points):
+            self.station_clicked.emit(str(points[0].data()))
+
+    # --- reading (tests) -------------------------------------------------------------------------
+    def fleet_item(self) -> FleetItem:
+        return self._fleet
+
+    def give_way_segments(self) -> int:
+        x, _ = self._give_way.getData()
+        return 0 if x is None else len(x) // 2
+
+    def path_point_count(self) -> int:
+        x, _ = self._paths.getData()
+        return 0 if x is None else int(np.isfinite(x).sum())
+
+    def lidar_ray_count(self) -> int:
+        x, _ = self._lidar.getData()
+        return 0 if x is None or not self._lidar.isVisible() else len(x) // 2
+
+    def station_positions(self) -> dict[str, tuple[float, float]]:
+        xs, ys = self._stations.getData()
+        return {sid: (float(x), float(y)) for sid, x, y in zip(self._station_ids, xs, ys)}
+
+    def click_station(self, station_id: str) -> None:
+        """Act as if the operator clicked this station (tests, keyboard users)."""
+        self.station_clicked.emit(station_id)
+
+
+class MapPanel(QWidget):
+    """The map with its controls: follow a robot, show lidar rays, fit the whole map, state legend."""
+
+    lidar_robots_changed = Signal(object)
+    """The set of robots whose lidar rays the map wants in snapshots."""
+
+    def __init__(self, parent: QWidget | None = None) -> None:
+        super().__init__(parent)
+        self.setObjectName("mapPanel")
+        self.view = FleetMapView(self)
+        self.follow_combo = QComboBox(self)
+        self.follow_combo.setObjectName("mapFollowCombo")
+        self.follow_combo.addItem(NOBODY, None)
+        self.lidar_check = QCheckBox("Lidar rays", self)
+        self.lidar_check.setObjectName("mapLidarCheck")
+        self.fit_button = QPushButton("Fit map", self)
+        self.fit_button.setObjectName("mapFitButton")
+        legend = QLabel(self)
+        legend.setObjectName("mapLegend")
+        legend.setText(" ".join(
+            f"<span style='background:{c}; color:{c};'>&nbsp;&nbsp;&nbsp;</span>&nbsp;{s.replace('_', ' ').lower()}&nbsp;&nbsp;"
+            for s, c in STATE_COLORS.items()) + "<span style='color:#d84315'><b>━</b></span>&nbsp;gives way to")
+        legend.setWordWrap(True)
+        self.legend = legend
+
+        controls = QHBoxLayout()
+        controls.addWidget(QLabel("<b>Live map</b>", self))
+        controls.addStretch(1)
+        follow_label = QLabel("&Follow:", self)
+        follow_label.setBuddy(self.follow_combo)
+        controls.addWidget(follow_label)
+        controls.addWidget(self.follow_combo)
+        controls.addWidget(self.lidar_check)
+        controls.addWidget(self.fit_button)
+        layout = QVBoxLayout(self)
+        layout.setContentsMargins(0, 0, 0, 0)
+        layout.addLayout(controls)
+        layout.addWidget(self.view, 1)
+        layout.addWidget(legend)
+        self._robots: list[str] = []
+
+        self.follow_combo.currentIndexChanged.connect(self._follow_changed)
+        self.lidar_check.toggled.connect(self._lidar_toggled)
+        self.fit_button.clicked.connect(self.view.fit)
+
+    def set_robots(self, names: list[str]) -> None:
+        self._robots = list(names)
+        self.follow_combo.blockSignals(True)
+        self.follow_combo.clear()
+        self.follow_combo.addItem(NOBODY, None)
+        for name in names:
+            self.follow_combo.addItem(name, name)
+        self.follow_combo.blockSignals(False)
+
+    def lidar_robots(self) -> set[str]:
+        """Whose rays to show: the followed robot, or every robot when following nobody."""
+        if not self.lidar_check.isChecked():
+            return set()
+        follow = self.view.follow()
+        return {follow} if follow else set(self._robots)
+
+    def _follow_changed(self) -> None:
+        self.view.set_follow(self.follow_combo.currentData())
+        if self.lidar_check.isChecked():
+            self.lidar_robots_changed.emit(self.lidar_robots())
+
+    def _lidar_toggled(self, on: bool) -> None:
+        self.view.set_lidar_visible(on)
+        self.lidar_robots_changed.emit(self.lidar_robots())

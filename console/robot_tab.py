@@ -1,0 +1,305 @@
+"""One robot's panel (paper Fig. 2): its ongoing task, queue, finished tasks, state and controls.
+
+Shows the current state and how long it has lasted, whom the robot gives way to (in YIELD/PASS,
+with that robot's priority), the live state-machine diagram, and the timeline of states. The
+controls (pause/resume, cancel the ongoing task, cancel or re-prioritise a queued one) emit
+`command_requested`; the tab itself never touches the engine.
+"""
+
+from __future__ import annotations
+
+from PySide6.QtCore import Qt, Signal
+from PySide6.QtWidgets import (QAbstractItemView, QComboBox, QGridLayout, QGroupBox, QHBoxLayout, QHeaderView, QLabel,
+                               QPushButton, QSplitter, QTableWidget, QTableWidgetItem, QVBoxLayout, QWidget)
+
+from console.state_colors import state_color, state_text_color
+from console.state_diagram import StateDiagram
+from console.state_timeline import StateTimeline
+from console.task_table_model import TaskFilterProxy, TaskTableModel, format_time_s, format_wait_s
+from console.tasks_view import make_task_table
+from fsm.constants import PRIORITY_MAX, PRIORITY_MIN
+from fsm.task import Task, TaskStatus
+from sim.commands import CancelTask, PauseRobot, Reprioritise, ResumeRobot
+from sim.snapshot import RobotSnapshot
+
+QUEUE_COLUMNS = ("#", "ID", "Station", "Type", "Priority", "Wait (s)", "Assigned")
+GIVING_WAY_STATES = ("YIELD", "PASS")
+_FINAL = (TaskStatus.COMPLETED, TaskStatus.CANCELLED, TaskStatus.FAILED)
+
+
+def _format_duration(seconds: float) -> str:
+    seconds = max(0.0, seconds)
+    if seconds < 60:
+        return f"{seconds:.1f} s"
+    m, s = divmod(int(seconds), 60)
+    return f"{m} min {s:02d} s"
+
+
+class RobotTab(QWidget):
+    """Everything about one robot."""
+
+    command_requested = Signal(object)
+    """The operator asked for a command (PauseRobot, ResumeRobot, CancelTask, Reprioritise)."""
+
+    def __init__(self, name: str, model: TaskTableModel, state_graph: dict, parent: QWidget | None = None) -> None:
+        super().__init__(parent)
+        self.name = name
+        self._model = model
+        self.setObjectName(f"robotTab_{name}")
+        self._robot: RobotSnapshot | None = None
+        self._sim_time_s = 0.0
+        self._queue_key: tuple = ()
+        self._queue_ids: list[int] = []
+
+        # --- status -------------------------------------------------------------------------------
+        self.state_label = self._named(QLabel(self), "robotStateLabel")
+        self.state_label.setAlignment(Qt.AlignmentFlag.AlignCenter)
+        self.state_label.setMinimumWidth(170)
+        self.state_time_label = self._named(QLabel(self), "robotStateTimeLabel")
+        self.giving_way_label = self._named(QLabel(self), "robotGivingWayLabel")
+        self.giving_way_label.setWordWrap(True)
+        self.ongoing_label = self._named(QLabel(self), "robotOngoingLabel")
+        self.ongoing_label.setWordWrap(True)
+        self.motion_label = self._named(QLabel(self), "robotMotionLabel")
+        self.feedback_label = self._named(QLabel(self), "robotFeedbackLabel")
+        self.feedback_label.setStyleSheet("color: #b71c1c;")
+        self.feedback_label.setWordWrap(True)
+        self.pause_button = self._named(QPushButton("Pause robot", self), "robotPauseButton")
+        self.cancel_ongoing_button = self._named(QPushButton("Cancel ongoing task", self), "robotCancelOngoingButton")
+
+        status_box = QGroupBox("State", self)
+        grid = QGridLayout(status_box)
+        grid.addWidget(self.state_label, 0, 0, 2, 1)
+        grid.addWidget(self.state_time_label, 0, 1)
+        grid.addWidget(self.motion_label, 1, 1)
+        grid.addWidget(self.giving_way_label, 2, 0, 1, 2)
+        grid.setColumnStretch(1, 1)
+        ongoing_box = QGroupBox("Ongoing task", self)
+        ongoing_layout = QVBoxLayout(ongoing_box)
+        ongoing_layout.addWidget(self.ongoing_label)
+        buttons = QHBoxLayout()
+        buttons.addWidget(self.pause_button)
+        buttons.addWidget(self.cancel_ongoing_button)
+        buttons.addStretch(1)
+        ongoing_layout.addLayout(buttons)
+        ongoing_layout.addWidget(self.feedback_label)
+
+        # --- queue --------------------------------------------------------------------------------
+        self.queue_view = self._named(QTableWidget(0, len(QUEUE_COLUMNS), self), "robotQueueView")
+        self.queue_view.setHorizontalHeaderLabels(QUEUE_COLUMNS)
+        self.queue_view.verticalHeader().setVisible(False)
+        self.queue_view.setSelectionBehavior(QAbstractItemView.SelectionBehavior.SelectRows)
+        self.queue_view.setSelectionMode(QAbstractItemView.SelectionMode.SingleSelection)
+        self.queue_view.setEditTriggers(QAbstractItemView.EditTrigger.NoEditTriggers)
+        self.queue_view.horizontalHeader().setStretchLastSection(True)
+        self.queue_view.horizontalHeader().setSectionResizeMode(QHeaderView.ResizeMode.ResizeToContents)
+        self.priority_combo = self._named(QComboBox(self), "robotPriorityCombo")
+        for p in range(PRIORITY_MIN, PRIORITY_MAX + 1):
+            self.priority_combo.addItem(str(p), p)
+        self.reprioritise_button = self._named(QPushButton("Set priority", self), "robotReprioritiseButton")
+        self.cancel_queued_button = self._named(QPushButton("Cancel task", self), "robotCancelQueuedButton")
+        queue_box = QGroupBox("Queue (execution order)", self)
+        queue_layout = QVBoxLayout(queue_box)
+        queue_layout.addWidget(self.queue_view)
+        queue_buttons = QHBoxLayout()
+        queue_buttons.addWidget(QLabel("Selected task:", self))
+        queue_buttons.addWidget(self.priority_combo)
+        queue_buttons.addWidget(self.reprioritise_button)
+        queue_buttons.addWidget(self.cancel_queued_button)
+        queue_buttons.addStretch(1)
+        queue_layout.addLayout(queue_buttons)
+
+        # --- finished -----------------------------------------------------------------------------
+        self.finished_proxy = TaskFilterProxy(self)
+        self.finished_proxy.setSourceModel(model)
+        self.finished_proxy.set_robot_filter(name)
+        self.finished_proxy.set_status_filter(_FINAL)
+        self.finished_view = make_task_table(self.finished_proxy, f"robotFinishedView_{name}", self)
+        self.finished_view.sortByColumn(9, Qt.SortOrder.DescendingOrder)  # latest finished first
+        for col in (1,):  # the robot column says the obvious here
+            self.finished_view.hideColumn(col)
+        finished_box = QGroupBox("Finished tasks", self)
+        QVBoxLayout(finished_box).addWidget(self.finished_view)
+
+        # --- state machine --------------------------------------------------------------------------
+        self.diagram = self._named(StateDiagram(state_graph, self), "robotStateDiagram")
+        self.timeline = self._named(StateTimeline(parent=self), "robotTimeline")
+        diagram_box = QGroupBox("State machine", self)
+        QVBoxLayout(diagram_box).addWidget(self.diagram)
+        timeline_box = QGroupBox("States over sim time", self)
+        QVBoxLayout(timeline_box).addWidget(self.timeline)
+
+        left = QWidget(self)
+        left_layout = QVBoxLayout(left)
+        left_layout.setContentsMargins(0, 0, 0, 0)
+        left_layout.addWidget(status_box)
+        left_layout.addWidget(ongoing_box)
+        left_layout.addWidget(queue_box, 2)
+        left_layout.addWidget(finished_box, 3)
+        splitter = QSplitter(Qt.Orientation.Horizontal, self)
+        splitter.setObjectName(f"robotSplitter_{name}")
+        splitter.addWidget(left)
+        splitter.addWidget(diagram_box)
+        splitter.setStretchFactor(0, 1)
+        splitter.setStretchFactor(1, 1)
+        splitter.setChildrenCollapsible(False)
+        layout = QVBoxLayout(self)
+        layout.addWidget(splitter, 1)
+        layout.addWidget(timeline_box)
+
+        self.pause_button.clicked.connect(self._toggle_pause)
+        self.cancel_ongoing_button.clicked.connect(self._cancel_ongoing)
+        self.cancel_queued_button.clicked.connect(self._cancel_selected)
+        self.reprioritise_button.clicked.connect(self._reprioritise_selected)
+        self.queue_view.itemSelectionChanged.connect(self._selection_changed)
+        model.dataChanged.connect(self._tasks_changed)
+        self._selection_changed()
+        self._show_state(None)
+
+    def _named(self, widget, prefix: str):
+        widget.setObjectName(f"{prefix}_{self.name}")
+        return widget
+
+    # --- feeding -------------------------------------------------------------------------------------
+    def update_robot(self, robot: RobotSnapshot, sim_time_s: float) -> None:
+        """Show the robot's latest snapshot (called at most at the snapshot rate)."""
+        first = self._robot is None
+        previous = self._robot
+        self._robot = robot
+        self._sim_time_s = sim_time_s
+        if first:
+            self.timeline.add_transition(robot.state_since_s, robot.state)
+        elif previous.state != robot.state:
+            # the event stream is the source of the timeline; this covers a missed event
+            if self.timeline.current_state() != robot.state:
+                self.timeline.add_transition(robot.state_since_s, robot.state)
+        self.timeline.set_now(sim_time_s)
+        if first or previous.state != robot.state:
+            self._show_state(robot.state)
+            self.diagram.set_active_state(robot.state)
+        self.state_time_label.setText(f"for {_format_duration(sim_time_s - robot.state_since_s)}")
+        self.motion_label.setText(f"{robot.speed_mps:.2f} m/s · driven {robot.path_length_m:.1f} m")
+        if robot.state in GIVING_WAY_STATES and robot.giving_way_to:
+            prio = "" if robot.giving_way_priority is None else f" (priority {robot.giving_way_priority})"
+            verb = "Yielding to" if robot.state == "YIELD" else "Letting pass"
+            self.giving_way_label.setText(f"{verb} <b>{robot.giving_way_to}</b>{prio}")
+        else:
+            self.giving_way_label.setText("")
+        self._show_ongoing()
+        self._refresh_queue()
+
+    def add_state_event(self, t_s: float, state: str) -> None:
+        """A state event from the engine: the robot entered `state` at sim time `t_s`."""
+        self.timeline.add_transition(t_s, state)
+
+    def show_command_error(self, message: str) -> None:
+        self.feedback_label.setText(message)
+
+    # --- reading (tests) -----------------------------------------------------------------------------
+    def queue_task_ids(self) -> list[int]:
+        return list(self._queue_ids)
+
+    # --- internals -----------------------------------------------------------------------------------
+    def _show_state(self, state: str | None) -> None:
+        text = state or "—"
+        self.state_label.setText(text)
+        self.state_label.setStyleSheet(
+            f"QLabel {{ background: {state_color(state)}; color: {state_text_color(state)}; font-weight: bold;"
+            " padding: 6px 10px; border-radius: 4px; }")
+        paused = state == "PAUSED"
+        self.pause_button.setText("Resume robot" if paused else "Pause robot")
+
+    def _show_ongoing(self) -> None:
+        robot = self._robot
+        task = self._model.task(robot.task_id) if robot and robot.task_id is not None else None
+        self.cancel_ongoing_button.setEnabled(robot is not None and robot.task_id is not None)
+        if robot is None or robot.task_id is None:
+            text = "none"
+        elif task is None:
+            text = f"task {robot.task_id} → {robot.goal_id or '?'} (priority {robot.task_priority})"
+        else:
+            wait = f", wait {format_wait_s(task.wait_time)} s" if task.wait_time is not None else ""
+            text = (f"<b>task {task.id}</b> → station <b>{task.goal_id}</b>, {task.task_type}, "
+                    f"priority {task.priority}{wait}; started {format_time_s(task.started_at)}")
+        if self.ongoing_label.text() != text:
+            self.ongoing_label.setText(text)
+
+    def _refresh_queue(self, force: bool = False) -> None:
+        ids = list(self._robot.queue_ids) if self._robot else []
+        tasks = [self._model.task(i) for i in ids]
+        key = tuple((i, None if t is None else (t.priority, t.goal_id, t.task_type, t.wait_time, t.assigned_at))
+                    for i, t in zip(ids, tasks))
+        if key == self._queue_key and not force:
+            return
+        self._queue_key = key
+        selected = self._selected_task_id()
+        self._queue_ids = ids
+        view = self.queue_view
+        view.setUpdatesEnabled(False)
+        view.setRowCount(len(ids))
+        for row, (task_id, task) in enumerate(zip(ids, tasks)):
+            values = [str(row + 1), str(task_id)]
+            if task is None:
+                values += ["", "", "", "", ""]
+            else:
+                values += [task.goal_id, task.task_type, str(task.priority), format_wait_s(task.wait_time),
+                           format_time_s(task.assigned_at)]
+            for col, value in enumerate(values):
+                item = view.item(row, col)
+                if item is None:
+                    item = QTableWidgetItem()
+                    view.setItem(row, col, item)
+                item.setText(value)
+                item.setData(Qt.ItemDataRole.UserRole, task_id)
+        if selected in ids:
+            view.selectRow(ids.index(selected))
+        else:
+            view.clearSelection()
+        view.setUpdatesEnabled(True)
+        self._selection_changed()
+
+    def _tasks_changed(self, top_left, bottom_right, roles=()) -> None:
+        if not self._queue_ids or self._robot is None:
+            return
+        rows = range(top_left.row(), bottom_right.row() + 1)
+        for task_id in self._queue_ids:
+            row = self._model.row_of(task_id)
+            if row is not None and row in rows:
+                self._refresh_queue()
+                return
+
+    def _selected_task_id(self) -> int | None:
+        rows = self.queue_view.selectionModel().selectedRows()
+        if not rows:
+            return None
+        return self.queue_view.item(rows[0].row(), 0).data(Qt.ItemDataRole.UserRole)
+
+    def _selection_changed(self) -> None:
+        task_id = self._selected_task_id()
+        self.reprioritise_button.setEnabled(task_id is not None)
+        self.cancel_queued_button.setEnabled(task_id is not None)
+        task: Task | None = self._model.task(task_id) if task_id is not None else None
+        if task is not None:
+            self.priority_combo.setCurrentIndex(self.priority_combo.findData(task.priority))
+
+    def _toggle_pause(self) -> None:
+        self.feedback_label.clear()
+        paused = self._robot is not None and self._robot.state == "PAUSED"
+        self.command_requested.emit(ResumeRobot(self.name) if paused else PauseRobot(self.name))
+
+    def _cancel_ongoing(self) -> None:
+        self.feedback_label.clear()
+        if self._robot is not None and self._robot.task_id is not None:
+            self.command_requested.emit(CancelTask(self._robot.task_id))
+
+    def _cancel_selected(self) -> None:
+        self.feedback_label.clear()
+        task_id = self._selected_task_id()
+        if task_id is not None:
+            self.command_requested.emit(CancelTask(task_id))
+
+    def _reprioritise_selected(self) -> None:
+        self.feedback_label.clear()
+        task_id = self._selected_task_id()
+        if task_id is not None:
+            self.command_requested.emit(Reprioritise(task_id, int(self.priority_combo.currentData())))

@@ -1,0 +1,110 @@
+"""The "all tasks" table of the main tab, with its robot and status filters."""
+
+from __future__ import annotations
+
+from PySide6.QtCore import Qt
+from PySide6.QtWidgets import QAbstractItemView, QComboBox, QHBoxLayout, QHeaderView, QLabel, QTableView, QVBoxLayout, QWidget
+
+from console.task_table_model import COLUMNS, TaskFilterProxy, TaskTableModel
+from fsm.task import TaskStatus
+
+ALL = "All"
+_COLUMN_WIDTHS = {"ID": 56, "Robot": 110, "Station": 90, "Type": 100, "Priority": 62, "Wait (s)": 64,
+                  "Status": 86, "Assigned": 72, "Started": 72, "Finished": 72}
+
+
+def make_task_table(model_or_proxy, object_name: str, parent: QWidget | None = None) -> QTableView:
+    """A read-only, sortable task table with fixed row heights (fast with thousands of rows)."""
+    view = QTableView(parent)
+    view.setObjectName(object_name)
+    view.setModel(model_or_proxy)
+    view.setSortingEnabled(True)
+    view.setSelectionBehavior(QAbstractItemView.SelectionBehavior.SelectRows)
+    view.setSelectionMode(QAbstractItemView.SelectionMode.SingleSelection)
+    view.setEditTriggers(QAbstractItemView.EditTrigger.NoEditTriggers)
+    view.setAlternatingRowColors(False)  # the background is the status colour
+    view.setWordWrap(False)
+    vheader = view.verticalHeader()
+    vheader.setVisible(False)
+    vheader.setSectionResizeMode(QHeaderView.ResizeMode.Fixed)
+    vheader.setDefaultSectionSize(view.fontMetrics().height() + 6)
+    hheader = view.horizontalHeader()
+    hheader.setSectionResizeMode(QHeaderView.ResizeMode.Interactive)
+    hheader.setStretchLastSection(True)
+    for i, name in enumerate(COLUMNS):
+        view.setColumnWidth(i, _COLUMN_WIDTHS.get(name, 80))
+    return view
+
+
+class TasksView(QWidget):
+    """Filters (robot, status) above the sortable table of every task."""
+
+    def __init__(self, model: TaskTableModel, parent: QWidget | None = None) -> None:
+        super().__init__(parent)
+        self.setObjectName("tasksPanel")
+        self.proxy = TaskFilterProxy(self)
+        self.proxy.setSourceModel(model)
+
+        self.robot_filter = QComboBox(self)
+        self.robot_filter.setObjectName("taskRobotFilterCombo")
+        self.robot_filter.addItem(ALL, None)
+        self.robot_filter.setMinimumContentsLength(10)
+        self.status_filter = QComboBox(self)
+        self.status_filter.setObjectName("taskStatusFilterCombo")
+        self.status_filter.addItem(ALL, None)
+        for status in TaskStatus:
+            self.status_filter.addItem(status.value, status)
+        self.count_label = QLabel(self)
+        self.count_label.setObjectName("taskCountLabel")
+
+        self.table = make_task_table(self.proxy, "allTasksView", self)
+        self.table.sortByColumn(0, Qt.SortOrder.DescendingOrder)  # newest first
+
+        filters = QHBoxLayout()
+        robot_label = QLabel("&Robot:", self)
+        robot_label.setBuddy(self.robot_filter)
+        status_label = QLabel("S&tatus:", self)
+        status_label.setBuddy(self.status_filter)
+        filters.addWidget(QLabel("<b>All tasks</b>", self))
+        filters.addSpacing(12)
+        filters.addWidget(robot_label)
+        filters.addWidget(self.robot_filter)
+        filters.addWidget(status_label)
+        filters.addWidget(self.status_filter)
+        filters.addStretch(1)
+        filters.addWidget(self.count_label)
+        layout = QVBoxLayout(self)
+        layout.setContentsMargins(0, 0, 0, 0)
+        layout.addLayout(filters)
+        layout.addWidget(self.table)
+
+        self.robot_filter.currentIndexChanged.connect(self._apply_robot_filter)
+        self.status_filter.currentIndexChanged.connect(self._apply_status_filter)
+        for sig in (self.proxy.rowsInserted, self.proxy.rowsRemoved, self.proxy.modelReset, self.proxy.layoutChanged):
+            sig.connect(self._update_count)
+        self._update_count()
+
+    def set_robots(self, names: list[str]) -> None:
+        current = self.robot_filter.currentData()
+        self.robot_filter.blockSignals(True)
+        self.robot_filter.clear()
+        self.robot_filter.addItem(ALL, None)
+        for name in names:
+            self.robot_filter.addItem(name, name)
+        index = self.robot_filter.findData(current)
+        self.robot_filter.setCurrentIndex(max(0, index))
+        self.robot_filter.blockSignals(False)
+        self._apply_robot_filter()
+
+    def _apply_robot_filter(self) -> None:
+        self.proxy.set_robot_filter(self.robot_filter.currentData())
+        self._update_count()
+
+    def _apply_status_filter(self) -> None:
+        self.proxy.set_status_filter(self.status_filter.currentData())
+        self._update_count()
+
+    def _update_count(self) -> None:
+        shown = self.proxy.rowCount()
+        total = self.proxy.sourceModel().rowCount() if self.proxy.sourceModel() else 0
+        self.count_label.setText(f"{shown} of {total} tasks" if shown != total else f"{total} tasks")
