@@ -271,6 +271,16 @@ class RobotStateMachine:
         return None if self._task is None else self._task.copy()
 
     @property
+    def current_task_id(self) -> int | None:
+        """The ongoing task's id without copying the task (the simulator asks every step)."""
+        return None if self._task is None else self._task.id
+
+    @property
+    def current_goal_id(self) -> str | None:
+        """The ongoing task's station id; None when idle."""
+        return None if self._task is None else self._task.goal_id
+
+    @property
     def priority(self) -> int | None:
         """Priority of the ongoing task; None when idle."""
         return None if self._task is None else self._task.priority

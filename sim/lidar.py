@@ -97,8 +97,13 @@ class LidarScanner:
     def angles(spec: LidarSpec) -> np.ndarray:
         return angles(spec)
 
-    def scan(self, names: Sequence[str], specs: Sequence[LidarSpec], poses: np.ndarray) -> list[np.ndarray]:
-        """Ranges [m] per robot: ``names[i]`` with ``specs[i]`` at ``poses[i]`` = (x, y, yaw)."""
+    def scan(self, names: Sequence[str], specs: Sequence[LidarSpec], poses: np.ndarray,
+             ray_masks: Sequence[np.ndarray | None] | None = None) -> list[np.ndarray]:
+        """Ranges [m] per robot: ``names[i]`` with ``specs[i]`` at ``poses[i]`` = (x, y, yaw).
+
+        ``ray_masks[i]`` (bool, one per ray of ``specs[i]``) casts only those rays of the sensor
+        (e.g. the cone the obstacle check needs); the rays not cast report NaN.
+        """
         poses = np.asarray(poses, dtype=float).reshape(-1, 3)
         if not (len(names) == len(specs) == len(poses)):
             raise ConfigError(f"names, specs and poses differ in length ({len(names)}, {len(specs)}, "
@@ -107,12 +112,15 @@ class LidarScanner:
             return []
         z = self.ray_height_m()
         starts, ends, t0s, maxes, counts = [], [], [], [], []
-        for name, spec, (x, y, yaw) in zip(names, specs, poses.tolist()):
+        masks = list(ray_masks) if ray_masks is not None else [None] * len(names)
+        for name, spec, (x, y, yaw), mask in zip(names, specs, poses.tolist(), masks):
             model = self.physics.models.get(name)
             if model is None:
                 raise ConfigError(f"unknown robot {name!r}", field="lidar scan")
             a = angles(spec)
             t0 = start_offsets(model, spec)
+            if mask is not None:
+                a, t0 = a[mask], t0[mask]
             ox = model.lidar_offset_x_m
             sx, sy = x + ox * math.cos(yaw), y + ox * math.sin(yaw)
             wa = a + yaw
@@ -145,7 +153,13 @@ class LidarScanner:
             hit[k:k + len(res)] = [r[0] >= 0 for r in res]
         self.rays_cast += len(fr)
         ranges = np.where(hit, t0 + frac * (rmax - t0), rmax)
-        return np.split(ranges, np.cumsum(counts)[:-1])
+        out = np.split(ranges, np.cumsum(counts)[:-1])
+        for i, mask in enumerate(masks):
+            if mask is not None:
+                full = np.full(len(mask), np.nan)
+                full[mask] = out[i]
+                out[i] = full
+        return out
 
     def scan_robots(self, names: Sequence[str] | None = None, rays: int | None = None) -> list[np.ndarray]:
         """Scan ``names`` (default: all) at their current poses with their models' lidars.

@@ -168,6 +168,11 @@ class PathFollower(ABC):
         s, d = self._project(x, y)
         return float(self._cum[-1] - s + d)
 
+    @property
+    def remaining_along_path_m(self) -> float:
+        """Path length from the last progress point to the goal (no projection: cheap) [m]."""
+        return float(self._cum[-1] - self.progress_m) if self._active else 0.0
+
     def lookahead_point(self, x: float, y: float) -> tuple[float, float] | None:
         """The point the controller steers at from (x, y) at rest; None when no path is active."""
         if not self._active:

@@ -1,0 +1,23 @@
+# The paper's experiment (Safin et al. 2021, Sect. 6) on the bundled hospital: two TIAGo Base and
+# one Ridgeback start in different rooms, in WAIT_FOR_GOAL, and get task sequences whose
+# priorities make them meet: the Ridgeback (priority 9, urgent) drives east along the north
+# corridor; tiago_1 (priority 3) comes west along the same corridor and must YIELD; tiago_2
+# (priority 5) leaves Sterile Supply across the Ridgeback's path and must PASS.
+name: paper
+map: hospital
+robots:
+  - {name: tiago_1, model: tiago_base, start: pharmacy}
+  - {name: tiago_2, model: tiago_base, start: sterile_supply}
+  - {name: ridgeback_1, model: ridgeback, start: ward_a}
+tasks:
+  - {robot: ridgeback_1, goal: ward_c, priority: 9, task_type: medication, wait_time: 5.0, at: 0.0}
+  - {robot: tiago_1, goal: ward_a, priority: 3, task_type: linen, wait_time: 3.0, at: 8.0}
+  - {robot: tiago_2, goal: ward_b, priority: 5, task_type: delivery, wait_time: 3.0, at: 14.0}
+  - {robot: ridgeback_1, goal: lab, priority: 7, task_type: lab_sample, at: 1.0}
+  - {robot: tiago_1, goal: storage_c, priority: 2, task_type: pickup, at: 8.0}
+  - {robot: tiago_2, goal: pharmacy, priority: 4, task_type: pickup, at: 14.0}
+options:
+  traffic_rules: true
+  preempt: true
+  seed: 0
+  max_sim_time: 600

@@ -1,0 +1,61 @@
+"""Run a scenario headless and write summary.json and events.jsonl."""
+
+from __future__ import annotations
+
+import argparse
+import logging
+import sys
+from pathlib import Path
+
+log = logging.getLogger(__name__)
+
+EXIT_FINISHED = 0
+EXIT_INVALID = 2
+EXIT_TIME_RAN_OUT = 3
+
+
+def configure(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("scenario", type=Path, help="scenario YAML file")
+    parser.add_argument("--out", type=Path, required=True, help="output directory")
+    parser.add_argument("--no-rules", action="store_true", help="turn the traffic rules off (baseline)")
+    parser.add_argument("--seed", type=int, default=None, help="seed (0: nominal; others jitter starts and releases)")
+    parser.add_argument("--max-sim-time", type=float, default=None, metavar="S", help="stop after S sim seconds")
+    parser.add_argument("--quiet", action="store_true", help="no progress line")
+
+
+def run(args: argparse.Namespace) -> int:
+    from fsm.errors import ConfigError
+    from sim.engine import Engine
+    from sim.metrics import WallClock, write_outputs
+
+    if args.seed is not None and args.seed < 0:
+        raise ConfigError(f"must be >= 0, got {args.seed}", field="--seed")
+    if args.max_sim_time is not None and not args.max_sim_time > 0:
+        raise ConfigError(f"must be > 0, got {args.max_sim_time:g}", field="--max-sim-time")
+    engine = Engine.from_file(args.scenario, seed=args.seed, traffic_rules=False if args.no_rules else None,
+                              max_sim_time_s=args.max_sim_time)
+    clock = WallClock()
+    limit = engine.scenario.options.max_sim_time_s
+
+    def progress(e: Engine) -> None:
+        if args.quiet:
+            return
+        tasks = e.fleet.manager.tasks()
+        done = sum(t.status.is_final for t in tasks)
+        wall = clock.elapsed_s()
+        rtf = e.sim_time_s / wall if wall > 0 else 0.0
+        print(f"\rsim {e.sim_time_s:7.1f}/{limit:.0f} s  tasks {done}/{len(tasks)} final  "
+              f"collisions {e.robot_robot_collisions}  {rtf:6.1f}x real time", end="", file=sys.stderr, flush=True)
+
+    try:
+        engine.run(progress=progress, progress_every_s=5.0)
+        if not args.quiet:
+            print(file=sys.stderr)
+        data = write_outputs(engine, args.out, clock.elapsed_s())
+    finally:
+        engine.close()
+    print(f"{data['scenario']}: {'finished' if data['finished'] else 'max sim time reached'} at "
+          f"{data['sim_time_s']:.1f} s sim, {data['real_time_factor']}x real time, "
+          f"{sum(t['status'] == 'completed' for t in data['tasks'])}/{len(data['tasks'])} tasks completed, "
+          f"{data['collisions']['robot_robot']} robot-robot collisions; wrote {args.out}/summary.json")
+    return EXIT_FINISHED if data["finished"] else EXIT_TIME_RAN_OUT

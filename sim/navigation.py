@@ -1,0 +1,198 @@
+"""Per-robot navigation: the move_base stand-in.
+
+A `RobotNavigator` owns one robot's global path (from `GridPlanner`), its path follower (pure
+pursuit or holonomic), the local obstacle rule (slow down and stop before anything the lidar sees
+inside the footprint plus a margin) and the progress watch (no progress: re-plan around the robots
+in the way; still none after `STUCK_FAIL_S`: the task fails with a reason).
+
+Localisation is the simulator's true pose: there is no amcl stand-in, the robot knows where it is.
+"""
+
+from __future__ import annotations
+
+import enum
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from sim.path_follower import make_follower
+from sim.path_planner import GridPlanner
+from sim.robot_model import RobotModel
+
+# Local obstacle handling (ours): stop this far before an obstacle ahead, counted from the
+# footprint's front, and look this much wider than the footprint on each side.
+STOP_GAP_M = 0.15
+LOCAL_MARGIN_M = 0.03
+BRAKING_FRACTION = 0.5
+APPROACH_TIME_S = 0.6
+# Progress watch (ours): re-plan after this long without progress, fail after this long.
+PROGRESS_STEP_M = 0.25
+STUCK_REPLAN_S = 6.0
+STUCK_FAIL_S = 60.0
+
+
+def obstacle_speed_limit_mps(gap_ahead_m: float, max_decel_mps2: float) -> float:
+    """Speed from which the robot can still stop STOP_GAP_M short of an obstacle `gap_ahead_m`
+    in front of its footprint, with margin for an obstacle that moves towards it and for a scan
+    that is up to one lidar period old: a braking curve at BRAKING_FRACTION of the decel limit,
+    capped by a linear approach of APPROACH_TIME_S per metre of gap."""
+    gap = gap_ahead_m - STOP_GAP_M
+    if gap <= 0.0:
+        return 0.0
+    return min(math.sqrt(2.0 * BRAKING_FRACTION * max_decel_mps2 * gap), gap / APPROACH_TIME_S)
+
+
+class NavMode(enum.Enum):
+    HOLD = "hold"  # stand still (idle, executing, PASS, paused, e-stop, yield done)
+    GOAL = "goal"  # follow the global path to the task's station
+    SIDESTEP = "sidestep"  # the YIELD manoeuvre: a short move aside
+
+
+@dataclass
+class Velocity:
+    vx_mps: float = 0.0  # world frame
+    vy_mps: float = 0.0
+    wz_radps: float = 0.0
+
+    @property
+    def speed_mps(self) -> float:
+        return math.hypot(self.vx_mps, self.vy_mps)
+
+
+class RobotNavigator:
+    """Drives one robot: plans, follows, brakes for obstacles, watches progress."""
+
+    def __init__(self, name: str, model: RobotModel, planner: GridPlanner) -> None:
+        self.name = name
+        self.model = model
+        self.planner = planner
+        self.follower = make_follower(model)
+        self.mode = NavMode.HOLD
+        self.task_id: int | None = None
+        self.goal_xy: tuple[float, float] | None = None
+        self.path: np.ndarray | None = None  # (N, 2) the global path being followed [m]
+        self.velocity = Velocity()
+        self.replans = 0
+        self._best_remaining_m = math.inf
+        self._last_progress_s = 0.0
+        self._last_replan_s = -math.inf
+        self.sidestep_done = False
+        self.front_m = model.length_m / 2.0 if model.footprint_kind == "rect" else model.radius_m
+        self.half_width_m = model.width_m / 2.0 if model.footprint_kind == "rect" else model.radius_m
+
+    # ------------------------------------------------------------------ goals and modes
+    def set_goal(self, task_id: int, goal_xy: tuple[float, float], pose: tuple[float, float, float],
+                 now_s: float, blocked: list[tuple[float, float, float]] | None = None) -> bool:
+        """Plan to `goal_xy` for `task_id`; False when no path exists."""
+        self.task_id = task_id
+        self.goal_xy = goal_xy
+        return self.replan(pose, now_s, blocked)
+
+    def replan(self, pose: tuple[float, float, float], now_s: float,
+               blocked: list[tuple[float, float, float]] | None = None, *,
+               reset_progress: bool = True) -> bool:
+        """Plan from `pose` to the goal; a re-plan because of no progress keeps the stall clock."""
+        assert self.goal_xy is not None
+        self._last_replan_s = now_s
+        path = self.planner.plan((pose[0], pose[1]), self.goal_xy, blocked=blocked)
+        if path is None:
+            return False
+        self.replans += 1
+        self.path = path.points
+        self.follower.reset(path.points)
+        self.mode = NavMode.GOAL
+        self._best_remaining_m = path.length_m
+        if reset_progress:
+            self._last_progress_s = now_s
+        return True
+
+    def resume_goal(self, pose: tuple[float, float, float], now_s: float) -> bool:
+        """Back to the goal after YIELD/PASS/pause: re-plan from where the robot now is."""
+        if self.goal_xy is None:
+            self.hold()
+            return True
+        return self.replan(pose, now_s)
+
+    def start_sidestep(self, pose: tuple[float, float, float], target_xy: tuple[float, float]) -> None:
+        self.mode = NavMode.SIDESTEP
+        self.sidestep_done = False
+        self.path = np.array([[pose[0], pose[1]], [target_xy[0], target_xy[1]]])
+        self.follower.reset(self.path)
+
+    def hold(self) -> None:
+        self.mode = NavMode.HOLD
+
+    def clear_goal(self) -> None:
+        self.task_id = None
+        self.goal_xy = None
+        self.path = None
+        self.mode = NavMode.HOLD
+
+    # ------------------------------------------------------------------ control
+    def remaining_m(self, pose: tuple[float, float, float]) -> float:
+        """Remaining path length to the station [m]: along the path from the last progress point
+        (cheap; what the equal-priority rule compares), or straight-line when off the path."""
+        if self.mode is not NavMode.GOAL or self.path is None:
+            if self.goal_xy is None:
+                return 0.0
+            return math.hypot(self.goal_xy[0] - pose[0], self.goal_xy[1] - pose[1])
+        return self.follower.remaining_along_path_m
+
+    def motion_yaw(self, pose: tuple[float, float, float]) -> float:
+        """Direction of motion for the traffic rules: where the path leads, else the heading."""
+        if self.velocity.speed_mps > 0.05:
+            return math.atan2(self.velocity.vy_mps, self.velocity.vx_mps)
+        if self.mode is NavMode.GOAL and self.path is not None:
+            target = self.follower.lookahead_point(pose[0], pose[1])
+            if target is not None and math.hypot(target[0] - pose[0], target[1] - pose[1]) > 1e-3:
+                return math.atan2(target[1] - pose[1], target[0] - pose[0])
+        return pose[2]
+
+    def command(self, pose: tuple[float, float, float], dt_s: float,
+                obstacle_ahead_m: float | None) -> tuple[Velocity, bool]:
+        """The velocity to apply this step and whether the current goal/sidestep is reached."""
+        if self.mode is NavMode.HOLD:
+            self.velocity = self._braked(dt_s)
+            return self.velocity, False
+        limit = self.model.max_speed_mps
+        if obstacle_ahead_m is not None:
+            limit = min(limit, obstacle_speed_limit_mps(obstacle_ahead_m, self.model.max_decel_mps2))
+        cmd = self.follower.command(pose[0], pose[1], pose[2], self.velocity.vx_mps, self.velocity.vy_mps,
+                                    self.velocity.wz_radps, dt_s, speed_limit_mps=limit)
+        self.velocity = Velocity(cmd.vx_world, cmd.vy_world, cmd.yaw_rate)
+        if cmd.done and self.mode is NavMode.SIDESTEP:
+            self.sidestep_done = True
+            self.mode = NavMode.HOLD
+        return self.velocity, bool(cmd.done)
+
+    def _braked(self, dt_s: float) -> Velocity:
+        v = self.velocity
+        speed = v.speed_mps
+        new_speed = max(0.0, speed - self.model.max_decel_mps2 * dt_s)
+        scale = new_speed / speed if speed > 1e-9 else 0.0
+        wz = v.wz_radps
+        dw = self.model.max_yaw_accel_radps2 * dt_s
+        wz = 0.0 if abs(wz) <= dw else wz - math.copysign(dw, wz)
+        return Velocity(v.vx_mps * scale, v.vy_mps * scale, wz)
+
+    # ------------------------------------------------------------------ progress watch
+    def progress(self, pose: tuple[float, float, float], now_s: float) -> str | None:
+        """'replan' or 'fail' when the robot has made no progress for too long, else None."""
+        if self.mode is not NavMode.GOAL:
+            self._last_progress_s = now_s
+            return None
+        remaining = self.remaining_m(pose)
+        if remaining < self._best_remaining_m - PROGRESS_STEP_M:
+            self._best_remaining_m = remaining
+            self._last_progress_s = now_s
+            return None
+        stalled = now_s - self._last_progress_s
+        if stalled >= STUCK_FAIL_S:
+            return "fail"
+        if stalled >= STUCK_REPLAN_S and now_s - self._last_replan_s >= STUCK_REPLAN_S:
+            return "replan"
+        return None
+
+    def stalled_s(self, now_s: float) -> float:
+        return now_s - self._last_progress_s if self.mode is NavMode.GOAL else 0.0

@@ -1,0 +1,188 @@
+"""Scenario files (YAML): the map, stations, robots, scheduled tasks and options of one run.
+
+The contract shared by the console, the headless CLI and the tests::
+
+    name: corridor-head-on           # optional (default: the file's stem)
+    map: hospital                    # a bundled map name, or a path to a ROS map.yaml (relative to this file)
+    stations: [...]                  # optional for a bundled map; adds to / overrides the map's
+    robots:
+      - {name: tiago_1, model: tiago_base, start: {x: 2.0, y: 1.5, yaw: 0.0}}   # or start: <station id>
+    tasks:                           # optional
+      - {robot: tiago_1, goal: ward_a, priority: 5, task_type: delivery, wait_time: 3.0, at: 0.0}
+    options: {traffic_rules: true, preempt: true, seed: 0, max_sim_time: 900, lidar_rays: coarse}
+
+Unknown keys are errors. Checks that need the map (stations and starts inside walls, overlapping
+starts, unknown models) run when the scenario is resolved against its world (`sim.world`).
+"""
+
+from __future__ import annotations
+
+import os
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+
+from fsm.constants import PRIORITY_MAX, PRIORITY_MIN
+from fsm.errors import ConfigError
+from fsm.fleet_config import RobotSpec, Station, bundled_task_types, parse_robots, parse_stations
+from fsm.yaml_source import (
+    expect_list,
+    expect_mapping,
+    field_path,
+    load_yaml,
+    optional,
+    optional_int,
+    optional_number,
+    reject_unknown_keys,
+    require,
+    require_int,
+    require_str,
+)
+
+TOP_LEVEL_KEYS = ("name", "map", "stations", "robots", "tasks", "options")
+TASK_KEYS = ("robot", "goal", "priority", "task_type", "wait_time", "at")
+OPTION_KEYS = ("traffic_rules", "preempt", "seed", "max_sim_time", "lidar_rays")
+DEFAULT_MAX_SIM_TIME_S = 900.0
+LIDAR_RAY_MODES = ("coarse", "full")
+
+
+@dataclass(frozen=True)
+class ScheduledTask:
+    """A task the scenario assigns by itself at sim time `at_s`."""
+
+    robot: str
+    goal: str
+    priority: int
+    task_type: str
+    wait_time_s: float | None
+    at_s: float
+    line: int | None = None  # where it was written, for error messages
+
+
+@dataclass(frozen=True)
+class ScenarioOptions:
+    traffic_rules: bool = True
+    """Priority-based YIELD/PASS rules (paper Sect. 4.2); off: local obstacle handling only."""
+    preempt: bool = True
+    """A newly assigned task of strictly higher priority preempts the ongoing one."""
+    seed: int = 0
+    """0: the nominal scenario; any other seed jitters start poses and task release times."""
+    max_sim_time_s: float = DEFAULT_MAX_SIM_TIME_S
+    """The run stops (unfinished) when sim time reaches this [s]."""
+    lidar_rays: str | int = "coarse"
+    """'coarse' (about one ray per 5 degrees, for speed), 'full' (the real sensor), or a count."""
+
+
+@dataclass(frozen=True)
+class Scenario:
+    name: str
+    map: str
+    base_dir: Path
+    stations: tuple[Station, ...]
+    robots: tuple[RobotSpec, ...]
+    tasks: tuple[ScheduledTask, ...]
+    options: ScenarioOptions = field(default_factory=ScenarioOptions)
+    source: str = "<scenario>"  # the file, for error messages
+    field_lines: dict[str, int] = field(default_factory=dict, compare=False)
+    """Source line of fields checked later against the map, e.g. "robots[1].start" -> 12."""
+
+    def error(self, field_name: str, problem: str) -> ConfigError:
+        """A one-line error about `field_name` of this scenario, with its line when known."""
+        return ConfigError(problem, file=self.source, line=self.field_lines.get(field_name), field=field_name)
+
+    def with_options(self, **changes) -> Scenario:
+        return replace(self, options=replace(self.options, **changes))
+
+
+def load_scenario(path: str | os.PathLike[str]) -> Scenario:
+    """Read and validate one scenario file; every error is a one-line ConfigError."""
+    file = os.fspath(path)
+    data = load_yaml(file)
+    return parse_scenario(data, file=file, base_dir=Path(file).resolve().parent,
+                          default_name=Path(file).stem)
+
+
+def parse_scenario(data, *, file: str, base_dir: Path, default_name: str = "scenario") -> Scenario:
+    top = expect_mapping(data, file=file, field="scenario")
+    reject_unknown_keys(top, TOP_LEVEL_KEYS, file)
+    name = optional(top, "name", str, file) or default_name
+    map_spec = require_str(top, "map", file)
+    stations = ()
+    if top.get("stations") is not None:
+        stations = tuple(parse_stations(expect_list(top["stations"], file=file, field="stations"), file).values())
+    robots_data = require(top, "robots", list, file)
+    if not robots_data:
+        raise _error("must list at least one robot", file, "robots", top, "robots")
+    robots = tuple(parse_robots(robots_data, file).values())
+    tasks = ()
+    if top.get("tasks") is not None:
+        tasks = tuple(_parse_tasks(expect_list(top["tasks"], file=file, field="tasks"), file,
+                                   {r.name for r in robots}))
+    options = _parse_options(top.get("options"), file)
+    return Scenario(name=name, map=map_spec, base_dir=base_dir, stations=stations, robots=robots,
+                    tasks=tasks, options=options, source=file, field_lines=_field_lines(top))
+
+
+def _field_lines(top) -> dict[str, int]:
+    """Lines of the fields that are checked only once the map is loaded."""
+    lines: dict[str, int] = {}
+    if hasattr(top, "key_line"):
+        lines["map"] = top.key_line("map")
+    for section, keys in (("stations", ("id", "x", "y")), ("robots", ("name", "model", "start")),
+                          ("tasks", ("goal",))):
+        items = top.get(section) or []
+        for i, item in enumerate(items):
+            for key in keys:
+                if hasattr(item, "key_line"):
+                    lines[f"{section}[{i}].{key}"] = item.key_line(key)
+    return lines
+
+
+def _error(problem: str, file: str, field_name: str, container, key=None):
+    from fsm.yaml_source import config_error
+
+    if key is None:
+        return config_error(problem, file=file, field=field_name, container=container)
+    return config_error(problem, file=file, field=field_name, container=container, key=key)
+
+
+def _parse_tasks(items, file: str, robot_names: set[str]) -> list[ScheduledTask]:
+    task_types = set(bundled_task_types())
+    out = []
+    for i, item in enumerate(items):
+        ctx = field_path("tasks", i)
+        entry = expect_mapping(item, file=file, field=ctx, line=items.item_line(i) if hasattr(items, "item_line") else None)
+        reject_unknown_keys(entry, TASK_KEYS, file, ctx)
+        robot = require_str(entry, "robot", file, ctx)
+        if robot not in robot_names:
+            raise _error(f"unknown robot {robot!r} (robots: {', '.join(sorted(robot_names))})", file,
+                         field_path(ctx, "robot"), entry, "robot")
+        goal = require_str(entry, "goal", file, ctx)
+        priority = require_int(entry, "priority", file, ctx, minimum=PRIORITY_MIN, maximum=PRIORITY_MAX)
+        task_type = require_str(entry, "task_type", file, ctx)
+        if task_type not in task_types:
+            raise _error(f"unknown task type {task_type!r} (known: {', '.join(sorted(task_types))})",
+                         file, field_path(ctx, "task_type"), entry, "task_type")
+        wait = optional_number(entry, "wait_time", file, ctx, minimum=0.0)
+        at = optional_number(entry, "at", file, ctx, default=0.0, minimum=0.0)
+        out.append(ScheduledTask(robot=robot, goal=goal, priority=priority, task_type=task_type,
+                                 wait_time_s=wait, at_s=at, line=entry.key_line("goal") if hasattr(entry, "key_line") else None))
+    return out
+
+
+def _parse_options(data, file: str) -> ScenarioOptions:
+    if data is None:
+        return ScenarioOptions()
+    opts = expect_mapping(data, file=file, field="options")
+    reject_unknown_keys(opts, OPTION_KEYS, file, "options")
+    rays = opts.get("lidar_rays", "coarse")
+    if isinstance(rays, bool) or not (rays in LIDAR_RAY_MODES or (isinstance(rays, int) and rays >= 1)):
+        raise _error(f"must be 'coarse', 'full' or a ray count >= 1, got {rays!r}", file,
+                     "options.lidar_rays", opts, "lidar_rays")
+    return ScenarioOptions(
+        traffic_rules=optional(opts, "traffic_rules", bool, file, "options", default=True),
+        preempt=optional(opts, "preempt", bool, file, "options", default=True),
+        seed=optional_int(opts, "seed", file, "options", default=0, minimum=0),
+        max_sim_time_s=optional_number(opts, "max_sim_time", file, "options",
+                                       default=DEFAULT_MAX_SIM_TIME_S, exclusive_minimum=True, minimum=0.0),
+        lidar_rays=rays,
+    )

@@ -1,0 +1,122 @@
+"""A scenario resolved against its map: the static world an engine runs in.
+
+This is where the checks that need the map happen: unknown station or model, a station or a
+start inside a wall or off the map, two robots starting overlapping. Each is a one-line
+`ConfigError` naming the scenario file, the field and the problem.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from fsm.fleet_config import FleetConfig, RobotSpec, StartPose, Station, bundled_task_types
+from sim.map_loader import LoadedMap, load_map
+from sim.occupancy_grid import OccupancyGrid
+from sim.robot_model import RobotModel, load_robot_model
+from sim.scenario import Scenario
+
+from fsm.errors import ConfigError
+
+# Coarse lidar (ours; PERF-NOTES: rays, not physics, set the pace): one ray per 7.5 degrees. At
+# 3 m the rays are 0.39 m apart, so a 0.54 m robot is always hit by at least one.
+COARSE_LIDAR_RAD_PER_RAY = math.radians(7.5)
+
+
+@dataclass(frozen=True)
+class WorldInfo:
+    """Static facts about a run, safe to share with another thread."""
+
+    name: str
+    grid: OccupancyGrid
+    rooms: tuple[tuple[str, float, float, float, float], ...]  # (name, x0, y0, x1, y1) [m]
+    stations: dict[str, Station]
+    robot_models: dict[str, RobotModel]  # robot name -> its model
+    start_poses: dict[str, tuple[float, float, float]]  # robot name -> (x_m, y_m, yaw_rad)
+    task_types: tuple[str, ...]
+    physics_dt_s: float = 0.0
+    state_graph: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def robot_names(self) -> tuple[str, ...]:
+        return tuple(self.robot_models)
+
+    def fleet_config(self, robots: tuple[RobotSpec, ...]) -> FleetConfig:
+        return FleetConfig(stations=dict(self.stations), robots={r.name: r for r in robots},
+                           task_types=self.task_types)
+
+
+def _rooms_of(loaded: LoadedMap) -> tuple[tuple[str, float, float, float, float], ...]:
+    plan = getattr(loaded, "floor_plan", None)
+    rooms = []
+    for room in getattr(plan, "rooms", ()) or ():
+        rooms.append((room.name, room.x0_m, room.y0_m, room.x1_m, room.y1_m))
+    return tuple(rooms)
+
+
+def _lidar_rays(model: RobotModel, mode: str | int) -> RobotModel:
+    if mode == "full":
+        return model.with_lidar_rays(model.lidar.full_rays)
+    if mode == "coarse":
+        return model.with_lidar_rays(max(9, int(round(model.lidar.fov_rad / COARSE_LIDAR_RAD_PER_RAY)) + 1))
+    return model.with_lidar_rays(int(mode))
+
+
+def resolve_world(scenario: Scenario) -> WorldInfo:
+    """Load the scenario's map and models and check everything that needs them."""
+    try:
+        loaded = load_map(scenario.map, scenario.base_dir)
+    except ConfigError as exc:
+        raise scenario.error("map", f"cannot load map {scenario.map!r}: {exc}") from None
+    grid = loaded.grid
+    stations: dict[str, Station] = dict(loaded.stations)
+    for i, st in enumerate(scenario.stations):
+        stations[st.id] = st
+        if not grid.is_free(st.x_m, st.y_m):
+            raise scenario.error(f"stations[{i}].x", f"station {st.id!r} at ({st.x_m:g}, {st.y_m:g}) is "
+                                 f"{_where(grid, st.x_m, st.y_m)}")
+    models: dict[str, RobotModel] = {}
+    cache: dict[str, RobotModel] = {}
+    for i, spec in enumerate(scenario.robots):
+        if spec.model not in cache:
+            try:
+                cache[spec.model] = _lidar_rays(load_robot_model(spec.model), scenario.options.lidar_rays)
+            except ConfigError as exc:
+                raise scenario.error(f"robots[{i}].model", f"unknown or invalid robot model {spec.model!r} ({exc.problem})") from None
+        models[spec.name] = cache[spec.model]
+    starts: dict[str, tuple[float, float, float]] = {}
+    for i, spec in enumerate(scenario.robots):
+        start = spec.start
+        if isinstance(start, str):
+            if start not in stations:
+                raise scenario.error(f"robots[{i}].start", f"unknown station {start!r}")
+            st = stations[start]
+            start = StartPose(st.x_m, st.y_m, st.yaw_rad or 0.0)
+        model = models[spec.name]
+        if not grid.footprint_free(start.x_m, start.y_m, model.inscribed_radius_m):
+            raise scenario.error(f"robots[{i}].start", f"robot {spec.name!r} starts at ({start.x_m:g}, {start.y_m:g}), "
+                                 f"{_where(grid, start.x_m, start.y_m, model.inscribed_radius_m)}")
+        for other, (ox, oy, _) in starts.items():
+            gap = math.hypot(ox - start.x_m, oy - start.y_m)
+            if gap < models[other].inscribed_radius_m + model.inscribed_radius_m:
+                raise scenario.error(f"robots[{i}].start", f"robot {spec.name!r} starts overlapping robot {other!r} "
+                                     f"({gap:.2f} m apart)")
+        starts[spec.name] = (start.x_m, start.y_m, start.yaw_rad)
+    for i, task in enumerate(scenario.tasks):
+        if task.goal not in stations:
+            raise scenario.error(f"tasks[{i}].goal", f"unknown station {task.goal!r}")
+    return WorldInfo(name=scenario.name, grid=grid, rooms=_rooms_of(loaded), stations=stations,
+                     robot_models=models, start_poses=starts, task_types=bundled_task_types())
+
+
+def _where(grid: OccupancyGrid, x: float, y: float, radius_m: float = 0.0) -> str:
+    if not grid.in_bounds(*grid.world_to_cell(x, y)):
+        return "off the map"
+    return "inside a wall" if radius_m == 0.0 or not grid.is_free(x, y) else f"within {radius_m:.2f} m of a wall"
+
+
+def jitter_rng(seed: int) -> np.random.Generator:
+    return np.random.default_rng(seed)

@@ -1,0 +1,79 @@
+"""Task flow through the engine: priority order, preemption, failures, determinism."""
+
+from __future__ import annotations
+
+import json
+
+from sim import commands as cmds
+from sim.engine import Engine
+from sim.metrics import summary
+from sim.scenario import load_scenario
+from tests.sim.scenario_factory import NORTH_CORRIDOR_Y, robot, task, write_scenario
+
+
+def test_queue_of_three_priorities_runs_highest_first(tmp_path):
+    path = write_scenario(tmp_path, "queue", [robot("r", "tiago_base", 14.0, NORTH_CORRIDOR_Y)],
+                          [task("r", "north_x20", 2), task("r", "north_x40", 8), task("r", "north_west_end", 5)])
+    e = Engine(load_scenario(path))
+    e.run()
+    assert e.finished
+    done = sorted(e.fleet.manager.tasks(), key=lambda t: t.finished_at)
+    assert [t.priority for t in done] == [8, 5, 2]
+    assert all(t.status.value == "completed" for t in done)
+
+
+def test_later_higher_priority_task_preempts_and_the_first_resumes(tmp_path):
+    path = write_scenario(tmp_path, "preempt", [robot("r", "tiago_base", 14.0, NORTH_CORRIDOR_Y)],
+                          [task("r", "north_east_end", 3), task("r", "north_west_end", 9, at=8.0)])
+    e = Engine(load_scenario(path))
+    e.run()
+    assert e.finished
+    low, high = sorted(e.fleet.manager.tasks(), key=lambda t: t.priority)
+    assert low.status.value == high.status.value == "completed"
+    assert high.finished_at < low.finished_at  # the urgent one went first, the other resumed after
+    preempted = [ev for ev in e.events_log if ev.get("event") == "task" and ev.get("kind") == "preempted"]
+    assert [ev["task"] for ev in preempted] == [low.id]
+
+
+def test_operator_commands_through_the_queue(tmp_path):
+    path = write_scenario(tmp_path, "ops", [robot("r", "tiago_base", 14.0, NORTH_CORRIDOR_Y)])
+    e = Engine(load_scenario(path))
+    f1 = e.submit(cmds.AssignTask("r", "north_east_end", 4, "delivery"))
+    f2 = e.submit(cmds.AssignTask("r", "nowhere", 4, "delivery"))
+    e.step(0.5)
+    t1 = f1.result(timeout=0)
+    assert (t1.robot_name, t1.goal_id, t1.priority) == ("r", "north_east_end", 4)
+    assert "nowhere" in str(f2.exception(timeout=0))
+    e.step(2.0)
+    assert e.fleet.robots["r"].state == "NAVIGATE_TO_GOAL"
+    e.submit(cmds.EmergencyStop())
+    snap = e.step(2.0)
+    assert snap.emergency_stop and snap.robot("r").state == "EMERGENCY_STOP"
+    x0 = snap.robot("r").x_m
+    assert abs(e.step(2.0).robot("r").x_m - x0) < 1e-6  # halted
+    e.submit(cmds.ReleaseEmergencyStop())
+    assert e.step(1.0).robot("r").state == "NAVIGATE_TO_GOAL"
+    e.submit(cmds.CancelTask(t1.id))
+    snap = e.step(0.5)
+    assert snap.robot("r").state == "WAIT_FOR_GOAL"
+    assert e.fleet.manager.task(t1.id).status.value == "cancelled"
+    e.close()
+
+
+def _deterministic_fields(data: dict) -> dict:
+    return {k: v for k, v in data.items() if k not in ("wall_time_s", "real_time_factor")}
+
+
+def test_same_scenario_and_seed_give_the_same_summary(tmp_path):
+    path = write_scenario(tmp_path, "det", [robot("a", "tiago_base", 14.0, NORTH_CORRIDOR_Y),
+                                            robot("b", "ridgeback", 40.0, NORTH_CORRIDOR_Y, 3.14159)],
+                          [task("a", "north_east_end", 6), task("b", "north_west_end", 4)], seed=7)
+    results = []
+    for _ in range(2):
+        e = Engine(load_scenario(path))
+        e.run()
+        results.append(json.dumps(_deterministic_fields(summary(e, 1.0)), sort_keys=True))
+        events = json.dumps(e.events_log)
+        e.close()
+        results.append(events)
+    assert results[0] == results[2] and results[1] == results[3]

@@ -1,0 +1,101 @@
+"""The paper's traffic rules (Sect. 4.2) in motion, on the bundled hospital's corridors."""
+
+from __future__ import annotations
+
+import math
+
+import pytest
+
+from sim.engine import Engine
+from sim.scenario import load_scenario
+from tests.sim.scenario_factory import CROSS_CORRIDOR_X, NORTH_CORRIDOR_Y, robot, task, write_scenario
+
+Y = NORTH_CORRIDOR_Y
+
+
+def run(path, **overrides) -> Engine:
+    engine = Engine(load_scenario(path), **overrides)
+    engine.run()
+    return engine
+
+
+def states_entered(engine: Engine, name: str) -> set[str]:
+    return {e["to"] for e in engine.events_log if e.get("event") == "state" and e["robot"] == name}
+
+
+def give_way_events(engine: Engine, state: str) -> list[dict]:
+    return [e for e in engine.events_log if e.get("event") == "state" and e["to"] == state]
+
+
+def head_on(tmp_path, east_priority: int, west_priority: int, east_goal="north_east_end", west_goal="north_west_end",
+            **options):
+    path = write_scenario(
+        tmp_path, f"head_on_{east_priority}_{west_priority}_{east_goal}_{west_goal}",
+        [robot("east", "tiago_base", 14.0, Y, 0.0), robot("west", "tiago_base", 40.0, Y, math.pi)],
+        [task("east", east_goal, east_priority), task("west", west_goal, west_priority)], **options)
+    return run(path)
+
+
+@pytest.fixture(scope="module")
+def head_on_east_urgent(tmp_path_factory):
+    return head_on(tmp_path_factory.mktemp("head_on"), east_priority=8, west_priority=3)
+
+
+def test_lower_priority_robot_yields_head_on(head_on_east_urgent):
+    e = head_on_east_urgent
+    assert e.finished
+    assert "YIELD" in states_entered(e, "west")
+    yields = give_way_events(e, "YIELD")
+    assert [(y["robot"], y["other"]) for y in yields] == [("west", "east")]
+
+
+def test_higher_priority_robot_keeps_its_course(head_on_east_urgent):
+    e = head_on_east_urgent
+    assert states_entered(e, "east") <= {"NAVIGATE_TO_GOAL", "EXECUTING_GOAL", "WAIT_FOR_GOAL"}
+    east_task = next(t for t in e.fleet.manager.tasks() if t.robot_name == "east")
+    straight = 46.5 - 14.0
+    assert e.task_path_length_m[east_task.id] <= 1.05 * straight
+    assert e.robot_robot_collisions == 0
+
+
+def test_swapped_priorities_swap_roles(tmp_path):
+    e = head_on(tmp_path, east_priority=2, west_priority=6)
+    assert e.finished
+    assert [(y["robot"], y["other"]) for y in give_way_events(e, "YIELD")] == [("east", "west")]
+    assert "YIELD" not in states_entered(e, "west")
+
+
+@pytest.mark.parametrize(("east_goal", "west_goal", "yielder"), [
+    ("north_east_end", "north_x20", "west"),   # east has 32.5 m to go, west only 20 m: west yields
+    ("north_x40", "north_west_end", "east"),   # east has 26 m, west 27 m: east yields
+])
+def test_equal_priorities_robot_with_less_remaining_path_yields(tmp_path, east_goal, west_goal, yielder):
+    e = head_on(tmp_path, 5, 5, east_goal=east_goal, west_goal=west_goal)
+    assert e.finished
+    assert [y["robot"] for y in give_way_events(e, "YIELD")] == [yielder]
+
+
+def crossing_scenario(tmp_path, hpr_priority: int, lpr_priority: int, *, with_lpr: bool = True, **options):
+    robots = [robot("corridor", "tiago_base", 14.0, Y, 0.0)]
+    tasks = [task("corridor", "north_east_end", hpr_priority)]
+    if with_lpr:
+        robots.append(robot("crosser", "tiago_base", CROSS_CORRIDOR_X, 11.0, math.pi / 2))
+        tasks.append(task("crosser", "ward_a", lpr_priority, at=7.0))
+    return write_scenario(tmp_path, f"crossing_{with_lpr}_{hpr_priority}_{lpr_priority}", robots, tasks, **options)
+
+
+def test_crossing_lower_priority_robot_passes_and_does_not_delay(tmp_path):
+    e = run(crossing_scenario(tmp_path, 8, 2))
+    alone = run(crossing_scenario(tmp_path, 8, 2, with_lpr=False))
+    assert e.finished and alone.finished
+    assert [(p["robot"], p["other"]) for p in give_way_events(e, "PASS")] == [("crosser", "corridor")]
+    assert "PASS" not in states_entered(e, "corridor") and "YIELD" not in states_entered(e, "corridor")
+    hpr = next(t for t in e.fleet.manager.tasks() if t.robot_name == "corridor")
+    hpr_alone = next(t for t in alone.fleet.manager.tasks() if t.robot_name == "corridor")
+    assert hpr.arrived_at - hpr.started_at <= (hpr_alone.arrived_at - hpr_alone.started_at) + 0.2
+    assert e.robot_robot_collisions == 0
+
+
+def test_without_rules_nobody_gives_way(tmp_path):
+    e = head_on(tmp_path, east_priority=8, west_priority=3, traffic_rules=False)
+    assert not give_way_events(e, "YIELD") and not give_way_events(e, "PASS")
