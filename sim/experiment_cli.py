@@ -1,0 +1,61 @@
+"""Run a scenario over many seeds with and without traffic rules and against free flow; write a report.
+
+    hospital-fleet experiment SCENARIO.yaml --out DIR [--seeds N] [--jobs J] [--quick]
+
+Writes DIR/runs.csv (one row per task per run), DIR/summary.json, DIR/report.md and PNG plots.
+"""
+
+from __future__ import annotations
+
+import argparse
+import logging
+import os
+from pathlib import Path
+
+log = logging.getLogger(__name__)
+
+EXIT_OK = 0
+EXIT_RUNS_FAILED = 3  # everything written, but some run crashed or timed out
+
+
+def configure(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("scenario", type=Path, help="scenario YAML file")
+    parser.add_argument("--out", type=Path, required=True, help="output directory")
+    parser.add_argument("--seeds", type=int, default=None, metavar="N",
+                        help="seeds 1..N per condition (default 10; --quick: 2)")
+    parser.add_argument("--jobs", type=int, default=None, metavar="J",
+                        help=f"worker processes (default: all cores, {os.cpu_count()}); 1 runs inline")
+    parser.add_argument("--quick", action="store_true", help="2 seeds: a look in under a minute")
+    parser.add_argument("--max-sim-time", type=float, default=None, metavar="S",
+                        help="override the scenario's max_sim_time [sim s]")
+    parser.add_argument("--run-timeout", type=float, default=None, metavar="S",
+                        help="wall-clock limit per simulation [s] (default 900)")
+    parser.add_argument("--no-plots", action="store_true", help="report.md without PNG plots")
+    parser.add_argument("--quiet", action="store_true", help="no progress bar")
+
+
+def run(args: argparse.Namespace) -> int:
+    from fsm.errors import ConfigError
+    from sim import experiment as ex
+    from sim.experiment_report import write_report
+
+    if args.seeds is not None and args.seeds < 1:
+        raise ConfigError(f"must be >= 1, got {args.seeds}", field="--seeds")
+    if args.jobs is not None and args.jobs < 1:
+        raise ConfigError(f"must be >= 1, got {args.jobs}", field="--jobs")
+    for name in ("max_sim_time", "run_timeout"):
+        value = getattr(args, name)
+        if value is not None and not value > 0:
+            raise ConfigError(f"must be > 0, got {value:g}", field="--" + name.replace("_", "-"))
+    n = args.seeds if args.seeds is not None else (ex.QUICK_SEEDS if args.quick else ex.DEFAULT_SEEDS)
+    result = ex.run_experiment(args.scenario, range(1, n + 1), jobs=args.jobs, max_sim_time_s=args.max_sim_time,
+                               run_timeout_s=args.run_timeout or ex.DEFAULT_RUN_TIMEOUT_S,
+                               progress=not args.quiet)
+    out = ex.write_results(result, args.out)
+    report = write_report(result, out, plots=not args.no_plots)
+    s = result.summary
+    failed = s["not_finished"]
+    print(f"{s['scenario']}: {s['simulations']} simulations ({len(s['seeds'])} seeds x 3 conditions) in "
+          f"{s['wall_time_s']:.1f} s wall on {s['jobs']} workers; {len(failed)} run(s) not finished; "
+          f"wrote {report}")
+    return EXIT_RUNS_FAILED if failed else EXIT_OK
