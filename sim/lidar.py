@@ -33,6 +33,8 @@ START_MARGIN_M = 0.01
 #: Rays per ``rayTestBatch`` call. pybullet 3.2.7 declares MAX_RAY_INTERSECTION_BATCH_SIZE = 16384 but
 #: (measured) returns an EMPTY result for exactly 16384 numpy rays and truncates a 16384-item list to
 #: 16383 results; 16383 works. Each call's result length is checked.
+#: Batches smaller than this are cast on one thread (thread start-up costs more than it saves).
+SMALL_BATCH_RAYS = 256
 MAX_BATCH = int(getattr(pybullet, "MAX_RAY_INTERSECTION_BATCH_SIZE", 16384)) - 1
 
 
@@ -111,10 +113,14 @@ class LidarScanner:
         if len(names) == 0:
             return []
         z = self.ray_height_m()
-        starts, ends, t0s, maxes, counts = [], [], [], [], []
+        # Gather every robot's rays first, then build all start/end points with one set of numpy
+        # operations (PERF-NOTES: per-ray or per-robot array building dominates otherwise).
+        angle_parts, t0_parts, counts = [], [], []
+        sensor = np.empty((len(names), 4))  # sensor x, y, yaw, range per robot
         masks = list(ray_masks) if ray_masks is not None else [None] * len(names)
-        for name, spec, (x, y, yaw), mask in zip(names, specs, poses.tolist(), masks):
-            model = self.physics.models.get(name)
+        models = self.physics.models
+        for i, (name, spec, (x, y, yaw), mask) in enumerate(zip(names, specs, poses.tolist(), masks)):
+            model = models.get(name)
             if model is None:
                 raise ConfigError(f"unknown robot {name!r}", field="lidar scan")
             a = angles(spec)
@@ -122,30 +128,30 @@ class LidarScanner:
             if mask is not None:
                 a, t0 = a[mask], t0[mask]
             ox = model.lidar_offset_x_m
-            sx, sy = x + ox * math.cos(yaw), y + ox * math.sin(yaw)
-            wa = a + yaw
-            d = np.column_stack([np.cos(wa), np.sin(wa)])
-            n = len(a)
-            s = np.empty((n, 3))
-            s[:, :2] = (sx, sy) + d * t0[:, None]
-            s[:, 2] = z
-            e = np.empty((n, 3))
-            e[:, :2] = (sx, sy) + d * spec.range_m
-            e[:, 2] = z
-            starts.append(s)
-            ends.append(e)
-            t0s.append(t0)
-            maxes.append(np.full(n, float(spec.range_m)))
-            counts.append(n)
-        fr = np.concatenate(starts)
-        to = np.concatenate(ends)
-        t0 = np.concatenate(t0s)
-        rmax = np.concatenate(maxes)
+            sensor[i] = (x + ox * math.cos(yaw), y + ox * math.sin(yaw), yaw, spec.range_m)
+            angle_parts.append(a)
+            t0_parts.append(t0)
+            counts.append(len(a))
+        per_ray = np.repeat(sensor, counts, axis=0)
+        wa = np.concatenate(angle_parts) + per_ray[:, 2]
+        t0 = np.concatenate(t0_parts)
+        rmax = per_ray[:, 3]
+        dx, dy = np.cos(wa), np.sin(wa)
+        n = len(wa)
+        fr = np.empty((n, 3))
+        to = np.empty((n, 3))
+        fr[:, 0] = per_ray[:, 0] + dx * t0
+        fr[:, 1] = per_ray[:, 1] + dy * t0
+        to[:, 0] = per_ray[:, 0] + dx * rmax
+        to[:, 1] = per_ray[:, 1] + dy * rmax
+        fr[:, 2] = to[:, 2] = z
         frac = np.empty(len(fr))
         hit = np.empty(len(fr), dtype=bool)
         c = self.physics.client_id
+        # Worker threads only pay off for large batches (measured: no gain below a few hundred rays).
+        threads = self.num_threads if len(fr) >= SMALL_BATCH_RAYS else 1
         for k in range(0, len(fr), MAX_BATCH):
-            res = pybullet.rayTestBatch(fr[k:k + MAX_BATCH], to[k:k + MAX_BATCH], numThreads=self.num_threads,
+            res = pybullet.rayTestBatch(fr[k:k + MAX_BATCH], to[k:k + MAX_BATCH], numThreads=threads,
                                         physicsClientId=c)
             if len(res) != min(MAX_BATCH, len(fr) - k):
                 raise RuntimeError(f"rayTestBatch returned {len(res)} results for {min(MAX_BATCH, len(fr) - k)} rays")
@@ -155,7 +161,7 @@ class LidarScanner:
         ranges = np.where(hit, t0 + frac * (rmax - t0), rmax)
         out = np.split(ranges, np.cumsum(counts)[:-1])
         for i, mask in enumerate(masks):
-            if mask is not None:
+            if mask is not None:  # the rays not cast report NaN
                 full = np.full(len(mask), np.nan)
                 full[mask] = out[i]
                 out[i] = full

@@ -29,6 +29,7 @@ omnidirectional robot strafes straight there while turning to ``yaw`` (or keepin
 
 from __future__ import annotations
 
+import bisect
 import math
 from abc import ABC, abstractmethod
 from dataclasses import dataclass
@@ -86,6 +87,8 @@ class PathFollower(ABC):
         self.arrival_yaw_tolerance_rad = float(arrival_yaw_tolerance_rad)
         self._pts = np.zeros((1, 2))
         self._cum = np.zeros(1)
+        self._cum_list = [0.0]
+        self._pts_list = [[0.0, 0.0]]
         self.final_yaw: float | None = None
         self.align_yaw_to_motion = True
         self.progress_m = 0.0
@@ -109,6 +112,10 @@ class PathFollower(ABC):
         self._pts = pts
         seg = np.hypot(*np.diff(pts, axis=0).T) if len(pts) > 1 else np.zeros(0)
         self._cum = np.concatenate([[0.0], np.cumsum(seg)])
+        # plain-list copies: _point_at runs several times a control step on short paths, where
+        # bisect on a list is ~10x cheaper than numpy calls on tiny arrays
+        self._cum_list = self._cum.tolist()
+        self._pts_list = pts.tolist()
         self.final_yaw = None if final_yaw is None else float(final_yaw)
         self.align_yaw_to_motion = bool(align_yaw_to_motion)
         self.progress_m = 0.0
@@ -152,14 +159,14 @@ class PathFollower(ABC):
         return max(s, self.progress_m), float(d[k])
 
     def _point_at(self, s: float) -> tuple[float, float]:
-        cum, pts = self._cum, self._pts
+        cum, pts = self._cum_list, self._pts_list
         if s >= cum[-1]:
-            return float(pts[-1, 0]), float(pts[-1, 1])
-        i = max(0, int(np.searchsorted(cum, s, side="right")) - 1)
+            return pts[-1][0], pts[-1][1]
+        i = max(0, bisect.bisect_right(cum, s) - 1)
         seg = cum[i + 1] - cum[i]
         t = (s - cum[i]) / seg if seg > 0 else 0.0
-        p = pts[i] + t * (pts[i + 1] - pts[i])
-        return float(p[0]), float(p[1])
+        (ax, ay), (bx, by) = pts[i], pts[i + 1]
+        return ax + t * (bx - ax), ay + t * (by - ay)
 
     def remaining_length_m(self, x: float, y: float) -> float:
         """Path length still to drive from (x, y): to the path, then along it to the goal [m]."""
