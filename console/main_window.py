@@ -104,6 +104,7 @@ class MainWindow(QMainWindow):
         splitter.setStretchFactor(0, 3)
         splitter.setStretchFactor(1, 2)
         splitter.setChildrenCollapsible(False)
+        splitter.setSizes([1000, 600])
         self.splitter = splitter
         central = QWidget(self)
         layout = QVBoxLayout(central)
@@ -120,6 +121,7 @@ class MainWindow(QMainWindow):
         dock.setFeatures(QDockWidget.DockWidgetFeature.DockWidgetMovable | QDockWidget.DockWidgetFeature.DockWidgetFloatable)
         self.addDockWidget(Qt.DockWidgetArea.BottomDockWidgetArea, dock)
         self.notification_dock = dock
+        self.resizeDocks([dock], [110], Qt.Orientation.Vertical)
 
         status = self.statusBar()
         status.setObjectName("statusBar")
@@ -137,7 +139,7 @@ class MainWindow(QMainWindow):
         self._status_timer.timeout.connect(self._refresh_status)
 
         self.controller = SimController(engine_factory, self, **(worker_options or {}))
-        worker = self.controller.worker
+        worker = self.controller  # its signals are the worker's, re-emitted in this thread
         worker.world_ready.connect(self._on_world_ready)
         worker.tasks_loaded.connect(self._on_tasks_loaded)
         worker.snapshot_ready.connect(self._on_snapshot)

@@ -164,9 +164,10 @@ class FleetMapView(pg.PlotWidget):
         room_font = QFont(self.font())
         room_font.setItalic(True)
         for room in rooms:
-            label = pg.TextItem(room.name, color="#78909c", anchor=(0.5, 0.5))
+            # top-left corner of the room: stations usually sit in the middle, where a name would hide them
+            label = pg.TextItem(room.name, color="#78909c", anchor=(0.0, 0.0))
             label.setFont(room_font)
-            label.setPos((room.x0_m + room.x1_m) / 2, (room.y0_m + room.y1_m) / 2)
+            label.setPos(min(room.x0_m, room.x1_m) + 0.15, max(room.y0_m, room.y1_m) - 0.15)
             label.setZValue(-5)
             plot.addItem(label)
             self._room_labels.append(label)

@@ -72,6 +72,8 @@ class SimWorker(QObject):
         self._rtf_wall_start_s = 0.0
         self._rtf_sim_start_s = 0.0
         self._rtf = 0.0
+        self._physics_dt_s = 0.0
+        self._owed_s = 0.0  # sim time due but not yet stepped (less than one physics step)
 
     # --- slots, run in the worker thread -------------------------------------------------------
     @Slot()
@@ -86,6 +88,7 @@ class SimWorker(QObject):
             log.exception("could not start the simulation engine")
             self.failed.emit(f"could not start the simulation: {type(exc).__name__}: {exc}")
             return
+        self._physics_dt_s = float(getattr(self._engine.world, "physics_dt_s", 0.0) or 0.0)
         self.world_ready.emit(self._engine.world)
         self.tasks_loaded.emit(list(self._engine.all_tasks()))
         if self._lidar is not None:
@@ -116,6 +119,7 @@ class SimWorker(QObject):
         """Stop (True) or resume (False) advancing sim time; commands still apply while paused."""
         self._paused = bool(paused)
         self._last_tick_s = time.perf_counter()
+        self._owed_s = 0.0
         self._restart_rtf_window()
 
     @Slot(object)
@@ -161,8 +165,10 @@ class SimWorker(QObject):
             self.command_failed.emit(command, str(exc))
             return
         future.add_done_callback(lambda f, c=command: self._command_done(c, f))
-        if self._paused:  # nothing steps while paused: apply it now with a zero-length step
-            self._advance(0.0, emit_now=True)
+        if self._paused:
+            # The engine applies commands at its next step and every step lasts at least one physics
+            # step, so a command given while paused costs one physics step of sim time.
+            self._advance(self._physics_dt_s, emit_now=True)
 
     def _command_done(self, command: Any, future: Future) -> None:
         exc = future.exception()
@@ -187,8 +193,20 @@ class SimWorker(QObject):
         self._last_tick_s = now
         if self._paused or self._engine is None:
             return
-        self._advance(min(wall_s, MAX_WALL_PER_TICK_S) * self._speed,
-                      emit_now=now - self._last_emit_s >= self._min_emit_interval_s)
+        self._owed_s += min(wall_s, MAX_WALL_PER_TICK_S) * self._speed
+        emit_now = now - self._last_emit_s >= self._min_emit_interval_s
+        if self._physics_dt_s > 0:
+            # whole physics steps only: the engine rounds any dt up to at least one step
+            steps = int((self._owed_s + 1e-9) // self._physics_dt_s)
+            if steps == 0:
+                if emit_now:
+                    self._emit_pending()
+                return
+            dt = steps * self._physics_dt_s
+        else:
+            dt = self._owed_s
+        self._owed_s -= dt
+        self._advance(dt, emit_now=emit_now)
 
     def _advance(self, dt_s: float, *, emit_now: bool) -> None:
         try:
@@ -232,7 +250,25 @@ class SimWorker(QObject):
 
 
 class SimController(QObject):
-    """GUI-thread handle on a `SimWorker` in its own thread (the only way the GUI reaches the engine)."""
+    """GUI-thread handle on a `SimWorker` in its own thread (the only way the GUI reaches the engine).
+
+    It re-emits the worker's signals from the GUI thread (queued), so anything may connect to
+    them, plain Python callables included, without running in the worker thread."""
+
+    world_ready = Signal(object)
+    """As `SimWorker.world_ready`, in the GUI thread."""
+    tasks_loaded = Signal(object)
+    """As `SimWorker.tasks_loaded`, in the GUI thread."""
+    snapshot_ready = Signal(object)
+    """As `SimWorker.snapshot_ready`, in the GUI thread."""
+    command_applied = Signal(object, object)
+    """As `SimWorker.command_applied`, in the GUI thread."""
+    command_failed = Signal(object, str)
+    """As `SimWorker.command_failed`, in the GUI thread."""
+    failed = Signal(str)
+    """As `SimWorker.failed`, in the GUI thread."""
+    stopped = Signal()
+    """As `SimWorker.stopped`, in the GUI thread."""
 
     _speed_requested = Signal(float)
     _paused_requested = Signal(bool)
@@ -253,6 +289,9 @@ class SimController(QObject):
         self._command_requested.connect(self.worker.submit, queued)
         self._lidar_requested.connect(self.worker.set_lidar_robots, queued)
         self._stop_requested.connect(self.worker.stop, queued)
+        for name in ("world_ready", "tasks_loaded", "snapshot_ready", "command_applied", "command_failed", "failed",
+                     "stopped"):
+            getattr(self.worker, name).connect(getattr(self, name), queued)
         self._stopping = False
 
     def start(self) -> None:

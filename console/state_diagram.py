@@ -22,13 +22,13 @@ from console.state_colors import TASK_CONTAINER_COLOR, state_qcolor, state_text_
 # Positions (x, y, width, height) for the paper's states; anything else is laid out in a row below.
 _LEAF_W, _LEAF_H = 150.0, 40.0
 _KNOWN_LAYOUT: dict[str, tuple[float, float]] = {
-    "WAIT_FOR_GOAL": (0.0, 150.0),
-    "NAVIGATE_TO_GOAL": (305.0, 60.0),
-    "YIELD": (215.0, 160.0),
-    "PASS": (395.0, 160.0),
-    "EXECUTING_GOAL": (305.0, 260.0),
-    "PAUSED": (640.0, 90.0),
-    "EMERGENCY_STOP": (640.0, 230.0),
+    "PAUSED": (0.0, 0.0),
+    "WAIT_FOR_GOAL": (150.0, 170.0),
+    "EMERGENCY_STOP": (0.0, 340.0),
+    "NAVIGATE_TO_GOAL": (590.0, 60.0),
+    "YIELD": (480.0, 170.0),
+    "PASS": (700.0, 170.0),
+    "EXECUTING_GOAL": (590.0, 280.0),
 }
 _CONTAINER_MARGIN = 26.0
 _INACTIVE_BRUSH = QBrush(QColor("#ffffff"))
@@ -228,6 +228,7 @@ class StateDiagram(QGraphicsView):
                     continue
                 if t["trigger"] not in triggers[(source, dest)]:
                     triggers[(source, dest)].append(t["trigger"])
+        triggers = self._collapse_into_containers(triggers, rects)
         self._edge_count = len(triggers)
         pen = QPen(_EDGE_COLOR, 1.4)
         font = QFont(self.font())
@@ -256,6 +257,38 @@ class StateDiagram(QGraphicsView):
             bounds = self._scene.itemsBoundingRect()
             item.setPos(bounds.left(), bounds.bottom() + 8)
 
+    def _collapse_into_containers(self, triggers: dict[tuple[str, str], list[str]],
+                                  rects: dict[str, QRectF]) -> dict[tuple[str, str], list[str]]:
+        """Edges with one trigger from a state to several children of a container it is not in
+        (e.g. PAUSED -resume-> each TASK sub-state) become one edge to the container; likewise
+        from several children to one outside state."""
+        out: dict[tuple[str, str], list[str]] = defaultdict(list)
+        by_source: dict[tuple[str, str, str], list[str]] = defaultdict(list)  # (source, trigger, parent) -> dests
+        by_dest: dict[tuple[str, str, str], list[str]] = defaultdict(list)
+        for (source, dest), names in triggers.items():
+            for trig in names:
+                pd, ps = self._parent_of.get(dest), self._parent_of.get(source)
+                if pd and pd != source and pd != ps:
+                    by_source[(source, trig, pd)].append(dest)
+                if ps and ps != dest and ps != pd:
+                    by_dest[(dest, trig, ps)].append(source)
+        merged: set[tuple[str, str, str]] = set()
+        for (source, trig, parent), dests in by_source.items():
+            if len(dests) >= 2 and parent in rects:
+                merged.update((source, d, trig) for d in dests)
+                if trig not in out[(source, parent)]:
+                    out[(source, parent)].append(trig)
+        for (dest, trig, parent), sources in by_dest.items():
+            if len(sources) >= 2 and parent in rects:
+                merged.update((src, dest, trig) for src in sources)
+                if trig not in out[(parent, dest)]:
+                    out[(parent, dest)].append(trig)
+        for (source, dest), names in triggers.items():
+            for trig in names:
+                if (source, dest, trig) not in merged and trig not in out[(source, dest)]:
+                    out[(source, dest)].append(trig)
+        return {k: v for k, v in out.items() if v}
+
     def _add_arrow(self, start: QPointF, end: QPointF, pen: QPen, offset: float) -> QPointF:
         """Draw an arrow start→end shifted `offset` to its right; returns a point for its label."""
         dx, dy = end.x() - start.x(), end.y() - start.y()
@@ -274,7 +307,9 @@ class StateDiagram(QGraphicsView):
                           QPointF(e.x() - ux * 10 + uy * 4.5, e.y() - uy * 10 - ux * 4.5)])
         tip = self._scene.addPolygon(head, QPen(Qt.PenStyle.NoPen), QBrush(pen.color()))
         tip.setZValue(0.5)
-        return QPointF(s.x() + dx * 0.5 + nx * 1.6, s.y() + dy * 0.5 + ny * 1.6)
+        # labels sit nearer the source when the edge has a twin going back, so the two do not collide
+        at = 0.38 if offset else 0.5
+        return QPointF(s.x() + dx * at + nx * 1.8, s.y() + dy * at + ny * 1.8)
 
     # --- Qt overrides --------------------------------------------------------------------------------
     def resizeEvent(self, event) -> None:  # noqa: N802 (Qt override)

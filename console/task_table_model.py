@@ -226,15 +226,15 @@ class TaskFilterProxy(QSortFilterProxyModel):
         self._robot = robot
         self.endFilterChange(QSortFilterProxyModel.Direction.Rows)
 
-    def set_status_filter(self, statuses: Iterable[TaskStatus] | TaskStatus | None) -> None:
+    def set_status_filter(self, statuses: Iterable[TaskStatus | str] | TaskStatus | str | None) -> None:
         """Show only tasks with these statuses (None: all)."""
         self.beginFilterChange()
         if statuses is None:
             self._statuses = None
-        elif isinstance(statuses, TaskStatus):
-            self._statuses = frozenset((statuses,))
+        elif isinstance(statuses, str):  # a TaskStatus, or its value (Qt item data turns it into a str)
+            self._statuses = frozenset((TaskStatus(statuses),))
         else:
-            self._statuses = frozenset(statuses)
+            self._statuses = frozenset(TaskStatus(s) for s in statuses)
         self.endFilterChange(QSortFilterProxyModel.Direction.Rows)
 
     def filterAcceptsRow(self, source_row: int, source_parent: QModelIndex | QPersistentModelIndex) -> bool:

@@ -53,7 +53,7 @@ class TasksView(QWidget):
         self.status_filter.setObjectName("taskStatusFilterCombo")
         self.status_filter.addItem(ALL, None)
         for status in TaskStatus:
-            self.status_filter.addItem(status.value, status)
+            self.status_filter.addItem(status.value, status.value)
         self.count_label = QLabel(self)
         self.count_label.setObjectName("taskCountLabel")
 

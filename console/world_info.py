@@ -66,8 +66,12 @@ def rooms(world: Any) -> list[RoomInfo]:
 
 
 def robot_names(world: Any) -> list[str]:
-    """Robot names in the scenario's order."""
-    return [str(name) for name in dict(world.robots)]
+    """Robot names in the scenario's order (`robot_names`, else the keys of `robot_models`/`robots`)."""
+    names = getattr(world, "robot_names", None)
+    if names is None:
+        models = getattr(world, "robot_models", None)
+        names = list(models if models is not None else world.robots)
+    return [str(name) for name in names]
 
 
 def task_types(world: Any) -> list[str]:

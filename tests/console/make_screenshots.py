@@ -1,0 +1,88 @@
+"""Regenerate docs/screenshots/*.png: the console on the paper's scenario, caught during a YIELD.
+
+    xvfb-run -s "-screen 0 1600x1000x24" python tests/console/make_screenshots.py [OUT_DIR]
+
+(offscreen works too: QT_QPA_PLATFORM=offscreen). Not a test: a script that drives the real engine.
+"""
+
+from __future__ import annotations
+
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+from PySide6.QtCore import QEventLoop, QTimer
+
+ROOT = Path(__file__).resolve().parents[2]
+
+
+def spin(predicate, timeout_s: float) -> bool:
+    deadline = time.monotonic() + timeout_s
+    loop = QEventLoop()
+    while not predicate():
+        if time.monotonic() > deadline:
+            return False
+        QTimer.singleShot(20, loop.quit)
+        loop.exec()
+    return True
+
+
+def main(out_dir: Path) -> int:
+    from console.app import ensure_application
+    from console.main_window import create_main_window
+
+    app = ensure_application()
+    out_dir.mkdir(parents=True, exist_ok=True)
+    with tempfile.TemporaryDirectory() as tmp:
+        window = create_main_window(ROOT / "resources" / "scenarios" / "paper.yaml", Path(tmp) / "tasks.sqlite3")
+        window.resize(1600, 1000)
+        if window.failure:
+            print(window.failure, file=sys.stderr)
+            return 1
+        window.toolbar.set_speed(5.0)
+        # a few operator tasks on top of the scenario's, so that the table and queues have rows
+        form = window.form
+        for robot, station, prio, wait in (("tiago_1", "lab", 6, ""), ("tiago_2", "reception", 8, "4"),
+                                           ("tiago_1", "ward_d", 1, "2"), ("ridgeback_1", "admissions", 4, "")):
+            form.set_robot(robot)
+            form.set_station(station)
+            form.priority_combo.setCurrentIndex(form.priority_combo.findData(prio))
+            form.wait_edit.setText(wait)
+            form.send()
+        form.wait_edit.setText("soon")
+        form.send()  # shows the inline refusal in the main-tab screenshot
+
+        def yielding():
+            snap = window.latest_snapshot
+            return snap is not None and any(r.state == "YIELD" for r in snap.robots)
+
+        if not spin(yielding, 120):
+            print("no YIELD happened", file=sys.stderr)
+        window.toolbar.play_pause.setChecked(True)  # freeze the moment
+        spin(lambda: False, 0.5)
+        snap = window.latest_snapshot
+        yielder = next((r for r in snap.robots if r.state == "YIELD"), snap.robots[0])
+        window.map_panel.lidar_check.setChecked(True)
+        window.map_panel.follow_combo.setCurrentIndex(window.map_panel.follow_combo.findData(yielder.name))
+        window.map.getPlotItem().getViewBox().setRange(xRange=(yielder.x_m - 7, yielder.x_m + 7),
+                                                       yRange=(yielder.y_m - 6, yielder.y_m + 6), padding=0)
+        window.toolbar.play_pause.setChecked(False)
+        spin(lambda: False, 0.4)
+        window.toolbar.play_pause.setChecked(True)
+        spin(lambda: False, 0.5)
+        window.map_panel.grab().save(str(out_dir / "map_yield.png"))
+        window.tabs.setCurrentIndex(0)
+        spin(lambda: False, 0.3)
+        window.grab().save(str(out_dir / "main_tab.png"))
+        window.tabs.setCurrentWidget(window.robot_tab(yielder.name))
+        spin(lambda: False, 0.3)
+        window.grab().save(str(out_dir / "robot_tab.png"))
+        window.close()
+        print(f"screenshots in {out_dir} ({yielder.name} yielding to {yielder.giving_way_to})")
+    app.quit()
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main(Path(sys.argv[1]) if len(sys.argv) > 1 else ROOT / "docs" / "screenshots"))
