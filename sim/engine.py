@@ -478,12 +478,22 @@ class Engine:
         rt = self.robots[name]
         verdict = rt.nav.progress(pose, self.sim_time_s)
         if verdict == "replan":
-            blocked = self._robots_near(name, pose, 3.0)
+            # Paper Sect. 4.2: a higher-priority robot does not change its plan because of a
+            # lower-priority one; robots giving way to this one are left out, unless the one
+            # giving way found no room to side-step.
+            blocked = [b for other, b in self._robots_near(name, pose, 3.0)
+                       if not self._gives_way_to(other, name)]
             rt.nav.replan(pose, self.sim_time_s, blocked, reset_progress=False)
         elif verdict == "fail":
             self._fail(name, f"stuck: no progress towards the station for {rt.nav.stalled_s(self.sim_time_s):.0f} s")
 
-    def _robots_near(self, name: str, pose, radius_m: float) -> list[tuple[float, float, float]]:
+    def _gives_way_to(self, robot: str, other: str) -> bool:
+        machine = self.fleet.robots[robot]
+        return (machine.state in ("YIELD", "PASS") and machine.giving_way_to == other
+                and not self.robots[robot].yield_blocked)
+
+    def _robots_near(self, name: str, pose, radius_m: float) -> list[tuple[str, tuple[float, float, float]]]:
+        """(name, (x, y, radius)) of the other robots within `radius_m` of `pose`."""
         poses = self.physics.pose_array()
         out = []
         for other, rt in self.robots.items():
@@ -491,7 +501,7 @@ class Engine:
                 continue
             ox, oy = float(poses[rt.index][0]), float(poses[rt.index][1])
             if math.hypot(ox - pose[0], oy - pose[1]) <= radius_m:
-                out.append((ox, oy, rt.nav.model.bounding_radius_m))
+                out.append((other, (ox, oy, rt.nav.model.bounding_radius_m)))
         return out
 
     # ------------------------------------------------------------------ events

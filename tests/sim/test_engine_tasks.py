@@ -77,3 +77,16 @@ def test_same_scenario_and_seed_give_the_same_summary(tmp_path):
         e.close()
         results.append(events)
     assert results[0] == results[2] and results[1] == results[3]
+
+
+def test_bundled_paper_scenario_meets_yield_and_pass_without_collisions():
+    from importlib.resources import files
+
+    e = Engine(load_scenario(files("resources.scenarios") / "paper.yaml"))
+    e.run()
+    assert e.finished
+    assert all(t.status.value == "completed" for t in e.fleet.manager.tasks())
+    entered = {ev["to"] for ev in e.events_log if ev.get("event") == "state"}
+    assert {"YIELD", "PASS"} <= entered
+    assert e.robot_robot_collisions == 0
+    e.close()
