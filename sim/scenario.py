@@ -23,6 +23,7 @@ from pathlib import Path
 
 from fsm.constants import PRIORITY_MAX, PRIORITY_MIN
 from fsm.errors import ConfigError
+import resources.scenarios as resources_scenarios
 from fsm.fleet_config import RobotSpec, Station, bundled_task_types, parse_robots, parse_stations
 from fsm.yaml_source import (
     expect_list,
@@ -93,9 +94,26 @@ class Scenario:
         return replace(self, options=replace(self.options, **changes))
 
 
+def bundled_scenario_names() -> list[str]:
+    """Scenarios shipped in resources/scenarios (usable by name, e.g. `simulate paper`)."""
+    return sorted(p.stem for p in Path(resources_scenarios.__file__).parent.glob("*.yaml"))
+
+
+def find_scenario(spec: str | os.PathLike[str]) -> Path:
+    """A scenario file path, or a bundled scenario's name (`paper`, `hospital`) -> its file."""
+    path = Path(spec)
+    if path.is_file():
+        return path
+    bundled = Path(resources_scenarios.__file__).parent / f"{path.name}.yaml"
+    if path.suffix == "" and path.parent == Path(".") and bundled.is_file():
+        return bundled
+    names = ", ".join(bundled_scenario_names())
+    raise ConfigError(f"no such scenario file (bundled scenarios: {names})", file=os.fspath(spec))
+
+
 def load_scenario(path: str | os.PathLike[str]) -> Scenario:
-    """Read and validate one scenario file; every error is a one-line ConfigError."""
-    file = os.fspath(path)
+    """Read and validate one scenario file (or bundled name); every error is a one-line ConfigError."""
+    file = os.fspath(find_scenario(path))
     data = load_yaml(file)
     return parse_scenario(data, file=file, base_dir=Path(file).resolve().parent,
                           default_name=Path(file).stem)

@@ -123,3 +123,17 @@ def test_console_script_runs_as_a_process(tmp_path):
     assert proc.returncode == 0, proc.stderr
     assert "sim" in proc.stderr and "tasks" in proc.stderr  # the progress line
     assert "1/1 tasks completed" in proc.stdout
+
+
+def test_bundled_scenario_by_name_and_a_clean_stdout(tmp_path):
+    proc = subprocess.run([sys.executable, "-m", "hospital_fleet", "simulate", "paper", "--out", str(tmp_path / "o"),
+                           "--quiet", "--max-sim-time", "2"], capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 3, proc.stderr  # 2 sim seconds are not enough to finish
+    assert proc.stdout.startswith("paper: max sim time reached"), proc.stdout  # no pybullet banner
+    assert json.loads((tmp_path / "o" / "summary.json").read_text())["scenario"] == "paper"
+
+
+def test_unknown_scenario_name_lists_the_bundled_ones(capsys, tmp_path):
+    assert main(["simulate", "no_such_scenario", "--out", str(tmp_path)]) == 2
+    err = capsys.readouterr().err
+    assert "no_such_scenario: no such scenario file (bundled scenarios: hospital, paper)" in err
