@@ -308,17 +308,20 @@ class ProgressBar:
 
 
 def _worker_init() -> None:
-    """Import pybullet with file descriptor 1 muted: its C banner would break the progress bar."""
+    """Import pybullet with stdout/stderr muted: its C banner would break the progress bar."""
     sys.stdout.flush()
-    saved = os.dup(1)
+    sys.stderr.flush()
+    saved = [os.dup(1), os.dup(2)]
     devnull = os.open(os.devnull, os.O_WRONLY)
     try:
         os.dup2(devnull, 1)
+        os.dup2(devnull, 2)
         import pybullet  # noqa: F401
     finally:
-        os.dup2(saved, 1)
-        os.close(saved)
-        os.close(devnull)
+        os.dup2(saved[0], 1)
+        os.dup2(saved[1], 2)
+        for fd in saved + [devnull]:
+            os.close(fd)
 
 
 def run_jobs(jobs: Sequence[Job], jobs_parallel: int, *, progress: ProgressBar | None = None,
@@ -503,6 +506,7 @@ def run_experiment(scenario_path: str | os.PathLike[str], seeds: Sequence[int], 
                    max_sim_time_s: float | None = None, run_timeout_s: float = DEFAULT_RUN_TIMEOUT_S,
                    progress: ProgressBar | bool = True, runner: Callable[[Job], dict] = run_job) -> ExperimentResult:
     """Run the whole experiment and aggregate it (no files written; see `write_results`)."""
+    _worker_init()  # the parent imports pybullet too (via sim.engine): mute its banner
     from sim.engine import RELEASE_JITTER_S, START_JITTER_M
     from sim.scenario import load_scenario
 

@@ -46,11 +46,13 @@ def verdict(summary: dict) -> list[str]:
     def ratio(cond: str, key: str) -> float | None:
         return conds[cond]["by_priority"].get(key, {}).get("time_ratio_to_free_flow", {}).get("median")
 
+    def done(cond: str, key: str) -> tuple[int, int]:
+        b = conds[cond]["by_priority"].get(key, {"completed": 0, "tasks": 0})
+        return b["completed"], b["tasks"]
+
     top, low = prios[0], prios[-1]
     r, n = ratio("rules", top), ratio("no_rules", top)
-    if r is None or n is None:
-        out.append(f"The priority-{top} tasks cannot be compared with free flow (no matched completed tasks).")
-    else:
+    if r is not None and n is not None:
         out.append(f"With the rules on, the priority-{top} tasks took {r:.2f}x their free-flow time (median), "
                    f"against {n:.2f}x without rules.")
         if r < n - 0.01:
@@ -60,6 +62,19 @@ def verdict(summary: dict) -> list[str]:
                        f"({r:.2f}x vs {n:.2f}x free flow) than without rules.")
         else:
             out.append("For the highest-priority tasks the rules made no measurable difference (within 1%).")
+    else:
+        for cond, v, label in (("rules", r, "With the rules on"), ("no_rules", n, "Without rules")):
+            k, total = done(cond, top)
+            if v is not None:
+                out.append(f"{label}, the priority-{top} tasks took {v:.2f}x their free-flow time (median; "
+                           f"{k} of {total} completed).")
+            else:
+                out.append(f"{label}, no priority-{top} task could be compared with free flow "
+                           f"({k} of {total} completed).")
+    for cond, label in (("rules", "with the rules on"), ("no_rules", "without rules")):
+        k, total = done(cond, top)
+        if k < total and (r is not None and n is not None):
+            out.append(f"Only {k} of {total} priority-{top} tasks completed {label}.")
     if low != top:
         r, n = ratio("rules", low), ratio("no_rules", low)
         if r is not None and n is not None:

@@ -1,0 +1,124 @@
+"""`hospital-fleet experiment`: files and columns, the free-flow bound, failures reported not dropped."""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+from types import SimpleNamespace
+
+import pytest
+
+from hospital_fleet.cli import main
+from sim import experiment as ex
+from tests.sim.scenario_factory import CORRIDOR_STATIONS, NORTH_CORRIDOR_Y, robot, task, write_scenario
+
+STATIONS = CORRIDOR_STATIONS + [{"id": "north_x34", "x": 34.0, "y": NORTH_CORRIDOR_Y, "name": "North corridor at x = 34"}]
+DOCUMENTED_COLUMNS = ["condition", "seed", "robot", "task_id", "priority", "status", "task_time_s", "arrival_time_s",
+                      "path_length_m", "yields", "passes", "robot_collisions"]
+TOLERANCE_S = 0.05
+
+
+def head_on(tmp_path, **options):
+    """Two TIAGo Base head-on in the north corridor: a (priority 7) east, b (priority 3) west."""
+    robots = [robot("a", "tiago_base", 14.0, NORTH_CORRIDOR_Y, 0.0),
+              robot("b", "tiago_base", 40.0, NORTH_CORRIDOR_Y, 3.14159)]
+    tasks = [task("a", "north_x34", 7, wait_time=1.0), task("b", "north_x20", 3, wait_time=1.0)]
+    return write_scenario(tmp_path, "head_on", robots, tasks, stations=STATIONS, **options)
+
+
+def read_rows(out):
+    with open(out / "runs.csv", newline="", encoding="utf-8") as fh:
+        return list(csv.DictReader(fh))
+
+
+@pytest.mark.slow
+def test_quick_experiment_writes_everything_and_free_flow_is_the_bound(tmp_path):
+    out = tmp_path / "out"
+    assert main(["experiment", str(head_on(tmp_path)), "--out", str(out), "--quick", "--jobs", "2", "--quiet"]) == 0
+    for name in ("runs.csv", "summary.json", "report.md", "task_time_by_priority.png", "ratio_to_free_flow.png",
+                 "trajectories.png"):
+        assert (out / name).stat().st_size > 0, name
+
+    with open(out / "runs.csv", newline="", encoding="utf-8") as fh:
+        header = next(csv.reader(fh))
+    assert header[:len(DOCUMENTED_COLUMNS)] == DOCUMENTED_COLUMNS
+    assert "task_index" in header
+    rows = read_rows(out)
+    assert {r["condition"] for r in rows} == set(ex.CONDITIONS)
+    assert len(rows) == 3 * 2 * 2  # conditions x seeds x tasks
+    assert all(r["status"] == "completed" for r in rows if r["condition"] != "no_rules")
+    assert all(r["status"] in ("completed", "failed") for r in rows)  # head-on without rules may deadlock
+
+    ff = {(r["seed"], r["task_index"]): float(r["task_time_s"]) for r in rows if r["condition"] == "free_flow"}
+    for r in rows:
+        if r["condition"] != "free_flow" and r["status"] == "completed":
+            assert ff[(r["seed"], r["task_index"])] <= float(r["task_time_s"]) + TOLERANCE_S, r
+            assert float(r["time_ratio_to_free_flow"]) >= 1.0 - 1e-3
+    # with the rules on, the low-priority robot gives way
+    assert any(int(r["yields"]) + int(r["passes"]) > 0 for r in rows if r["condition"] == "rules" and r["robot"] == "b")
+
+    s = json.loads((out / "summary.json").read_text())
+    assert s["seeds"] == [1, 2] and s["not_finished"] == []
+    assert set(s) >= {"scenario", "seeds", "jobs", "wall_time_s", "machine", "seed_jitter", "runs", "not_finished",
+                      "conditions"}
+    assert set(s["conditions"]) == set(ex.CONDITIONS)
+    for cond in ex.CONDITIONS:
+        c = s["conditions"][cond]
+        assert c["runs"] == 2 and c["runs_finished"] == 2
+        assert set(c["by_priority"]) == {"7", "3", "all"}
+        for b in c["by_priority"].values():
+            for key in ("task_time_s", "path_length_m", "time_ratio_to_free_flow", "path_ratio_to_free_flow"):
+                assert set(b[key]) >= {"mean", "median", "p95"}
+        assert "total" in c["robot_collisions"]
+    assert s["conditions"]["free_flow"]["by_priority"]["all"]["time_ratio_to_free_flow"]["median"] == pytest.approx(1.0)
+
+    report = (out / "report.md").read_text()
+    assert "their free-flow time (median" in report and "2 seeds" in report and "wall time" in report
+    assert "![trajectories](trajectories.png)" in report
+
+
+def test_a_crashing_run_is_reported_not_dropped(tmp_path, monkeypatch):
+    monkeypatch.setenv(ex.FAIL_ENV, "no_rules:2")
+    out = tmp_path / "out"
+    code = main(["experiment", str(head_on(tmp_path)), "--out", str(out), "--seeds", "2", "--jobs", "1", "--quiet",
+                 "--no-plots", "--max-sim-time", "60"])
+    assert code == 3
+    s = json.loads((out / "summary.json").read_text())
+    crashed = [r for r in s["not_finished"] if r["status"] == "crashed"]
+    assert [(r["condition"], r["seed"]) for r in crashed] == [("no_rules", 2)]
+    assert "deliberate failure" in crashed[0]["reason"]
+    assert s["conditions"]["no_rules"]["runs"] == 2 and s["conditions"]["no_rules"]["runs_crashed"] == 1
+    rows = [r for r in read_rows(out) if r["condition"] == "no_rules" and r["seed"] == "2"]
+    assert len(rows) == 2 and {r["status"] for r in rows} == {"not_run"} and {r["run_status"] for r in rows} == {"crashed"}
+    report = (out / "report.md").read_text()
+    assert "did not finish" in report and "deliberate failure" in report
+
+
+def test_a_run_out_of_sim_time_is_a_timeout(tmp_path):
+    out = tmp_path / "out"
+    assert main(["experiment", str(head_on(tmp_path)), "--out", str(out), "--seeds", "1", "--jobs", "1", "--quiet",
+                 "--no-plots", "--max-sim-time", "3"]) == 3
+    s = json.loads((out / "summary.json").read_text())
+    assert {(r["condition"], r["status"]) for r in s["not_finished"]} == {(c, "timeout") for c in ex.CONDITIONS}
+    assert all("max sim time" in r["reason"] for r in s["not_finished"])
+    assert {r["status"] for r in read_rows(out)} == {"ongoing"}
+
+
+def test_tasks_match_scenario_indices_by_content_in_release_order():
+    sched = [(0, SimpleNamespace(robot="r", goal="a", priority=5, task_type="x", at_s=0.0)),
+             (1, SimpleNamespace(robot="r", goal="b", priority=5, task_type="x", at_s=0.0)),
+             (2, SimpleNamespace(robot="r", goal="a", priority=5, task_type="x", at_s=3.0))]
+    tasks = [SimpleNamespace(id=7, robot_name="r", goal_id="a", priority=5, task_type="x", assigned_at=3.2),
+             SimpleNamespace(id=5, robot_name="r", goal_id="b", priority=5, task_type="x", assigned_at=0.4),
+             SimpleNamespace(id=6, robot_name="r", goal_id="a", priority=5, task_type="x", assigned_at=0.1)]
+    assert ex.match_scenario_indices(tasks, sched) == {6: 0, 5: 1, 7: 2}
+
+
+def test_progress_bar_text():
+    stream = io.StringIO()
+    bar = ex.ProgressBar(30, stream=stream, width=10)
+    for i in range(12):
+        bar.update(failed=i < 2)
+    assert bar.text() == "[####......] 12/30 runs, 2 failed"
+    assert stream.getvalue().endswith("12/30 runs, 2 failed")
