@@ -54,7 +54,7 @@ class MainWindow(QMainWindow):
     """The operator console."""
 
     ready = Signal()
-    """The world arrived and every widget is built (robot tabs, map, form)."""
+    """The world and the first snapshot arrived: every widget is built and shows the fleet."""
     failed = Signal(str)
     """The simulation could not start or stopped with an error."""
 
@@ -164,8 +164,8 @@ class MainWindow(QMainWindow):
 
     def wait_until_ready(self, timeout_ms: int = STARTUP_TIMEOUT_MS) -> bool:
         """Process events until the world is shown or the start failed; True when ready."""
-        if self.world is not None or self.failure is not None:
-            return self.world is not None
+        if self.latest_snapshot is not None or self.failure is not None:
+            return self.latest_snapshot is not None
         loop = QEventLoop()
         self.ready.connect(loop.quit)
         self.failed.connect(loop.quit)
@@ -173,7 +173,7 @@ class MainWindow(QMainWindow):
         loop.exec()
         self.ready.disconnect(loop.quit)
         self.failed.disconnect(loop.quit)
-        return self.world is not None
+        return self.latest_snapshot is not None
 
     def shutdown(self) -> bool:
         """Stop the map timer and the worker (closing the engine); True when the thread ended in time."""
@@ -217,7 +217,6 @@ class MainWindow(QMainWindow):
         if name:
             self.setWindowTitle(f"hospital-fleet console — {name}")
         self.loading.hide()
-        self.ready.emit()
 
     def _on_tasks_loaded(self, tasks: list) -> None:
         self.model.set_tasks(tasks)
@@ -225,6 +224,7 @@ class MainWindow(QMainWindow):
             self.notifications.add("info", f"Restored {len(tasks)} tasks from the database")
 
     def _on_snapshot(self, snap: Any) -> None:
+        first = self.latest_snapshot is None
         self.latest_snapshot = snap
         for task, previous in self.model.upsert(snap.task_updates):
             message = task_change_message(task, previous)
@@ -250,6 +250,9 @@ class MainWindow(QMainWindow):
         if self._estop_requests == 0 and snap.emergency_stop != self.toolbar.emergency_stop.isChecked():
             self.toolbar.set_emergency_stop_shown(snap.emergency_stop)
         self.sim_time_label.setText(f"sim {format_time_s(snap.sim_time_s)}")
+        if first:
+            self._on_tab_changed(self.tabs.currentIndex())
+            self.ready.emit()
 
     def _on_command_applied(self, command: Any, result: Any) -> None:
         _, origin = self._origins.pop(id(command), (None, None))

@@ -6,9 +6,12 @@ from __future__ import annotations
 from pathlib import Path
 
 import pytest
-from PySide6.QtCore import QThread
 
-from fakes import FakeEngine, FakeStore
+pytest.register_assert_rewrite("console_behaviour")  # the shared suite's asserts explain themselves
+
+from PySide6.QtCore import QThread  # noqa: E402
+
+from fakes import FakeEngine, FakeStore  # noqa: E402
 
 HERE = Path(__file__).parent
 # The offscreen platform plugin warns on every top-level window with size constraints; it is the
