@@ -60,7 +60,7 @@ RUN_FINISHED, RUN_TIMEOUT, RUN_CRASHED = "finished", "timeout", "crashed"
 CSV_COLUMNS = ("condition", "seed", "robot", "task_id", "priority", "status", "task_time_s", "arrival_time_s",
                "path_length_m", "yields", "passes", "robot_collisions")
 CSV_EXTRA_COLUMNS = ("task_index", "goal", "task_type", "run_status", "released_s", "started_s", "arrived_s",
-                     "finished_s", "task_yields", "task_passes", "time_ratio_to_free_flow",
+                     "finished_s", "task_yields", "task_passes", "after_unfinished_task", "time_ratio_to_free_flow",
                      "path_ratio_to_free_flow", "reason")
 
 
@@ -427,10 +427,19 @@ def task_rows(runs: list[dict], scenario) -> list[dict]:
                           "reason": run["reason"], "released_s": None, "started_s": None, "arrived_s": None,
                           "finished_s": None, "task_time_s": None, "arrival_time_s": None, "path_length_m": None,
                           "task_yields": None, "task_passes": None})
+        # A task started after an earlier task of its robot ended unfinished (failed, cancelled) starts
+        # somewhere else than its free-flow counterpart: no ratio for it (it could be below 1).
+        broken_after: dict[str, float] = {}
+        for t in tasks:
+            if t["status"] in ("failed", "cancelled") and t["finished_s"] is not None:
+                broken_after[t["robot"]] = min(broken_after.get(t["robot"], math.inf), t["finished_s"])
         for t in sorted(tasks, key=lambda t: (t["task_index"] if t["task_index"] is not None else 1 << 30,
                                               t["task_id"] or 0)):
             ref = ff.get((run["seed"], t["task_index"]))
+            after = t["started_s"] is not None and t["started_s"] >= broken_after.get(t["robot"], math.inf) - 1e-9
             time_ratio = path_ratio = None
+            if after:
+                ref = None
             if ref is not None and t["task_time_s"] is not None and ref["task_time_s"]:
                 time_ratio = t["task_time_s"] / ref["task_time_s"]
             if ref is not None and t["status"] == "completed" and ref["status"] == "completed" \
@@ -445,7 +454,8 @@ def task_rows(runs: list[dict], scenario) -> list[dict]:
                 "task_index": t["task_index"], "goal": t["goal"], "task_type": t["task_type"],
                 "run_status": run["status"], "released_s": t["released_s"], "started_s": t["started_s"],
                 "arrived_s": t["arrived_s"], "finished_s": t["finished_s"], "task_yields": t["task_yields"],
-                "task_passes": t["task_passes"], "time_ratio_to_free_flow": time_ratio,
+                "task_passes": t["task_passes"], "after_unfinished_task": int(after),
+                "time_ratio_to_free_flow": time_ratio,
                 "path_ratio_to_free_flow": path_ratio, "reason": t["reason"],
             })
     return rows
@@ -546,7 +556,9 @@ def run_experiment(scenario_path: str | os.PathLike[str], seeds: Sequence[int], 
             "arrival_time_s": "arrived - started",
             "yields/passes": "YIELD/PASS entries of the task's robot during the whole run",
             "robot_collisions": "robot-robot contact episodes in the whole run",
-            "ratio_to_free_flow": "per task, matched to free_flow by seed and scenario task index, then aggregated",
+            "ratio_to_free_flow": "per task, matched to free_flow by seed and scenario task index, then aggregated; "
+                                  "only completed tasks, and none started after an earlier task of the same robot "
+                                  "failed or was cancelled (after_unfinished_task = 1: it starts elsewhere)",
         },
         "runs": [{k: r[k] for k in ("condition", "seed", "status", "reason", "sim_time_s", "wall_time_s",
                                     "robot_collisions", "wall_collisions")}

@@ -165,7 +165,8 @@ def write_report(result, out_dir: str | Path, *, plots: bool = True) -> Path:
         "",
         "Task time = the task's start to its finish (including the waiting time at the goal). Ratios to free flow "
         "are computed per task (matched by seed and scenario task index), then aggregated. Only completed tasks "
-        "enter the statistics.",
+        "enter the statistics; a task started after an earlier task of its robot failed starts from somewhere "
+        "else than in free flow, so it gets no ratio (its time and path still count in the time and path columns).",
         "",
         *_table(s),
         "",
@@ -197,7 +198,8 @@ def write_report(result, out_dir: str | Path, *, plots: bool = True) -> Path:
               "arrival; `yields`/`passes` = YIELD/PASS entries of the task's robot during the whole run "
               "(`task_yields`/`task_passes`: during this task); `robot_collisions` = the run's robot-robot collision "
               "count; `task_index` = the task's index in the scenario (the key for matching with free flow); "
-              "`run_status` finished / timeout / crashed; status `not_run` = a task the run never released.",
+              "`run_status` finished / timeout / crashed; status `not_run` = a task the run never released; "
+              "`after_unfinished_task` = 1: an earlier task of the robot failed, so no ratio to free flow.",
               "- `summary.json`: these statistics, every run's status and reason, the machine.",
               "- `trajectories.json`: the sampled poses behind the trajectory plot.", ""]
     path = out / "report.md"

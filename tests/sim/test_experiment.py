@@ -122,3 +122,25 @@ def test_progress_bar_text():
         bar.update(failed=i < 2)
     assert bar.text() == "[####......] 12/30 runs, 2 failed"
     assert stream.getvalue().endswith("12/30 runs, 2 failed")
+
+
+def test_no_ratio_for_a_task_started_after_its_robots_failed_task():
+    st = [SimpleNamespace(robot="r", goal=g, priority=p, task_type="x", at_s=0.0) for g, p in (("a", 9), ("b", 7))]
+    scenario = SimpleNamespace(tasks=st)
+
+    def t(index, status, started, finished, time_s):
+        return {"task_id": index + 1, "task_index": index, "robot": "r", "goal": st[index].goal, "task_type": "x",
+                "priority": st[index].priority, "status": status, "reason": None, "released_s": 0.0,
+                "started_s": started, "arrived_s": None, "finished_s": finished, "task_time_s": time_s,
+                "arrival_time_s": None, "path_length_m": 5.0, "task_yields": 0, "task_passes": 0}
+
+    def run(cond, tasks):
+        return {"condition": cond, "seed": 1, "status": "finished", "reason": None, "tasks": tasks,
+                "yields": {"r": 0}, "passes": {"r": 0}, "robot_collisions": 0}
+
+    runs = [run("no_rules", [t(0, "failed", 0.0, 60.0, None), t(1, "completed", 60.0, 70.0, 10.0)]),
+            run("free_flow", [t(0, "completed", 0.0, 30.0, 30.0), t(1, "completed", 30.0, 50.0, 20.0)])]
+    rows = {(r["condition"], r["task_index"]): r for r in ex.task_rows(runs, scenario)}
+    assert rows[("no_rules", 1)]["after_unfinished_task"] == 1
+    assert rows[("no_rules", 1)]["time_ratio_to_free_flow"] is None
+    assert rows[("free_flow", 1)]["time_ratio_to_free_flow"] == 1.0
