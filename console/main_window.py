@@ -220,6 +220,8 @@ class MainWindow(QMainWindow):
 
     def _on_tasks_loaded(self, tasks: list) -> None:
         self.model.set_tasks(tasks)
+        for tab in self.robot_tabs.values():
+            tab.track_tasks(tasks)
         if tasks:
             self.notifications.add("info", f"Restored {len(tasks)} tasks from the database")
 
@@ -232,6 +234,9 @@ class MainWindow(QMainWindow):
                 kind, text = message
                 self.notifications.add(kind, text, snap.sim_time_s)
                 self.statusBar().showMessage(text, 8000)
+        if snap.task_updates:
+            for tab in self.robot_tabs.values():
+                tab.track_tasks(snap.task_updates)
         for event in snap.events:
             if event.get("event") == "state":
                 tab = self.robot_tabs.get(event.get("robot"))

@@ -17,8 +17,8 @@ from typing import Any
 import numpy as np
 import pyqtgraph as pg
 from PySide6.QtCore import QPointF, QRectF, Qt, QTimer, Signal
-from PySide6.QtGui import QBrush, QColor, QFont, QPainter, QPen, QPolygonF
-from PySide6.QtWidgets import QCheckBox, QComboBox, QHBoxLayout, QLabel, QPushButton, QVBoxLayout, QWidget
+from PySide6.QtGui import QBrush, QColor, QFont, QFontMetricsF, QPainter, QPen, QPolygonF
+from PySide6.QtWidgets import QCheckBox, QGraphicsItem, QComboBox, QHBoxLayout, QLabel, QPushButton, QVBoxLayout, QWidget
 
 from console.state_colors import STATE_COLORS, state_qcolor
 from console.world_info import RoomInfo, StationInfo
@@ -37,14 +37,66 @@ def occupancy_rgba(occupied: np.ndarray) -> np.ndarray:
     return out
 
 
+def _draw_labels(painter: QPainter, labels, font: QFont, color: QColor, fill: QColor | None,
+                 anchor: tuple[float, float], offset_px: tuple[float, float]) -> None:
+    """Text at map points, upright and at a fixed pixel size, whatever the zoom (one painter pass)."""
+    to_device = painter.transform()
+    painter.save()
+    painter.resetTransform()
+    painter.setFont(font)
+    metrics = QFontMetricsF(font)
+    painter.setPen(QPen(color))
+    for x, y, text in labels:
+        p = to_device.map(QPointF(x, y))
+        w, h = metrics.horizontalAdvance(text) + 4, metrics.height()
+        rect = QRectF(p.x() + offset_px[0] - anchor[0] * w, p.y() + offset_px[1] - anchor[1] * h, w, h)
+        if fill is not None:
+            painter.fillRect(rect, fill)
+        painter.drawText(rect, Qt.AlignmentFlag.AlignCenter, text)
+    painter.restore()
+
+
+class LabelsItem(pg.GraphicsObject):
+    """Many static text labels (rooms, stations) as ONE item: pyqtgraph's TextItem costs a few
+    bounding-rect computations per label per frame, which adds up over dozens of labels."""
+
+    def __init__(self, font: QFont, color: str, fill: QColor | None = None, anchor=(0.0, 0.0), offset_px=(0.0, 0.0)):
+        super().__init__()
+        self._font = QFont(font)
+        self._color = QColor(color)
+        self._fill = fill
+        self._anchor = anchor
+        self._offset = offset_px
+        self._labels: list[tuple[float, float, str]] = []
+        self._bounds = QRectF()
+
+    def set_labels(self, labels: list[tuple[float, float, str]], bounds: QRectF) -> None:
+        self.prepareGeometryChange()
+        self._labels = list(labels)
+        self._bounds = QRectF(bounds)
+        self.update()
+
+    def labels(self) -> list[tuple[float, float, str]]:
+        return list(self._labels)
+
+    def boundingRect(self) -> QRectF:  # noqa: N802 (Qt override)
+        return self._bounds
+
+    def paint(self, painter: QPainter, option: Any, widget: Any = None) -> None:
+        _draw_labels(painter, self._labels, self._font, self._color, self._fill, self._anchor, self._offset)
+
+
 class FleetItem(pg.GraphicsObject):
     """Every robot as its true footprint (rectangle or circle) with a heading nose, coloured by state."""
 
-    def __init__(self, bounds: QRectF) -> None:
+    def __init__(self, bounds: QRectF, font: QFont | None = None) -> None:
         super().__init__()
         self._bounds = QRectF(bounds)
         self._robots: tuple = ()
         self._highlight: str | None = None
+        self._font = QFont(font) if font is not None else QFont()
+        self._font.setBold(True)
+        self.show_names = True
         self.setZValue(20)
 
     def set_robots(self, robots: tuple, highlight: str | None = None) -> None:
@@ -87,6 +139,9 @@ class FleetItem(pg.GraphicsObject):
             painter.drawPolygon(QPolygonF([QPointF(front, 0), QPointF(front - size, size * 0.6),
                                            QPointF(front - size, -size * 0.6)]))
             painter.restore()
+        if self.show_names:
+            _draw_labels(painter, [(r.x_m, r.y_m, r.name) for r in self._robots], self._font, QColor("#102027"),
+                         QColor(255, 255, 255, 200), anchor=(0.5, 1.0), offset_px=(0.0, -9.0))
 
 
 class FleetMapView(pg.PlotWidget):
@@ -112,9 +167,19 @@ class FleetMapView(pg.PlotWidget):
         self._bounds = QRectF(0, 0, 10, 10)
         self._image = pg.ImageItem(axisOrder="row-major")
         self._image.setZValue(-10)
+        # the map never changes: keep its scaled pixmap (re-rendered on zoom, not on every frame)
+        self._image.setCacheMode(QGraphicsItem.CacheMode.DeviceCoordinateCache)
         plot.addItem(self._image)
-        self._room_labels: list[pg.TextItem] = []
-        self._station_labels: list[pg.TextItem] = []
+        room_font = QFont(self.font())
+        room_font.setItalic(True)
+        self._room_labels = LabelsItem(room_font, "#78909c", anchor=(0.0, 0.0), offset_px=(2.0, 2.0))
+        self._room_labels.setZValue(-5)
+        plot.addItem(self._room_labels)
+        self._station_labels = LabelsItem(self.font(), "#004d40", fill=QColor(255, 255, 255, 190), anchor=(0.0, 1.0),
+                                          offset_px=(7.0, -5.0))
+        self._station_labels.setZValue(11)
+        plot.addItem(self._station_labels)
+        self._station_ids: list[str] = []
         self._stations = pg.ScatterPlotItem(symbol="s", size=13, pen=pg.mkPen("#004d40", width=1.5),
                                             brush=pg.mkBrush("#26a69a"), hoverable=True,
                                             hoverBrush=pg.mkBrush("#ffca28"), tip=None)
@@ -131,11 +196,8 @@ class FleetMapView(pg.PlotWidget):
         self._lidar = pg.PlotCurveItem(pen=pg.mkPen(QColor(229, 57, 53, 90), width=1), connect="pairs")
         self._lidar.setZValue(12)
         plot.addItem(self._lidar)
-        self._fleet = FleetItem(self._bounds)
+        self._fleet = FleetItem(self._bounds, self.font())
         plot.addItem(self._fleet)
-        self._robot_labels: dict[str, pg.TextItem] = {}
-        self._label_font = QFont(self.font())
-        self._label_font.setBold(True)
 
         self._latest: Any = None
         self._dirty = False
@@ -150,7 +212,6 @@ class FleetMapView(pg.PlotWidget):
     # --- static world ----------------------------------------------------------------------------
     def set_world(self, grid: Any, rooms: list[RoomInfo], stations: list[StationInfo]) -> None:
         """Draw the occupancy grid, room names and stations (once per world)."""
-        plot = self.getPlotItem()
         self._image.setImage(occupancy_rgba(grid.occupied), autoLevels=False, levels=(0, 255))
         x0, y0 = grid.origin_x_m, grid.origin_y_m
         w, h = grid.occupied.shape[1] * grid.resolution_m, grid.occupied.shape[0] * grid.resolution_m
@@ -158,29 +219,12 @@ class FleetMapView(pg.PlotWidget):
         self._bounds = QRectF(x0, y0, w, h)
         self._fleet.prepareGeometryChange()
         self._fleet._bounds = self._bounds.adjusted(-5, -5, 5, 5)
-        for item in self._room_labels + self._station_labels:
-            plot.removeItem(item)
-        self._room_labels = []
-        room_font = QFont(self.font())
-        room_font.setItalic(True)
-        for room in rooms:
-            # top-left corner of the room: stations usually sit in the middle, where a name would hide them
-            label = pg.TextItem(room.name, color="#78909c", anchor=(0.0, 0.0))
-            label.setFont(room_font)
-            label.setPos(min(room.x0_m, room.x1_m) + 0.15, max(room.y0_m, room.y1_m) - 0.15)
-            label.setZValue(-5)
-            plot.addItem(label)
-            self._room_labels.append(label)
-        self._station_labels = []
+        label_bounds = self._bounds.adjusted(-5, -5, 5, 5)
+        # room names in the top-left corner of each room: stations usually sit in the middle
+        self._room_labels.set_labels([(min(r.x0_m, r.x1_m), max(r.y0_m, r.y1_m), r.name) for r in rooms], label_bounds)
         self._station_ids = [s.id for s in stations]
         self._stations.setData(x=[s.x_m for s in stations], y=[s.y_m for s in stations], data=self._station_ids)
-        for s in stations:
-            label = pg.TextItem(s.id, color="#004d40", anchor=(-0.15, 1.1), fill=pg.mkBrush(255, 255, 255, 190))
-            label.setToolTip(s.label)
-            label.setPos(s.x_m, s.y_m)
-            label.setZValue(11)
-            plot.addItem(label)
-            self._station_labels.append(label)
+        self._station_labels.set_labels([(s.x_m, s.y_m, s.id) for s in stations], label_bounds)
         self.fit()
 
     def fit(self) -> None:
@@ -229,7 +273,6 @@ class FleetMapView(pg.PlotWidget):
         self._update_give_way(robots)
         if self._lidar.isVisible():
             self._update_lidar(robots)
-        self._update_labels(robots)
         if self._follow:
             for r in robots:
                 if r.name == self._follow:
@@ -284,18 +327,6 @@ class FleetMapView(pg.PlotWidget):
             self._lidar.setData(np.concatenate(chunks_x), np.concatenate(chunks_y))
         else:
             self._lidar.setData([], [])
-
-    def _update_labels(self, robots: tuple) -> None:
-        plot = self.getPlotItem()
-        for r in robots:
-            label = self._robot_labels.get(r.name)
-            if label is None:
-                label = pg.TextItem(r.name, color="#102027", anchor=(0.5, 1.25), fill=pg.mkBrush(255, 255, 255, 200))
-                label.setFont(self._label_font)
-                label.setZValue(30)
-                plot.addItem(label)
-                self._robot_labels[r.name] = label
-            label.setPos(r.x_m, r.y_m)
 
     def _station_clicked(self, item: Any, points: Any, ev: Any = None) -> None:
         if len(points):

@@ -110,10 +110,10 @@ class RobotTab(QWidget):
         queue_layout.addLayout(queue_buttons)
 
         # --- finished -----------------------------------------------------------------------------
+        # its own small model: the fleet's big one sorts itself for the main table
+        self.finished_model = TaskTableModel(parent=self)
         self.finished_proxy = TaskFilterProxy(self)
-        self.finished_proxy.setSourceModel(model)
-        self.finished_proxy.set_robot_filter(name)
-        self.finished_proxy.set_status_filter(_FINAL)
+        self.finished_proxy.setSourceModel(self.finished_model)
         self.finished_view = make_task_table(self.finished_proxy, f"robotFinishedView_{name}", self)
         self.finished_view.sortByColumn(9, Qt.SortOrder.DescendingOrder)  # latest finished first
         for col in (1, 5, 7):  # robot (obvious here), wait and assigned time: keep it narrow
@@ -164,6 +164,7 @@ class RobotTab(QWidget):
         self.reprioritise_button.clicked.connect(self._reprioritise_selected)
         self.queue_view.itemSelectionChanged.connect(self._selection_changed)
         model.dataChanged.connect(self._tasks_changed)
+        self.track_tasks(model.tasks())
         self._selection_changed()
         self._show_state(None)
 
@@ -198,6 +199,12 @@ class RobotTab(QWidget):
             self.giving_way_label.setText("")
         self._show_ongoing()
         self._refresh_queue()
+
+    def track_tasks(self, tasks) -> None:
+        """Pick this robot's finished tasks out of a batch of task records."""
+        mine = [t for t in tasks if t.robot_name == self.name and t.status in _FINAL]
+        if mine:
+            self.finished_model.upsert(mine)
 
     def add_state_event(self, t_s: float, state: str) -> None:
         """A state event from the engine: the robot entered `state` at sim time `t_s`."""

@@ -15,6 +15,7 @@ from __future__ import annotations
 import dataclasses
 import logging
 import math
+import sys
 import time
 from collections.abc import Callable
 from concurrent.futures import Future
@@ -28,6 +29,9 @@ log = logging.getLogger(__name__)
 
 SPEED_FACTORS: tuple[float, ...] = (0.5, 1.0, 2.0, 5.0, 10.0, 20.0, 50.0)
 """The speed factors the toolbar offers (pause is separate)."""
+
+GIL_SWITCH_INTERVAL_S = 0.001
+"""How soon a thread waiting for the GIL gets it (see `SimController.start`)."""
 
 MAX_WALL_PER_TICK_S = 0.1
 """Wall time one tick may make up for: a slow step lowers the achieved speed instead of
@@ -296,6 +300,10 @@ class SimController(QObject):
 
     def start(self) -> None:
         """Start the thread; the worker builds the engine there and emits `world_ready`."""
+        # The engine is CPU-bound Python holding the GIL; by default a waiting thread gets it back
+        # only after 5 ms, for every GIL hand-over the GUI makes (each Qt call). At 1 ms the map
+        # of 50 robots stalls the GUI three times less (benchmarks/console_performance.py).
+        sys.setswitchinterval(min(sys.getswitchinterval(), GIL_SWITCH_INTERVAL_S))
         self._thread.start()
 
     def is_running(self) -> bool:

@@ -56,6 +56,38 @@ def format_wait_s(wait: float | None) -> str:
     return f"{wait:g}"
 
 
+def _key(t: Task, col: int) -> Any:
+    """Column `col`'s comparable value for a task (numbers as numbers; missing times sort last)."""
+    if col == COL_ID:
+        return t.id
+    if col == COL_ROBOT:
+        return t.robot_name
+    if col == COL_STATION:
+        return t.goal_id
+    if col == COL_TYPE:
+        return t.task_type
+    if col == COL_PRIORITY:
+        return t.priority
+    if col == COL_WAIT:
+        return -1.0 if t.wait_time is None else float(t.wait_time)
+    if col == COL_STATUS:
+        return _STATUS_ORDER.get(t.status, 99)
+    value = (t.assigned_at, t.started_at, t.finished_at)[col - COL_ASSIGNED]
+    return float("inf") if value is None else float(value)
+
+
+def _insert_position(keys: list, key: Any, descending: bool) -> int:
+    """Where `key` goes in `keys`, which is sorted ascending (or descending)."""
+    lo, hi = 0, len(keys)
+    while lo < hi:
+        mid = (lo + hi) // 2
+        if (keys[mid] > key) if descending else (keys[mid] < key):
+            lo = mid + 1
+        else:
+            hi = mid
+    return lo
+
+
 class TaskTableModel(QAbstractTableModel):
     """All tasks, one per row, in the order the console first saw them."""
 
@@ -63,6 +95,8 @@ class TaskTableModel(QAbstractTableModel):
         super().__init__(parent)
         self._tasks: list[Task] = []
         self._row_of: dict[int, int] = {}
+        self._display_cache: dict[int, tuple[str, ...]] = {}  # task id -> display strings
+        self._sort: tuple[int, Qt.SortOrder] | None = None
         self._station_names = dict(station_names or {})
 
     # --- reading -------------------------------------------------------------------------------
@@ -89,7 +123,11 @@ class TaskTableModel(QAbstractTableModel):
         """Replace everything (start-up only: this is the one model reset)."""
         self.beginResetModel()
         self._tasks = [t.copy() for t in tasks]
+        if self._sort is not None:
+            col, order = self._sort
+            self._tasks.sort(key=lambda t: (_key(t, col), t.id), reverse=order == Qt.SortOrder.DescendingOrder)
         self._row_of = {t.id: i for i, t in enumerate(self._tasks)}
+        self._display_cache.clear()
         self.endResetModel()
 
     def upsert(self, tasks: Iterable[Task]) -> list[tuple[Task, TaskStatus | None]]:
@@ -98,6 +136,7 @@ class TaskTableModel(QAbstractTableModel):
         changes: list[tuple[Task, TaskStatus | None]] = []
         new: dict[int, Task] = {}  # insertion-ordered; a task twice in one batch keeps its later record
         changed_rows: list[int] = []
+        resort = False
         for task in tasks:
             row = self._row_of.get(task.id)
             if row is None:
@@ -110,7 +149,10 @@ class TaskTableModel(QAbstractTableModel):
                 changes.append((task, old.status))
             if old != task:
                 self._tasks[row] = task.copy()
+                self._display_cache.pop(task.id, None)
                 changed_rows.append(row)
+                if self._sort is not None and _key(old, self._sort[0]) != _key(task, self._sort[0]):
+                    resort = True
         if changed_rows:
             last = len(COLUMNS) - 1
             # one signal per contiguous run of rows keeps the views' work proportional to the change
@@ -123,14 +165,49 @@ class TaskTableModel(QAbstractTableModel):
                 self.dataChanged.emit(self.index(start, 0), self.index(prev, last))
                 if row is not None:
                     start = prev = row
-        if new:
+        if new and (self._sort is None or len(new) > 64):
             first = len(self._tasks)
             self.beginInsertRows(QModelIndex(), first, first + len(new) - 1)
             for i, task in enumerate(new.values()):
                 self._tasks.append(task)
                 self._row_of[task.id] = first + i
             self.endInsertRows()
+            resort = resort or self._sort is not None
+        elif new:  # a few new rows into a sorted table: each goes straight to its place
+            col, order = self._sort
+            descending = order == Qt.SortOrder.DescendingOrder
+            keys = [(_key(t, col), t.id) for t in self._tasks]
+            for task in new.values():
+                k = (_key(task, col), task.id)
+                pos = _insert_position(keys, k, descending)
+                self.beginInsertRows(QModelIndex(), pos, pos)
+                self._tasks.insert(pos, task)
+                keys.insert(pos, k)
+                self._row_of = {t.id: i for i, t in enumerate(self._tasks)}
+                self.endInsertRows()
+        if resort:
+            self.sort(*self._sort)  # type: ignore[misc]
         return changes
+
+    def sort(self, column: int, order: Qt.SortOrder = Qt.SortOrder.AscendingOrder) -> None:
+        """Sort the rows themselves (a Python list sort: milliseconds for 10,000 rows, where a
+        proxy would call back into Python for every comparison); ties keep task-id order."""
+        if column < 0:
+            self._sort = None
+            return
+        self._sort = (column, order)
+        self.layoutAboutToBeChanged.emit()
+        persistent = self.persistentIndexList()
+        ids = [self._tasks[i.row()].id if i.isValid() else None for i in persistent]
+        self._tasks.sort(key=lambda t: (_key(t, column), t.id), reverse=order == Qt.SortOrder.DescendingOrder)
+        self._row_of = {t.id: i for i, t in enumerate(self._tasks)}
+        self.changePersistentIndexList(
+            persistent, [self.index(self._row_of[i], p.column()) if i is not None else QModelIndex()
+                         for i, p in zip(ids, persistent)])
+        self.layoutChanged.emit()
+
+    def sort_order(self) -> tuple[int, Qt.SortOrder] | None:
+        return self._sort
 
     # --- Qt model interface ----------------------------------------------------------------------
     def rowCount(self, parent: QModelIndex | QPersistentModelIndex = QModelIndex()) -> int:  # noqa: B008
@@ -144,75 +221,77 @@ class TaskTableModel(QAbstractTableModel):
             return COLUMNS[section]
         return None
 
+    # roles the views ask for on every cell that this model never sets: answered first, cheaply
+    _UNUSED_ROLES = frozenset({int(Qt.ItemDataRole.DecorationRole), int(Qt.ItemDataRole.FontRole),
+                               int(Qt.ItemDataRole.CheckStateRole), int(Qt.ItemDataRole.SizeHintRole)})
+    _DISPLAY = int(Qt.ItemDataRole.DisplayRole)
+    _BACKGROUND = int(Qt.ItemDataRole.BackgroundRole)
+    _FOREGROUND = int(Qt.ItemDataRole.ForegroundRole)
+    _ALIGN = int(Qt.ItemDataRole.TextAlignmentRole)
+    _TOOLTIP = int(Qt.ItemDataRole.ToolTipRole)
+    _RIGHT = int(Qt.AlignmentFlag.AlignRight | Qt.AlignmentFlag.AlignVCenter)
+
     def data(self, index: QModelIndex | QPersistentModelIndex, role: int = Qt.ItemDataRole.DisplayRole) -> Any:
-        if not index.isValid():
+        # called for every visible cell and role on each repaint: keep the common paths short
+        role = int(role)
+        if role in self._UNUSED_ROLES:
             return None
-        task = self._tasks[index.row()]
-        col = index.column()
-        if role == Qt.ItemDataRole.DisplayRole:
-            return self._display(task, col)
-        if role == Qt.ItemDataRole.BackgroundRole:
-            return _BRUSHES.get(task.status)
-        if role == Qt.ItemDataRole.ForegroundRole:
+        row = index.row()
+        if role == self._DISPLAY:
+            return self.display_row(row)[index.column()]
+        if role == self._BACKGROUND:
+            return _BRUSHES.get(self._tasks[row].status)
+        if role == self._FOREGROUND:
             return _TEXT_BRUSH
+        if role == self._ALIGN:
+            return self._RIGHT if index.column() in _NUMERIC_COLUMNS else None
         if role == SORT_ROLE:
-            return self._sort_value(task, col)
+            return self.sort_key(row, index.column())
         if role == TASK_ID_ROLE:
-            return task.id
-        if role == Qt.ItemDataRole.TextAlignmentRole and col in _NUMERIC_COLUMNS:
-            return int(Qt.AlignmentFlag.AlignRight | Qt.AlignmentFlag.AlignVCenter)
-        if role == Qt.ItemDataRole.ToolTipRole:
+            return self._tasks[row].id
+        if role == self._TOOLTIP:
+            task = self._tasks[row]
+            col = index.column()
             if col == COL_STATUS and task.reason:
                 return f"{task.status.value}: {task.reason}"
             if col == COL_STATION:
                 return self._station_names.get(task.goal_id) or None
         return None
 
-    def _display(self, task: Task, col: int) -> str:
-        if col == COL_ID:
-            return str(task.id)
-        if col == COL_ROBOT:
-            return task.robot_name
-        if col == COL_STATION:
-            return task.goal_id
-        if col == COL_TYPE:
-            return task.task_type
-        if col == COL_PRIORITY:
-            return str(task.priority)
-        if col == COL_WAIT:
-            return format_wait_s(task.wait_time)
-        if col == COL_STATUS:
-            return task.status.value
-        if col == COL_ASSIGNED:
-            return format_time_s(task.assigned_at)
-        if col == COL_STARTED:
-            return format_time_s(task.started_at)
-        if col == COL_FINISHED:
-            return format_time_s(task.finished_at)
-        return ""
+    def display_row(self, row: int) -> tuple[str, ...]:
+        """The row's ten display strings (cached until the task changes)."""
+        t = self._tasks[row]
+        cached = self._display_cache.get(t.id)
+        if cached is None:
+            cached = (str(t.id), t.robot_name, t.goal_id, t.task_type, str(t.priority), format_wait_s(t.wait_time),
+                      t.status.value, format_time_s(t.assigned_at), format_time_s(t.started_at),
+                      format_time_s(t.finished_at))
+            self._display_cache[t.id] = cached
+        return cached
 
-    @staticmethod
-    def _sort_value(task: Task, col: int) -> Any:
-        def time_key(t: float | None) -> float:
-            return float("inf") if t is None else float(t)
-
-        return (
-            task.id, task.robot_name, task.goal_id, task.task_type, task.priority,
-            -1.0 if task.wait_time is None else float(task.wait_time),
-            _STATUS_ORDER.get(task.status, 99),
-            time_key(task.assigned_at), time_key(task.started_at), time_key(task.finished_at),
-        )[col]
+    def sort_key(self, row: int, col: int) -> Any:
+        """A column's raw, comparable value (numbers as numbers; missing times sort last)."""
+        return _key(self._tasks[row], col)
 
 
 class TaskFilterProxy(QSortFilterProxyModel):
-    """Sorts on `SORT_ROLE`; shows only rows of one robot and/or a set of statuses when asked."""
+    """Shows only rows of one robot and/or a set of statuses when asked; sorts itself (fine for a
+    few hundred rows) or, with ``source_sorts=True``, lets the source model sort (10,000 rows)."""
 
-    def __init__(self, parent: Any = None) -> None:
+    def __init__(self, parent: Any = None, *, source_sorts: bool = False) -> None:
         super().__init__(parent)
         self._robot: str | None = None
         self._statuses: frozenset[TaskStatus] | None = None
+        self._source_sorts = source_sorts
         self.setSortRole(SORT_ROLE)
         self.setDynamicSortFilter(True)
+
+    def sort(self, column: int, order: Qt.SortOrder = Qt.SortOrder.AscendingOrder) -> None:
+        """With `source_sorts`, the (big) source model sorts itself and this proxy keeps its order."""
+        if self._source_sorts:
+            self.sourceModel().sort(column, order)
+        else:
+            super().sort(column, order)
 
     def robot_filter(self) -> str | None:
         return self._robot
@@ -236,6 +315,15 @@ class TaskFilterProxy(QSortFilterProxyModel):
         else:
             self._statuses = frozenset(TaskStatus(s) for s in statuses)
         self.endFilterChange(QSortFilterProxyModel.Direction.Rows)
+
+    def lessThan(self, left: QModelIndex, right: QModelIndex) -> bool:  # noqa: N802 (Qt override)
+        # one Python call per comparison instead of two data() round trips through QVariant
+        model = self.sourceModel()
+        col = left.column()
+        a, b = model.sort_key(left.row(), col), model.sort_key(right.row(), col)  # type: ignore[attr-defined]
+        if a == b:
+            return model.sort_key(left.row(), COL_ID) < model.sort_key(right.row(), COL_ID)  # type: ignore[attr-defined]
+        return a < b
 
     def filterAcceptsRow(self, source_row: int, source_parent: QModelIndex | QPersistentModelIndex) -> bool:
         if self._robot is None and self._statuses is None:

@@ -42,7 +42,7 @@ class TasksView(QWidget):
     def __init__(self, model: TaskTableModel, parent: QWidget | None = None) -> None:
         super().__init__(parent)
         self.setObjectName("tasksPanel")
-        self.proxy = TaskFilterProxy(self)
+        self.proxy = TaskFilterProxy(self, source_sorts=True)
         self.proxy.setSourceModel(model)
 
         self.robot_filter = QComboBox(self)

@@ -142,3 +142,47 @@ def test_tasks_view_filter_combos(qtbot):
     assert view.proxy.rowCount() == 1
     assert view.count_label.text() == "1 of 3 tasks"
     assert view.table.isSortingEnabled()
+
+
+def test_source_sorted_table_puts_new_rows_in_place_and_resorts_on_key_changes():
+    model = TaskTableModel()
+    proxy = TaskFilterProxy(source_sorts=True)
+    proxy.setSourceModel(model)
+    model.upsert([task(i, priority=p) for i, p in ((1, 3), (2, 7), (3, 5))])
+    proxy.sort(COLUMNS.index("Priority"), Qt.SortOrder.DescendingOrder)
+    ids = lambda: [proxy.data(proxy.index(r, 0)) for r in range(proxy.rowCount())]  # noqa: E731
+    assert ids() == ["2", "3", "1"]
+    model.upsert([task(4, priority=6)])  # a new row goes straight to its place
+    assert ids() == ["2", "4", "3", "1"]
+    model.upsert([task(1, priority=9)])  # a changed key moves the row
+    assert ids() == ["1", "2", "4", "3"]
+    model.upsert([task(i, priority=i % 10) for i in range(5, 200)])  # a big batch: appended, then one sort
+    priorities = [int(proxy.data(proxy.index(r, 4))) for r in range(proxy.rowCount())]
+    assert priorities == sorted(priorities, reverse=True)
+
+
+def test_sorting_keeps_the_selection_on_its_task(qtbot):
+    from console.tasks_view import TasksView
+
+    model = TaskTableModel()
+    view = TasksView(model)
+    qtbot.addWidget(view)
+    model.upsert([task(i, priority=(i * 7) % 10) for i in range(1, 30)])
+    view.table.selectRow(3)
+    selected = view.table.selectionModel().selectedRows()[0].data()
+    view.table.sortByColumn(COLUMNS.index("Priority"), Qt.SortOrder.AscendingOrder)
+    assert view.table.selectionModel().selectedRows()[0].data() == selected
+
+
+def test_ten_thousand_rows_sort_and_filter_quickly():
+    import time
+
+    model = TaskTableModel()
+    proxy = TaskFilterProxy(source_sorts=True)
+    proxy.setSourceModel(model)
+    t0 = time.perf_counter()
+    model.upsert([task(i, robot=f"r{i % 20}", priority=i % 10) for i in range(1, 10_001)])
+    proxy.sort(COLUMNS.index("Priority"), Qt.SortOrder.DescendingOrder)
+    proxy.set_robot_filter("r7")
+    assert proxy.rowCount() == 500
+    assert time.perf_counter() - t0 < 2.0  # about 0.1 s here; a proxy-side sort took seconds
