@@ -76,7 +76,7 @@ class MainWindow(QMainWindow):
         self.addToolBar(self.toolbar)
 
         self.form = TaskForm(self)
-        self.form.setMaximumWidth(380)
+        self.form.setMaximumWidth(330)
         self.tasks_view = TasksView(self.model, self)
         main_tab = QWidget(self)
         main_tab.setObjectName("mainTab")
@@ -104,7 +104,7 @@ class MainWindow(QMainWindow):
         splitter.setStretchFactor(0, 3)
         splitter.setStretchFactor(1, 2)
         splitter.setChildrenCollapsible(False)
-        splitter.setSizes([1000, 600])
+        splitter.setSizes([1060, 540])
         self.splitter = splitter
         central = QWidget(self)
         layout = QVBoxLayout(central)

@@ -116,7 +116,7 @@ class RobotTab(QWidget):
         self.finished_proxy.setSourceModel(self.finished_model)
         self.finished_view = make_task_table(self.finished_proxy, f"robotFinishedView_{name}", self)
         self.finished_view.sortByColumn(9, Qt.SortOrder.DescendingOrder)  # latest finished first
-        for col in (1, 5, 7):  # robot (obvious here), wait and assigned time: keep it narrow
+        for col in (1, 5, 7, 8):  # robot (obvious here), wait, assigned and started: keep it narrow
             self.finished_view.hideColumn(col)
         finished_box = QGroupBox("Finished tasks", self)
         QVBoxLayout(finished_box).addWidget(self.finished_view)

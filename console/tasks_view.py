@@ -9,8 +9,8 @@ from console.task_table_model import COLUMNS, TaskFilterProxy, TaskTableModel
 from fsm.task import TaskStatus
 
 ALL = "All"
-_COLUMN_WIDTHS = {"ID": 56, "Robot": 110, "Station": 90, "Type": 100, "Priority": 62, "Wait (s)": 64,
-                  "Status": 86, "Assigned": 72, "Started": 72, "Finished": 72}
+_COLUMN_WIDTHS = {"ID": 48, "Robot": 92, "Station": 96, "Type": 84, "Priority": 54, "Wait (s)": 58,
+                  "Status": 74, "Assigned": 62, "Started": 62, "Finished": 62}
 
 
 def make_task_table(model_or_proxy, object_name: str, parent: QWidget | None = None) -> QTableView:
