@@ -12,6 +12,7 @@ traffic rules → velocity commands → physics step → path lengths, contacts,
 
 from __future__ import annotations
 
+import dataclasses
 import logging
 import math
 import queue
@@ -31,8 +32,9 @@ from fsm.task import Task
 from fsm.task_store import TaskStore
 from fsm.traffic_rules import Pose, yield_target
 from sim import commands as cmds
-from sim.lidar import LidarScanner, angles as lidar_angles, nearest_ahead
-from sim.navigation import LOCAL_MARGIN_M, NavMode, RobotNavigator
+from sim.lidar import LidarScanner, angles as lidar_angles, footprint_clearance_ahead, nearest_ahead
+from sim.navigation import CONTACT_GUARD_M, LOCAL_MARGIN_M, NEAR_MARGIN_M, NavMode, RobotNavigator
+from sim.path_follower import ARRIVAL_TOLERANCE_M
 from sim.path_planner import GridPlanner
 from sim.physics import PhysicsWorld
 from sim.scenario import Scenario, ScheduledTask, load_scenario
@@ -48,9 +50,13 @@ log = logging.getLogger(__name__)
 PHYSICS_DT_S = 1.0 / 20.0
 # The traffic rules are evaluated every this many physics steps (10 Hz, a typical ROS node rate).
 RULES_EVERY_STEPS = 2
-# The obstacle check casts only the lidar's rays within this angle of the direction of motion (the
-# ones that can meet the footprint's swept corridor; see _scan_lidars); shown robots cast them all.
-OBSTACLE_CONE_RAD = math.radians(60.0)
+# The obstacle check casts only the lidar's rays within this angle of the direction of motion: the
+# half-plane the robot moves into, all that its corridor checks and its contact guard look at;
+# shown robots cast them all.
+OBSTACLE_CONE_RAD = math.radians(90.0)
+# ... and only out to this range: nothing farther can require braking yet (stopping from 1.1 m/s
+# takes < 1 m); long rays cost more broadphase work in pybullet. Shown robots cast full range.
+OBSTACLE_CHECK_RANGE_M = 3.0
 # Seeded variation (ours, for repeated experiments): seed 0 is the nominal scenario; any other
 # seed moves each start by up to this much and delays each scheduled task by up to this much.
 START_JITTER_M = 0.05
@@ -61,9 +67,15 @@ RELEASE_JITTER_S = 0.5
 # window (sim.navigation.LOCAL_MARGIN_M), so walls beside a planned path never stop a robot.
 PLANNING_MARGIN_M = 0.10
 RECT_TURNING_ALLOWANCE_M = 0.10
-# YIELD (ours, on top of the paper's 0.7 m): the side-step is lengthened when 0.7 m would leave
-# less than this gap between the yielding robot and the passing robot's line of motion.
-YIELD_LATERAL_GAP_M = 0.10
+# YIELD (ours, on top of the paper's 0.7 m): the side-step is lengthened, as far as the room
+# allows, when 0.7 m would leave less than this gap between the yielding robot and the passing
+# robot's swept footprint (the contact guard's distance plus the arrival tolerance of the move).
+YIELD_LATERAL_GAP_M = CONTACT_GUARD_M + ARRIVAL_TOLERANCE_M
+YIELD_EXTENSION_STEP_M = 0.05
+# Local obstacle handling (ours): the extra distance kept from another robot ahead.
+ROBOT_STANDOFF_M = 0.35
+# A robot in the way is planned around with this much room beyond its footprint.
+BLOCKED_ROBOT_MARGIN_M = 0.15
 TASK_STATES = ("NAVIGATE_TO_GOAL", "YIELD", "PASS", "EXECUTING_GOAL")
 HOLD_STATES = ("WAIT_FOR_GOAL", "EXECUTING_GOAL", "PASS", "PAUSED", "EMERGENCY_STOP")
 
@@ -84,6 +96,9 @@ class _RobotRuntime:
     seen_task_id: int | None = None
     next_scan_s: float = 0.0
     obstacle_ahead_m: float | None = None  # from the last scan, corrected for distance driven since
+    obstacle_near_m: float | None = None  # the same, for the wider look (NEAR_MARGIN_M)
+    clearance_m: float | None = None  # gap between the footprint and the nearest point it moves towards
+    swing_room_m: float | None = None  # gap between the corners' turning circle and what lies outside the footprint
     scanned_at_odometer_m: float = 0.0
     odometer_m: float = 0.0
     ranges: np.ndarray | None = None
@@ -130,6 +145,10 @@ class Engine:
             self.physics.add_robot(name, model, x, y, yaw)
             self.robots[name] = _RobotRuntime(name, RobotNavigator(name, model, planners[radius]), i)
         self._names = list(self.robots)
+        self._body_ids = {n: self.physics.body_id(n) for n in self._names}
+        self._robot_body_list = list(self._body_ids.values())
+        self._obstacle_specs = {n: dataclasses.replace(m.lidar, range_m=min(m.lidar.range_m, OBSTACLE_CHECK_RANGE_M))
+                                for n, m in world.robot_models.items()}
         self.coordinator = TrafficCoordinator(enabled=opts.traffic_rules)
 
         # metrics
@@ -250,8 +269,11 @@ class Engine:
         for name in self._names:
             rt = self.robots[name]
             pose = tuple(poses[rt.index])
-            obstacle = self._obstacle_ahead(rt, pose)
-            vel, done = rt.nav.command(pose, PHYSICS_DT_S, obstacle)
+            driven = rt.odometer_m - rt.scanned_at_odometer_m
+            ahead = None if rt.obstacle_ahead_m is None else rt.obstacle_ahead_m - driven
+            near = None if rt.obstacle_near_m is None else rt.obstacle_near_m - driven
+            gap = None if rt.clearance_m is None else rt.clearance_m - driven
+            vel, done = rt.nav.command(pose, PHYSICS_DT_S, ahead, near, gap, rt.swing_room_m)
             commands[rt.index] = (vel.vx_mps, vel.vy_mps, vel.wz_radps)
             if done and rt.nav.mode is NavMode.GOAL:
                 arrivals.append(name)
@@ -385,10 +407,12 @@ class Engine:
         lateral_now = side * (-(pose[0] - op[0]) * math.sin(hpr_pose.yaw) + (pose[1] - op[1]) * math.cos(hpr_pose.yaw))
         extra = needed - (lateral_now + math.hypot(target.x - pose[0], target.y - pose[1]))
         tx, ty = target.x, target.y
-        if extra > 0:
+        while extra > 1e-9:  # the longest extension up to `extra` that still leaves room
             ex, ey = tx + extra * math.cos(target.yaw), ty + extra * math.sin(target.yaw)
             if is_free(ex, ey):
                 tx, ty = ex, ey
+                break
+            extra -= YIELD_EXTENSION_STEP_M
         rt.yield_blocked = False
         rt.nav.start_sidestep(pose, (tx, ty))
 
@@ -412,24 +436,58 @@ class Engine:
         if not due:
             return
         names = [rt.name for rt in due]
-        specs = [rt.nav.model.lidar for rt in due]
+        specs = [rt.nav.model.lidar if rt.name in shown else self._obstacle_specs[rt.name] for rt in due]
         directions = [self._motion_direction_robot_frame(rt, tuple(poses[rt.index])) for rt in due]
-        # Points of the swept corridor (|lateral| <= half width, along >= the footprint's front)
-        # are seen under at most atan(half/front) < 60 degrees from the direction of motion, so
-        # the other rays cannot change the check; they are cast only for a robot on screen.
+        # Rays pointing behind the direction of motion cannot change the checks below; they are
+        # cast only for a robot on screen.
         masks = [None if rt.name in shown else
                  np.abs(np.angle(np.exp(1j * (lidar_angles(rt.nav.model.lidar) - d)))) <= OBSTACLE_CONE_RAD
                  for rt, d in zip(due, directions)]
-        scans = self.lidar.scan(names, specs, poses[[rt.index for rt in due]], masks)
-        for rt, ranges, direction in zip(due, scans, directions):
+        scans, hits = self.lidar.scan_with_hits(names, specs, poses[[rt.index for rt in due]], masks)
+        for i, (rt, ranges, direction) in enumerate(zip(due, scans, directions)):
             model = rt.nav.model
             rt.next_scan_s = now + 1.0 / model.lidar.rate_hz
             rt.ranges = ranges
             rt.scanned_at_odometer_m = rt.odometer_m
             half, front = self._extent(model, direction)
-            ahead = nearest_ahead(ranges, lidar_angles(model.lidar), half + LOCAL_MARGIN_M, direction,
-                                  model.lidar_offset_x_m, model.lidar.range_m)
+            max_range = specs[i].range_m
+            # Robots giving way to this one are out of its way by their own manoeuvre: braking
+            # for them would let the lower priority delay the higher (paper Sect. 4.2); only the
+            # contact guard below still watches them.
+            yielders = np.isin(hits[i], self._bodies_giving_way_to(rt.name))
+            robot_hits = np.isin(hits[i], self._robot_body_list) & ~yielders
+            angles = lidar_angles(model.lidar)
+            ahead = nearest_ahead(np.where(yielders | robot_hits, np.nan, ranges), angles,
+                                  half + LOCAL_MARGIN_M, direction, model.lidar_offset_x_m, max_range)
+            # Another robot is stopped for ROBOT_STANDOFF_M earlier than a wall: two robots that
+            # meet then still have room to turn away on a re-planned path.
+            ahead_robot = nearest_ahead(np.where(robot_hits, ranges, np.nan), angles, half + LOCAL_MARGIN_M,
+                                        direction, model.lidar_offset_x_m, max_range) - ROBOT_STANDOFF_M
+            ahead = min(ahead, ahead_robot)
             rt.obstacle_ahead_m = ahead - front if math.isfinite(ahead) else None
+            near = nearest_ahead(np.where(robot_hits, ranges, np.nan), lidar_angles(model.lidar), half + NEAR_MARGIN_M,
+                                 direction, model.lidar_offset_x_m, max_range)
+            rt.obstacle_near_m = near - front if math.isfinite(near) else None
+            hl = model.radius_m if model.footprint_kind == "circle" else model.length_m / 2.0
+            gap = footprint_clearance_ahead(ranges, lidar_angles(model.lidar), direction, model.footprint_kind, hl,
+                                            model.width_m / 2.0, model.lidar_offset_x_m, max_range)
+            rt.clearance_m = gap if math.isfinite(gap) else None
+            if model.footprint_kind == "rect":
+                swing = footprint_clearance_ahead(ranges, lidar_angles(model.lidar), direction, "circle",
+                                                  model.bounding_radius_m, 0.0, model.lidar_offset_x_m, max_range)
+                rt.swing_room_m = swing if math.isfinite(swing) else None
+
+    def _bodies_giving_way_to(self, name: str) -> list[int]:
+        """pybullet body ids of the robots standing aside for `name`: in PASS for it, or in YIELD
+        for it with the side-step done (while still manoeuvring, a yielding robot is braked for)."""
+        out = []
+        for other in self._names:
+            if other == name or not self._gives_way_to(other, name):
+                continue
+            nav = self.robots[other].nav
+            if self.fleet.robots[other].state == "PASS" or (nav.sidestep_done and nav.mode is NavMode.HOLD):
+                out.append(self._body_ids[other])
+        return out
 
     def _motion_direction_robot_frame(self, rt: _RobotRuntime, pose) -> float:
         if rt.nav.model.drive == "differential":
@@ -444,11 +502,6 @@ class Engine:
         c, s = abs(math.cos(direction)), abs(math.sin(direction))
         hl, hw = model.length_m / 2.0, model.width_m / 2.0
         return s * hl + c * hw, c * hl + s * hw
-
-    def _obstacle_ahead(self, rt: _RobotRuntime, pose) -> float | None:
-        if rt.obstacle_ahead_m is None:
-            return None
-        return rt.obstacle_ahead_m - (rt.odometer_m - rt.scanned_at_odometer_m)
 
     # ------------------------------------------------------------------ traffic rules
     def _views(self, poses: np.ndarray) -> list[RobotView]:
@@ -501,7 +554,7 @@ class Engine:
                 continue
             ox, oy = float(poses[rt.index][0]), float(poses[rt.index][1])
             if math.hypot(ox - pose[0], oy - pose[1]) <= radius_m:
-                out.append((other, (ox, oy, rt.nav.model.bounding_radius_m)))
+                out.append((other, (ox, oy, rt.nav.model.bounding_radius_m + BLOCKED_ROBOT_MARGIN_M)))
         return out
 
     # ------------------------------------------------------------------ events

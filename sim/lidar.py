@@ -106,12 +106,18 @@ class LidarScanner:
         ``ray_masks[i]`` (bool, one per ray of ``specs[i]``) casts only those rays of the sensor
         (e.g. the cone the obstacle check needs); the rays not cast report NaN.
         """
+        return self.scan_with_hits(names, specs, poses, ray_masks)[0]
+
+    def scan_with_hits(self, names: Sequence[str], specs: Sequence[LidarSpec], poses: np.ndarray,
+                       ray_masks: Sequence[np.ndarray | None] | None = None
+                       ) -> tuple[list[np.ndarray], list[np.ndarray]]:
+        """Like `scan`, plus the pybullet body id each ray hit per robot (-1: nothing, not cast)."""
         poses = np.asarray(poses, dtype=float).reshape(-1, 3)
         if not (len(names) == len(specs) == len(poses)):
             raise ConfigError(f"names, specs and poses differ in length ({len(names)}, {len(specs)}, "
                               f"{len(poses)})", field="lidar scan")
         if len(names) == 0:
-            return []
+            return [], []
         z = self.ray_height_m()
         # Gather every robot's rays first, then build all start/end points with one set of numpy
         # operations (PERF-NOTES: per-ray or per-robot array building dominates otherwise).
@@ -146,7 +152,7 @@ class LidarScanner:
         to[:, 1] = per_ray[:, 1] + dy * rmax
         fr[:, 2] = to[:, 2] = z
         frac = np.empty(len(fr))
-        hit = np.empty(len(fr), dtype=bool)
+        body = np.empty(len(fr), dtype=np.int64)
         c = self.physics.client_id
         # Worker threads only pay off for large batches (measured: no gain below a few hundred rays).
         threads = self.num_threads if len(fr) >= SMALL_BATCH_RAYS else 1
@@ -156,16 +162,20 @@ class LidarScanner:
             if len(res) != min(MAX_BATCH, len(fr) - k):
                 raise RuntimeError(f"rayTestBatch returned {len(res)} results for {min(MAX_BATCH, len(fr) - k)} rays")
             frac[k:k + len(res)] = [r[2] for r in res]
-            hit[k:k + len(res)] = [r[0] >= 0 for r in res]
+            body[k:k + len(res)] = [r[0] for r in res]
         self.rays_cast += len(fr)
-        ranges = np.where(hit, t0 + frac * (rmax - t0), rmax)
-        out = np.split(ranges, np.cumsum(counts)[:-1])
+        ranges = np.where(body >= 0, t0 + frac * (rmax - t0), rmax)
+        splits = np.cumsum(counts)[:-1]
+        out, bodies = np.split(ranges, splits), np.split(body, splits)
         for i, mask in enumerate(masks):
-            if mask is not None:  # the rays not cast report NaN
+            if mask is not None:  # the rays not cast report NaN (and body -1)
                 full = np.full(len(mask), np.nan)
                 full[mask] = out[i]
                 out[i] = full
-        return out
+                ids = np.full(len(mask), -1, dtype=np.int64)
+                ids[mask] = bodies[i]
+                bodies[i] = ids
+        return out, bodies
 
     def scan_robots(self, names: Sequence[str] | None = None, rays: int | None = None) -> list[np.ndarray]:
         """Scan ``names`` (default: all) at their current poses with their models' lidars.
@@ -209,3 +219,33 @@ def nearest_ahead(ranges: np.ndarray, angles: np.ndarray, half_width_m: float, d
     if not inside.any():
         return math.inf
     return float(along[inside].min())
+
+
+def footprint_clearance_ahead(ranges: np.ndarray, angles: np.ndarray, direction_rad: float, kind: str,
+                              half_length_m: float, half_width_m: float, sensor_offset_x_m: float = 0.0,
+                              max_range_m: float | None = None) -> float:
+    """Smallest gap between the footprint and a lidar point on the side it moves towards [m].
+
+    Points count when they lie ahead of the centre along ``direction_rad`` (robot frame). The gap
+    is measured to the footprint: a circle of radius ``half_length_m`` (``kind == "circle"``) or the
+    ``2 half_length_m x 2 half_width_m`` rectangle. ``inf`` when nothing qualifies.
+    """
+    r = np.asarray(ranges, dtype=float)
+    a = np.asarray(angles, dtype=float)
+    valid = np.isfinite(r)
+    if max_range_m is not None:
+        valid &= r < max_range_m - 1e-6
+    if not valid.any():
+        return math.inf
+    r, a = r[valid], a[valid]
+    px = sensor_offset_x_m + r * np.cos(a)
+    py = r * np.sin(a)
+    ahead = px * math.cos(direction_rad) + py * math.sin(direction_rad) > 0.0
+    if not ahead.any():
+        return math.inf
+    px, py = px[ahead], py[ahead]
+    if kind == "circle":
+        gap = np.hypot(px, py) - half_length_m
+    else:
+        gap = np.hypot(np.maximum(np.abs(px) - half_length_m, 0.0), np.maximum(np.abs(py) - half_width_m, 0.0))
+    return float(gap.min())

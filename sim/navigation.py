@@ -23,7 +23,20 @@ from sim.robot_model import RobotModel
 # Local obstacle handling (ours): stop this far before an obstacle ahead, counted from the
 # footprint's front, and look this much wider than the footprint on each side.
 STOP_GAP_M = 0.15
-LOCAL_MARGIN_M = 0.03
+LOCAL_MARGIN_M = 0.08
+# A second, wider look (ours): another robot within NEAR_MARGIN_M of the swept corridor and closer
+# than NEAR_ZONE_M ahead caps the speed at NEAR_SPEED_MPS, so a robot closing in from the side is
+# met slowly enough to stop for once it enters the corridor. Only robot hits count (the fleet
+# shares poses, so a lidar return can be told to be a robot), and not a robot giving way to this
+# one: a higher-priority robot passes a yielding one at full speed (paper Sect. 4.2).
+NEAR_MARGIN_M = 0.35
+NEAR_ZONE_M = 1.0
+NEAR_SPEED_MPS = 0.5
+# Last line of defence (ours): a lidar point this close to the footprint, on the side the robot
+# moves towards, stops its translation (a robot closing in from beside, a corner swinging in).
+# The planner keeps walls farther than this (sim.engine.PLANNING_MARGIN_M). A rectangular robot
+# also stops turning when a point lies within this of the circle its corners sweep.
+CONTACT_GUARD_M = 0.06
 BRAKING_FRACTION = 0.5
 APPROACH_TIME_S = 0.6
 # Progress watch (ours): re-plan after this long without progress, fail after this long.
@@ -150,7 +163,8 @@ class RobotNavigator:
         return pose[2]
 
     def command(self, pose: tuple[float, float, float], dt_s: float,
-                obstacle_ahead_m: float | None) -> tuple[Velocity, bool]:
+                obstacle_ahead_m: float | None, obstacle_near_m: float | None = None,
+                clearance_m: float | None = None, swing_room_m: float | None = None) -> tuple[Velocity, bool]:
         """The velocity to apply this step and whether the current goal/sidestep is reached."""
         if self.mode is NavMode.HOLD:
             self.velocity = self._braked(dt_s)
@@ -158,13 +172,36 @@ class RobotNavigator:
         limit = self.model.max_speed_mps
         if obstacle_ahead_m is not None:
             limit = min(limit, obstacle_speed_limit_mps(obstacle_ahead_m, self.model.max_decel_mps2))
+        if obstacle_near_m is not None and obstacle_near_m < NEAR_ZONE_M:
+            limit = min(limit, NEAR_SPEED_MPS)
+        if clearance_m is not None and clearance_m < CONTACT_GUARD_M:
+            limit = 0.0
         cmd = self.follower.command(pose[0], pose[1], pose[2], self.velocity.vx_mps, self.velocity.vy_mps,
                                     self.velocity.wz_radps, dt_s, speed_limit_mps=limit)
-        self.velocity = Velocity(cmd.vx_world, cmd.vy_world, cmd.yaw_rate)
+        wz = cmd.yaw_rate
+        if limit == 0.0 and self.model.drive == "differential" and not cmd.done:
+            # Blocked ahead: pure pursuit's yaw rate is speed times curvature, i.e. none. Turning
+            # in place towards the path (a round robot sweeps nothing) is what lets it find a
+            # free direction on a re-planned path, as move_base's rotate recovery does.
+            wz = self._turn_towards_path(pose, dt_s)
+        if swing_room_m is not None and swing_room_m < CONTACT_GUARD_M and self.model.footprint_kind == "rect":
+            wz = 0.0  # turning would swing a corner into what is beside the robot
+        self.velocity = Velocity(cmd.vx_world, cmd.vy_world, wz)
         if cmd.done and self.mode is NavMode.SIDESTEP:
             self.sidestep_done = True
             self.mode = NavMode.HOLD
         return self.velocity, bool(cmd.done)
+
+    def _turn_towards_path(self, pose: tuple[float, float, float], dt_s: float) -> float:
+        target = self.follower.lookahead_point(pose[0], pose[1])
+        if target is None:
+            return 0.0
+        error = math.atan2(math.sin(math.atan2(target[1] - pose[1], target[0] - pose[0]) - pose[2]),
+                           math.cos(math.atan2(target[1] - pose[1], target[0] - pose[0]) - pose[2]))
+        m = self.model
+        wanted = math.copysign(min(m.max_yaw_rate_radps, 2.0 * abs(error)), error) if abs(error) > 0.05 else 0.0
+        step = m.max_yaw_accel_radps2 * dt_s
+        return max(self.velocity.wz_radps - step, min(self.velocity.wz_radps + step, wanted))
 
     def _braked(self, dt_s: float) -> Velocity:
         v = self.velocity
