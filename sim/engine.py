@@ -32,8 +32,9 @@ from fsm.task import Task
 from fsm.task_store import TaskStore
 from fsm.traffic_rules import Pose, yield_target
 from sim import commands as cmds
-from sim.lidar import LidarScanner, angles as lidar_angles, footprint_clearance_ahead, nearest_ahead
-from sim.navigation import CONTACT_GUARD_M, LOCAL_MARGIN_M, NEAR_MARGIN_M, NavMode, RobotNavigator
+from sim.lidar import LidarScanner, angles as lidar_angles
+from sim.local_obstacles import HIT_ROBOT, HIT_STANDING_ASIDE, CONTACT_GUARD_M, ObstacleView, assess_scan
+from sim.navigation import NavMode, RobotNavigator
 from sim.path_follower import ARRIVAL_TOLERANCE_M
 from sim.path_planner import GridPlanner
 from sim.physics import PhysicsWorld
@@ -72,8 +73,6 @@ RECT_TURNING_ALLOWANCE_M = 0.10
 # robot's swept footprint (the contact guard's distance plus the arrival tolerance of the move).
 YIELD_LATERAL_GAP_M = CONTACT_GUARD_M + ARRIVAL_TOLERANCE_M
 YIELD_EXTENSION_STEP_M = 0.05
-# Local obstacle handling (ours): the extra distance kept from another robot ahead.
-ROBOT_STANDOFF_M = 0.35
 # A robot in the way is planned around with this much room beyond its footprint.
 BLOCKED_ROBOT_MARGIN_M = 0.15
 TASK_STATES = ("NAVIGATE_TO_GOAL", "YIELD", "PASS", "EXECUTING_GOAL")
@@ -95,10 +94,7 @@ class _RobotRuntime:
     seen_state: str = "WAIT_FOR_GOAL"
     seen_task_id: int | None = None
     next_scan_s: float = 0.0
-    obstacle_ahead_m: float | None = None  # from the last scan, corrected for distance driven since
-    obstacle_near_m: float | None = None  # the same, for the wider look (NEAR_MARGIN_M)
-    clearance_m: float | None = None  # gap between the footprint and the nearest point it moves towards
-    swing_room_m: float | None = None  # gap between the corners' turning circle and what lies outside the footprint
+    obstacles: ObstacleView = ObstacleView()  # from the last scan (see sim.local_obstacles)
     scanned_at_odometer_m: float = 0.0
     odometer_m: float = 0.0
     ranges: np.ndarray | None = None
@@ -147,6 +143,7 @@ class Engine:
         self._names = list(self.robots)
         self._body_ids = {n: self.physics.body_id(n) for n in self._names}
         self._robot_body_list = list(self._body_ids.values())
+        self._max_body_id = max(self._robot_body_list + self.physics.wall_body_ids + [0])
         self._obstacle_specs = {n: dataclasses.replace(m.lidar, range_m=min(m.lidar.range_m, OBSTACLE_CHECK_RANGE_M))
                                 for n, m in world.robot_models.items()}
         self.coordinator = TrafficCoordinator(enabled=opts.traffic_rules)
@@ -269,11 +266,8 @@ class Engine:
         for name in self._names:
             rt = self.robots[name]
             pose = tuple(poses[rt.index])
-            driven = rt.odometer_m - rt.scanned_at_odometer_m
-            ahead = None if rt.obstacle_ahead_m is None else rt.obstacle_ahead_m - driven
-            near = None if rt.obstacle_near_m is None else rt.obstacle_near_m - driven
-            gap = None if rt.clearance_m is None else rt.clearance_m - driven
-            vel, done = rt.nav.command(pose, PHYSICS_DT_S, ahead, near, gap, rt.swing_room_m)
+            view = rt.obstacles.driven(rt.odometer_m - rt.scanned_at_odometer_m)
+            vel, done = rt.nav.command(pose, PHYSICS_DT_S, view)
             commands[rt.index] = (vel.vx_mps, vel.vy_mps, vel.wz_radps)
             if done and rt.nav.mode is NavMode.GOAL:
                 arrivals.append(name)
@@ -444,64 +438,39 @@ class Engine:
                  np.abs(np.angle(np.exp(1j * (lidar_angles(rt.nav.model.lidar) - d)))) <= OBSTACLE_CONE_RAD
                  for rt, d in zip(due, directions)]
         scans, hits = self.lidar.scan_with_hits(names, specs, poses[[rt.index for rt in due]], masks)
+        kinds_by_body = np.zeros(self._max_body_id + 2, dtype=np.int8)  # index -1 (no hit) is the last
+        kinds_by_body[self._robot_body_list] = HIT_ROBOT
+        aside = self._standing_aside()
         for i, (rt, ranges, direction) in enumerate(zip(due, scans, directions)):
             model = rt.nav.model
             rt.next_scan_s = now + 1.0 / model.lidar.rate_hz
             rt.ranges = ranges
             rt.scanned_at_odometer_m = rt.odometer_m
-            half, front = self._extent(model, direction)
-            max_range = specs[i].range_m
-            # Robots giving way to this one are out of its way by their own manoeuvre: braking
-            # for them would let the lower priority delay the higher (paper Sect. 4.2); only the
-            # contact guard below still watches them.
-            yielders = np.isin(hits[i], self._bodies_giving_way_to(rt.name))
-            robot_hits = np.isin(hits[i], self._robot_body_list) & ~yielders
-            angles = lidar_angles(model.lidar)
-            ahead = nearest_ahead(np.where(yielders | robot_hits, np.nan, ranges), angles,
-                                  half + LOCAL_MARGIN_M, direction, model.lidar_offset_x_m, max_range)
-            # Another robot is stopped for ROBOT_STANDOFF_M earlier than a wall: two robots that
-            # meet then still have room to turn away on a re-planned path.
-            ahead_robot = nearest_ahead(np.where(robot_hits, ranges, np.nan), angles, half + LOCAL_MARGIN_M,
-                                        direction, model.lidar_offset_x_m, max_range) - ROBOT_STANDOFF_M
-            ahead = min(ahead, ahead_robot)
-            rt.obstacle_ahead_m = ahead - front if math.isfinite(ahead) else None
-            near = nearest_ahead(np.where(robot_hits, ranges, np.nan), lidar_angles(model.lidar), half + NEAR_MARGIN_M,
-                                 direction, model.lidar_offset_x_m, max_range)
-            rt.obstacle_near_m = near - front if math.isfinite(near) else None
-            hl = model.radius_m if model.footprint_kind == "circle" else model.length_m / 2.0
-            gap = footprint_clearance_ahead(ranges, lidar_angles(model.lidar), direction, model.footprint_kind, hl,
-                                            model.width_m / 2.0, model.lidar_offset_x_m, max_range)
-            rt.clearance_m = gap if math.isfinite(gap) else None
-            if model.footprint_kind == "rect":
-                swing = footprint_clearance_ahead(ranges, lidar_angles(model.lidar), direction, "circle",
-                                                  model.bounding_radius_m, 0.0, model.lidar_offset_x_m, max_range)
-                rt.swing_room_m = swing if math.isfinite(swing) else None
+            kinds = kinds_by_body[hits[i]]
+            for body in aside.get(rt.name, ()):
+                kinds[hits[i] == body] = HIT_STANDING_ASIDE
+            rt.obstacles = assess_scan(model, ranges, lidar_angles(model.lidar), kinds, direction, specs[i].range_m)
 
-    def _bodies_giving_way_to(self, name: str) -> list[int]:
-        """pybullet body ids of the robots standing aside for `name`: in PASS for it, or in YIELD
-        for it with the side-step done (while still manoeuvring, a yielding robot is braked for)."""
-        out = []
+    def _standing_aside(self) -> dict[str, list[int]]:
+        """robot -> body ids of the robots standing aside for it: in PASS for it, or in YIELD for
+        it with the side-step done (while still manoeuvring, a yielding robot is braked for)."""
+        out: dict[str, list[int]] = defaultdict(list)
         for other in self._names:
-            if other == name or not self._gives_way_to(other, name):
+            machine = self.fleet.robots[other]
+            state = machine.state
+            if state not in ("YIELD", "PASS") or machine.giving_way_to is None:
                 continue
             nav = self.robots[other].nav
-            if self.fleet.robots[other].state == "PASS" or (nav.sidestep_done and nav.mode is NavMode.HOLD):
-                out.append(self._body_ids[other])
+            if self.robots[other].yield_blocked:
+                continue
+            if state == "PASS" or (nav.sidestep_done and nav.mode is NavMode.HOLD):
+                out[machine.giving_way_to].append(self._body_ids[other])
         return out
 
     def _motion_direction_robot_frame(self, rt: _RobotRuntime, pose) -> float:
         if rt.nav.model.drive == "differential":
             return 0.0
         return rt.nav.motion_yaw(pose) - pose[2]
-
-    @staticmethod
-    def _extent(model, direction: float) -> tuple[float, float]:
-        """(half width across, extent ahead) of the footprint for motion at `direction` (robot frame)."""
-        if model.footprint_kind == "circle":
-            return model.radius_m, model.radius_m
-        c, s = abs(math.cos(direction)), abs(math.sin(direction))
-        hl, hw = model.length_m / 2.0, model.width_m / 2.0
-        return s * hl + c * hw, c * hl + s * hw
 
     # ------------------------------------------------------------------ traffic rules
     def _views(self, poses: np.ndarray) -> list[RobotView]:

@@ -220,32 +220,3 @@ def nearest_ahead(ranges: np.ndarray, angles: np.ndarray, half_width_m: float, d
         return math.inf
     return float(along[inside].min())
 
-
-def footprint_clearance_ahead(ranges: np.ndarray, angles: np.ndarray, direction_rad: float, kind: str,
-                              half_length_m: float, half_width_m: float, sensor_offset_x_m: float = 0.0,
-                              max_range_m: float | None = None) -> float:
-    """Smallest gap between the footprint and a lidar point on the side it moves towards [m].
-
-    Points count when they lie ahead of the centre along ``direction_rad`` (robot frame). The gap
-    is measured to the footprint: a circle of radius ``half_length_m`` (``kind == "circle"``) or the
-    ``2 half_length_m x 2 half_width_m`` rectangle. ``inf`` when nothing qualifies.
-    """
-    r = np.asarray(ranges, dtype=float)
-    a = np.asarray(angles, dtype=float)
-    valid = np.isfinite(r)
-    if max_range_m is not None:
-        valid &= r < max_range_m - 1e-6
-    if not valid.any():
-        return math.inf
-    r, a = r[valid], a[valid]
-    px = sensor_offset_x_m + r * np.cos(a)
-    py = r * np.sin(a)
-    ahead = px * math.cos(direction_rad) + py * math.sin(direction_rad) > 0.0
-    if not ahead.any():
-        return math.inf
-    px, py = px[ahead], py[ahead]
-    if kind == "circle":
-        gap = np.hypot(px, py) - half_length_m
-    else:
-        gap = np.hypot(np.maximum(np.abs(px) - half_length_m, 0.0), np.maximum(np.abs(py) - half_width_m, 0.0))
-    return float(gap.min())

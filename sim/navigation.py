@@ -1,8 +1,8 @@
 """Per-robot navigation: the move_base stand-in.
 
 A `RobotNavigator` owns one robot's global path (from `GridPlanner`), its path follower (pure
-pursuit or holonomic), the local obstacle rule (slow down and stop before anything the lidar sees
-inside the footprint plus a margin) and the progress watch (no progress: re-plan around the robots
+pursuit or holonomic), applies the local obstacle rules (`sim.local_obstacles`: slow down and
+stop before anything the lidar sees inside the footprint plus a margin) and the progress watch (no progress: re-plan around the robots
 in the way; still none after `STUCK_FAIL_S`: the task fails with a reason).
 
 Localisation is the simulator's true pose: there is no amcl stand-in, the robot knows where it is.
@@ -16,44 +16,15 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from sim.local_obstacles import ObstacleView, may_turn, speed_limit_mps
 from sim.path_follower import make_follower
 from sim.path_planner import GridPlanner
 from sim.robot_model import RobotModel
 
-# Local obstacle handling (ours): stop this far before an obstacle ahead, counted from the
-# footprint's front, and look this much wider than the footprint on each side.
-STOP_GAP_M = 0.15
-LOCAL_MARGIN_M = 0.08
-# A second, wider look (ours): another robot within NEAR_MARGIN_M of the swept corridor and closer
-# than NEAR_ZONE_M ahead caps the speed at NEAR_SPEED_MPS, so a robot closing in from the side is
-# met slowly enough to stop for once it enters the corridor. Only robot hits count (the fleet
-# shares poses, so a lidar return can be told to be a robot), and not a robot giving way to this
-# one: a higher-priority robot passes a yielding one at full speed (paper Sect. 4.2).
-NEAR_MARGIN_M = 0.35
-NEAR_ZONE_M = 1.0
-NEAR_SPEED_MPS = 0.5
-# Last line of defence (ours): a lidar point this close to the footprint, on the side the robot
-# moves towards, stops its translation (a robot closing in from beside, a corner swinging in).
-# The planner keeps walls farther than this (sim.engine.PLANNING_MARGIN_M). A rectangular robot
-# also stops turning when a point lies within this of the circle its corners sweep.
-CONTACT_GUARD_M = 0.06
-BRAKING_FRACTION = 0.5
-APPROACH_TIME_S = 0.6
 # Progress watch (ours): re-plan after this long without progress, fail after this long.
 PROGRESS_STEP_M = 0.25
 STUCK_REPLAN_S = 6.0
 STUCK_FAIL_S = 60.0
-
-
-def obstacle_speed_limit_mps(gap_ahead_m: float, max_decel_mps2: float) -> float:
-    """Speed from which the robot can still stop STOP_GAP_M short of an obstacle `gap_ahead_m`
-    in front of its footprint, with margin for an obstacle that moves towards it and for a scan
-    that is up to one lidar period old: a braking curve at BRAKING_FRACTION of the decel limit,
-    capped by a linear approach of APPROACH_TIME_S per metre of gap."""
-    gap = gap_ahead_m - STOP_GAP_M
-    if gap <= 0.0:
-        return 0.0
-    return min(math.sqrt(2.0 * BRAKING_FRACTION * max_decel_mps2 * gap), gap / APPROACH_TIME_S)
 
 
 class NavMode(enum.Enum):
@@ -163,19 +134,13 @@ class RobotNavigator:
         return pose[2]
 
     def command(self, pose: tuple[float, float, float], dt_s: float,
-                obstacle_ahead_m: float | None, obstacle_near_m: float | None = None,
-                clearance_m: float | None = None, swing_room_m: float | None = None) -> tuple[Velocity, bool]:
+                obstacles: ObstacleView | None = None) -> tuple[Velocity, bool]:
         """The velocity to apply this step and whether the current goal/sidestep is reached."""
         if self.mode is NavMode.HOLD:
             self.velocity = self._braked(dt_s)
             return self.velocity, False
-        limit = self.model.max_speed_mps
-        if obstacle_ahead_m is not None:
-            limit = min(limit, obstacle_speed_limit_mps(obstacle_ahead_m, self.model.max_decel_mps2))
-        if obstacle_near_m is not None and obstacle_near_m < NEAR_ZONE_M:
-            limit = min(limit, NEAR_SPEED_MPS)
-        if clearance_m is not None and clearance_m < CONTACT_GUARD_M:
-            limit = 0.0
+        obstacles = obstacles or ObstacleView()
+        limit = speed_limit_mps(obstacles, self.model)
         cmd = self.follower.command(pose[0], pose[1], pose[2], self.velocity.vx_mps, self.velocity.vy_mps,
                                     self.velocity.wz_radps, dt_s, speed_limit_mps=limit)
         wz = cmd.yaw_rate
@@ -184,7 +149,7 @@ class RobotNavigator:
             # in place towards the path (a round robot sweeps nothing) is what lets it find a
             # free direction on a re-planned path, as move_base's rotate recovery does.
             wz = self._turn_towards_path(pose, dt_s)
-        if swing_room_m is not None and swing_room_m < CONTACT_GUARD_M and self.model.footprint_kind == "rect":
+        if not may_turn(obstacles, self.model):
             wz = 0.0  # turning would swing a corner into what is beside the robot
         self.velocity = Velocity(cmd.vx_world, cmd.vy_world, wz)
         if cmd.done and self.mode is NavMode.SIDESTEP:

@@ -1,0 +1,128 @@
+"""Local obstacle handling from the lidar: what one scan means for the next few control steps.
+
+A scan is turned into four distances, all in the frame of the robot's direction of motion:
+
+- `ahead_m`: the gap in front of the footprint to the nearest return inside its swept corridor
+  (footprint half width + LOCAL_MARGIN_M); another robot counts ROBOT_STANDOFF_M nearer than a
+  wall, so two robots that meet keep room to turn away;
+- `near_m`: the same for other robots in a wider corridor (+ NEAR_MARGIN_M), to slow down when
+  one closes in from the side;
+- `clearance_m`: the smallest gap between the footprint and any return on the side it moves to
+  (the contact guard);
+- `swing_room_m`: for a rectangular footprint, the gap between the circle its corners sweep when
+  turning and the returns on that side.
+
+Returns of robots standing aside for this robot (giving way to it in YIELD or PASS) are left out
+of `ahead_m` and `near_m`: braking for them would let the lower priority delay the higher (paper
+Sect. 4.2). Which return is a robot is known because the fleet shares poses; the simulator reads
+it off the ray's hit body.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from sim.robot_model import RobotModel
+
+# All ours (the paper delegates local behaviour to move_base/TEB).
+STOP_GAP_M = 0.15  # stop this far before an obstacle ahead, counted from the footprint's front
+LOCAL_MARGIN_M = 0.08  # the swept corridor is this much wider than the footprint on each side
+ROBOT_STANDOFF_M = 0.35  # extra distance kept from another robot ahead
+NEAR_MARGIN_M = 0.35  # the wider look for robots closing in from the side ...
+NEAR_ZONE_M = 1.0  # ... closer than this ahead ...
+NEAR_SPEED_MPS = 0.5  # ... caps the speed at this
+# A return this close to the footprint, on the side the robot moves towards, stops its
+# translation; a rectangular robot also stops turning when one lies this close to the circle its
+# corners sweep. The global planner keeps walls farther away than this.
+CONTACT_GUARD_M = 0.06
+BRAKING_FRACTION = 0.5  # of the decel limit, for braking towards an obstacle ...
+APPROACH_TIME_S = 0.6  # ... and at most one metre of gap per this long
+
+HIT_NOTHING_OR_WALL = 0
+HIT_ROBOT = 1
+HIT_STANDING_ASIDE = 2  # a robot giving way to this one, out of its way
+
+
+@dataclass(frozen=True)
+class ObstacleView:
+    """What one scan says; None: nothing of that kind in view."""
+
+    ahead_m: float | None = None
+    near_m: float | None = None
+    clearance_m: float | None = None
+    swing_room_m: float | None = None
+
+    def driven(self, distance_m: float) -> ObstacleView:
+        """The view after driving `distance_m` since the scan (gaps shrink by as much)."""
+        def less(v: float | None) -> float | None:
+            return None if v is None else v - distance_m
+        return ObstacleView(less(self.ahead_m), less(self.near_m), less(self.clearance_m), self.swing_room_m)
+
+
+def footprint_extent(model: RobotModel, direction_rad: float) -> tuple[float, float]:
+    """(half width across, extent ahead) of the footprint for motion at `direction_rad` (robot frame)."""
+    if model.footprint_kind == "circle":
+        return model.radius_m, model.radius_m
+    c, s = abs(math.cos(direction_rad)), abs(math.sin(direction_rad))
+    hl, hw = model.length_m / 2.0, model.width_m / 2.0
+    return s * hl + c * hw, c * hl + s * hw
+
+
+def _min_or_none(values: np.ndarray) -> float | None:
+    return float(values.min()) if values.size else None
+
+
+def assess_scan(model: RobotModel, ranges: np.ndarray, angles: np.ndarray, hit_kinds: np.ndarray,
+                direction_rad: float, max_range_m: float) -> ObstacleView:
+    """The ObstacleView of one scan: `ranges` [m] at `angles` [rad] from the sensor, `hit_kinds`
+    (HIT_*) per ray, for motion at `direction_rad` in the robot frame. NaN ranges: not cast."""
+    valid = np.isfinite(ranges) & (ranges < max_range_m - 1e-6)
+    if not valid.any():
+        return ObstacleView()
+    r, a, kind = ranges[valid], angles[valid], hit_kinds[valid]
+    px = model.lidar_offset_x_m + r * np.cos(a)
+    py = r * np.sin(a)
+    c, s = math.cos(direction_rad), math.sin(direction_rad)
+    along = px * c + py * s
+    lateral = np.abs(py * c - px * s)
+    half, front = footprint_extent(model, direction_rad)
+    forward = along > 0.0
+    in_corridor = forward & (lateral <= half + LOCAL_MARGIN_M)
+    walls = _min_or_none(along[in_corridor & (kind == HIT_NOTHING_OR_WALL)])
+    robots = _min_or_none(along[in_corridor & (kind == HIT_ROBOT)])
+    candidates = [v for v in (walls, None if robots is None else robots - ROBOT_STANDOFF_M) if v is not None]
+    ahead = min(candidates) - front if candidates else None
+    near = _min_or_none(along[forward & (kind == HIT_ROBOT) & (lateral <= half + NEAR_MARGIN_M)])
+    fx, fy = px[forward], py[forward]
+    clearance = swing = None
+    if fx.size:
+        if model.footprint_kind == "circle":
+            clearance = float((np.hypot(fx, fy) - model.radius_m).min())
+        else:
+            gap = np.hypot(np.maximum(np.abs(fx) - model.length_m / 2.0, 0.0),
+                           np.maximum(np.abs(fy) - model.width_m / 2.0, 0.0))
+            clearance = float(gap.min())
+            swing = float((np.hypot(fx, fy) - model.bounding_radius_m).min())
+    return ObstacleView(ahead, None if near is None else near - front, clearance, swing)
+
+
+def speed_limit_mps(view: ObstacleView, model: RobotModel) -> float:
+    """The highest speed the view allows now [m/s]."""
+    limit = model.max_speed_mps
+    if view.ahead_m is not None:
+        gap = view.ahead_m - STOP_GAP_M
+        limit = 0.0 if gap <= 0.0 else min(limit, math.sqrt(2.0 * BRAKING_FRACTION * model.max_decel_mps2 * gap),
+                                           gap / APPROACH_TIME_S)
+    if view.near_m is not None and view.near_m < NEAR_ZONE_M:
+        limit = min(limit, NEAR_SPEED_MPS)
+    if view.clearance_m is not None and view.clearance_m < CONTACT_GUARD_M:
+        limit = 0.0
+    return limit
+
+
+def may_turn(view: ObstacleView, model: RobotModel) -> bool:
+    """Whether turning in place is safe: always for a round robot, else if its corners have room."""
+    return model.footprint_kind == "circle" or view.swing_room_m is None or view.swing_room_m >= CONTACT_GUARD_M
