@@ -143,6 +143,7 @@ class Engine:
         self._names = list(self.robots)
         self._body_ids = {n: self.physics.body_id(n) for n in self._names}
         self._robot_body_list = list(self._body_ids.values())
+        self._ray_units: dict[str, tuple[np.ndarray, np.ndarray]] = {}
         self._max_body_id = max(self._robot_body_list + self.physics.wall_body_ids + [0])
         self._obstacle_specs = {n: dataclasses.replace(m.lidar, range_m=min(m.lidar.range_m, OBSTACLE_CHECK_RANGE_M))
                                 for n, m in world.robot_models.items()}
@@ -434,9 +435,7 @@ class Engine:
         directions = [self._motion_direction_robot_frame(rt, tuple(poses[rt.index])) for rt in due]
         # Rays pointing behind the direction of motion cannot change the checks below; they are
         # cast only for a robot on screen.
-        masks = [None if rt.name in shown else
-                 np.abs(np.angle(np.exp(1j * (lidar_angles(rt.nav.model.lidar) - d)))) <= OBSTACLE_CONE_RAD
-                 for rt, d in zip(due, directions)]
+        masks = [None if rt.name in shown else self._ray_cone(rt.nav.model, d) for rt, d in zip(due, directions)]
         scans, hits = self.lidar.scan_with_hits(names, specs, poses[[rt.index for rt in due]], masks)
         kinds_by_body = np.zeros(self._max_body_id + 2, dtype=np.int8)  # index -1 (no hit) is the last
         kinds_by_body[self._robot_body_list] = HIT_ROBOT
@@ -450,6 +449,14 @@ class Engine:
             for body in aside.get(rt.name, ()):
                 kinds[hits[i] == body] = HIT_STANDING_ASIDE
             rt.obstacles = assess_scan(model, ranges, lidar_angles(model.lidar), kinds, direction, specs[i].range_m)
+
+    def _ray_cone(self, model, direction_rad: float) -> np.ndarray:
+        """The rays of `model`'s lidar within OBSTACLE_CONE_RAD of `direction_rad` (robot frame)."""
+        unit = self._ray_units.get(model.name)
+        if unit is None:
+            a = lidar_angles(model.lidar)
+            unit = self._ray_units[model.name] = (np.cos(a), np.sin(a))
+        return unit[0] * math.cos(direction_rad) + unit[1] * math.sin(direction_rad) >= math.cos(OBSTACLE_CONE_RAD) - 1e-9
 
     def _standing_aside(self) -> dict[str, list[int]]:
         """robot -> body ids of the robots standing aside for it: in PASS for it, or in YIELD for

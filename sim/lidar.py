@@ -165,8 +165,9 @@ class LidarScanner:
             body[k:k + len(res)] = [r[0] for r in res]
         self.rays_cast += len(fr)
         ranges = np.where(body >= 0, t0 + frac * (rmax - t0), rmax)
-        splits = np.cumsum(counts)[:-1]
-        out, bodies = np.split(ranges, splits), np.split(body, splits)
+        bounds = np.concatenate([[0], np.cumsum(counts)]).tolist()
+        out = [ranges[a:b] for a, b in zip(bounds[:-1], bounds[1:])]
+        bodies = [body[a:b] for a, b in zip(bounds[:-1], bounds[1:])]
         for i, mask in enumerate(masks):
             if mask is not None:  # the rays not cast report NaN (and body -1)
                 full = np.full(len(mask), np.nan)
