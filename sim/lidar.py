@@ -22,7 +22,7 @@ from functools import lru_cache
 from typing import Sequence
 
 import numpy as np
-import pybullet
+from sim.pybullet_client import pybullet
 
 from fsm.errors import ConfigError
 from sim.physics import PhysicsWorld

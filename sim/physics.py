@@ -29,9 +29,7 @@ import math
 from typing import NamedTuple, Sequence
 
 import numpy as np
-import pybullet
-
-from sim.pybullet_client import connect_direct
+from sim.pybullet_client import pybullet
 
 from fsm.errors import ConfigError
 from sim.robot_model import RobotModel
@@ -87,7 +85,7 @@ class PhysicsWorld:
         boxes = _validate_boxes(wall_boxes)
         self.timestep_s = float(timestep_s)
         self.wall_height_m = float(wall_height_m)
-        self._client: int | None = connect_direct()
+        self._client: int | None = pybullet.connect(pybullet.DIRECT)
         c = self._client
         pybullet.setGravity(0, 0, 0, physicsClientId=c)
         pybullet.setTimeStep(self.timestep_s, physicsClientId=c)

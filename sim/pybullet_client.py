@@ -1,7 +1,8 @@
-"""Connecting to pybullet without its "pybullet build time" banner on our standard output.
+"""pybullet, imported without its "pybullet build time" banner on our standard output.
 
-pybullet's C code prints the banner on the first `connect`; it would otherwise end up in the
-output of every command that runs a simulation (and in output a tool reads).
+pybullet's C code prints the banner into C's stdout buffer at import time, and it would appear
+at exit in the output of every command that runs a simulation (and in output a tool reads).
+Every module of ours imports pybullet from here: `from sim.pybullet_client import pybullet`.
 """
 
 from __future__ import annotations
@@ -10,27 +11,31 @@ import ctypes
 import os
 import sys
 
-import pybullet
 
-
-def connect_direct() -> int:
-    """`pybullet.connect(pybullet.DIRECT)` with the banner discarded; returns the client id."""
+def _import_quietly():
+    if "pybullet" in sys.modules:
+        return sys.modules["pybullet"]
     try:
         sys.stdout.flush()
         stdout_fd = sys.stdout.fileno()
-    except (AttributeError, OSError, ValueError):  # no real stdout (e.g. a frozen GUI app)
-        return pybullet.connect(pybullet.DIRECT)
+    except (AttributeError, OSError, ValueError):  # no real stdout (pytest capture, a frozen GUI app)
+        stdout_fd = 1
+    try:
+        libc = ctypes.CDLL(None)
+    except OSError:
+        libc = None
     saved = os.dup(stdout_fd)
     devnull = os.open(os.devnull, os.O_WRONLY)
     try:
         os.dup2(devnull, stdout_fd)
-        client = pybullet.connect(pybullet.DIRECT)
-        try:
-            ctypes.CDLL(None).fflush(None)  # the banner may sit in C's stdout buffer: flush it here
-        except (OSError, AttributeError):
-            pass
+        import pybullet
+        if libc is not None:
+            libc.fflush(None)  # push the banner out of C's buffer while stdout is /dev/null
     finally:
         os.dup2(saved, stdout_fd)
         os.close(saved)
         os.close(devnull)
-    return client
+    return pybullet
+
+
+pybullet = _import_quietly()
