@@ -42,7 +42,7 @@ from sim.robot_model import load_robot_model  # noqa: E402
 from sim.scenario import load_scenario, parse_scenario  # noqa: E402
 from sim.wall_rectangles import rectangles_world  # noqa: E402
 
-import pybullet  # noqa: E402
+from sim.pybullet_client import pybullet  # noqa: E402
 
 PAPER = ROOT / "resources" / "scenarios" / "paper.yaml"
 
