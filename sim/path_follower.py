@@ -140,23 +140,25 @@ class PathFollower(ABC):
 
     def _project(self, x: float, y: float) -> tuple[float, float]:
         """(arc length of the nearest path point within the search window, distance to it)."""
-        pts, cum = self._pts, self._cum
+        pts, cum = self._pts_list, self._cum_list
         if len(pts) == 1:
-            return 0.0, math.hypot(x - pts[0, 0], y - pts[0, 1])
-        # the last segment at the latest: progress at the very end must still project onto it
-        i0 = min(max(0, int(np.searchsorted(cum, self.progress_m, side="right")) - 1), len(pts) - 2)
-        i1 = int(np.searchsorted(cum, self.progress_m + _PROJECTION_WINDOW_M, side="right"))
+            return 0.0, math.hypot(x - pts[0][0], y - pts[0][1])
+        # The window holds a handful of segments: plain Python beats numpy's per-call overhead.
+        # The last segment at the latest: progress at the very end must still project onto it.
+        i0 = min(max(0, bisect.bisect_right(cum, self.progress_m) - 1), len(pts) - 2)
+        i1 = bisect.bisect_right(cum, self.progress_m + _PROJECTION_WINDOW_M)
         i1 = min(max(i1, i0 + 1), len(pts) - 1)
-        a = pts[i0:i1]
-        b = pts[i0 + 1:i1 + 1]
-        ab = b - a
-        l2 = np.einsum("ij,ij->i", ab, ab)
-        t = np.clip(np.einsum("ij,ij->i", np.array([x, y]) - a, ab) / np.maximum(l2, 1e-18), 0.0, 1.0)
-        q = a + ab * t[:, None]
-        d = np.hypot(q[:, 0] - x, q[:, 1] - y)
-        k = int(np.argmin(d))
-        s = float(cum[i0 + k] + t[k] * math.sqrt(l2[k]))
-        return max(s, self.progress_m), float(d[k])
+        best_d, best_s = math.inf, 0.0
+        for i in range(i0, i1):
+            (ax, ay), (bx, by) = pts[i], pts[i + 1]
+            abx, aby = bx - ax, by - ay
+            l2 = abx * abx + aby * aby
+            t = ((x - ax) * abx + (y - ay) * aby) / l2 if l2 > 1e-18 else 0.0
+            t = 0.0 if t < 0.0 else 1.0 if t > 1.0 else t
+            d = math.hypot(ax + abx * t - x, ay + aby * t - y)
+            if d < best_d:
+                best_d, best_s = d, cum[i] + t * math.sqrt(l2)
+        return max(best_s, self.progress_m), best_d
 
     def _point_at(self, s: float) -> tuple[float, float]:
         cum, pts = self._cum_list, self._pts_list
