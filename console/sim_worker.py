@@ -170,9 +170,7 @@ class SimWorker(QObject):
             return
         future.add_done_callback(lambda f, c=command: self._command_done(c, f))
         if self._paused:
-            # The engine applies commands at its next step and every step lasts at least one physics
-            # step, so a command given while paused costs one physics step of sim time.
-            self._advance(self._physics_dt_s, emit_now=True)
+            self._advance(0.0, emit_now=True)  # step(0): apply the command, sim time stands still
 
     def _command_done(self, command: Any, future: Future) -> None:
         exc = future.exception()

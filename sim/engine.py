@@ -227,7 +227,13 @@ class Engine:
         return self.sim_time_s >= self.scenario.options.max_sim_time_s - 1e-9
 
     def step(self, dt_s: float) -> Snapshot:
-        """Advance by `dt_s` sim seconds (whole physics steps, at least one) and return a snapshot."""
+        """Advance by `dt_s` sim seconds (whole physics steps, at least one) and return a snapshot.
+
+        `step(0)` applies the queued commands without advancing time (a paused console)."""
+        if dt_s <= 0.0:
+            self._apply_commands()
+            self.fleet.tick(self.sim_time_s)
+            return self.snapshot()
         steps = max(1, int(round(dt_s / PHYSICS_DT_S)))
         for _ in range(steps):
             self._physics_step()

@@ -90,3 +90,16 @@ def test_bundled_paper_scenario_meets_yield_and_pass_without_collisions():
     assert {"YIELD", "PASS"} <= entered
     assert e.robot_robot_collisions == 0
     e.close()
+
+
+def test_step_zero_applies_commands_without_advancing_time(tmp_path):
+    path = write_scenario(tmp_path, "paused", [robot("r", "tiago_base", 14.0, NORTH_CORRIDOR_Y)])
+    e = Engine(load_scenario(path))
+    e.step(1.0)
+    t0 = e.sim_time_s
+    future = e.submit(cmds.AssignTask("r", "north_x20", 6, "delivery"))
+    snap = e.step(0.0)
+    assert snap.sim_time_s == t0
+    assert future.result(timeout=0).goal_id == "north_x20"
+    assert [t.goal_id for t in e.all_tasks()] == ["north_x20"]
+    e.close()
