@@ -18,7 +18,7 @@ def default_db_path() -> Path:
 
 def configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("scenario", nargs="?", type=Path, metavar="SCENARIO.yaml",
-                        help="scenario to open (default: the bundled hospital with the paper's three robots)")
+                        help="scenario file or bundled name (default: the bundled hospital with the paper's three robots)")
     parser.add_argument("--db", type=Path, metavar="PATH",
                         help=f"task database; reopening it restores every task (default: {default_db_path()})")
     parser.add_argument("--smoke-test", action="store_true",
@@ -26,10 +26,11 @@ def configure(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from fsm.errors import ConfigError
 
-    if args.scenario is not None and not args.scenario.is_file():
-        raise ConfigError("no such scenario file", file=str(args.scenario))
+    if args.scenario is not None:
+        from sim.scenario import find_scenario
+
+        args.scenario = find_scenario(args.scenario)  # a file, or a bundled name (paper, hospital)
     db_path = args.db if args.db is not None else default_db_path()
     db_path.parent.mkdir(parents=True, exist_ok=True)
 
