@@ -26,6 +26,10 @@ while [ $# -gt 0 ]; do
 done
 
 VENV=$(realpath -m "$VENV")
+if [ "$BUILD_DEB" = 1 ] && ! command -v dpkg-deb >/dev/null 2>&1; then
+  echo "build.sh: no dpkg-deb on this machine: building the tar.gz only" >&2
+  BUILD_DEB=0
+fi
 VERSION=$(python3 -c 'import re,sys; print(re.search(r"__version__\s*=\s*\"([^\"]+)\"", open("hospital_fleet/_version.py").read()).group(1))')
 ARCH=x86_64
 DEB_ARCH=amd64
