@@ -19,7 +19,7 @@ EXIT_RUNS_FAILED = 3  # everything written, but some run crashed or timed out
 
 
 def configure(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("scenario", type=Path, help="scenario YAML file")
+    parser.add_argument("scenario", type=Path, help="scenario YAML file, or a bundled scenario's name (paper)")
     parser.add_argument("--out", type=Path, required=True, help="output directory")
     parser.add_argument("--seeds", type=int, default=None, metavar="N",
                         help="seeds 1..N per condition (default 10; --quick: 2)")
@@ -48,7 +48,9 @@ def run(args: argparse.Namespace) -> int:
         if value is not None and not value > 0:
             raise ConfigError(f"must be > 0, got {value:g}", field="--" + name.replace("_", "-"))
     n = args.seeds if args.seeds is not None else (ex.QUICK_SEEDS if args.quick else ex.DEFAULT_SEEDS)
-    result = ex.run_experiment(args.scenario, range(1, n + 1), jobs=args.jobs, max_sim_time_s=args.max_sim_time,
+    from sim.scenario import find_scenario
+
+    result = ex.run_experiment(find_scenario(args.scenario), range(1, n + 1), jobs=args.jobs, max_sim_time_s=args.max_sim_time,
                                run_timeout_s=args.run_timeout or ex.DEFAULT_RUN_TIMEOUT_S,
                                progress=not args.quiet)
     out = ex.write_results(result, args.out)
