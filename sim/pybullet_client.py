@@ -1,8 +1,8 @@
-"""pybullet, imported without its "pybullet build time" banner on our standard output.
+"""pybullet, imported without its "pybullet build time" banner.
 
-pybullet's C code prints the banner into C's stdout buffer at import time, and it would appear
-at exit in the output of every command that runs a simulation (and in output a tool reads).
-Every module of ours imports pybullet from here: `from sim.pybullet_client import pybullet`.
+pybullet's C code prints the banner on the process's standard error when it is imported, and it
+would then appear in the output of every command that runs a simulation. Every module of ours
+imports pybullet from here: `from sim.pybullet_client import pybullet`.
 """
 
 from __future__ import annotations
@@ -15,25 +15,27 @@ import sys
 def _import_quietly():
     if "pybullet" in sys.modules:
         return sys.modules["pybullet"]
-    try:
-        sys.stdout.flush()
-        stdout_fd = sys.stdout.fileno()
-    except (AttributeError, OSError, ValueError):  # no real stdout (pytest capture, a frozen GUI app)
-        stdout_fd = 1
+    for stream in (sys.stdout, sys.stderr):
+        try:
+            stream.flush()
+        except (AttributeError, OSError, ValueError):
+            pass
     try:
         libc = ctypes.CDLL(None)
     except OSError:
         libc = None
-    saved = os.dup(stdout_fd)
     devnull = os.open(os.devnull, os.O_WRONLY)
+    saved = {fd: os.dup(fd) for fd in (1, 2)}
     try:
-        os.dup2(devnull, stdout_fd)
+        for fd in saved:
+            os.dup2(devnull, fd)
         import pybullet
         if libc is not None:
-            libc.fflush(None)  # push the banner out of C's buffer while stdout is /dev/null
+            libc.fflush(None)  # anything the banner left in C's buffers goes to /dev/null too
     finally:
-        os.dup2(saved, stdout_fd)
-        os.close(saved)
+        for fd, copy in saved.items():
+            os.dup2(copy, fd)
+            os.close(copy)
         os.close(devnull)
     return pybullet
 

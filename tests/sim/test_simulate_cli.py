@@ -129,7 +129,8 @@ def test_bundled_scenario_by_name_and_a_clean_stdout(tmp_path):
     proc = subprocess.run([sys.executable, "-m", "hospital_fleet", "simulate", "paper", "--out", str(tmp_path / "o"),
                            "--quiet", "--max-sim-time", "2"], capture_output=True, text=True, timeout=120)
     assert proc.returncode == 3, proc.stderr  # 2 sim seconds are not enough to finish
-    assert proc.stdout.startswith("paper: max sim time reached"), proc.stdout  # no pybullet banner
+    assert proc.stdout.startswith("paper: max sim time reached"), proc.stdout
+    assert proc.stderr == ""  # --quiet: no progress line, and no pybullet banner either
     assert json.loads((tmp_path / "o" / "summary.json").read_text())["scenario"] == "paper"
 
 
