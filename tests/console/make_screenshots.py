@@ -9,23 +9,16 @@ from __future__ import annotations
 
 import sys
 import tempfile
-import time
 from pathlib import Path
 
-from PySide6.QtCore import QEventLoop, QTimer
 
 ROOT = Path(__file__).resolve().parents[2]
 
 
 def spin(predicate, timeout_s: float) -> bool:
-    deadline = time.monotonic() + timeout_s
-    loop = QEventLoop()
-    while not predicate():
-        if time.monotonic() > deadline:
-            return False
-        QTimer.singleShot(20, loop.quit)
-        loop.exec()
-    return True
+    from console.app import _spin_until
+
+    return _spin_until(predicate, timeout_s)
 
 
 def main(out_dir: Path) -> int:
