@@ -9,6 +9,7 @@ moves only when the operator zooms/pans, presses "Fit", or follows a robot.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import time
 from collections import deque
@@ -26,6 +27,10 @@ from console.world_info import RoomInfo, StationInfo
 FREE_RGBA = (250, 250, 247, 255)
 OCCUPIED_RGBA = (69, 90, 100, 255)
 NOBODY = "Nobody"
+
+
+# Snapshots farther apart than this (paused, a stall) are not interpolated between [s].
+INTERPOLATION_MAX_INTERVAL_S = 0.25
 
 
 def occupancy_rgba(occupied: np.ndarray) -> np.ndarray:
@@ -200,6 +205,10 @@ class FleetMapView(pg.PlotWidget):
         plot.addItem(self._fleet)
 
         self._latest: Any = None
+        self._latest_at = 0.0
+        self._previous: Any = None  # the snapshot before, to move robots smoothly between the two
+        self._previous_at = 0.0
+        self._final_drawn = True
         self._dirty = False
         self._follow: str | None = None
         self._frame_times: deque[float] = deque(maxlen=240)
@@ -233,8 +242,11 @@ class FleetMapView(pg.PlotWidget):
 
     # --- live data -------------------------------------------------------------------------------
     def set_snapshot(self, snapshot: Any) -> None:
-        """Remember the latest snapshot; the next timer tick draws it."""
-        self._latest = snapshot
+        """Remember the latest snapshot; the next timer ticks draw it."""
+        now = time.perf_counter()
+        if self._latest is not None:
+            self._previous, self._previous_at = self._latest, self._latest_at
+        self._latest, self._latest_at = snapshot, now
         self._dirty = True
 
     def set_follow(self, robot: str | None) -> None:
@@ -261,18 +273,52 @@ class FleetMapView(pg.PlotWidget):
         """Stop the repaint timer (before the window goes away)."""
         self._timer.stop()
 
+    def _interpolated_robots(self) -> tuple | None:
+        """Robots between the previous and the latest snapshot, as far along as the time since
+        the latest one arrived, over the interval between the two (the picture lags one snapshot,
+        ~50 ms at 1x, and moves at the timer's rate rather than the physics rate); None when
+        nothing moved or the interval is over."""
+        prev, last = self._previous, self._latest
+        if prev is None or last is None:
+            return None
+        period = self._latest_at - self._previous_at
+        if not 1e-3 < period <= INTERPOLATION_MAX_INTERVAL_S:
+            return None
+        alpha = (time.perf_counter() - self._latest_at) / period
+        if alpha >= 1.0:
+            return None
+        before = {r.name: r for r in prev.robots}
+        out, moved = [], False
+        for r in last.robots:
+            b = before.get(r.name)
+            if b is None or (b.x_m, b.y_m, b.yaw_rad) == (r.x_m, r.y_m, r.yaw_rad):
+                out.append(r)
+                continue
+            moved = True
+            turn = math.atan2(math.sin(r.yaw_rad - b.yaw_rad), math.cos(r.yaw_rad - b.yaw_rad))
+            out.append(dataclasses.replace(r, x_m=b.x_m + alpha * (r.x_m - b.x_m), y_m=b.y_m + alpha * (r.y_m - b.y_m),
+                                           yaw_rad=b.yaw_rad + alpha * turn))
+        return tuple(out) if moved else None
+
     def render_latest(self) -> None:
-        """Draw the latest snapshot if it is new (the timer's slot)."""
-        if not self._dirty or self._latest is None:
+        """Draw what is new since the last frame (the timer's slot): robots moving between the
+        last two snapshots, or the latest snapshot once more when it is new or was not yet shown
+        exactly."""
+        if self._latest is None:
             return
-        self._dirty = False
+        moving = self._interpolated_robots()
+        if moving is None and not self._dirty and self._final_drawn:
+            return
         snap = self._latest
-        robots = snap.robots
+        robots = moving if moving is not None else snap.robots
+        self._final_drawn = moving is None
         self._fleet.set_robots(robots, self._follow)
-        self._update_paths(robots)
-        self._update_give_way(robots)
-        if self._lidar.isVisible():
-            self._update_lidar(robots)
+        if self._dirty:  # paths, give-way lines and rays change with the snapshot only
+            self._dirty = False
+            self._update_paths(snap.robots)
+            self._update_give_way(snap.robots)
+            if self._lidar.isVisible():
+                self._update_lidar(snap.robots)
         if self._follow:
             for r in robots:
                 if r.name == self._follow:

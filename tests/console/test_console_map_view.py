@@ -136,3 +136,26 @@ def test_fleet_is_one_item_and_paints(panel):
     fleet_items = [i for i in items if type(i).__name__ == "FleetItem"]
     assert len(fleet_items) == 1
     assert np.isfinite(view.frame_rate())
+
+
+def test_robots_move_smoothly_between_snapshots(panel, monkeypatch):
+    """At 1x the physics gives 20 snapshots a second; the 30 Hz map draws robots in between."""
+    import console.map_view as map_view
+
+    view = panel.view
+    view.stop()
+    clock = [100.0]
+    monkeypatch.setattr(map_view.time, "perf_counter", lambda: clock[0])
+    view.set_snapshot(snapshot([robot_snapshot("tiago_1", x_m=10.0, y_m=5.0, yaw_rad=0.0)], t=1.0))
+    clock[0] += 0.05
+    view.set_snapshot(snapshot([robot_snapshot("tiago_1", x_m=11.0, y_m=5.0, yaw_rad=0.2)], t=1.05))
+    frames = []
+    for dt in (0.0, 0.025, 0.049, 0.06, 0.09):
+        clock[0] = 100.05 + dt
+        before = view.frames_rendered
+        view.render_latest()
+        if view.frames_rendered > before:
+            (r,) = view.fleet_item().robots()
+            frames.append((round(r.x_m, 3), round(r.yaw_rad, 3)))
+    # the picture moves from the previous pose towards the latest, lands on it exactly, then stops
+    assert frames == [(10.0, 0.0), (10.5, 0.1), (10.98, 0.196), (11.0, 0.2)]
