@@ -174,7 +174,7 @@ def bench_table(n_tasks: int) -> dict:
     timed("clear_filters_ms", lambda: (view.robot_filter.setCurrentIndex(0), view.status_filter.setCurrentIndex(0)))
     timed("sort_by_priority_ms", lambda: view.table.sortByColumn(4, Qt.SortOrder.DescendingOrder))
     updates = [Task(**{**t.__dict__, "status": TaskStatus.COMPLETED, "finished_at": 9999.0})
-               for t in rng.sample(tasks, 500)]
+               for t in rng.sample(tasks, min(500, len(tasks)))]
     timed("update_500_rows_in_place_ms", lambda: model.upsert(updates))
     view.close()
     return out
