@@ -173,9 +173,11 @@ class GridPlanner:
         g = self._graph if graph is None else graph
         gx, gy = self.node_center(goal)
         sx, sy = self.node_center(start)
-        # a bounded search first (cost-to-go rarely exceeds 3x the straight line on building
-        # maps; a bounded search costs about the area it covers), then an unbounded one
-        limit = 3.0 * math.hypot(gx - sx, gy - sy) + 5.0
+        # A one-off request (a blocked graph): a bounded search first (cost-to-go rarely exceeds
+        # 3x the straight line on building maps; a bounded search costs about the area it covers),
+        # then an unbounded one. A cached goal (a station: many robots, from everywhere) gets its
+        # complete field at once, so it is searched once, not again for every farther start.
+        limit = 3.0 * math.hypot(gx - sx, gy - sy) + 5.0 if graph is not None else math.inf
         while True:
             dist, pred = dijkstra(g, directed=True, indices=goal, return_predecessors=True,
                                   limit=limit)
