@@ -44,15 +44,22 @@ def occupancy_rgba(occupied: np.ndarray) -> np.ndarray:
 
 def _draw_labels(painter: QPainter, labels, font: QFont, color: QColor, fill: QColor | None,
                  anchor: tuple[float, float], offset_px: tuple[float, float]) -> None:
-    """Text at map points, upright and at a fixed pixel size, whatever the zoom (one painter pass)."""
+    """Text at map points, upright and at a fixed pixel size, whatever the zoom (one painter pass).
+    A label ``(x, y, text, width_m)`` is elided to that map width (a room's), or left out if even
+    "…" does not fit, so that a narrow room's name does not run into its neighbour's."""
     to_device = painter.transform()
     painter.save()
     painter.resetTransform()
     painter.setFont(font)
     metrics = QFontMetricsF(font)
     painter.setPen(QPen(color))
-    for x, y, text in labels:
+    for x, y, text, *width_m in labels:
         p = to_device.map(QPointF(x, y))
+        if width_m:
+            room_px = abs(to_device.map(QPointF(x + width_m[0], y)).x() - p.x()) - abs(offset_px[0]) - 6
+            text = metrics.elidedText(text, Qt.TextElideMode.ElideRight, room_px)
+            if len(text) < 2:
+                continue
         w, h = metrics.horizontalAdvance(text) + 4, metrics.height()
         rect = QRectF(p.x() + offset_px[0] - anchor[0] * w, p.y() + offset_px[1] - anchor[1] * h, w, h)
         if fill is not None:
@@ -75,13 +82,13 @@ class LabelsItem(pg.GraphicsObject):
         self._labels: list[tuple[float, float, str]] = []
         self._bounds = QRectF()
 
-    def set_labels(self, labels: list[tuple[float, float, str]], bounds: QRectF) -> None:
+    def set_labels(self, labels: list[tuple], bounds: QRectF) -> None:
         self.prepareGeometryChange()
         self._labels = list(labels)
         self._bounds = QRectF(bounds)
         self.update()
 
-    def labels(self) -> list[tuple[float, float, str]]:
+    def labels(self) -> list[tuple]:
         return list(self._labels)
 
     def boundingRect(self) -> QRectF:  # noqa: N802 (Qt override)
@@ -177,7 +184,9 @@ class FleetMapView(pg.PlotWidget):
         plot.addItem(self._image)
         room_font = QFont(self.font())
         room_font.setItalic(True)
-        self._room_labels = LabelsItem(room_font, "#78909c", anchor=(0.0, 0.0), offset_px=(2.0, 2.0))
+        # a light fill: a room's top-left corner is usually on a wall, where grey text would vanish
+        self._room_labels = LabelsItem(room_font, "#607d8b", fill=QColor(*FREE_RGBA[:3], 210), anchor=(0.0, 0.0),
+                                       offset_px=(2.0, 2.0))
         self._room_labels.setZValue(-5)
         plot.addItem(self._room_labels)
         self._station_labels = LabelsItem(self.font(), "#004d40", fill=QColor(255, 255, 255, 190), anchor=(0.0, 1.0),
@@ -230,7 +239,8 @@ class FleetMapView(pg.PlotWidget):
         self._fleet._bounds = self._bounds.adjusted(-5, -5, 5, 5)
         label_bounds = self._bounds.adjusted(-5, -5, 5, 5)
         # room names in the top-left corner of each room: stations usually sit in the middle
-        self._room_labels.set_labels([(min(r.x0_m, r.x1_m), max(r.y0_m, r.y1_m), r.name) for r in rooms], label_bounds)
+        self._room_labels.set_labels([(min(r.x0_m, r.x1_m), max(r.y0_m, r.y1_m), r.name, abs(r.x1_m - r.x0_m))
+                                      for r in rooms], label_bounds)
         self._station_ids = [s.id for s in stations]
         self._stations.setData(x=[s.x_m for s in stations], y=[s.y_m for s in stations], data=self._station_ids)
         self._station_labels.set_labels([(s.x_m, s.y_m, s.id) for s in stations], label_bounds)
