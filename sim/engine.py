@@ -140,6 +140,14 @@ class Engine:
             x, y, yaw = starts[name]
             self.physics.add_robot(name, model, x, y, yaw)
             self.robots[name] = _RobotRuntime(name, RobotNavigator(name, model, planners[radius]), i)
+        # Every station's cost-to-go field is built now, not on a robot's first trip there: a
+        # field costs ~25 ms of C code that holds the GIL, which would stall the console's GUI
+        # thread mid-run and make planning latency jumpy; afterwards a plan takes ~1-2 ms.
+        t0 = time.perf_counter()
+        goals = [(st.x_m, st.y_m) for st in world.stations.values()]
+        for planner in planners.values():
+            planner.warm(goals)
+        self.planner_warmup_s = time.perf_counter() - t0
         self._names = list(self.robots)
         self._body_ids = {n: self.physics.body_id(n) for n in self._names}
         self._robot_body_list = list(self._body_ids.values())
