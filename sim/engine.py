@@ -30,6 +30,7 @@ from fsm.fleet import Fleet
 from fsm.fleet_events import FleetEvent
 from fsm.task import Task
 from fsm.task_store import TaskStore
+from fsm.constants import YIELD_TRIGGER_DISTANCE_M
 from fsm.traffic_rules import Pose, yield_target
 from sim import commands as cmds
 from sim.lidar import LidarScanner, angles as lidar_angles
@@ -73,10 +74,29 @@ RECT_TURNING_ALLOWANCE_M = 0.10
 # robot's swept footprint (the contact guard's distance plus the arrival tolerance of the move).
 YIELD_LATERAL_GAP_M = CONTACT_GUARD_M + ARRIVAL_TOLERANCE_M
 YIELD_EXTENSION_STEP_M = 0.05
+# An idle robot within a busy robot's remaining path (ours) moves to the nearest free spot this
+# far beyond both footprints from that path, searched in rings up to MAKE_WAY_MAX_M away.
+MAKE_WAY_CLEARANCE_M = 0.2
+MAKE_WAY_STEP_M = 0.25
+MAKE_WAY_MAX_M = 3.0
+MAKE_WAY_TIMEOUT_S = 20.0
 # A robot in the way is planned around with this much room beyond its footprint.
 BLOCKED_ROBOT_MARGIN_M = 0.15
 TASK_STATES = ("NAVIGATE_TO_GOAL", "YIELD", "PASS", "EXECUTING_GOAL")
 HOLD_STATES = ("WAIT_FOR_GOAL", "EXECUTING_GOAL", "PASS", "PAUSED", "EMERGENCY_STOP")
+
+
+def _distance_to_polyline(x: float, y: float, pts: np.ndarray) -> float:
+    """Distance from (x, y) to the polyline `pts` (M, 2) [m]; inf for an empty one."""
+    if len(pts) == 0:
+        return math.inf
+    if len(pts) == 1:
+        return math.hypot(x - pts[0][0], y - pts[0][1])
+    a, b = pts[:-1], pts[1:]
+    ab = b - a
+    l2 = np.maximum(np.einsum("ij,ij->i", ab, ab), 1e-18)
+    t = np.clip(((x - a[:, 0]) * ab[:, 0] + (y - a[:, 1]) * ab[:, 1]) / l2, 0.0, 1.0)
+    return float(np.hypot(a[:, 0] + t * ab[:, 0] - x, a[:, 1] + t * ab[:, 1] - y).min())
 
 
 def planning_radius_m(model) -> float:
@@ -99,6 +119,8 @@ class _RobotRuntime:
     odometer_m: float = 0.0
     ranges: np.ndarray | None = None
     yield_blocked: bool = False
+    making_way_for: str | None = None  # an idle robot moving off a busy robot's path (ours)
+    making_way_since_s: float = 0.0
 
 
 class Engine:
@@ -374,11 +396,16 @@ class Engine:
         elif state == "YIELD":
             if entered:
                 self._start_yield(name, tuple(poses[rt.index]))
+        elif state == "WAIT_FOR_GOAL" and rt.making_way_for is not None:
+            if rt.nav.mode is NavMode.SIDESTEP and now - rt.making_way_since_s > MAKE_WAY_TIMEOUT_S:
+                rt.nav.hold()  # could not get there: stay where it is
         else:
             if state == "WAIT_FOR_GOAL" or task_id != rt.nav.task_id:
                 rt.nav.clear_goal()
             else:
                 rt.nav.hold()
+        if state != "WAIT_FOR_GOAL":
+            rt.making_way_for = None
         rt.seen_state = machine.state
         rt.seen_task_id = task_id
 
@@ -486,6 +513,10 @@ class Engine:
                 continue
             if state == "PASS" or (nav.sidestep_done and nav.mode is NavMode.HOLD):
                 out[machine.giving_way_to].append(self._body_ids[other])
+        for other in self._names:
+            rt = self.robots[other]
+            if rt.making_way_for is not None and rt.nav.sidestep_done and rt.nav.mode is NavMode.HOLD:
+                out[rt.making_way_for].append(self._body_ids[other])
         return out
 
     def _motion_direction_robot_frame(self, rt: _RobotRuntime, pose) -> float:
@@ -516,6 +547,56 @@ class Engine:
             else:
                 machine.clear()
             self._sync_navigation(d.robot, poses, now)
+        self._idle_robots_make_way(poses, now)
+
+    def _idle_robots_make_way(self, poses: np.ndarray, now: float) -> None:
+        """An idle robot gives way to every busy one (paper Sect. 4.2). It has no task, so its
+        state machine stays in WAIT_FOR_GOAL (the paper's YIELD is a TASK sub-state); the engine
+        moves it to the nearest free spot clear of the busy robot's remaining path instead, and
+        says so in the events (`make_way`)."""
+        for name in self._names:
+            rt = self.robots[name]
+            if self.fleet.robots[name].state != "WAIT_FOR_GOAL" or rt.making_way_for is not None and \
+                    rt.nav.mode is NavMode.SIDESTEP:
+                continue
+            pose = tuple(poses[rt.index])
+            for other in self._names:
+                busy = self.robots[other]
+                if other == name or self.fleet.robots[other].state != "NAVIGATE_TO_GOAL" or busy.nav.path is None:
+                    continue
+                bx, by = float(poses[busy.index][0]), float(poses[busy.index][1])
+                if math.hypot(bx - pose[0], by - pose[1]) > YIELD_TRIGGER_DISTANCE_M:
+                    continue
+                path = busy.nav.follower.remaining_points(bx, by)
+                need = rt.nav.model.bounding_radius_m + busy.nav.half_width_m + MAKE_WAY_CLEARANCE_M
+                if _distance_to_polyline(pose[0], pose[1], path) >= need:
+                    continue
+                spot = self._free_spot_off(name, pose, path, need)
+                rt.making_way_for, rt.making_way_since_s = other, now
+                self._emit({"t": round(now, 6), "robot": name, "event": "make_way", "other": other,
+                            "to": None if spot is None else [round(spot[0], 3), round(spot[1], 3)]})
+                if spot is not None:
+                    rt.nav.start_sidestep(pose, spot)
+                break
+
+    def _free_spot_off(self, name: str, pose, path: np.ndarray, need_m: float) -> tuple[float, float] | None:
+        """The nearest free spot (rings of MAKE_WAY_STEP_M up to MAKE_WAY_MAX_M) at least `need_m`
+        from `path`, reachable in a straight line."""
+        radius = self.robots[name].nav.model.bounding_radius_m
+        grid = self.world.grid
+        for k in range(1, int(MAKE_WAY_MAX_M / MAKE_WAY_STEP_M) + 1):
+            r = k * MAKE_WAY_STEP_M
+            for j in range(16):
+                a = j * math.pi / 8.0
+                x, y = pose[0] + r * math.cos(a), pose[1] + r * math.sin(a)
+                if _distance_to_polyline(x, y, path) < need_m:
+                    continue
+                if not all(grid.footprint_free(pose[0] + f * (x - pose[0]), pose[1] + f * (y - pose[1]), radius)
+                           for f in (0.5, 1.0)):
+                    continue
+                if self._clear_of_robots(name, x, y, radius):
+                    return x, y
+        return None
 
     def _watch_progress(self, name: str, pose) -> None:
         rt = self.robots[name]

@@ -99,3 +99,19 @@ def test_crossing_lower_priority_robot_passes_and_does_not_delay(tmp_path):
 def test_without_rules_nobody_gives_way(tmp_path):
     e = head_on(tmp_path, east_priority=8, west_priority=3, traffic_rules=False)
     assert not give_way_events(e, "YIELD") and not give_way_events(e, "PASS")
+
+
+@pytest.mark.parametrize("parked_model", ["tiago_base", "ridgeback"])
+def test_an_idle_robot_in_the_corridor_makes_way_for_a_busy_one(tmp_path, parked_model):
+    path = write_scenario(tmp_path, f"idle_{parked_model}", [robot("busy", "tiago_base", 14.0, Y, 0.0),
+                                                              robot("parked", parked_model, 27.0, Y, math.pi / 2)],
+                          [task("busy", "north_east_end", 5)])
+    e = run(path)
+    assert e.finished
+    (t,) = e.fleet.manager.tasks()
+    assert t.status.value == "completed"
+    made_way = [ev for ev in e.events_log if ev.get("event") == "make_way"]
+    assert made_way and made_way[0]["robot"] == "parked" and made_way[0]["other"] == "busy"
+    assert states_entered(e, "parked") == set()  # it has no task: it stays in WAIT_FOR_GOAL
+    assert e.robot_robot_collisions == 0
+    assert e.task_path_length_m[t.id] <= 1.05 * (46.5 - 14.0)  # the busy robot kept its course
