@@ -27,12 +27,22 @@ def configure(parser: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
 
-    if args.scenario is not None:
-        from sim.scenario import find_scenario
+    from fsm.errors import ConfigError
+    from fsm.task_store import TaskStore
+    from sim.scenario import find_scenario, load_scenario
 
+    # Bad input is reported here, in one line and before any window opens.
+    if args.scenario is not None:
         args.scenario = find_scenario(args.scenario)  # a file, or a bundled name (paper, hospital)
+        load_scenario(args.scenario)
     db_path = args.db if args.db is not None else default_db_path()
-    db_path.parent.mkdir(parents=True, exist_ok=True)
+    if db_path.is_dir():
+        raise ConfigError("is a directory, not a task database", file=str(db_path), field="--db")
+    try:
+        db_path.parent.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise ConfigError(f"cannot create its folder: {exc.strerror or exc}", file=str(db_path), field="--db") from None
+    TaskStore(db_path).close()  # a file that is not a task database fails here, not in the worker
 
     from console.app import ensure_application, run_smoke_test
     from console.main_window import create_main_window

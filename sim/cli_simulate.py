@@ -26,12 +26,13 @@ def configure(parser: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     from fsm.errors import ConfigError
     from sim.engine import Engine
-    from sim.metrics import WallClock, write_outputs
+    from sim.metrics import WallClock, ensure_output_dir, write_outputs
 
     if args.seed is not None and args.seed < 0:
         raise ConfigError(f"must be >= 0, got {args.seed}", field="--seed")
     if args.max_sim_time is not None and not args.max_sim_time > 0:
         raise ConfigError(f"must be > 0, got {args.max_sim_time:g}", field="--max-sim-time")
+    ensure_output_dir(args.out)
     engine = Engine.from_file(args.scenario, seed=args.seed, traffic_rules=False if args.no_rules else None,
                               max_sim_time_s=args.max_sim_time)
     clock = WallClock()

@@ -48,8 +48,10 @@ def run(args: argparse.Namespace) -> int:
         if value is not None and not value > 0:
             raise ConfigError(f"must be > 0, got {value:g}", field="--" + name.replace("_", "-"))
     n = args.seeds if args.seeds is not None else (ex.QUICK_SEEDS if args.quick else ex.DEFAULT_SEEDS)
+    from sim.metrics import ensure_output_dir
     from sim.scenario import find_scenario
 
+    ensure_output_dir(args.out)
     result = ex.run_experiment(find_scenario(args.scenario), range(1, n + 1), jobs=args.jobs, max_sim_time_s=args.max_sim_time,
                                run_timeout_s=args.run_timeout or ex.DEFAULT_RUN_TIMEOUT_S,
                                progress=not args.quiet)

@@ -7,6 +7,7 @@ import time
 from pathlib import Path
 from typing import Any
 
+from fsm.errors import ConfigError
 from sim.engine import Engine
 
 
@@ -46,6 +47,18 @@ def summary(engine: Engine, wall_time_s: float) -> dict[str, Any]:
         "robots": robots,
         "tasks": tasks,
     }
+
+
+def ensure_output_dir(out_dir: Path) -> Path:
+    """Create the output directory up front, so a bad --out fails in one line before a run."""
+    try:
+        out_dir.mkdir(parents=True, exist_ok=True)
+    except FileExistsError:
+        raise ConfigError("exists and is not a directory", file=str(out_dir), field="--out") from None
+    except OSError as exc:
+        raise ConfigError(f"cannot create the directory: {exc.strerror or exc}", file=str(out_dir),
+                          field="--out") from None
+    return out_dir
 
 
 def write_outputs(engine: Engine, out_dir: Path, wall_time_s: float) -> dict[str, Any]:

@@ -138,3 +138,26 @@ def test_unknown_scenario_name_lists_the_bundled_ones(capsys, tmp_path):
     assert main(["simulate", "no_such_scenario", "--out", str(tmp_path)]) == 2
     err = capsys.readouterr().err
     assert "no_such_scenario: no such scenario file (bundled scenarios: hospital, paper)" in err
+
+
+@pytest.mark.parametrize("command", ["simulate", "experiment"])
+def test_an_output_path_that_is_a_file_is_a_one_line_error_before_the_run(tmp_path, capsys, command):
+    not_a_dir = tmp_path / "results.txt"
+    not_a_dir.write_text("x")
+    assert main([command, "paper", "--out", str(not_a_dir)]) == 2
+    assert main([command, "paper", "--out", str(not_a_dir / "sub")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err[0].endswith("results.txt: --out: exists and is not a directory")
+    assert "--out: cannot create the directory" in err[1]
+
+
+@pytest.mark.parametrize("kind", ["directory", "text file"])
+def test_console_refuses_a_db_that_is_not_a_task_database(tmp_path, capsys, kind):
+    db = tmp_path / "tasks.db"
+    if kind == "directory":
+        db.mkdir()
+    else:
+        db.write_text("not a database at all, just some text\n" * 20)
+    assert main(["console", "--smoke-test", "--db", str(db)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and str(db) in err, err
