@@ -23,6 +23,10 @@ BUNDLED_DIR = Path(resources.maps.__file__).resolve().parent
 FLOOR_PLAN_FILE = "floor_plan.yaml"
 ROS_MAP_FILE = "map.yaml"
 STATIONS_FILE = "stations.yaml"
+# A ROS map (made by SLAM) loses occupied blobs smaller than this many cells (e.g. 2 x 2 cells,
+# 10 x 10 cm at 0.05 m): speckle that is noise, not furniture. Without it the simulated world has
+# those specks as physical posts that the lidar sees and the robots stop for (ours).
+SLAM_SPECKLE_CELLS = 5
 RASTER_RESOLUTION_M = 0.05
 
 
@@ -82,7 +86,7 @@ def _load_dir(name: str, directory: Path) -> LoadedMap:
         source = plan_path
     else:
         source = directory / ROS_MAP_FILE
-        grid = load_ros_map(source)
+        grid = load_ros_map(source, despeckle=SLAM_SPECKLE_CELLS)
     stations_path = directory / STATIONS_FILE
     stations = load_stations_file(stations_path, grid) if stations_path.is_file() else {}
     return LoadedMap(name, grid, stations, plan, source)
@@ -118,7 +122,7 @@ def load_map(spec: str, base_dir: Path | None = None) -> LoadedMap:
         grid = plan.rasterise(RASTER_RESOLUTION_M)
         stations = load_stations_file(stations_path, grid) if stations_path.is_file() else {}
         return LoadedMap(path.parent.name, grid, stations, plan, path)
-    grid = load_ros_map(path)
+    grid = load_ros_map(path, despeckle=SLAM_SPECKLE_CELLS)
     stations = load_stations_file(stations_path, grid) if stations_path.is_file() else {}
     name = path.stem if path.stem != "map" else path.parent.name
     return LoadedMap(name, grid, stations, None, path)

@@ -161,3 +161,27 @@ def test_console_refuses_a_db_that_is_not_a_task_database(tmp_path, capsys, kind
     assert main(["console", "--smoke-test", "--db", str(db)]) == 2
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1 and str(db) in err, err
+
+
+def test_a_speckled_slam_map_just_works(tmp_path):
+    """Isolated occupied pixels (SLAM noise) neither block planning nor stop robots."""
+    rng = np.random.default_rng(4)
+    img = np.full((120, 200), 254, dtype=np.uint8)
+    img[:3, :] = img[-3:, :] = 0
+    img[:, :3] = img[:, -3:] = 0
+    img[60, 20:180] = 0  # a thin (one pixel) wall across the middle, with a gap
+    img[60, 90:110] = 254
+    specks = rng.random(img.shape) < 0.004
+    img[specks] = 0
+    img[5:15, 5:15] = 254  # keep the start clear
+    (tmp_path / "slam.pgm").write_bytes(b"P5\n200 120\n255\n" + img.tobytes())
+    (tmp_path / "slam.yaml").write_text(yaml.safe_dump({
+        "image": "slam.pgm", "resolution": 0.05, "origin": [0.0, 0.0, 0.0], "negate": 0,
+        "occupied_thresh": 0.65, "free_thresh": 0.196}), encoding="utf-8")
+    stations = [{"id": "far_corner", "x": 8.5, "y": 5.0}, {"id": "home", "x": 1.0, "y": 1.0}]
+    path = write_scenario(tmp_path, "slam_run", [robot("r", "tiago_base", 0.5, 5.3)],
+                          [task("r", "far_corner", 5), task("r", "home", 4)], map_name="slam.yaml", stations=stations)
+    out = tmp_path / "out"
+    assert main(["simulate", str(path), "--out", str(out), "--quiet"]) == 0
+    data = json.loads((out / "summary.json").read_text())
+    assert [t["status"] for t in data["tasks"]] == ["completed", "completed"]
