@@ -113,7 +113,10 @@ def _failures_from_env() -> set[tuple[str, int]]:
     out = set()
     for item in filter(None, (s.strip() for s in spec.split(","))):
         cond, _, seed = item.partition(":")
-        out.add((cond, int(seed)))
+        try:
+            out.add((cond, int(seed)))
+        except ValueError:
+            log.warning("%s: ignoring %r (expected CONDITION:SEED)", FAIL_ENV, item)
     return out
 
 

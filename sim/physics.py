@@ -4,8 +4,9 @@ Design (measured, see ``benchmarks/physics_cost.py``):
 
 * Each ``PhysicsWorld`` owns its own ``pybullet.connect(pybullet.DIRECT)`` client and passes
   ``physicsClientId`` everywhere, so several worlds can live in one process (never the GUI).
-* Timestep: ``DEFAULT_TIMESTEP_S = 1/60``. At 1.1 m/s a robot moves 1.8 cm a step, well below
-  any footprint (no tunnelling through 10 cm walls), and 10 Hz lidar = every 6th step.
+* Timestep: ``DEFAULT_TIMESTEP_S = 1/60`` for this class on its own; the engine runs it at 1/20 s
+  (``sim.engine.PHYSICS_DT_S``, move_base's controller rate). At 1.1 m/s a robot moves 5.5 cm a
+  step at 20 Hz, well below any footprint (no tunnelling through 10 cm walls).
 * Walls: axis-aligned boxes ``(cx, cy, half_x, half_y)`` [m], from z = 0 to ``wall_height_m``.
   pybullet caps a compound collision shape at 16 children, so boxes are sorted into spatial tiles
   and packed 16 per static body (``createCollisionShapeArray``): 3000 boxes load in ~40 ms and

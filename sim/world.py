@@ -11,7 +11,6 @@ import math
 from dataclasses import dataclass, field
 from typing import Any
 
-import numpy as np
 
 from fsm.fleet_config import FleetConfig, RobotSpec, StartPose, Station, bundled_task_types
 from sim.map_loader import LoadedMap, load_map
@@ -117,6 +116,3 @@ def _where(grid: OccupancyGrid, x: float, y: float, radius_m: float = 0.0) -> st
         return "off the map"
     return "inside a wall" if radius_m == 0.0 or not grid.is_free(x, y) else f"within {radius_m:.2f} m of a wall"
 
-
-def jitter_rng(seed: int) -> np.random.Generator:
-    return np.random.default_rng(seed)
