@@ -121,6 +121,7 @@ class _RobotRuntime:
     yield_blocked: bool = False
     making_way_for: str | None = None  # an idle robot moving off a busy robot's path (ours)
     making_way_since_s: float = 0.0
+    last_replan_key: tuple | None = None  # where it was and what blocked it at its last re-plan
 
 
 class Engine:
@@ -605,9 +606,20 @@ class Engine:
             # Paper Sect. 4.2: a higher-priority robot does not change its plan because of a
             # lower-priority one; robots giving way to this one are left out, unless the one
             # giving way found no room to side-step.
+            path = rt.nav.follower.remaining_points(pose[0], pose[1])
+            reach = rt.nav.planner.robot_radius_m + PLANNING_MARGIN_M
             blocked = [b for other, b in self._robots_near(name, pose, 3.0)
-                       if not self._gives_way_to(other, name)]
-            rt.nav.replan(pose, self.sim_time_s, blocked, reset_progress=False)
+                       if not self._gives_way_to(other, name)
+                       and _distance_to_polyline(b[0], b[1], path) < b[2] + reach]
+            # The same robots in the same places around a robot that has not moved would give the
+            # same detour again: a blocked search costs ~10-25 ms, so it is not repeated.
+            key = (round(pose[0], 1), round(pose[1], 1),
+                   tuple(sorted((round(x, 1), round(y, 1)) for x, y, _ in blocked)))
+            if key == rt.last_replan_key:
+                rt.nav.postpone_replan(self.sim_time_s)
+                return
+            rt.last_replan_key = key
+            rt.nav.replan(pose, self.sim_time_s, blocked or None, reset_progress=False)
         elif verdict == "fail":
             self._fail(name, f"stuck: no progress towards the station for {rt.nav.stalled_s(self.sim_time_s):.0f} s")
 

@@ -196,5 +196,9 @@ class RobotNavigator:
             return "replan"
         return None
 
+    def postpone_replan(self, now_s: float) -> None:
+        """Skip this re-plan (nothing changed since the last); ask again after STUCK_REPLAN_S."""
+        self._last_replan_s = now_s
+
     def stalled_s(self, now_s: float) -> float:
         return now_s - self._last_progress_s if self.mode is NavMode.GOAL else 0.0
