@@ -34,7 +34,8 @@ from fsm.constants import YIELD_TRIGGER_DISTANCE_M
 from fsm.traffic_rules import Pose, yield_target
 from sim import commands as cmds
 from sim.lidar import LidarScanner, angles as lidar_angles
-from sim.local_obstacles import HIT_ROBOT, HIT_STANDING_ASIDE, CONTACT_GUARD_M, ObstacleView, assess_scan
+from sim.local_obstacles import HIT_ROBOT, HIT_STANDING_ASIDE, CONTACT_GUARD_M, ObstacleView, assess_scans
+from sim.lidar import RayBatch
 from sim.navigation import NavMode, RobotNavigator
 from sim.path_follower import ARRIVAL_TOLERANCE_M
 from sim.path_planner import GridPlanner
@@ -117,11 +118,17 @@ class _RobotRuntime:
     obstacles: ObstacleView = ObstacleView()  # from the last scan (see sim.local_obstacles)
     scanned_at_odometer_m: float = 0.0
     odometer_m: float = 0.0
-    ranges: np.ndarray | None = None
+    scan_cast: np.ndarray | None = None  # the last scan's rays as cast ...
+    scan_mask: np.ndarray | None = None  # ... and which of the lidar's rays they were (None: all)
     yield_blocked: bool = False
     making_way_for: str | None = None  # an idle robot moving off a busy robot's path (ours)
     making_way_since_s: float = 0.0
     last_replan_key: tuple | None = None  # where it was and what blocked it at its last re-plan
+
+    @property
+    def ranges(self) -> np.ndarray | None:
+        """The last scan's ranges, one per lidar ray (NaN: not cast)."""
+        return None if self.scan_cast is None else RayBatch.expand(self.scan_cast, self.scan_mask)
 
 
 class Engine:
@@ -478,19 +485,24 @@ class Engine:
         # Rays pointing behind the direction of motion cannot change the checks below; they are
         # cast only for a robot on screen.
         masks = [None if rt.name in shown else self._ray_cone(rt.nav.model, d) for rt, d in zip(due, directions)]
-        scans, hits = self.lidar.scan_with_hits(names, specs, poses[[rt.index for rt in due]], masks)
-        kinds_by_body = np.zeros(self._max_body_id + 2, dtype=np.int8)  # index -1 (no hit) is the last
-        kinds_by_body[self._robot_body_list] = HIT_ROBOT
+        batch = self.lidar.cast(names, specs, poses[[rt.index for rt in due]], masks)
+        kinds = np.zeros(self._max_body_id + 2, dtype=np.int8)  # index -1 (no hit) is the last
+        kinds[self._robot_body_list] = HIT_ROBOT
+        kinds = kinds[batch.bodies]
+        bounds = batch.bounds()
         aside = self._standing_aside()
-        for i, (rt, ranges, direction) in enumerate(zip(due, scans, directions)):
-            model = rt.nav.model
-            rt.next_scan_s = now + 1.0 / model.lidar.rate_hz
-            rt.ranges = ranges
+        for i, rt in enumerate(due):
+            rt.next_scan_s = now + 1.0 / rt.nav.model.lidar.rate_hz
+            a, b = bounds[i], bounds[i + 1]
+            rt.scan_cast, rt.scan_mask = batch.ranges[a:b], masks[i]
             rt.scanned_at_odometer_m = rt.odometer_m
-            kinds = kinds_by_body[hits[i]]
             for body in aside.get(rt.name, ()):
-                kinds[hits[i] == body] = HIT_STANDING_ASIDE
-            rt.obstacles = assess_scan(model, ranges, lidar_angles(model.lidar), kinds, direction, specs[i].range_m)
+                seg = kinds[a:b]
+                seg[batch.bodies[a:b] == body] = HIT_STANDING_ASIDE
+        views = assess_scans([rt.nav.model for rt in due], directions, batch.ranges, batch.angles, kinds,
+                             [spec.range_m for spec in specs], batch.counts.tolist())
+        for rt, view in zip(due, views):
+            rt.obstacles = view
 
     def _ray_cone(self, model, direction_rad: float) -> np.ndarray:
         """The rays of `model`'s lidar within OBSTACLE_CONE_RAD of `direction_rad` (robot frame)."""

@@ -82,6 +82,46 @@ def start_offsets(model: RobotModel, spec: LidarSpec | None = None) -> np.ndarra
                           model.lidar_offset_x_m, float(spec.fov_rad), int(spec.rays), float(spec.range_m))
 
 
+class RayBatch:
+    """The rays one `LidarScanner.cast` cast, concatenated in robot order: ``ranges`` [m] from the
+    sensor, hit ``bodies`` (-1: nothing), ray ``angles`` [rad] in the robot frame, ``range_m`` (the
+    sensor's range) per ray, and ``counts`` rays per robot."""
+
+    __slots__ = ("ranges", "bodies", "angles", "counts", "range_m")
+
+    def __init__(self, ranges: np.ndarray, bodies: np.ndarray, angles_rad: np.ndarray, counts: np.ndarray,
+                 range_m: np.ndarray) -> None:
+        self.ranges, self.bodies, self.angles, self.counts, self.range_m = ranges, bodies, angles_rad, counts, range_m
+
+    def bounds(self) -> list[int]:
+        return np.concatenate([[0], np.cumsum(self.counts)]).tolist()
+
+    def split(self, ray_masks: Sequence[np.ndarray | None] | None = None
+              ) -> tuple[list[np.ndarray], list[np.ndarray]]:
+        """Ranges and hit bodies per robot, full sensor length: rays not cast (masked out) report NaN
+        and body -1."""
+        bounds = self.bounds()
+        out = [self.ranges[a:b] for a, b in zip(bounds[:-1], bounds[1:])]
+        bodies = [self.bodies[a:b] for a, b in zip(bounds[:-1], bounds[1:])]
+        if ray_masks is not None:
+            for i, mask in enumerate(ray_masks):
+                if mask is not None:
+                    out[i] = self.expand(out[i], mask)
+                    ids = np.full(len(mask), -1, dtype=np.int64)
+                    ids[mask] = bodies[i]
+                    bodies[i] = ids
+        return out, bodies
+
+    @staticmethod
+    def expand(ranges: np.ndarray, mask: np.ndarray | None) -> np.ndarray:
+        """A robot's cast ``ranges`` at full sensor length (NaN where ``mask`` did not cast)."""
+        if mask is None:
+            return ranges
+        full = np.full(len(mask), np.nan)
+        full[mask] = ranges
+        return full
+
+
 class LidarScanner:
     """Casts the lidars of any subset of the robots in ``physics`` in one batch."""
 
@@ -112,12 +152,21 @@ class LidarScanner:
                        ray_masks: Sequence[np.ndarray | None] | None = None
                        ) -> tuple[list[np.ndarray], list[np.ndarray]]:
         """Like `scan`, plus the pybullet body id each ray hit per robot (-1: nothing, not cast)."""
+        batch = self.cast(names, specs, poses, ray_masks)
+        if batch is None:
+            return [], []
+        return batch.split(ray_masks)
+
+    def cast(self, names: Sequence[str], specs: Sequence[LidarSpec], poses: np.ndarray,
+             ray_masks: Sequence[np.ndarray | None] | None = None) -> "RayBatch | None":
+        """The rays actually cast for all robots, concatenated in robot order (see `RayBatch`);
+        None for no robots. Arguments as for `scan`."""
         poses = np.asarray(poses, dtype=float).reshape(-1, 3)
         if not (len(names) == len(specs) == len(poses)):
             raise ConfigError(f"names, specs and poses differ in length ({len(names)}, {len(specs)}, "
                               f"{len(poses)})", field="lidar scan")
         if len(names) == 0:
-            return [], []
+            return None
         z = self.ray_height_m()
         # Gather every robot's rays first, then build all start/end points with one set of numpy
         # operations (PERF-NOTES: per-ray or per-robot array building dominates otherwise).
@@ -139,7 +188,8 @@ class LidarScanner:
             t0_parts.append(t0)
             counts.append(len(a))
         per_ray = np.repeat(sensor, counts, axis=0)
-        wa = np.concatenate(angle_parts) + per_ray[:, 2]
+        local = np.concatenate(angle_parts)
+        wa = local + per_ray[:, 2]
         t0 = np.concatenate(t0_parts)
         rmax = per_ray[:, 3]
         dx, dy = np.cos(wa), np.sin(wa)
@@ -165,18 +215,7 @@ class LidarScanner:
             body[k:k + len(res)] = [r[0] for r in res]
         self.rays_cast += len(fr)
         ranges = np.where(body >= 0, t0 + frac * (rmax - t0), rmax)
-        bounds = np.concatenate([[0], np.cumsum(counts)]).tolist()
-        out = [ranges[a:b] for a, b in zip(bounds[:-1], bounds[1:])]
-        bodies = [body[a:b] for a, b in zip(bounds[:-1], bounds[1:])]
-        for i, mask in enumerate(masks):
-            if mask is not None:  # the rays not cast report NaN (and body -1)
-                full = np.full(len(mask), np.nan)
-                full[mask] = out[i]
-                out[i] = full
-                ids = np.full(len(mask), -1, dtype=np.int64)
-                ids[mask] = bodies[i]
-                bodies[i] = ids
-        return out, bodies
+        return RayBatch(ranges, body, local, np.asarray(counts, dtype=np.int64), rmax)
 
     def scan_robots(self, names: Sequence[str] | None = None, rays: int | None = None) -> list[np.ndarray]:
         """Scan ``names`` (default: all) at their current poses with their models' lidars.

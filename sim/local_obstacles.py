@@ -126,3 +126,80 @@ def speed_limit_mps(view: ObstacleView, model: RobotModel) -> float:
 def may_turn(view: ObstacleView, model: RobotModel) -> bool:
     """Whether turning in place is safe: always for a round robot, else if its corners have room."""
     return model.footprint_kind == "circle" or view.swing_room_m is None or view.swing_room_m >= CONTACT_GUARD_M
+
+
+def assess_scans(models: list[RobotModel], directions_rad: list[float], ranges: np.ndarray,
+                 angles: np.ndarray, hit_kinds: np.ndarray, max_range_m: list[float],
+                 counts: list[int]) -> list[ObstacleView]:
+    """`assess_scan` for many robots at once, exactly as one call per robot would give.
+
+    ``ranges``, ``angles`` and ``hit_kinds`` are the rays actually cast, concatenated robot after
+    robot (``counts[i]`` rays of ``models[i]``, moving at ``directions_rad[i]`` in its frame, its
+    sensor's range ``max_range_m[i]``). One set of numpy operations for all rays (the per-call
+    overhead of numpy dominates for a few hundred rays per robot)."""
+    n = len(models)
+    if n == 0:
+        return []
+    counts_arr = np.asarray(counts, dtype=np.int64)
+    # per-robot constants (Python floats, as `assess_scan` computes them)
+    ox, c, s, corridor, near_w, front, thr = ([0.0] * n for _ in range(7))
+    circle = np.zeros(n, dtype=bool)
+    radius, hl, hw, bound = ([0.0] * n for _ in range(4))
+    for i, (model, d) in enumerate(zip(models, directions_rad)):
+        ox[i] = model.lidar_offset_x_m
+        c[i], s[i] = math.cos(d), math.sin(d)
+        half, front[i] = footprint_extent(model, d)
+        corridor[i] = half + LOCAL_MARGIN_M
+        near_w[i] = half + NEAR_MARGIN_M
+        thr[i] = max_range_m[i] - 1e-6
+        if model.footprint_kind == "circle":
+            circle[i] = True
+            radius[i] = model.radius_m
+        else:
+            hl[i], hw[i], bound[i] = model.length_m / 2.0, model.width_m / 2.0, model.bounding_radius_m
+
+    def rep(values) -> np.ndarray:
+        return np.repeat(np.asarray(values, dtype=float), counts_arr)
+
+    r = ranges
+    valid = np.isfinite(r) & (r < rep(thr))
+    px = rep(ox) + r * np.cos(angles)
+    py = r * np.sin(angles)
+    cr, sr = rep(c), rep(s)
+    along = px * cr + py * sr
+    lateral = np.abs(py * cr - px * sr)
+    forward = valid & (along > 0.0)
+    in_corridor = forward & (lateral <= rep(corridor))
+    is_wall = hit_kinds == HIT_NOTHING_OR_WALL
+    is_robot = hit_kinds == HIT_ROBOT
+    dist = np.hypot(px, py)
+    circle_r = np.repeat(circle, counts_arr)
+    clear = np.where(circle_r, dist - rep(radius),
+                     np.hypot(np.maximum(np.abs(px) - rep(hl), 0.0), np.maximum(np.abs(py) - rep(hw), 0.0)))
+    swing = dist - rep(bound)
+    inf = np.inf
+    columns = np.stack([
+        np.where(in_corridor & is_wall, along, inf),
+        np.where(in_corridor & is_robot, along, inf),
+        np.where(forward & is_robot & (lateral <= rep(near_w)), along, inf),
+        np.where(forward, clear, inf),
+        np.where(forward, swing, inf),
+        np.where(valid, 0.0, inf),
+    ])
+    nonempty = counts_arr > 0
+    starts = (np.cumsum(counts_arr) - counts_arr)[nonempty]
+    mins = np.full((6, n), inf)
+    if starts.size:
+        mins[:, nonempty] = np.minimum.reduceat(columns, starts, axis=1)
+    out = []
+    for i, (walls, robots, near, clearance, swing_i, any_valid) in enumerate(mins.T.tolist()):
+        if any_valid == inf:
+            out.append(ObstacleView())
+            continue
+        candidates = [v for v in (None if walls == inf else walls,
+                                  None if robots == inf else robots - ROBOT_STANDOFF_M) if v is not None]
+        ahead = min(candidates) - front[i] if candidates else None
+        clearance_v = None if clearance == inf else clearance
+        swing_v = None if circle[i] or clearance_v is None else swing_i
+        out.append(ObstacleView(ahead, None if near == inf else near - front[i], clearance_v, swing_v))
+    return out
