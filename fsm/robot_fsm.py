@@ -230,7 +230,7 @@ class RobotStateMachine:
     def __init__(self, name: str, manager: TaskManagerPort) -> None:
         self.name = name
         self.manager = manager
-        self.full_state: str = WAIT_FOR_GOAL  # set by transitions (model_attribute)
+        self.full_state = WAIT_FOR_GOAL  # set by transitions (model_attribute)
         self.history: list[StateChange] = []
         self.state_since_s = 0.0
         self._now_s = 0.0
@@ -256,9 +256,19 @@ class RobotStateMachine:
 
     # ---- what the simulator reads --------------------------------------------------------
     @property
+    def full_state(self) -> str:
+        """The full (nested) state, e.g. "TASK/YIELD"; set by transitions (model_attribute)."""
+        return self._full_state
+
+    @full_state.setter
+    def full_state(self, value: str) -> None:
+        self._full_state = value
+        self._leaf_state = _leaf(value)  # the simulator asks for the leaf many times a step
+
+    @property
     def state(self) -> str:
         """The current leaf state by its paper name, e.g. "YIELD"."""
-        return _leaf(self.full_state)
+        return self._leaf_state
 
     @property
     def now_s(self) -> float:
