@@ -97,6 +97,8 @@ class GridPlanner:
         self.free = self.clearance >= self._hard_m
         self.shape = (ny, nx)
         self._build_graph()
+        self._node_cx: np.ndarray | None = None  # node centres [m], made on the first blocked request
+        self._node_cy: np.ndarray | None = None
         # nearest free coarse cell of every coarse cell, for escaping / snapping
         if self.free.any():
             dist, (iy, ix) = ndimage.distance_transform_edt(~self.free, return_indices=True)
@@ -210,22 +212,47 @@ class GridPlanner:
     def _blocked_graph(self, blocked: list[tuple[float, float, float]], start_xy, goal_xy
                        ) -> csr_matrix | None:
         """A copy of the graph whose edges into cells covered by ``blocked`` are prohibitive."""
+        if self._node_cx is None:
+            self._node_cx = self.grid.origin_x_m + (self._node_ix + 0.5) * self.resolution_m
+            self._node_cy = self.grid.origin_y_m + (self._node_iy + 0.5) * self.resolution_m
+            # entries of the graph's data per column (edges INTO a node), for the weight change
+            order = np.argsort(self._graph.indices, kind="stable")
+            self._into = order
+            self._into_ptr = np.concatenate([[0], np.cumsum(np.bincount(self._graph.indices,
+                                                                        minlength=self.n_nodes))])
+        cx, cy = self._node_cx, self._node_cy
         mask = np.zeros(self.n_nodes, dtype=bool)
-        cx = self.grid.origin_x_m + (self._node_ix + 0.5) * self.resolution_m
-        cy = self.grid.origin_y_m + (self._node_iy + 0.5) * self.resolution_m
+        res = self.resolution_m
+        ny, nx = self.shape
         for bx, by, br in blocked:
             reach = float(br) + self.robot_radius_m
             if (math.hypot(start_xy[0] - bx, start_xy[1] - by) < reach
                     or math.hypot(goal_xy[0] - bx, goal_xy[1] - by) < reach):
                 continue
-            near = (np.abs(cx - bx) < reach) & (np.abs(cy - by) < reach)
-            idx = np.nonzero(near)[0]
+            # the cells whose centres can lie within `reach` (one cell of slack each way), then
+            # exactly the test on the centres
+            ix0 = max(0, int(math.floor((bx - reach - self.grid.origin_x_m) / res)) - 1)
+            ix1 = min(nx, int(math.floor((bx + reach - self.grid.origin_x_m) / res)) + 2)
+            iy0 = max(0, int(math.floor((by - reach - self.grid.origin_y_m) / res)) - 1)
+            iy1 = min(ny, int(math.floor((by + reach - self.grid.origin_y_m) / res)) + 2)
+            if ix0 >= ix1 or iy0 >= iy1:
+                continue
+            idx = self._node_of[iy0:iy1, ix0:ix1].ravel()
+            idx = idx[idx >= 0]
+            near = (np.abs(cx[idx] - bx) < reach) & (np.abs(cy[idx] - by) < reach)
+            idx = idx[near]
             inside = np.hypot(cx[idx] - bx, cy[idx] - by) < reach
             mask[idx[inside]] = True
-        if not mask.any():
+        nodes = np.nonzero(mask)[0]
+        if not nodes.size:
             return None
-        g = self._graph.copy()
-        g.data[mask[g.indices]] += _BLOCKED_WEIGHT
+        lo, hi = self._into_ptr[nodes], self._into_ptr[nodes + 1]
+        lengths = hi - lo
+        positions = self._into[np.repeat(lo - np.cumsum(lengths) + lengths, lengths) + np.arange(lengths.sum())]
+        data = self._graph.data.copy()
+        data[positions] += _BLOCKED_WEIGHT
+        g = csr_matrix((data, self._graph.indices, self._graph.indptr), shape=self._graph.shape, copy=False)
+        g.has_sorted_indices = True
         return g
 
     # --- planning -------------------------------------------------------------------------------
