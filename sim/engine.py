@@ -308,9 +308,10 @@ class Engine:
             self._apply_traffic_rules(poses, now)
         commands = np.zeros((len(self._names), 3))
         arrivals = []
+        pose_rows = poses.tolist()  # plain floats: the controllers' scalar arithmetic is faster on them
         for name in self._names:
             rt = self.robots[name]
-            pose = tuple(poses[rt.index])
+            pose = tuple(pose_rows[rt.index])
             view = rt.obstacles.driven(rt.odometer_m - rt.scanned_at_odometer_m)
             vel, done = rt.nav.command(pose, PHYSICS_DT_S, view)
             commands[rt.index] = (vel.vx_mps, vel.vy_mps, vel.wz_radps)
@@ -321,10 +322,10 @@ class Engine:
         self.step_index += 1
         self.sim_time_s = self.step_index * PHYSICS_DT_S
         new_poses = self.physics.pose_array()
-        moved = np.hypot(new_poses[:, 0] - poses[:, 0], new_poses[:, 1] - poses[:, 1])
+        moved = np.hypot(new_poses[:, 0] - poses[:, 0], new_poses[:, 1] - poses[:, 1]).tolist()
         for name in self._names:
             rt = self.robots[name]
-            d = float(moved[rt.index])
+            d = moved[rt.index]
             rt.odometer_m += d
             self.path_length_m[name] += d
             machine = self.fleet.robots[name]
@@ -540,10 +541,11 @@ class Engine:
     # ------------------------------------------------------------------ traffic rules
     def _views(self, poses: np.ndarray) -> list[RobotView]:
         views = []
+        rows = poses.tolist()
         for name in self._names:
             rt = self.robots[name]
             machine = self.fleet.robots[name]
-            pose = tuple(poses[rt.index])
+            pose = tuple(rows[rt.index])
             views.append(RobotView(name, pose[0], pose[1], rt.nav.motion_yaw(pose), machine.state,
                                    machine.priority, rt.nav.remaining_m(pose), rt.nav.model.bounding_radius_m))
         return views

@@ -132,11 +132,12 @@ class PathFollower(ABC):
 
     @property
     def path_length_m(self) -> float:
-        return float(self._cum[-1])
+        return self._cum_list[-1]
 
     @property
     def goal(self) -> tuple[float, float]:
-        return float(self._pts[-1, 0]), float(self._pts[-1, 1])
+        end = self._pts_list[-1]
+        return end[0], end[1]
 
     def _project(self, x: float, y: float) -> tuple[float, float]:
         """(arc length of the nearest path point within the search window, distance to it)."""
@@ -175,12 +176,12 @@ class PathFollower(ABC):
         if not self._active:
             return 0.0
         s, d = self._project(x, y)
-        return float(self._cum[-1] - s + d)
+        return float(self._cum_list[-1] - s + d)
 
     @property
     def remaining_along_path_m(self) -> float:
         """Path length from the last progress point to the goal (no projection: cheap) [m]."""
-        return float(self._cum[-1] - self.progress_m) if self._active else 0.0
+        return float(self._cum_list[-1] - self.progress_m) if self._active else 0.0
 
     def lookahead_point(self, x: float, y: float) -> tuple[float, float] | None:
         """The point the controller steers at from (x, y) at rest; None when no path is active."""
@@ -200,7 +201,7 @@ class PathFollower(ABC):
     def _update_progress(self, x: float, y: float) -> float:
         s, d = self._project(x, y)
         self.progress_m = s
-        return float(self._cum[-1] - s + d)
+        return float(self._cum_list[-1] - s + d)
 
     # ---------------------------------------------------------------- limits
     def _limit_speed(self, target: float, current: float, dt: float) -> float:
