@@ -28,6 +28,7 @@ import logging
 import math
 from collections import OrderedDict
 from dataclasses import dataclass
+from functools import lru_cache
 
 import numpy as np
 from scipy import ndimage
@@ -40,6 +41,14 @@ log = logging.getLogger(__name__)
 
 _BLOCKED_WEIGHT = 1e7
 _STEPS = ((0, 1), (1, 0), (1, 1), (1, -1))  # (dy, dx); each edge stored in both directions
+
+
+@lru_cache(maxsize=512)
+def _unit_steps(n: int) -> np.ndarray:
+    """``np.linspace(0, 1, n)``, read-only and cached (segment checks ask for the same few n)."""
+    t = np.linspace(0.0, 1.0, n)
+    t.setflags(write=False)
+    return t
 
 
 @dataclass(frozen=True)
@@ -306,7 +315,7 @@ class GridPlanner:
         """Smallest fine-map clearance [m] sampled along segment a-b."""
         length = float(np.hypot(*(b - a)))
         n = max(2, int(math.ceil(length / (0.5 * self.grid.resolution_m))) + 1)
-        t = np.linspace(0.0, 1.0, n)
+        t = _unit_steps(n)
         px = a[0] + t * (b[0] - a[0])
         py = a[1] + t * (b[1] - a[1])
         ix = np.floor((px - self.grid.origin_x_m) / self.grid.resolution_m).astype(np.int64)
