@@ -182,6 +182,7 @@ class Engine:
         self._body_ids = {n: self.physics.body_id(n) for n in self._names}
         self._robot_body_list = list(self._body_ids.values())
         self._ray_units: dict[str, tuple[np.ndarray, np.ndarray]] = {}
+        self._forward_cones: dict[str, np.ndarray] = {}
         self._max_body_id = max(self._robot_body_list + self.physics.wall_body_ids + [0])
         self._obstacle_specs = {n: dataclasses.replace(m.lidar, range_m=min(m.lidar.range_m, OBSTACLE_CHECK_RANGE_M))
                                 for n, m in world.robot_models.items()}
@@ -312,7 +313,9 @@ class Engine:
         for name in self._names:
             rt = self.robots[name]
             pose = tuple(pose_rows[rt.index])
-            view = rt.obstacles.driven(rt.odometer_m - rt.scanned_at_odometer_m)
+            # (a holding robot brakes whatever it sees: no view needed)
+            view = rt.obstacles if rt.nav.mode is NavMode.HOLD else \
+                rt.obstacles.driven(rt.odometer_m - rt.scanned_at_odometer_m)
             vel, done = rt.nav.command(pose, PHYSICS_DT_S, view)
             commands[rt.index] = (vel.vx_mps, vel.vy_mps, vel.wz_radps)
             if done and rt.nav.mode is NavMode.GOAL:
@@ -482,7 +485,8 @@ class Engine:
             return
         names = [rt.name for rt in due]
         specs = [rt.nav.model.lidar if rt.name in shown else self._obstacle_specs[rt.name] for rt in due]
-        directions = [self._motion_direction_robot_frame(rt, tuple(poses[rt.index])) for rt in due]
+        rows = poses.tolist()
+        directions = [self._motion_direction_robot_frame(rt, tuple(rows[rt.index])) for rt in due]
         # Rays pointing behind the direction of motion cannot change the checks below; they are
         # cast only for a robot on screen.
         masks = [None if rt.name in shown else self._ray_cone(rt.nav.model, d) for rt, d in zip(due, directions)]
@@ -507,6 +511,15 @@ class Engine:
 
     def _ray_cone(self, model, direction_rad: float) -> np.ndarray:
         """The rays of `model`'s lidar within OBSTACLE_CONE_RAD of `direction_rad` (robot frame)."""
+        if direction_rad == 0.0:  # a differential robot's, every scan: the same cone
+            cone = self._forward_cones.get(model.name)
+            if cone is None:
+                cone = self._forward_cones[model.name] = self._cone(model, 0.0)
+                cone.setflags(write=False)
+            return cone
+        return self._cone(model, direction_rad)
+
+    def _cone(self, model, direction_rad: float) -> np.ndarray:
         unit = self._ray_units.get(model.name)
         if unit is None:
             a = lidar_angles(model.lidar)

@@ -130,6 +130,26 @@ class LidarScanner:
         self.physics = physics
         self.num_threads = int(num_threads)
         self.rays_cast = 0
+        self._ray_cache: dict[tuple, tuple] = {}
+
+    def _rays_of(self, name: str, model: RobotModel, spec: LidarSpec, mask: np.ndarray | None
+                 ) -> tuple[np.ndarray, np.ndarray]:
+        """(angles, start offsets) of the rays ``mask`` selects of ``spec`` on robot ``name``.
+        Cached for the same spec and model objects and the same read-only mask (a caller that
+        scans the same cone every time, e.g. a differential robot's obstacle check)."""
+        key = (name, id(spec), id(mask))
+        hit = self._ray_cache.get(key)
+        if hit is not None and hit[0] is spec and hit[1] is mask and hit[2] is model:
+            return hit[3], hit[4]
+        a = angles(spec)
+        t0 = start_offsets(model, spec)
+        if mask is not None:
+            a, t0 = a[mask], t0[mask]
+        if mask is None or not mask.flags.writeable:
+            if len(self._ray_cache) > 256:
+                self._ray_cache.clear()
+            self._ray_cache[key] = (spec, mask, model, a, t0)
+        return a, t0
 
     def ray_height_m(self) -> float:
         heights = [m.height_m for m in self.physics.models.values()]
@@ -178,10 +198,7 @@ class LidarScanner:
             model = models.get(name)
             if model is None:
                 raise ConfigError(f"unknown robot {name!r}", field="lidar scan")
-            a = angles(spec)
-            t0 = start_offsets(model, spec)
-            if mask is not None:
-                a, t0 = a[mask], t0[mask]
+            a, t0 = self._rays_of(name, model, spec, mask)
             ox = model.lidar_offset_x_m
             sensor[i] = (x + ox * math.cos(yaw), y + ox * math.sin(yaw), yaw, spec.range_m)
             angle_parts.append(a)

@@ -57,6 +57,8 @@ class ObstacleView:
 
     def driven(self, distance_m: float) -> ObstacleView:
         """The view after driving `distance_m` since the scan (gaps shrink by as much)."""
+        if distance_m == 0.0:
+            return self
         def less(v: float | None) -> float | None:
             return None if v is None else v - distance_m
         return ObstacleView(less(self.ahead_m), less(self.near_m), less(self.clearance_m), self.swing_room_m)

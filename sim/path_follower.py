@@ -231,12 +231,13 @@ class PathFollower(ABC):
     def _corner_speed(self, cap: float, lookahead_m: float) -> float:
         """Speed cap for the path's heading change between here and the lookahead point."""
         s = self.progress_m
-        if s + lookahead_m >= self.path_length_m + lookahead_m * 0.5 or len(self._pts) < 3:
+        if s + lookahead_m >= self._cum_list[-1] + lookahead_m * 0.5 or len(self._pts_list) < 3:
             return cap
-        ax, ay = self._point_at(s)
-        bx, by = self._point_at(s + 0.1)
-        cx, cy = self._point_at(s + lookahead_m - 0.1)
-        dx, dy = self._point_at(s + lookahead_m)
+        point_at = self._point_at
+        ax, ay = point_at(s)
+        bx, by = point_at(s + 0.1)
+        cx, cy = point_at(s + lookahead_m - 0.1)
+        dx, dy = point_at(s + lookahead_m)
         h0 = math.atan2(by - ay, bx - ax)
         h1 = math.atan2(dy - cy, dx - cx)
         turn = abs(_wrap(h1 - h0))
