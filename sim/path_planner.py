@@ -320,7 +320,10 @@ class GridPlanner:
         py = a[1] + t * (b[1] - a[1])
         ix = np.floor((px - self.grid.origin_x_m) / self.grid.resolution_m).astype(np.int64)
         iy = np.floor((py - self.grid.origin_y_m) / self.grid.resolution_m).astype(np.int64)
-        if ix.min() < 0 or iy.min() < 0 or ix.max() >= self.grid.nx or iy.max() >= self.grid.ny:
+        # px, py are monotone in t (so are their cells): the extremes are the two ends
+        ix_lo, ix_hi = (ix[0], ix[-1]) if ix[0] <= ix[-1] else (ix[-1], ix[0])
+        iy_lo, iy_hi = (iy[0], iy[-1]) if iy[0] <= iy[-1] else (iy[-1], iy[0])
+        if ix_lo < 0 or iy_lo < 0 or ix_hi >= self.grid.nx or iy_hi >= self.grid.ny:
             return 0.0
         return float(self._fine_clear[iy, ix].min())
 
