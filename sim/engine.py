@@ -307,7 +307,7 @@ class Engine:
         self._scan_lidars(poses, now)
         if self.coordinator.enabled and self.step_index % RULES_EVERY_STEPS == 0:
             self._apply_traffic_rules(poses, now)
-        commands = np.zeros((len(self._names), 3))
+        commands: list = [None] * len(self._names)
         arrivals = []
         pose_rows = poses.tolist()  # plain floats: the controllers' scalar arithmetic is faster on them
         for name in self._names:
@@ -320,7 +320,7 @@ class Engine:
             commands[rt.index] = (vel.vx_mps, vel.vy_mps, vel.wz_radps)
             if done and rt.nav.mode is NavMode.GOAL:
                 arrivals.append(name)
-        self.physics.set_velocity_commands(commands)
+        self.physics.set_velocity_commands(np.array(commands, dtype=float).reshape(-1, 3))
         self.physics.step()
         self.step_index += 1
         self.sim_time_s = self.step_index * PHYSICS_DT_S

@@ -303,7 +303,8 @@ class PurePursuitFollower(PathFollower):
     def _track(self, x, y, yaw, vx, vy, wz, dt, remaining, cap):
         m = self.model
         v_cur = vx * math.cos(yaw) + vy * math.sin(yaw)
-        lx, ly = self._point_at(self.progress_m + self._lookahead(v_cur))
+        lookahead = self._lookahead(v_cur)
+        lx, ly = self._point_at(self.progress_m + lookahead)
         dx, dy = lx - x, ly - y
         ld = math.hypot(dx, dy)
         alpha = _wrap(math.atan2(dy, dx) - yaw) if ld > 1e-9 else 0.0
@@ -317,7 +318,7 @@ class PurePursuitFollower(PathFollower):
             w = self._limit_yaw_rate(self._yaw_rate_towards(alpha), wz, dt)
             return VelocityCommand(v * math.cos(yaw), v * math.sin(yaw), w, False)
         curvature = 2.0 * math.sin(alpha) / max(ld, 1e-6)
-        v_t = min(self._corner_speed(cap, self._lookahead(v_cur)), self._stop_speed(remaining))
+        v_t = min(self._corner_speed(cap, lookahead), self._stop_speed(remaining))
         if abs(curvature) > 1e-9:
             v_t = min(v_t, m.max_yaw_rate_radps / abs(curvature),
                       math.sqrt(MAX_LATERAL_ACCEL_MPS2 / abs(curvature)))
@@ -349,11 +350,12 @@ class HolonomicFollower(PathFollower):
 
     def _track(self, x, y, yaw, vx, vy, wz, dt, remaining, cap):
         speed = math.hypot(vx, vy)
-        lx, ly = self._point_at(self.progress_m + self._lookahead(speed))
+        lookahead = self._lookahead(speed)
+        lx, ly = self._point_at(self.progress_m + lookahead)
         dx, dy = lx - x, ly - y
         d = math.hypot(dx, dy)
         ux, uy = (dx / d, dy / d) if d > 1e-9 else (0.0, 0.0)
-        s_t = min(self._corner_speed(cap, self._lookahead(speed)), self._stop_speed(remaining))
+        s_t = min(self._corner_speed(cap, lookahead), self._stop_speed(remaining))
         if speed > 1e-6:
             turn = math.acos(_clamp((vx * ux + vy * uy) / speed, -1.0, 1.0))
             s_t = min(s_t, cap * max(0.3, math.cos(turn)))
