@@ -35,6 +35,8 @@ _STATUS_ORDER = {s: i for i, s in enumerate((TaskStatus.ONGOING, TaskStatus.PEND
 SORT_ROLE = Qt.ItemDataRole.UserRole + 1
 """Role holding a column's raw, comparable value (numbers as numbers; missing times sort last)."""
 TASK_ID_ROLE = Qt.ItemDataRole.UserRole + 2
+CELL_ROLE = Qt.ItemDataRole.UserRole + 3
+"""(display text, background brush, alignment) of a cell in one query, for `TaskCellDelegate`."""
 """Role holding the row's task id (any column)."""
 
 _NUMERIC_COLUMNS = {COL_ID, COL_PRIORITY, COL_WAIT, COL_ASSIGNED, COL_STARTED, COL_FINISHED}
@@ -210,6 +212,13 @@ class TaskTableModel(QAbstractTableModel):
         return self._sort
 
     # --- Qt model interface ----------------------------------------------------------------------
+    def index(self, row: int, column: int, parent: QModelIndex | QPersistentModelIndex = QModelIndex()) -> QModelIndex:  # noqa: B008
+        # the stock one asks rowCount and columnCount (two more calls into Python) every time; the
+        # proxy makes one for every cell it paints
+        if parent.isValid() or not (0 <= row < len(self._tasks) and 0 <= column < len(COLUMNS)):
+            return QModelIndex()
+        return self.createIndex(row, column)
+
     def rowCount(self, parent: QModelIndex | QPersistentModelIndex = QModelIndex()) -> int:  # noqa: B008
         return 0 if parent.isValid() else len(self._tasks)
 
@@ -230,6 +239,8 @@ class TaskTableModel(QAbstractTableModel):
     _ALIGN = int(Qt.ItemDataRole.TextAlignmentRole)
     _TOOLTIP = int(Qt.ItemDataRole.ToolTipRole)
     _RIGHT = int(Qt.AlignmentFlag.AlignRight | Qt.AlignmentFlag.AlignVCenter)
+    _LEFT = int(Qt.AlignmentFlag.AlignLeft | Qt.AlignmentFlag.AlignVCenter)
+    _CELL = int(CELL_ROLE)
 
     def data(self, index: QModelIndex | QPersistentModelIndex, role: int = Qt.ItemDataRole.DisplayRole) -> Any:
         # called for every visible cell and role on each repaint: keep the common paths short
@@ -237,6 +248,10 @@ class TaskTableModel(QAbstractTableModel):
         if role in self._UNUSED_ROLES:
             return None
         row = index.row()
+        if role == self._CELL:  # the delegate's one query per cell (see TaskCellDelegate)
+            col = index.column()
+            return (self.display_row(row)[col], _BRUSHES.get(self._tasks[row].status),
+                    self._RIGHT if col in _NUMERIC_COLUMNS else self._LEFT)
         if role == self._DISPLAY:
             return self.display_row(row)[index.column()]
         if role == self._BACKGROUND:

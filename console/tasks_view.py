@@ -3,9 +3,11 @@
 from __future__ import annotations
 
 from PySide6.QtCore import Qt
-from PySide6.QtWidgets import QAbstractItemView, QComboBox, QHBoxLayout, QHeaderView, QLabel, QTableView, QVBoxLayout, QWidget
+from PySide6.QtGui import QColor, QPalette
+from PySide6.QtWidgets import (QAbstractItemView, QComboBox, QHBoxLayout, QHeaderView, QLabel, QStyle,
+                               QStyledItemDelegate, QTableView, QVBoxLayout, QWidget)
 
-from console.task_table_model import COLUMNS, TaskFilterProxy, TaskTableModel
+from console.task_table_model import CELL_ROLE, COLUMNS, TaskFilterProxy, TaskTableModel
 from fsm.task import TaskStatus
 
 ALL = "All"
@@ -13,11 +15,43 @@ _COLUMN_WIDTHS = {"ID": 48, "Robot": 92, "Station": 96, "Type": 84, "Priority": 
                   "Status": 74, "Assigned": 62, "Started": 62, "Finished": 62}
 
 
+class TaskCellDelegate(QStyledItemDelegate):
+    """Paints a task cell (status background, text, alignment) from ONE model query.
+
+    The stock delegate asks the model for ~7 roles per cell, each a call from C++ into Python
+    through the proxy (~10,000 calls, ~27 ms for one repaint of 40 visible rows). Every such call
+    must take the GIL from the simulation thread, so a table repaint stalled the GUI by tens of
+    ms while the engine stepped. One query and two paint calls per cell cost a fraction."""
+
+    _TEXT = QColor("#212121")
+    _MARGIN_PX = 3
+
+    def paint(self, painter, option, index) -> None:  # noqa: D102 (Qt override)
+        cell = index.data(CELL_ROLE)
+        if cell is None:  # not a task model: the stock look
+            super().paint(painter, option, index)
+            return
+        text, background, align = cell
+        rect = option.rect
+        if option.state & QStyle.StateFlag.State_Selected:
+            painter.fillRect(rect, option.palette.brush(QPalette.ColorRole.Highlight))
+            painter.setPen(option.palette.color(QPalette.ColorRole.HighlightedText))
+        else:
+            if background is not None:
+                painter.fillRect(rect, background)
+            painter.setPen(self._TEXT)
+        inner = rect.adjusted(self._MARGIN_PX, 0, -self._MARGIN_PX, 0)
+        if option.fontMetrics.horizontalAdvance(text) > inner.width():
+            text = option.fontMetrics.elidedText(text, Qt.TextElideMode.ElideRight, inner.width())
+        painter.drawText(inner, align, text)
+
+
 def make_task_table(model_or_proxy, object_name: str, parent: QWidget | None = None) -> QTableView:
     """A read-only, sortable task table with fixed row heights (fast with thousands of rows)."""
     view = QTableView(parent)
     view.setObjectName(object_name)
     view.setModel(model_or_proxy)
+    view.setItemDelegate(TaskCellDelegate(view))
     view.setSortingEnabled(True)
     view.setSelectionBehavior(QAbstractItemView.SelectionBehavior.SelectRows)
     view.setSelectionMode(QAbstractItemView.SelectionMode.SingleSelection)
