@@ -582,17 +582,22 @@ class Engine:
         state machine stays in WAIT_FOR_GOAL (the paper's YIELD is a TASK sub-state); the engine
         moves it to the nearest free spot clear of the busy robot's remaining path instead, and
         says so in the events (`make_way`)."""
+        # Nothing below changes a state or a busy robot's path: the busy robots are found once.
+        busy_robots = [(other, self.robots[other]) for other in self._names
+                       if self.fleet.robots[other].state == "NAVIGATE_TO_GOAL" and self.robots[other].nav.path is not None]
+        if not busy_robots:
+            return
+        rows = poses.tolist()
         for name in self._names:
             rt = self.robots[name]
             if self.fleet.robots[name].state != "WAIT_FOR_GOAL" or rt.making_way_for is not None and \
                     rt.nav.mode is NavMode.SIDESTEP:
                 continue
             pose = tuple(poses[rt.index])
-            for other in self._names:
-                busy = self.robots[other]
-                if other == name or self.fleet.robots[other].state != "NAVIGATE_TO_GOAL" or busy.nav.path is None:
+            for other, busy in busy_robots:
+                if other == name:
                     continue
-                bx, by = float(poses[busy.index][0]), float(poses[busy.index][1])
+                bx, by = rows[busy.index][0], rows[busy.index][1]
                 if math.hypot(bx - pose[0], by - pose[1]) > YIELD_TRIGGER_DISTANCE_M:
                     continue
                 path = busy.nav.follower.remaining_points(bx, by)
