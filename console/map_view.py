@@ -212,6 +212,11 @@ class FleetMapView(pg.PlotWidget):
         plot.addItem(self._lidar)
         self._fleet = FleetItem(self._bounds, self.font())
         plot.addItem(self._fleet)
+        # the robots repaint the whole map every frame: the static layers above the image are kept
+        # as pixmaps too, instead of calling into Python (which must win the GIL from the engine
+        # thread) to draw them again each time
+        for item in (self._room_labels, self._station_labels, self._stations):
+            item.setCacheMode(QGraphicsItem.CacheMode.DeviceCoordinateCache)
 
         self._latest: Any = None
         self._latest_at = 0.0
