@@ -34,7 +34,9 @@ START_MARGIN_M = 0.01
 #: (measured) returns an EMPTY result for exactly 16384 numpy rays and truncates a 16384-item list to
 #: 16383 results; 16383 works. Each call's result length is checked.
 #: Batches smaller than this are cast on one thread (thread start-up costs more than it saves).
-SMALL_BATCH_RAYS = 256
+#: Measured (2 cores, 3 m obstacle-check rays among 30 robots): ~230-ray batches 1.27 -> 0.93 ms with
+#: threads, ~420-ray batches 2.58 -> 1.83 ms; at 32-128 rays no consistent gain.
+SMALL_BATCH_RAYS = 128
 MAX_BATCH = int(getattr(pybullet, "MAX_RAY_INTERSECTION_BATCH_SIZE", 16384)) - 1
 
 
@@ -221,7 +223,7 @@ class LidarScanner:
         frac = np.empty(len(fr))
         body = np.empty(len(fr), dtype=np.int64)
         c = self.physics.client_id
-        # Worker threads only pay off for large batches (measured: no gain below a few hundred rays).
+        # Worker threads only pay off for large batches (measured: no gain below ~128 rays).
         threads = self.num_threads if len(fr) >= SMALL_BATCH_RAYS else 1
         for k in range(0, len(fr), MAX_BATCH):
             res = pybullet.rayTestBatch(fr[k:k + MAX_BATCH], to[k:k + MAX_BATCH], numThreads=threads,
