@@ -435,13 +435,14 @@ class Engine:
             rt.nav.hold()
             return
         orr = self.robots[other]
-        op = tuple(self.physics.pose_array()[orr.index])
+        op = tuple(self.physics.pose_array()[orr.index].tolist())
         hpr_pose = Pose(op[0], op[1], orr.nav.motion_yaw(op))
         lpr_pose = Pose(pose[0], pose[1], rt.nav.motion_yaw(pose))
-        radius = rt.nav.model.inscribed_radius_m if rt.nav.model.footprint_kind == "circle" else rt.nav.model.bounding_radius_m
+        radius = rt.nav.model.bounding_radius_m
+        poses = self.physics.pose_array()
 
         def is_free(x: float, y: float) -> bool:
-            return self.world.grid.footprint_free(x, y, radius) and self._clear_of_robots(name, x, y, radius)
+            return self.world.grid.footprint_free(x, y, radius) and self._clear_of_robots(name, x, y, radius, poses)
 
         target = yield_target(lpr_pose, hpr_pose, is_free)
         if target is None:
@@ -464,8 +465,8 @@ class Engine:
         rt.yield_blocked = False
         rt.nav.start_sidestep(pose, (tx, ty))
 
-    def _clear_of_robots(self, name: str, x: float, y: float, radius: float) -> bool:
-        poses = self.physics.pose_array()
+    def _clear_of_robots(self, name: str, x: float, y: float, radius: float, poses: np.ndarray) -> bool:
+        """Whether a disc of `radius` at (x, y) stays off every other robot's footprint circle."""
         for other, rt in self.robots.items():
             if other == name:
                 continue
@@ -531,18 +532,13 @@ class Engine:
         it with the side-step done (while still manoeuvring, a yielding robot is braked for)."""
         out: dict[str, list[int]] = defaultdict(list)
         for other in self._names:
-            machine = self.fleet.robots[other]
-            state = machine.state
-            if state not in ("YIELD", "PASS") or machine.giving_way_to is None:
-                continue
-            nav = self.robots[other].nav
-            if self.robots[other].yield_blocked:
-                continue
-            if state == "PASS" or (nav.sidestep_done and nav.mode is NavMode.HOLD):
-                out[machine.giving_way_to].append(self._body_ids[other])
-        for other in self._names:
             rt = self.robots[other]
-            if rt.making_way_for is not None and rt.nav.sidestep_done and rt.nav.mode is NavMode.HOLD:
+            machine = self.fleet.robots[other]
+            aside = rt.nav.sidestep_done and rt.nav.mode is NavMode.HOLD
+            target = machine.giving_way_to
+            if target is not None and self._gives_way_to(other, target) and (machine.state == "PASS" or aside):
+                out[target].append(self._body_ids[other])
+            if rt.making_way_for is not None and aside:
                 out[rt.making_way_for].append(self._body_ids[other])
         return out
 
@@ -617,6 +613,7 @@ class Engine:
         from `path`, reachable in a straight line."""
         radius = self.robots[name].nav.model.bounding_radius_m
         grid = self.world.grid
+        poses = self.physics.pose_array()
         for k in range(1, int(MAKE_WAY_MAX_M / MAKE_WAY_STEP_M) + 1):
             r = k * MAKE_WAY_STEP_M
             for j in range(16):
@@ -627,7 +624,7 @@ class Engine:
                 if not all(grid.footprint_free(pose[0] + f * (x - pose[0]), pose[1] + f * (y - pose[1]), radius)
                            for f in (0.5, 1.0)):
                     continue
-                if self._clear_of_robots(name, x, y, radius):
+                if self._clear_of_robots(name, x, y, radius, poses):
                     return x, y
         return None
 

@@ -16,6 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from fsm.traffic_rules import wrap_angle
 from sim.local_obstacles import ObstacleView, may_turn, speed_limit_mps
 from sim.path_follower import make_follower
 from sim.path_planner import GridPlanner
@@ -161,8 +162,7 @@ class RobotNavigator:
         target = self.follower.lookahead_point(pose[0], pose[1])
         if target is None:
             return 0.0
-        error = math.atan2(math.sin(math.atan2(target[1] - pose[1], target[0] - pose[0]) - pose[2]),
-                           math.cos(math.atan2(target[1] - pose[1], target[0] - pose[0]) - pose[2]))
+        error = wrap_angle(math.atan2(target[1] - pose[1], target[0] - pose[0]) - pose[2])
         m = self.model
         wanted = math.copysign(min(m.max_yaw_rate_radps, 2.0 * abs(error)), error) if abs(error) > 0.05 else 0.0
         step = m.max_yaw_accel_radps2 * dt_s
