@@ -72,6 +72,11 @@ def run_engine(engine: Engine, sim_time_s: float | None) -> dict:
 
 def fleet_scenario(n: int, seed: int):
     """n robots at distinct stations / free points of the hospital, two random tasks each."""
+    return parse_scenario(fleet_scenario_data(n, seed), file=f"<generated {n} robots>", base_dir=ROOT)
+
+
+def fleet_scenario_data(n: int, seed: int) -> dict:
+    """The scenario of `fleet_scenario` as plain data (a scenario file's contents)."""
     loaded = load_map("hospital")
     grid = loaded.grid
     rng = np.random.default_rng(seed)
@@ -103,7 +108,7 @@ def fleet_scenario(n: int, seed: int):
                           "task_type": "delivery", "at": float(j * rng.uniform(0, 10))})
     data = {"name": f"hospital-{n}-robots", "map": "hospital", "robots": robots, "tasks": tasks,
             "options": {"max_sim_time": 3600, "seed": 0}}
-    return parse_scenario(data, file=f"<generated {n} robots>", base_dir=ROOT)
+    return data
 
 
 def bench_planning(pairs: int, seed: int) -> dict:
