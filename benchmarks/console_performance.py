@@ -67,7 +67,7 @@ def fleet_scenario(directory: Path, n_robots: int, seed: int = 1) -> Path:
     """The bundled hospital with `n_robots` TIAGo Base robots on free floor, each sent to a station."""
     import yaml
 
-    from sim.map_loader import load_map
+    from sim.maps.map_loader import load_map
 
     loaded = load_map("hospital", ROOT / "resources" / "scenarios")
     grid = loaded.grid

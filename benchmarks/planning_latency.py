@@ -15,8 +15,8 @@ import time
 
 import numpy as np
 
-from sim.map_loader import load_map
-from sim.path_planner import GridPlanner
+from sim.maps.map_loader import load_map
+from sim.motion.path_planner import GridPlanner
 
 ROBOTS = {"tiago": 0.27, "ridgeback": 0.62}
 

@@ -7,7 +7,7 @@
 * ``fleet``: real-time factor of 10, 30 and 100 robots on the bundled hospital (generated: robots at
   distinct stations and free points at least 1.6 m apart, every fourth a Ridgeback, the rest TIAGo
   Base, two tasks each to random stations with random priorities; fixed seed), --sim-time sim s each.
-* ``planning``: global planning latency, `sim.path_planner.GridPlanner` on the hospital grid with
+* ``planning``: global planning latency, `sim.motion.path_planner.GridPlanner` on the hospital grid with
   the engine's TIAGo Base radius and margin, over random station pairs: all requests, and split into
   the first request per goal (a new cost-to-go field) and the rest (cached field).
 * ``overhead``: our loop against a bare pybullet loop on the same bodies (same walls, same robot
@@ -33,16 +33,16 @@ import numpy as np
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
-from sim.engine import PHYSICS_DT_S, PLANNING_MARGIN_M, Engine, planning_radius_m  # noqa: E402
-from sim.lidar import MAX_BATCH, angles as lidar_angles, start_offsets  # noqa: E402
-from sim.map_loader import load_map  # noqa: E402
-from sim.path_planner import GridPlanner  # noqa: E402
-from sim.physics import PhysicsWorld  # noqa: E402
-from sim.robot_model import load_robot_model  # noqa: E402
-from sim.scenario import load_scenario, parse_scenario  # noqa: E402
-from sim.wall_rectangles import rectangles_world  # noqa: E402
+from sim.engine.engine import PHYSICS_DT_S, PLANNING_MARGIN_M, Engine, planning_radius_m  # noqa: E402
+from sim.physics.lidar import MAX_BATCH, angles as lidar_angles, start_offsets  # noqa: E402
+from sim.maps.map_loader import load_map  # noqa: E402
+from sim.motion.path_planner import GridPlanner  # noqa: E402
+from sim.physics.physics_world import PhysicsWorld  # noqa: E402
+from sim.robots.robot_model import load_robot_model  # noqa: E402
+from sim.world.scenario import load_scenario, parse_scenario  # noqa: E402
+from sim.maps.wall_rectangles import rectangles_world  # noqa: E402
 
-from sim.pybullet_client import pybullet  # noqa: E402
+from sim.physics.pybullet_client import pybullet  # noqa: E402
 
 PAPER = ROOT / "resources" / "scenarios" / "paper.yaml"
 

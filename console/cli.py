@@ -27,9 +27,9 @@ def configure(parser: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
 
-    from fsm.errors import ConfigError
+    from fsm.config.errors import ConfigError
     from fsm.task_store import TaskStore
-    from sim.scenario import find_scenario, load_scenario
+    from sim.world.scenario import find_scenario, load_scenario
 
     # Bad input is reported here, in one line and before any window opens.
     if args.scenario is not None:

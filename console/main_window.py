@@ -25,7 +25,7 @@ from console.sim_worker import SimController
 from console.task_form import TaskForm
 from console.task_table_model import TaskTableModel, format_time_s
 from console.tasks_view import TasksView
-from sim.commands import AssignTask, EmergencyStop, ReleaseEmergencyStop
+from sim.engine.commands import AssignTask, EmergencyStop, ReleaseEmergencyStop
 
 log = logging.getLogger(__name__)
 
@@ -43,7 +43,7 @@ def engine_factory_for(scenario_path: str | Path | None, db_path: str | Path | N
     path = Path(scenario_path) if scenario_path else default_scenario_path()
 
     def build() -> Any:
-        from sim.engine import Engine  # pybullet is loaded, and its client made, in the worker thread
+        from sim.engine.engine import Engine  # pybullet is loaded, and its client made, in the worker thread
 
         return Engine.from_file(path, db_path=None if db_path is None else Path(db_path))
 

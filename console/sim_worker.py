@@ -23,7 +23,7 @@ from typing import Any
 
 from PySide6.QtCore import QCoreApplication, QObject, Qt, QThread, QTimer, Signal, Slot
 
-from fsm.errors import FleetInputError
+from fsm.config.errors import FleetInputError
 
 log = logging.getLogger(__name__)
 

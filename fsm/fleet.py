@@ -19,7 +19,7 @@ from __future__ import annotations
 from collections.abc import Callable
 from dataclasses import dataclass
 
-from fsm.fleet_config import FleetConfig
+from fsm.config.fleet_config import FleetConfig
 from fsm.robot_fsm import RobotStateMachine, StateChange
 from fsm.task_manager import TaskManager
 from fsm.task_store import TaskStore

@@ -30,8 +30,8 @@ from collections.abc import Callable
 from typing import Any
 
 from fsm.constants import PRIORITY_MAX, PRIORITY_MIN
-from fsm.errors import TaskRejected
-from fsm.fleet_config import FleetConfig
+from fsm.config.errors import TaskRejected
+from fsm.config.fleet_config import FleetConfig
 from fsm.fleet_events import FleetEvent
 from fsm.task import Task, TaskStatus
 from fsm.task_queue import RobotQueue

@@ -28,7 +28,7 @@ from dataclasses import dataclass
 from datetime import datetime, timezone
 from typing import Any
 
-from fsm.errors import ConfigError
+from fsm.config.errors import ConfigError
 from fsm.task import Task, TaskStatus
 
 __all__ = ["TaskStore", "AuditEntry", "AuditRow", "SCHEMA_NAME", "SCHEMA_VERSION"]

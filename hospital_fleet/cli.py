@@ -12,7 +12,7 @@ import importlib
 import logging
 import sys
 
-from fsm.errors import FleetInputError
+from fsm.config.errors import FleetInputError
 from hospital_fleet._version import __version__
 
 log = logging.getLogger(__name__)
@@ -20,8 +20,8 @@ log = logging.getLogger(__name__)
 # name -> module; a module that does not exist yet is simply not offered.
 SUBCOMMANDS: dict[str, str] = {
     "console": "console.cli",
-    "simulate": "sim.cli_simulate",
-    "experiment": "sim.experiment_cli",
+    "simulate": "sim.engine.simulate_cli",
+    "experiment": "sim.experiment.cli",
 }
 
 

@@ -37,7 +37,7 @@ REQUIRED_FILES = [
 DATA_PATTERNS = ["*.yaml", "*.yml", "*.pgm", "*.png", "*.svg", "*.desktop"]
 
 # hospital_fleet/cli.py imports its subcommands by name (importlib), which PyInstaller cannot see.
-SUBCOMMAND_MODULES = ["console.cli", "sim.cli_simulate", "sim.experiment_cli"]
+SUBCOMMAND_MODULES = ["console.cli", "sim.engine.simulate_cli", "sim.experiment.cli"]
 OUR_PACKAGES = ["hospital_fleet", "fsm", "sim", "console", "resources"]
 
 datas = []

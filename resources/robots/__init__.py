@@ -1,4 +1,4 @@
-"""Bundled robot models: one ``<name>.yaml`` per model, loaded by ``sim.robot_model.load_robot_model``."""
+"""Bundled robot models: one ``<name>.yaml`` per model, loaded by ``sim.robots.robot_model.load_robot_model``."""
 
 from __future__ import annotations
 

@@ -1,5 +1,5 @@
 """What the console must do, whatever engine it runs: a base suite subclassed per engine
-(test_console_window_fake.py with the FakeEngine, test_console_window_engine.py with sim.engine).
+(test_console_window_fake.py with the FakeEngine, test_console_window_engine.py with sim.engine.engine).
 
 A subclass provides the `open_console` fixture: ``open_console()`` -> a ready MainWindow; calling
 it again after closing the first window reopens the same task database.
@@ -13,7 +13,7 @@ import time
 from PySide6.QtCore import Qt
 
 from fsm.task import TaskStatus
-from sim.commands import AssignTask
+from sim.engine.commands import AssignTask
 
 REQUIRED_NAMES = ("taskRobotCombo", "taskStationCombo", "taskPriorityCombo", "taskTypeCombo", "taskWaitTimeEdit",
                   "taskSendButton", "allTasksView", "robotTabs", "mapView", "playPauseButton", "speedCombo",

@@ -1,6 +1,6 @@
 """Fakes that honour the engine contracts (docs/ARCHITECTURE.md "Engine API"), for console tests.
 
-`FakeEngine` is a small, deterministic stand-in for `sim.engine.Engine`: robots drive straight to
+`FakeEngine` is a small, deterministic stand-in for `sim.engine.engine.Engine`: robots drive straight to
 their stations, a priority queue per robot (high first, FIFO within a priority), pause/resume,
 emergency stop, cancel/re-prioritise, `TaskRejected` for bad commands, `state` and `task` events,
 and a `FakeStore` that survives "restarts". It also checks that `step`/`snapshot`/`all_tasks` are
@@ -17,11 +17,11 @@ from typing import Any
 
 import numpy as np
 
-from fsm.errors import TaskRejected
+from fsm.config.errors import TaskRejected
 from fsm.task import Task, TaskStatus
-from sim.commands import (AssignTask, CancelTask, EmergencyStop, PauseRobot, ReleaseEmergencyStop, Reprioritise,
+from sim.engine.commands import (AssignTask, CancelTask, EmergencyStop, PauseRobot, ReleaseEmergencyStop, Reprioritise,
                           ResumeRobot)
-from sim.snapshot import RobotSnapshot, Snapshot
+from sim.engine.snapshot import RobotSnapshot, Snapshot
 
 STATE_GRAPH = {
     "states": [

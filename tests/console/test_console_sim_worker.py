@@ -10,7 +10,7 @@ import pytest
 
 from console.sim_worker import SimController, SimWorker
 from fakes import FakeEngine
-from sim.commands import AssignTask, CancelTask
+from sim.engine.commands import AssignTask, CancelTask
 
 
 def test_engine_is_built_and_stepped_in_the_worker_thread(qtbot, fake_factory):
@@ -61,7 +61,7 @@ def test_commands_come_back_as_signals(qtbot, fake_factory):
 
 
 def test_a_broken_engine_reports_failed_not_a_crash(qtbot):
-    from fsm.errors import ConfigError
+    from fsm.config.errors import ConfigError
 
     def broken():
         raise ConfigError("unknown map 'nowhere'", file="s.yaml", line=3, field="map")

@@ -1,4 +1,4 @@
-"""The console's behaviour suite end to end on the real engine (sim.engine, pybullet) and the
+"""The console's behaviour suite end to end on the real engine (sim.engine.engine, pybullet) and the
 bundled hospital; plus a real YIELD from the paper's scenario, and the `--smoke-test` CLI."""
 
 from __future__ import annotations

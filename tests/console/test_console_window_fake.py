@@ -56,7 +56,7 @@ class TestConsoleWithFakeEngine(ConsoleBehaviour):
 
 
 def test_a_scenario_that_cannot_load_shows_the_error(make_console):
-    from fsm.errors import ConfigError
+    from fsm.config.errors import ConfigError
 
     def broken():
         raise ConfigError("unknown map 'nowhere'", file="bad.yaml", line=2, field="map")

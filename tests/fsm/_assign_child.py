@@ -6,7 +6,7 @@ from __future__ import annotations
 import argparse
 import sys
 
-from fsm.fleet_config import FleetConfig, RobotSpec, Station
+from fsm.config.fleet_config import FleetConfig, RobotSpec, Station
 from fsm.task_manager import TaskManager
 from fsm.task_store import TaskStore
 

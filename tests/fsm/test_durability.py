@@ -11,7 +11,7 @@ from pathlib import Path
 
 import pytest
 
-from fsm.fleet_config import FleetConfig, RobotSpec, Station
+from fsm.config.fleet_config import FleetConfig, RobotSpec, Station
 from fsm.task import TaskStatus
 from fsm.task_manager import TaskManager
 from fsm.task_store import TaskStore

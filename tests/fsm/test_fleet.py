@@ -10,7 +10,7 @@ from pathlib import Path
 import pytest
 
 from fsm.fleet import Fleet, RobotStateChange
-from fsm.fleet_config import FleetConfig, RobotSpec, Station
+from fsm.config.fleet_config import FleetConfig, RobotSpec, Station
 from fsm.robot_fsm import (
     EMERGENCY_STOP,
     EXECUTING_GOAL,

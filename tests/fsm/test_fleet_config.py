@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import pytest
 
-from fsm.errors import ConfigError
-from fsm.fleet_config import (
+from fsm.config.errors import ConfigError
+from fsm.config.fleet_config import (
     FleetConfig,
     RobotSpec,
     StartPose,
@@ -19,7 +19,7 @@ from fsm.fleet_config import (
     parse_stations,
     parse_task_types,
 )
-from fsm.yaml_source import parse_yaml
+from fsm.config.yaml_source import parse_yaml
 
 STATIONS = """\
 stations:

@@ -9,8 +9,8 @@ import sqlite3
 import pytest
 
 from fsm import task_manager as task_manager_module
-from fsm.errors import TaskRejected
-from fsm.fleet_config import FleetConfig, RobotSpec, Station
+from fsm.config.errors import TaskRejected
+from fsm.config.fleet_config import FleetConfig, RobotSpec, Station
 from fsm.fleet_events import EVENT_KINDS, FleetEvent
 from fsm.task import TaskStatus
 from fsm.task_manager import TaskManager

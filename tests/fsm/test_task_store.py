@@ -7,7 +7,7 @@ from datetime import datetime, timezone
 
 import pytest
 
-from fsm.errors import ConfigError
+from fsm.config.errors import ConfigError
 from fsm.task import Task, TaskStatus
 from fsm.task_store import SCHEMA_VERSION, AuditEntry, TaskStore
 

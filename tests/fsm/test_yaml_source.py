@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import pytest
 
-from fsm.errors import ConfigError
-from fsm.yaml_source import (
+from fsm.config.errors import ConfigError
+from fsm.config.yaml_source import (
     YamlList,
     YamlMap,
     describe,

@@ -4,10 +4,10 @@ from __future__ import annotations
 
 import json
 
-from sim import commands as cmds
-from sim.engine import Engine
-from sim.metrics import summary
-from sim.scenario import load_scenario
+from sim.engine import commands as cmds
+from sim.engine.engine import Engine
+from sim.engine.metrics import summary
+from sim.world.scenario import load_scenario
 from tests.sim.scenario_factory import NORTH_CORRIDOR_Y, robot, task, write_scenario
 
 

@@ -10,7 +10,7 @@ from types import SimpleNamespace
 import pytest
 
 from hospital_fleet.cli import main
-from sim import experiment as ex
+from sim.experiment import runner as ex
 from tests.sim.scenario_factory import CORRIDOR_STATIONS, NORTH_CORRIDOR_Y, robot, task, write_scenario
 
 STATIONS = CORRIDOR_STATIONS + [{"id": "north_x34", "x": 34.0, "y": NORTH_CORRIDOR_Y, "name": "North corridor at x = 34"}]

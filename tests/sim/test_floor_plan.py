@@ -9,12 +9,12 @@ import numpy as np
 import pytest
 import yaml
 
-from fsm.errors import ConfigError
-from sim.export_hospital_map import export_is_current, export_map
-from sim.floor_plan import load_floor_plan
-from sim.map_loader import bundled_map_dir, bundled_map_names, load_map
-from sim.path_planner import GridPlanner
-from sim.ros_map import load_ros_map
+from fsm.config.errors import ConfigError
+from sim.maps.export_hospital_map import export_is_current, export_map
+from sim.maps.floor_plan import load_floor_plan
+from sim.maps.map_loader import bundled_map_dir, bundled_map_names, load_map
+from sim.motion.path_planner import GridPlanner
+from sim.maps.ros_map import load_ros_map
 
 SMALL_PLAN = """
 size_m: [6.0, 4.0]
@@ -127,7 +127,7 @@ def test_committed_export_matches_fresh_rasterisation(hospital, tmp_path: Path) 
     assert np.array_equal(committed.occupied, hospital.grid.occupied)
     assert (committed.resolution_m, committed.origin_x_m, committed.origin_y_m) == \
         (hospital.grid.resolution_m, hospital.grid.origin_x_m, hospital.grid.origin_y_m)
-    assert export_is_current("hospital"), "run: python -m sim.export_hospital_map"
+    assert export_is_current("hospital"), "run: python -m sim.maps.export_hospital_map"
     fresh = export_map("hospital", tmp_path)
     assert (tmp_path / "map.pgm").read_bytes() == (HOSPITAL_DIR / "map.pgm").read_bytes()
     assert yaml.safe_load(fresh.read_text()) == yaml.safe_load((HOSPITAL_DIR / "map.yaml").read_text())

@@ -7,9 +7,9 @@ import math
 import numpy as np
 import pytest
 
-from sim.lidar import LidarScanner, angles, nearest_ahead
-from sim.physics import PhysicsWorld
-from sim.robot_model import load_robot_model
+from sim.physics.lidar import LidarScanner, angles, nearest_ahead
+from sim.physics.physics_world import PhysicsWorld
+from sim.robots.robot_model import load_robot_model
 
 TIAGO = load_robot_model("tiago_base")
 RIDGEBACK = load_robot_model("ridgeback")

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from sim.occupancy_grid import OccupancyGrid
+from sim.maps.occupancy_grid import OccupancyGrid
 
 
 @pytest.fixture

@@ -8,11 +8,11 @@ import numpy as np
 import pytest
 
 from fsm.constants import YIELD_SIDESTEP_M
-from fsm.errors import ConfigError
-from sim.path_follower import (ARRIVAL_TOLERANCE_M, ARRIVAL_YAW_TOLERANCE_RAD, HolonomicFollower,
+from fsm.config.errors import ConfigError
+from sim.motion.path_follower import (ARRIVAL_TOLERANCE_M, ARRIVAL_YAW_TOLERANCE_RAD, HolonomicFollower,
                                PurePursuitFollower, make_follower)
-from sim.physics import PhysicsWorld
-from sim.robot_model import RobotModel, load_robot_model
+from sim.physics.physics_world import PhysicsWorld
+from sim.robots.robot_model import RobotModel, load_robot_model
 
 # Measured velocities are pose differences: on an arc the chord is a hair shorter than the arc,
 # so a limit may look exceeded by a fraction of a percent.

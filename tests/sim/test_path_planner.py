@@ -5,9 +5,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from sim.map_loader import load_map
-from sim.occupancy_grid import OccupancyGrid
-from sim.path_planner import GridPlanner
+from sim.maps.map_loader import load_map
+from sim.maps.occupancy_grid import OccupancyGrid
+from sim.motion.path_planner import GridPlanner
 
 RES = 0.05
 

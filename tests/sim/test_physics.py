@@ -7,9 +7,9 @@ import math
 import numpy as np
 import pytest
 
-from fsm.errors import ConfigError
-from sim.physics import Contact, PhysicsWorld
-from sim.robot_model import load_robot_model
+from fsm.config.errors import ConfigError
+from sim.physics.physics_world import Contact, PhysicsWorld
+from sim.robots.robot_model import load_robot_model
 
 TIAGO = load_robot_model("tiago_base")
 RIDGEBACK = load_robot_model("ridgeback")

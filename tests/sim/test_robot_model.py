@@ -7,8 +7,8 @@ from pathlib import Path
 
 import pytest
 
-from fsm.errors import ConfigError
-from sim.robot_model import bundled_model_names, load_robot_model
+from fsm.config.errors import ConfigError
+from sim.robots.robot_model import bundled_model_names, load_robot_model
 
 GOOD = """\
 name: test_bot

@@ -7,9 +7,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from fsm.errors import ConfigError
-from sim.occupancy_grid import OccupancyGrid
-from sim.ros_map import load_ros_map, read_ros_map_values, save_ros_map
+from fsm.config.errors import ConfigError
+from sim.maps.occupancy_grid import OccupancyGrid
+from sim.maps.ros_map import load_ros_map, read_ros_map_values, save_ros_map
 
 BASE_YAML = {
     "image": "map.pgm", "resolution": 0.5, "origin": "[-2.0, 5.0, 0.0]", "negate": 0,

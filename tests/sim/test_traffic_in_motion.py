@@ -6,8 +6,8 @@ import math
 
 import pytest
 
-from sim.engine import Engine
-from sim.scenario import load_scenario
+from sim.engine.engine import Engine
+from sim.world.scenario import load_scenario
 from tests.sim.scenario_factory import CROSS_CORRIDOR_X, NORTH_CORRIDOR_Y, robot, task, write_scenario
 
 Y = NORTH_CORRIDOR_Y

@@ -7,9 +7,9 @@ import time
 import numpy as np
 import pytest
 
-from sim.map_loader import load_map
-from sim.occupancy_grid import OccupancyGrid
-from sim.wall_rectangles import merge_occupied_cells, rectangles_world
+from sim.maps.map_loader import load_map
+from sim.maps.occupancy_grid import OccupancyGrid
+from sim.maps.wall_rectangles import merge_occupied_cells, rectangles_world
 
 
 def _paint(shape, rects) -> np.ndarray:

@@ -1,6 +1,6 @@
 # One hospital floor in the spirit of the AWS RoboMaker hospital world (Safin et al. 2021, Sect. 5).
 # Metres, x east, y north, origin at the lower-left outer corner. See README.md for the rooms.
-# Regenerate the exported ROS map after editing: python -m sim.export_hospital_map
+# Regenerate the exported ROS map after editing: python -m sim.maps.export_hospital_map
 name: hospital
 description: >-
   Lobby with reception and waiting area at the west end; a north and a south corridor (2.5 m)

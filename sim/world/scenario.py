@@ -12,7 +12,7 @@ The contract shared by the console, the headless CLI and the tests::
     options: {traffic_rules: true, preempt: true, seed: 0, max_sim_time: 900, lidar_rays: coarse}
 
 Unknown keys are errors. Checks that need the map (stations and starts inside walls, overlapping
-starts, unknown models) run when the scenario is resolved against its world (`sim.world`).
+starts, unknown models) run when the scenario is resolved against its world (`sim.world.world_info`).
 """
 
 from __future__ import annotations
@@ -22,10 +22,10 @@ from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 from fsm.constants import PRIORITY_MAX, PRIORITY_MIN
-from fsm.errors import ConfigError
+from fsm.config.errors import ConfigError
 import resources.scenarios as resources_scenarios
-from fsm.fleet_config import RobotSpec, Station, bundled_task_types, parse_robots, parse_stations
-from fsm.yaml_source import (
+from fsm.config.fleet_config import RobotSpec, Station, bundled_task_types, parse_robots, parse_stations
+from fsm.config.yaml_source import (
     expect_list,
     expect_mapping,
     field_path,
@@ -156,7 +156,7 @@ def _field_lines(top) -> dict[str, int]:
 
 
 def _error(problem: str, file: str, field_name: str, container, key=None):
-    from fsm.yaml_source import config_error
+    from fsm.config.yaml_source import config_error
 
     if key is None:
         return config_error(problem, file=file, field=field_name, container=container)

@@ -35,8 +35,8 @@ from typing import Any
 import numpy as np
 import yaml
 
-from fsm.errors import ConfigError
-from sim.occupancy_grid import OccupancyGrid
+from fsm.config.errors import ConfigError
+from sim.maps.occupancy_grid import OccupancyGrid
 
 MODES = ("trinary", "scale", "raw")
 REQUIRED_KEYS = ("image", "resolution", "origin", "negate", "occupied_thresh", "free_thresh")
@@ -51,13 +51,13 @@ SAVE_FREE_THRESH = 0.196
 
 # --- YAML helpers (shared by floor_plan and map_loader) ------------------------------------------
 def read_yaml_file(path: Path) -> Any:
-    """Load a YAML file; line-aware through ``fsm.yaml_source.load_yaml`` when it is available.
+    """Load a YAML file; line-aware through ``fsm.config.yaml_source.load_yaml`` when it is available.
     Missing, unreadable or malformed files raise a one-line `ConfigError` naming the file."""
     path = Path(path)
     if not path.is_file():
         raise ConfigError("file not found", file=str(path))
     try:
-        from fsm.yaml_source import load_yaml  # type: ignore[import-not-found]
+        from fsm.config.yaml_source import load_yaml  # type: ignore[import-not-found]
     except ImportError:
         load_yaml = None
     if load_yaml is not None:

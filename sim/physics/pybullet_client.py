@@ -2,7 +2,7 @@
 
 pybullet's C code prints the banner on the process's standard error when it is imported, and it
 would then appear in the output of every command that runs a simulation. Every module of ours
-imports pybullet from here: `from sim.pybullet_client import pybullet`.
+imports pybullet from here: `from sim.physics.pybullet_client import pybullet`.
 """
 
 from __future__ import annotations

@@ -1,7 +1,7 @@
 """Regenerate the bundled hospital's ROS map export from its vector floor plan.
 
-    python -m sim.export_hospital_map            # rewrite resources/maps/hospital/map.{yaml,pgm}
-    python -m sim.export_hospital_map --check    # exit 1 if the committed export is stale
+    python -m sim.maps.export_hospital_map            # rewrite resources/maps/hospital/map.{yaml,pgm}
+    python -m sim.maps.export_hospital_map --check    # exit 1 if the committed export is stale
 """
 
 from __future__ import annotations
@@ -10,9 +10,9 @@ import argparse
 import sys
 from pathlib import Path
 
-from sim.floor_plan import load_floor_plan
-from sim.map_loader import FLOOR_PLAN_FILE, RASTER_RESOLUTION_M, ROS_MAP_FILE, bundled_map_dir
-from sim.ros_map import encode_pgm, map_yaml_text, save_ros_map
+from sim.maps.floor_plan import load_floor_plan
+from sim.maps.map_loader import FLOOR_PLAN_FILE, RASTER_RESOLUTION_M, ROS_MAP_FILE, bundled_map_dir
+from sim.maps.ros_map import encode_pgm, map_yaml_text, save_ros_map
 
 IMAGE_NAME = "map.pgm"
 
@@ -43,7 +43,7 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     if args.check:
         ok = export_is_current(args.map)
-        print("export is current" if ok else "export is STALE: run python -m sim.export_hospital_map")
+        print("export is current" if ok else "export is STALE: run python -m sim.maps.export_hospital_map")
         return 0 if ok else 1
     print(export_map(args.map, args.out_dir))
     return 0

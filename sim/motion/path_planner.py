@@ -35,7 +35,7 @@ from scipy import ndimage
 from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import connected_components, dijkstra
 
-from sim.occupancy_grid import OccupancyGrid
+from sim.maps.occupancy_grid import OccupancyGrid
 
 log = logging.getLogger(__name__)
 

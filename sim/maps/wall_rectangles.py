@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from sim.occupancy_grid import OccupancyGrid
+from sim.maps.occupancy_grid import OccupancyGrid
 
 
 def _row_runs(occupied: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

@@ -22,7 +22,7 @@ from typing import Any
 
 import yaml
 
-from fsm.errors import ConfigError
+from fsm.config.errors import ConfigError
 
 __all__ = [
     "YamlMap",

@@ -24,9 +24,9 @@ def configure(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from fsm.errors import ConfigError
-    from sim.engine import Engine
-    from sim.metrics import WallClock, ensure_output_dir, write_outputs
+    from fsm.config.errors import ConfigError
+    from sim.engine.engine import Engine
+    from sim.engine.metrics import WallClock, ensure_output_dir, write_outputs
 
     if args.seed is not None and args.seed < 0:
         raise ConfigError(f"must be >= 0, got {args.seed}", field="--seed")

@@ -35,9 +35,9 @@ def configure(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from fsm.errors import ConfigError
-    from sim import experiment as ex
-    from sim.experiment_report import write_report
+    from fsm.config.errors import ConfigError
+    from sim.experiment import runner as ex
+    from sim.experiment.report import write_report
 
     if args.seeds is not None and args.seeds < 1:
         raise ConfigError(f"must be >= 1, got {args.seeds}", field="--seeds")
@@ -48,8 +48,8 @@ def run(args: argparse.Namespace) -> int:
         if value is not None and not value > 0:
             raise ConfigError(f"must be > 0, got {value:g}", field="--" + name.replace("_", "-"))
     n = args.seeds if args.seeds is not None else (ex.QUICK_SEEDS if args.quick else ex.DEFAULT_SEEDS)
-    from sim.metrics import ensure_output_dir
-    from sim.scenario import find_scenario
+    from sim.engine.metrics import ensure_output_dir
+    from sim.world.scenario import find_scenario
 
     ensure_output_dir(args.out)
     result = ex.run_experiment(find_scenario(args.scenario), range(1, n + 1), jobs=args.jobs, max_sim_time_s=args.max_sim_time,

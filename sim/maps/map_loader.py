@@ -13,11 +13,11 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import resources.maps
-from fsm.errors import ConfigError
-from fsm.fleet_config import Station, parse_stations
-from sim.floor_plan import FloorPlan, load_floor_plan
-from sim.occupancy_grid import OccupancyGrid
-from sim.ros_map import line_of, load_ros_map, read_yaml_file
+from fsm.config.errors import ConfigError
+from fsm.config.fleet_config import Station, parse_stations
+from sim.maps.floor_plan import FloorPlan, load_floor_plan
+from sim.maps.occupancy_grid import OccupancyGrid
+from sim.maps.ros_map import line_of, load_ros_map, read_yaml_file
 
 BUNDLED_DIR = Path(resources.maps.__file__).resolve().parent
 FLOOR_PLAN_FILE = "floor_plan.yaml"

@@ -5,7 +5,7 @@ Design (measured, see ``benchmarks/physics_cost.py``):
 * Each ``PhysicsWorld`` owns its own ``pybullet.connect(pybullet.DIRECT)`` client and passes
   ``physicsClientId`` everywhere, so several worlds can live in one process (never the GUI).
 * Timestep: ``DEFAULT_TIMESTEP_S = 1/60`` for this class on its own; the engine runs it at 1/20 s
-  (``sim.engine.PHYSICS_DT_S``, move_base's controller rate). At 1.1 m/s a robot moves 5.5 cm a
+  (``sim.engine.engine.PHYSICS_DT_S``, move_base's controller rate). At 1.1 m/s a robot moves 5.5 cm a
   step at 20 Hz, well below any footprint (no tunnelling through 10 cm walls).
 * Walls: axis-aligned boxes ``(cx, cy, half_x, half_y)`` [m], from z = 0 to ``wall_height_m``.
   pybullet caps a compound collision shape at 16 children, so boxes are sorted into spatial tiles
@@ -19,7 +19,7 @@ Design (measured, see ``benchmarks/physics_cost.py``):
   contacts, so a robot driven into a wall stops at the wall and the contact is reported.
   z is clamped back after the step if a contact pushed it (it never has in tests).
 * The body does not enforce the drive kinematics: a differential robot should be commanded
-  along its heading (``sim.path_follower`` does that).
+  along its heading (``sim.motion.path_follower`` does that).
 * Determinism: the same sequence of calls gives bit-identical poses (fixed step, deterministic
   overlapping pairs, no wall-clock input).
 """
@@ -30,10 +30,10 @@ import math
 from typing import NamedTuple, Sequence
 
 import numpy as np
-from sim.pybullet_client import pybullet
+from sim.physics.pybullet_client import pybullet
 
-from fsm.errors import ConfigError
-from sim.robot_model import RobotModel
+from fsm.config.errors import ConfigError
+from sim.robots.robot_model import RobotModel
 
 DEFAULT_TIMESTEP_S = 1.0 / 60.0
 #: Bodies closer than this (pybullet contact distance, negative = penetration) are touching [m].

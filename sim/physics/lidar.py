@@ -22,11 +22,11 @@ from functools import lru_cache
 from typing import Sequence
 
 import numpy as np
-from sim.pybullet_client import pybullet
+from sim.physics.pybullet_client import pybullet
 
-from fsm.errors import ConfigError
-from sim.physics import PhysicsWorld
-from sim.robot_model import LidarSpec, RobotModel
+from fsm.config.errors import ConfigError
+from sim.physics.physics_world import PhysicsWorld
+from sim.robots.robot_model import LidarSpec, RobotModel
 
 #: Rays start this far outside the robot's own footprint [m].
 START_MARGIN_M = 0.01

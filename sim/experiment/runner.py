@@ -9,7 +9,7 @@ Conditions (`CONDITIONS`):
   tasks=its tasks)``); the per-robot runs of a seed are merged into one run record.
 
 Seeds are 1..N. For any seed != 0 the engine jitters each start pose by up to
-`sim.engine.START_JITTER_M` and delays each task's release by up to `sim.engine.RELEASE_JITTER_S`.
+`sim.engine.engine.START_JITTER_M` and delays each task's release by up to `sim.engine.engine.RELEASE_JITTER_S`.
 The free-flow runs get exactly the jittered starts and release times of the full scenario for that
 seed (read from an engine built for the full scenario, stepped until the robot's tasks are
 released), then run with seed 0 (no further jitter), so each free-flow task is the same problem as
@@ -122,8 +122,8 @@ def _failures_from_env() -> set[tuple[str, int]]:
 
 def _free_flow_scenario(scenario, robot: str, seed: int):
     """The scenario reduced to `robot` and its tasks, with the full run's jittered start and releases."""
-    from fsm.fleet_config import StartPose
-    from sim.engine import Engine
+    from fsm.config.fleet_config import StartPose
+    from sim.engine.engine import Engine
 
     indices = [i for i, t in enumerate(scenario.tasks) if t.robot == robot]
     spec = next(r for r in scenario.robots if r.name == robot)
@@ -165,8 +165,8 @@ def run_job(job: Job) -> dict[str, Any]:
                               "yields": {}, "passes": {}, "trajectory": None}
     engine = None
     try:
-        from sim.engine import Engine
-        from sim.scenario import load_scenario
+        from sim.engine.engine import Engine
+        from sim.world.scenario import load_scenario
 
         if (job.condition, job.seed) in _failures_from_env():
             raise RuntimeError(f"deliberate failure ({FAIL_ENV})")
@@ -519,9 +519,9 @@ def run_experiment(scenario_path: str | os.PathLike[str], seeds: Sequence[int], 
                    max_sim_time_s: float | None = None, run_timeout_s: float = DEFAULT_RUN_TIMEOUT_S,
                    progress: ProgressBar | bool = True, runner: Callable[[Job], dict] = run_job) -> ExperimentResult:
     """Run the whole experiment and aggregate it (no files written; see `write_results`)."""
-    _worker_init()  # the parent imports pybullet too (via sim.engine): mute its banner
-    from sim.engine import RELEASE_JITTER_S, START_JITTER_M
-    from sim.scenario import load_scenario
+    _worker_init()  # the parent imports pybullet too (via sim.engine.engine): mute its banner
+    from sim.engine.engine import RELEASE_JITTER_S, START_JITTER_M
+    from sim.world.scenario import load_scenario
 
     path = os.fspath(Path(scenario_path).resolve())
     scenario = load_scenario(path)
@@ -574,7 +574,7 @@ def run_experiment(scenario_path: str | os.PathLike[str], seeds: Sequence[int], 
 
 
 def write_results(result: ExperimentResult, out_dir: str | os.PathLike[str]) -> Path:
-    """DIR/runs.csv, DIR/summary.json, DIR/trajectories.json (report: sim.experiment_report)."""
+    """DIR/runs.csv, DIR/summary.json, DIR/trajectories.json (report: sim.experiment.report)."""
     import csv
     import json
 

@@ -24,7 +24,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
 
-from fsm.yaml_source import (
+from fsm.config.yaml_source import (
     config_error,
     describe,
     expect_list,

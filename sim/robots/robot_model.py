@@ -1,6 +1,6 @@
 """Robot models: drive type, footprint, motion limits and lidar, read from ``resources/robots/*.yaml``.
 
-A model is a frozen value; every bad field in its YAML raises ``fsm.errors.ConfigError`` naming the
+A model is a frozen value; every bad field in its YAML raises ``fsm.config.errors.ConfigError`` naming the
 file, the field and the problem. Units are in the names (``_m``, ``_mps``, ``_rad``, ``_hz``).
 """
 
@@ -13,7 +13,7 @@ from typing import Any
 
 import yaml
 
-from fsm.errors import ConfigError
+from fsm.config.errors import ConfigError
 from resources.robots import ROBOTS_DIR
 
 DRIVES = ("differential", "omnidirectional")

@@ -25,26 +25,26 @@ from typing import Any
 
 import numpy as np
 
-from fsm.errors import TaskRejected
+from fsm.config.errors import TaskRejected
 from fsm.fleet import Fleet
 from fsm.fleet_events import FleetEvent
 from fsm.task import Task
 from fsm.task_store import TaskStore
 from fsm.constants import YIELD_TRIGGER_DISTANCE_M
 from fsm.traffic_rules import Pose, yield_target
-from sim import commands as cmds
-from sim.lidar import LidarScanner, angles as lidar_angles
-from sim.local_obstacles import HIT_ROBOT, HIT_STANDING_ASIDE, CONTACT_GUARD_M, ObstacleView, assess_scans
-from sim.lidar import RayBatch
-from sim.navigation import NavMode, RobotNavigator
-from sim.path_follower import ARRIVAL_TOLERANCE_M
-from sim.path_planner import GridPlanner
-from sim.physics import PhysicsWorld
-from sim.scenario import Scenario, ScheduledTask, load_scenario
-from sim.snapshot import RobotSnapshot, Snapshot
-from sim.traffic_coordinator import RobotView, TrafficCoordinator
-from sim.wall_rectangles import rectangles_world
-from sim.world import WorldInfo, resolve_world
+from sim.engine import commands as cmds
+from sim.physics.lidar import LidarScanner, angles as lidar_angles
+from sim.motion.local_obstacles import HIT_ROBOT, HIT_STANDING_ASIDE, CONTACT_GUARD_M, ObstacleView, assess_scans
+from sim.physics.lidar import RayBatch
+from sim.motion.navigation import NavMode, RobotNavigator
+from sim.motion.path_follower import ARRIVAL_TOLERANCE_M
+from sim.motion.path_planner import GridPlanner
+from sim.physics.physics_world import PhysicsWorld
+from sim.world.scenario import Scenario, ScheduledTask, load_scenario
+from sim.engine.snapshot import RobotSnapshot, Snapshot
+from sim.traffic.coordinator import RobotView, TrafficCoordinator
+from sim.maps.wall_rectangles import rectangles_world
+from sim.world.world_info import WorldInfo, resolve_world
 
 log = logging.getLogger(__name__)
 
@@ -67,7 +67,7 @@ RELEASE_JITTER_S = 0.5
 # Planning (ours): a round robot keeps its radius plus PLANNING_MARGIN_M off walls; a rectangular
 # one its inscribed radius plus RECT_TURNING_ALLOWANCE_M (its circumscribed radius would shut it
 # out of the hospital's 1.4 m doors) plus the margin. The margin is wider than the local obstacle
-# window (sim.navigation.LOCAL_MARGIN_M), so walls beside a planned path never stop a robot.
+# window (sim.motion.navigation.LOCAL_MARGIN_M), so walls beside a planned path never stop a robot.
 PLANNING_MARGIN_M = 0.10
 RECT_TURNING_ALLOWANCE_M = 0.10
 # YIELD (ours, on top of the paper's 0.7 m): the side-step is lengthened, as far as the room
@@ -115,7 +115,7 @@ class _RobotRuntime:
     seen_state: str = "WAIT_FOR_GOAL"
     seen_task_id: int | None = None
     next_scan_s: float = 0.0
-    obstacles: ObstacleView = ObstacleView()  # from the last scan (see sim.local_obstacles)
+    obstacles: ObstacleView = ObstacleView()  # from the last scan (see sim.motion.local_obstacles)
     scanned_at_odometer_m: float = 0.0
     odometer_m: float = 0.0
     scan_cast: np.ndarray | None = None  # the last scan's rays as cast ...

@@ -1,4 +1,4 @@
-"""report.md and its PNG plots for an experiment (`sim.experiment`), readable on its own.
+"""report.md and its PNG plots for an experiment (`sim.experiment.runner`), readable on its own.
 
 Plots (matplotlib, Agg canvas, no pyplot state): task time per priority class and condition (box
 plots), ratio to free flow per priority (median bars, whiskers to the 5th/95th percentile), and the
@@ -299,8 +299,8 @@ def write_plots(result, out: Path) -> dict[str, str]:
 
 def _grid_of(scenario_file: str):
     try:
-        from sim.scenario import load_scenario
-        from sim.world import resolve_world
+        from sim.world.scenario import load_scenario
+        from sim.world.world_info import resolve_world
 
         return resolve_world(load_scenario(scenario_file)).grid
     except Exception:

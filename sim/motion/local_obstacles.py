@@ -25,7 +25,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from sim.robot_model import RobotModel
+from sim.robots.robot_model import RobotModel
 
 # All ours (the paper delegates local behaviour to move_base/TEB).
 STOP_GAP_M = 0.15  # stop this far before an obstacle ahead, counted from the footprint's front

@@ -36,8 +36,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from fsm.errors import ConfigError
-from sim.robot_model import RobotModel
+from fsm.config.errors import ConfigError
+from sim.robots.robot_model import RobotModel
 
 ARRIVAL_TOLERANCE_M = 0.10
 ARRIVAL_YAW_TOLERANCE_RAD = 0.10

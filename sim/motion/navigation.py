@@ -1,7 +1,7 @@
 """Per-robot navigation: the move_base stand-in.
 
 A `RobotNavigator` owns one robot's global path (from `GridPlanner`), its path follower (pure
-pursuit or holonomic), applies the local obstacle rules (`sim.local_obstacles`: slow down and
+pursuit or holonomic), applies the local obstacle rules (`sim.motion.local_obstacles`: slow down and
 stop before anything the lidar sees inside the footprint plus a margin) and the progress watch (no progress: re-plan around the robots
 in the way; still none after `STUCK_FAIL_S`: the task fails with a reason).
 
@@ -17,10 +17,10 @@ from dataclasses import dataclass
 import numpy as np
 
 from fsm.traffic_rules import wrap_angle
-from sim.local_obstacles import ObstacleView, may_turn, speed_limit_mps
-from sim.path_follower import make_follower
-from sim.path_planner import GridPlanner
-from sim.robot_model import RobotModel
+from sim.motion.local_obstacles import ObstacleView, may_turn, speed_limit_mps
+from sim.motion.path_follower import make_follower
+from sim.motion.path_planner import GridPlanner
+from sim.robots.robot_model import RobotModel
 
 # Progress watch (ours): re-plan after this long without progress, fail after this long.
 PROGRESS_STEP_M = 0.25

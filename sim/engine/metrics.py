@@ -7,8 +7,8 @@ import time
 from pathlib import Path
 from typing import Any
 
-from fsm.errors import ConfigError
-from sim.engine import Engine
+from fsm.config.errors import ConfigError
+from sim.engine.engine import Engine
 
 
 def summary(engine: Engine, wall_time_s: float) -> dict[str, Any]:

@@ -12,13 +12,13 @@ from dataclasses import dataclass, field
 from typing import Any
 
 
-from fsm.fleet_config import FleetConfig, RobotSpec, StartPose, Station, bundled_task_types
-from sim.map_loader import LoadedMap, load_map
-from sim.occupancy_grid import OccupancyGrid
-from sim.robot_model import RobotModel, load_robot_model
-from sim.scenario import Scenario
+from fsm.config.fleet_config import FleetConfig, RobotSpec, StartPose, Station, bundled_task_types
+from sim.maps.map_loader import LoadedMap, load_map
+from sim.maps.occupancy_grid import OccupancyGrid
+from sim.robots.robot_model import RobotModel, load_robot_model
+from sim.world.scenario import Scenario
 
-from fsm.errors import ConfigError
+from fsm.config.errors import ConfigError
 
 # Coarse lidar (ours; PERF-NOTES: rays, not physics, set the pace): one ray per 7.5 degrees. At
 # 3 m the rays are 0.39 m apart, so a 0.54 m robot is always hit by at least one.

@@ -34,9 +34,9 @@ from typing import Any
 
 import numpy as np
 
-from fsm.errors import ConfigError
-from sim.occupancy_grid import OccupancyGrid
-from sim.ros_map import line_of, read_yaml_file
+from fsm.config.errors import ConfigError
+from sim.maps.occupancy_grid import OccupancyGrid
+from sim.maps.ros_map import line_of, read_yaml_file
 
 DEFAULT_WALL_THICKNESS_M = 0.2
 DEFAULT_RESOLUTION_M = 0.05

@@ -1,0 +1,1 @@
+"""The simulation loop, its thread-safe commands, its snapshots, what a run writes, the simulate CLI."""

@@ -1,0 +1,1 @@
+"""Robot models: drive, footprint, speed limits and lidar of each bundled robot."""

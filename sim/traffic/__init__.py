@@ -1,0 +1,1 @@
+"""Traffic between robots: which pairs meet, the paper's rules turned into decisions, their release."""

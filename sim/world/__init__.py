@@ -1,0 +1,1 @@
+"""A scenario file and the world it resolves to against its map."""
