@@ -40,6 +40,7 @@ from sim.motion.navigation import NavMode, RobotNavigator
 from sim.motion.path_follower import ARRIVAL_TOLERANCE_M
 from sim.motion.path_planner import GridPlanner
 from sim.physics.physics_world import PhysicsWorld
+from sim.robots.footprint import Drive
 from sim.world.scenario import Scenario, ScheduledTask, load_scenario
 from sim.engine.snapshot import RobotSnapshot, Snapshot
 from sim.traffic.coordinator import RobotView, TrafficCoordinator
@@ -102,7 +103,7 @@ def _distance_to_polyline(x: float, y: float, pts: np.ndarray) -> float:
 
 def planning_radius_m(model) -> float:
     """The disc the global planner keeps clear of walls (before PLANNING_MARGIN_M) [m]."""
-    if model.footprint_kind == "circle":
+    if model.footprint.is_circle:
         return model.radius_m
     return model.inscribed_radius_m + RECT_TURNING_ALLOWANCE_M
 
@@ -543,7 +544,7 @@ class Engine:
         return out
 
     def _motion_direction_robot_frame(self, rt: _RobotRuntime, pose) -> float:
-        if rt.nav.model.drive == "differential":
+        if rt.nav.model.drive is Drive.DIFFERENTIAL:
             return 0.0
         return rt.nav.motion_yaw(pose) - pose[2]
 
@@ -725,8 +726,7 @@ class Engine:
             if name in lidar_names and rt.ranges is not None:
                 ranges = tuple(rt.ranges.tolist())
                 angles = tuple(lidar_angles(model.lidar).tolist())
-            footprint = ("circle", model.radius_m, model.radius_m) if model.footprint_kind == "circle" \
-                else ("rect", model.length_m, model.width_m)
+            footprint = model.footprint.as_tuple()
             robots.append(RobotSnapshot(
                 name=name, model=model.name, x_m=x, y_m=y, yaw_rad=yaw, speed_mps=rt.nav.velocity.speed_mps,
                 footprint=footprint, state=machine.state, state_since_s=machine.state_since_s,

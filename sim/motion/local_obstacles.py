@@ -66,11 +66,7 @@ class ObstacleView:
 
 def footprint_extent(model: RobotModel, direction_rad: float) -> tuple[float, float]:
     """(half width across, extent ahead) of the footprint for motion at `direction_rad` (robot frame)."""
-    if model.footprint_kind == "circle":
-        return model.radius_m, model.radius_m
-    c, s = abs(math.cos(direction_rad)), abs(math.sin(direction_rad))
-    hl, hw = model.length_m / 2.0, model.width_m / 2.0
-    return s * hl + c * hw, c * hl + s * hw
+    return model.footprint.extent(direction_rad)
 
 
 def _min_or_none(values: np.ndarray) -> float | None:
@@ -101,7 +97,7 @@ def assess_scan(model: RobotModel, ranges: np.ndarray, angles: np.ndarray, hit_k
     fx, fy = px[forward], py[forward]
     clearance = swing = None
     if fx.size:
-        if model.footprint_kind == "circle":
+        if model.footprint.is_circle:
             clearance = float((np.hypot(fx, fy) - model.radius_m).min())
         else:
             gap = np.hypot(np.maximum(np.abs(fx) - model.length_m / 2.0, 0.0),
@@ -127,7 +123,7 @@ def speed_limit_mps(view: ObstacleView, model: RobotModel) -> float:
 
 def may_turn(view: ObstacleView, model: RobotModel) -> bool:
     """Whether turning in place is safe: always for a round robot, else if its corners have room."""
-    return model.footprint_kind == "circle" or view.swing_room_m is None or view.swing_room_m >= CONTACT_GUARD_M
+    return model.footprint.is_circle or view.swing_room_m is None or view.swing_room_m >= CONTACT_GUARD_M
 
 
 def assess_scans(models: list[RobotModel], directions_rad: list[float], ranges: np.ndarray,
@@ -154,7 +150,7 @@ def assess_scans(models: list[RobotModel], directions_rad: list[float], ranges: 
         corridor[i] = half + LOCAL_MARGIN_M
         near_w[i] = half + NEAR_MARGIN_M
         thr[i] = max_range_m[i] - 1e-6
-        if model.footprint_kind == "circle":
+        if model.footprint.is_circle:
             circle[i] = True
             radius[i] = model.radius_m
         else:

@@ -20,6 +20,7 @@ from fsm.traffic_rules import wrap_angle
 from sim.motion.local_obstacles import ObstacleView, may_turn, speed_limit_mps
 from sim.motion.path_follower import make_follower
 from sim.motion.path_planner import GridPlanner
+from sim.robots.footprint import Drive
 from sim.robots.robot_model import RobotModel
 
 # Progress watch (ours): re-plan after this long without progress, fail after this long.
@@ -63,8 +64,8 @@ class RobotNavigator:
         self._last_progress_s = 0.0
         self._last_replan_s = -math.inf
         self.sidestep_done = False
-        self.front_m = model.length_m / 2.0 if model.footprint_kind == "rect" else model.radius_m
-        self.half_width_m = model.width_m / 2.0 if model.footprint_kind == "rect" else model.radius_m
+        self.front_m = model.footprint.front_m
+        self.half_width_m = model.footprint.half_width_m
 
     # ------------------------------------------------------------------ goals and modes
     def set_goal(self, task_id: int, goal_xy: tuple[float, float], pose: tuple[float, float, float],
@@ -145,7 +146,7 @@ class RobotNavigator:
         cmd = self.follower.command(pose[0], pose[1], pose[2], self.velocity.vx_mps, self.velocity.vy_mps,
                                     self.velocity.wz_radps, dt_s, speed_limit_mps=limit)
         wz = cmd.yaw_rate
-        if limit == 0.0 and self.model.drive == "differential" and not cmd.done:
+        if limit == 0.0 and self.model.drive is Drive.DIFFERENTIAL and not cmd.done:
             # Blocked ahead: pure pursuit's yaw rate is speed times curvature, i.e. none. Turning
             # in place towards the path (a round robot sweeps nothing) is what lets it find a
             # free direction on a re-planned path, as move_base's rotate recovery does.

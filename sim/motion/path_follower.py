@@ -37,6 +37,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from fsm.config.errors import ConfigError
+from sim.robots.footprint import Drive
 from sim.robots.robot_model import RobotModel
 
 ARRIVAL_TOLERANCE_M = 0.10
@@ -373,8 +374,8 @@ class HolonomicFollower(PathFollower):
 
 def make_follower(model: RobotModel, **kwargs) -> PathFollower:
     """The follower for ``model.drive``: pure pursuit (differential) or holonomic (omnidirectional)."""
-    if model.drive == "differential":
+    if model.drive is Drive.DIFFERENTIAL:
         return PurePursuitFollower(model, **kwargs)
-    if model.drive == "omnidirectional":
+    if model.drive is Drive.OMNIDIRECTIONAL:
         return HolonomicFollower(model, **kwargs)
     raise ConfigError(f"unknown drive {model.drive!r}", field="drive")

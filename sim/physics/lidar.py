@@ -80,7 +80,7 @@ def _start_offsets(kind: str, radius_m: float, length_m: float, width_m: float, 
 
 def start_offsets(model: RobotModel, spec: LidarSpec | None = None) -> np.ndarray:
     spec = spec or model.lidar
-    return _start_offsets(model.footprint_kind, model.radius_m, model.length_m, model.width_m,
+    return _start_offsets(model.footprint.kind.value, model.radius_m, model.length_m, model.width_m,
                           model.lidar_offset_x_m, float(spec.fov_rad), int(spec.rays), float(spec.range_m))
 
 

@@ -146,7 +146,7 @@ class PhysicsWorld:
             raise ConfigError(f"pose must be finite numbers, got {(x, y, yaw)!r}", field=f"{name}.pose")
         h = model.height_m
         m = model.mass_kg
-        if model.footprint_kind == "circle":
+        if model.footprint.is_circle:
             shape = pybullet.createCollisionShape(pybullet.GEOM_CYLINDER, radius=model.radius_m, height=h,
                                                   physicsClientId=c)
             izz = 0.5 * m * model.radius_m ** 2

@@ -15,9 +15,10 @@ import yaml
 
 from fsm.config.errors import ConfigError
 from resources.robots import ROBOTS_DIR
+from sim.robots.footprint import Drive, Footprint, FootprintKind
 
-DRIVES = ("differential", "omnidirectional")
-FOOTPRINT_KINDS = ("circle", "rect")
+DRIVES = tuple(d.value for d in Drive)
+FOOTPRINT_KINDS = tuple(k.value for k in FootprintKind)
 
 
 @dataclass(frozen=True)
@@ -43,16 +44,9 @@ class RobotModel:
     """One robot type: drive, footprint, limits, lidar."""
 
     name: str
-    drive: str
-    """"differential" (v along heading + yaw rate) or "omnidirectional" (any planar velocity)."""
-    footprint_kind: str
-    """"circle" or "rect" (a rectangle centred on the robot, length along +x)."""
-    radius_m: float
-    """Circle radius; for a rect, half its diagonal (= ``bounding_radius_m``) [m]."""
-    length_m: float
-    """Extent along the robot's x axis; a circle's diameter [m]."""
-    width_m: float
-    """Extent along the robot's y axis; a circle's diameter [m]."""
+    drive: Drive
+    """Differential (v along heading + yaw rate) or omnidirectional (any planar velocity)."""
+    footprint: Footprint
     max_speed_mps: float
     max_accel_mps2: float
     max_decel_mps2: float
@@ -65,18 +59,29 @@ class RobotModel:
     """Lidar position ahead of the robot centre along its x axis [m]."""
 
     @property
+    def radius_m(self) -> float:
+        """Circle radius; for a rect, half its diagonal (= ``bounding_radius_m``) [m]."""
+        return self.footprint.radius_m
+
+    @property
+    def length_m(self) -> float:
+        """Extent along the robot's x axis; a circle's diameter [m]."""
+        return self.footprint.length_m
+
+    @property
+    def width_m(self) -> float:
+        """Extent along the robot's y axis; a circle's diameter [m]."""
+        return self.footprint.width_m
+
+    @property
     def bounding_radius_m(self) -> float:
         """Circumscribed radius of the footprint: the inflation radius for planning [m]."""
-        if self.footprint_kind == "circle":
-            return self.radius_m
-        return 0.5 * math.hypot(self.length_m, self.width_m)
+        return self.footprint.bounding_radius_m
 
     @property
     def inscribed_radius_m(self) -> float:
         """Largest circle inside the footprint [m]."""
-        if self.footprint_kind == "circle":
-            return self.radius_m
-        return 0.5 * min(self.length_m, self.width_m)
+        return self.footprint.inscribed_radius_m
 
     def with_lidar_rays(self, n: int) -> "RobotModel":
         """The same model casting ``n`` rays per scan over the same field of view."""
@@ -177,16 +182,13 @@ def robot_model_from_dict(data: Any, source: str = "<robot model>") -> RobotMode
     if not isinstance(fp, dict):
         raise r.fail("footprint", "must be a mapping")
     kind = fp.get("kind")
-    if kind == "circle":
+    if kind == FootprintKind.CIRCLE:
         r.mapping(fp, "footprint", {"kind", "diameter_m"}, {"kind", "diameter_m"})
-        diameter = r.number(fp["diameter_m"], "footprint.diameter_m")
-        length = width = diameter
-        radius = 0.5 * diameter
-    elif kind == "rect":
+        footprint = Footprint.circle(r.number(fp["diameter_m"], "footprint.diameter_m"))
+    elif kind == FootprintKind.RECT:
         r.mapping(fp, "footprint", {"kind", "length_m", "width_m"}, {"kind", "length_m", "width_m"})
-        length = r.number(fp["length_m"], "footprint.length_m")
-        width = r.number(fp["width_m"], "footprint.width_m")
-        radius = 0.5 * math.hypot(length, width)
+        footprint = Footprint.rect(r.number(fp["length_m"], "footprint.length_m"),
+                                   r.number(fp["width_m"], "footprint.width_m"))
     else:
         raise r.fail("footprint.kind", f"must be one of {', '.join(FOOTPRINT_KINDS)}, got {kind!r}")
 
@@ -206,10 +208,10 @@ def robot_model_from_dict(data: Any, source: str = "<robot model>") -> RobotMode
         rays=rays,
     )
     offset = r.number(li["offset_x_m"], "lidar.offset_x_m", positive=False)
-    if abs(offset) >= 0.5 * length:
-        raise r.fail("lidar.offset_x_m", f"must lie inside the footprint (|x| < {0.5 * length:g}), got {offset:g}")
+    if abs(offset) >= footprint.front_m:
+        raise r.fail("lidar.offset_x_m", f"must lie inside the footprint (|x| < {footprint.front_m:g}), got {offset:g}")
 
     return RobotModel(
-        name=name, drive=drive, footprint_kind=kind, radius_m=radius, length_m=length, width_m=width,
+        name=name, drive=Drive(drive), footprint=footprint,
         height_m=r.number(top["height_m"], "height_m"), mass_kg=r.number(top["mass_kg"], "mass_kg"),
         lidar=lidar, lidar_offset_x_m=offset, **limits)

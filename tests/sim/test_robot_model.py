@@ -28,7 +28,7 @@ def test_bundled_names():
 
 def test_tiago_base_values():
     m = load_robot_model("tiago_base")
-    assert (m.drive, m.footprint_kind) == ("differential", "circle")
+    assert (m.drive, m.footprint.kind) == ("differential", "circle")
     assert m.radius_m == pytest.approx(0.27) and m.length_m == m.width_m == pytest.approx(0.54)
     assert m.bounding_radius_m == pytest.approx(0.27)
     assert m.max_speed_mps == pytest.approx(1.0)
@@ -39,7 +39,7 @@ def test_tiago_base_values():
 
 def test_ridgeback_values():
     m = load_robot_model("ridgeback")
-    assert (m.drive, m.footprint_kind) == ("omnidirectional", "rect")
+    assert (m.drive, m.footprint.kind) == ("omnidirectional", "rect")
     assert (m.length_m, m.width_m) == (pytest.approx(0.96), pytest.approx(0.79))
     assert m.bounding_radius_m == pytest.approx(0.5 * math.hypot(0.96, 0.79))
     assert m.max_speed_mps == pytest.approx(1.1)

@@ -1,0 +1,78 @@
+"""A robot's footprint as a value: a circle or a rectangle centred on the robot, length along +x."""
+
+from __future__ import annotations
+
+import enum
+import math
+from dataclasses import dataclass
+
+
+class FootprintKind(enum.StrEnum):
+    CIRCLE = "circle"
+    RECT = "rect"
+
+
+class Drive(enum.StrEnum):
+    DIFFERENTIAL = "differential"  # speed along the heading plus a yaw rate
+    OMNIDIRECTIONAL = "omnidirectional"  # any planar velocity
+
+
+@dataclass(frozen=True)
+class Footprint:
+    """The robot's outline in its own frame; a circle has length = width = its diameter."""
+
+    kind: FootprintKind
+    length_m: float
+    width_m: float
+
+    @classmethod
+    def circle(cls, diameter_m: float) -> Footprint:
+        return cls(FootprintKind.CIRCLE, diameter_m, diameter_m)
+
+    @classmethod
+    def rect(cls, length_m: float, width_m: float) -> Footprint:
+        return cls(FootprintKind.RECT, length_m, width_m)
+
+    @property
+    def is_circle(self) -> bool:
+        return self.kind is FootprintKind.CIRCLE
+
+    @property
+    def radius_m(self) -> float:
+        """A circle's radius; a rectangle's half diagonal [m]."""
+        return 0.5 * self.length_m if self.is_circle else self.bounding_radius_m
+
+    @property
+    def bounding_radius_m(self) -> float:
+        """Circumscribed radius [m]."""
+        return 0.5 * self.length_m if self.is_circle else 0.5 * math.hypot(self.length_m, self.width_m)
+
+    @property
+    def inscribed_radius_m(self) -> float:
+        """Largest circle inside the footprint [m]."""
+        return 0.5 * min(self.length_m, self.width_m)
+
+    @property
+    def half_width_m(self) -> float:
+        """Half the extent across the robot's x axis [m]."""
+        return 0.5 * self.width_m
+
+    @property
+    def front_m(self) -> float:
+        """Extent ahead of the centre along the robot's x axis [m]."""
+        return 0.5 * self.length_m
+
+    def extent(self, direction_rad: float) -> tuple[float, float]:
+        """(half width across, extent ahead) for motion at `direction_rad` in the robot frame [m]."""
+        if self.is_circle:
+            r = 0.5 * self.length_m
+            return r, r
+        c, s = abs(math.cos(direction_rad)), abs(math.sin(direction_rad))
+        hl, hw = 0.5 * self.length_m, 0.5 * self.width_m
+        return s * hl + c * hw, c * hl + s * hw
+
+    def as_tuple(self) -> tuple[str, float, float]:
+        """("circle", radius, radius) or ("rect", length, width): the snapshot's wire form."""
+        if self.is_circle:
+            return (self.kind.value, self.radius_m, self.radius_m)
+        return (self.kind.value, self.length_m, self.width_m)
