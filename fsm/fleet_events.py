@@ -7,34 +7,49 @@ object). The same kinds name the rows of the audit table.
 
 from __future__ import annotations
 
+import enum
 from dataclasses import dataclass
 
 from fsm.task import Task
 
 __all__ = [
     "FleetEvent",
+    "FleetEventKind",
     "EVENT_KINDS",
     "TASK_EVENT_KINDS",
     "ROBOT_EVENT_KINDS",
     "FLEET_EVENT_KINDS",
 ]
 
-# Events about one task (`task` and `robot` are set).
-TASK_EVENT_KINDS: frozenset[str] = frozenset({
-    "assigned",  # operator assigned a new task; it is pending in its robot's queue
-    "started",  # robot began the task (pending -> ongoing)
-    "arrived",  # robot reached the task's station (may wait there for wait_time)
-    "completed",  # robot finished the task (ongoing -> completed)
-    "cancelled",  # operator cancelled a pending or ongoing task
-    "failed",  # robot gave up on the task (ongoing -> failed; `detail` is the reason)
-    "preempted",  # an ongoing task went back to pending (front of its priority) for a more urgent one
-    "reprioritised",  # operator changed a task's priority (`detail`: "old -> new")
-    "restored",  # on startup, a task that was ongoing when the manager stopped is pending again
-})
-# Events about one robot (`robot` set, `task` None).
-ROBOT_EVENT_KINDS: frozenset[str] = frozenset({"robot_paused", "robot_resumed"})
-# Events about the whole fleet (`robot` and `task` None).
-FLEET_EVENT_KINDS: frozenset[str] = frozenset({"emergency_stop", "emergency_released"})
+
+
+class FleetEventKind(enum.StrEnum):
+    """What changed; the values name the rows of the audit table."""
+
+    # About one task (`task` and `robot` are set).
+    ASSIGNED = "assigned"  # operator assigned a new task; it is pending in its robot's queue
+    STARTED = "started"  # robot began the task (pending -> ongoing)
+    ARRIVED = "arrived"  # robot reached the task's station (may wait there for wait_time)
+    COMPLETED = "completed"  # robot finished the task (ongoing -> completed)
+    CANCELLED = "cancelled"  # operator cancelled a pending or ongoing task
+    FAILED = "failed"  # robot gave up on the task (ongoing -> failed; `detail` is the reason)
+    PREEMPTED = "preempted"  # an ongoing task went back to pending (front of its priority) for a more urgent one
+    REPRIORITISED = "reprioritised"  # operator changed a task's priority (`detail`: "old -> new")
+    RESTORED = "restored"  # on startup, a task that was ongoing when the manager stopped is pending again
+    # About one robot (`robot` set, `task` None).
+    ROBOT_PAUSED = "robot_paused"
+    ROBOT_RESUMED = "robot_resumed"
+    # About the whole fleet (`robot` and `task` None).
+    EMERGENCY_STOP = "emergency_stop"
+    EMERGENCY_RELEASED = "emergency_released"
+
+
+K = FleetEventKind
+TASK_EVENT_KINDS: frozenset[str] = frozenset({K.ASSIGNED, K.STARTED, K.ARRIVED, K.COMPLETED, K.CANCELLED, K.FAILED,
+                                             K.PREEMPTED, K.REPRIORITISED, K.RESTORED})
+ROBOT_EVENT_KINDS: frozenset[str] = frozenset({K.ROBOT_PAUSED, K.ROBOT_RESUMED})
+FLEET_EVENT_KINDS: frozenset[str] = frozenset({K.EMERGENCY_STOP, K.EMERGENCY_RELEASED})
+del K
 EVENT_KINDS: frozenset[str] = TASK_EVENT_KINDS | ROBOT_EVENT_KINDS | FLEET_EVENT_KINDS
 
 

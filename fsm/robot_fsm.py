@@ -39,6 +39,7 @@ in YIELD or PASS are ignored.
 
 from __future__ import annotations
 
+import enum
 import logging
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -52,6 +53,7 @@ from fsm.task import Task
 
 __all__ = [
     "RobotStateMachine",
+    "RobotState",
     "StateChange",
     "TaskManagerPort",
     "STATES",
@@ -72,17 +74,46 @@ _LOGGER = logging.getLogger(__name__)
 
 SEPARATOR = "/"
 
-# Table 2 (paper names)
-WAIT_FOR_GOAL = "WAIT_FOR_GOAL"
-NAVIGATE_TO_GOAL = "NAVIGATE_TO_GOAL"
-YIELD = "YIELD"
-PASS = "PASS"
-EXECUTING_GOAL = "EXECUTING_GOAL"
-# Sect. 5: "NAVIGATE_TO_GOAL of the nested TASK state machine"
-TASK = "TASK"
-# ours: operator pause and fleet emergency stop
-PAUSED = "PAUSED"
-EMERGENCY_STOP = "EMERGENCY_STOP"
+
+
+class RobotState(enum.StrEnum):
+    """A state by its paper name; a `str`, so JSON, events and the audit keep the paper's names."""
+
+    # Table 2 (paper names)
+    WAIT_FOR_GOAL = "WAIT_FOR_GOAL"
+    NAVIGATE_TO_GOAL = "NAVIGATE_TO_GOAL"
+    YIELD = "YIELD"
+    PASS = "PASS"
+    EXECUTING_GOAL = "EXECUTING_GOAL"
+    # Sect. 5: "NAVIGATE_TO_GOAL of the nested TASK state machine"
+    TASK = "TASK"
+    # ours: operator pause and fleet emergency stop
+    PAUSED = "PAUSED"
+    EMERGENCY_STOP = "EMERGENCY_STOP"
+
+    @property
+    def in_task(self) -> bool:
+        """A sub-state of TASK: the robot holds a task it is working on."""
+        return self in _TASK_LEAVES
+
+    @property
+    def gives_way(self) -> bool:
+        """YIELD or PASS: standing aside or waiting for another robot."""
+        return self is RobotState.YIELD or self is RobotState.PASS
+
+
+_TASK_LEAVES = frozenset({RobotState.NAVIGATE_TO_GOAL, RobotState.YIELD, RobotState.PASS, RobotState.EXECUTING_GOAL})
+
+# The machine's data below is built from the plain names (transitions would treat enum members as
+# enum states, with other naming rules for nested states).
+WAIT_FOR_GOAL = RobotState.WAIT_FOR_GOAL.value
+NAVIGATE_TO_GOAL = RobotState.NAVIGATE_TO_GOAL.value
+YIELD = RobotState.YIELD.value
+PASS = RobotState.PASS.value
+EXECUTING_GOAL = RobotState.EXECUTING_GOAL.value
+TASK = RobotState.TASK.value
+PAUSED = RobotState.PAUSED.value
+EMERGENCY_STOP = RobotState.EMERGENCY_STOP.value
 
 LEAF_STATES = (WAIT_FOR_GOAL, NAVIGATE_TO_GOAL, YIELD, PASS, EXECUTING_GOAL, PAUSED, EMERGENCY_STOP)
 
@@ -263,10 +294,10 @@ class RobotStateMachine:
     @full_state.setter
     def full_state(self, value: str) -> None:
         self._full_state = value
-        self._leaf_state = _leaf(value)  # the simulator asks for the leaf many times a step
+        self._leaf_state = RobotState(_leaf(value))  # the simulator asks for the leaf many times a step
 
     @property
-    def state(self) -> str:
+    def state(self) -> RobotState:
         """The current leaf state by its paper name, e.g. "YIELD"."""
         return self._leaf_state
 

@@ -42,6 +42,7 @@ from sim.motion.path_planner import GridPlanner
 from sim.physics.physics_world import PhysicsWorld
 from sim.robots.footprint import Drive
 from sim.world.scenario import Scenario, ScheduledTask, load_scenario
+from sim.engine.run_metrics import RunMetrics
 from sim.engine.snapshot import RobotSnapshot, Snapshot
 from sim.traffic.coordinator import RobotView, TrafficCoordinator
 from sim.maps.wall_rectangles import rectangles_world
@@ -189,15 +190,10 @@ class Engine:
                                 for n, m in world.robot_models.items()}
         self.coordinator = TrafficCoordinator(enabled=opts.traffic_rules)
 
-        # metrics
-        self.path_length_m: dict[str, float] = dict.fromkeys(self._names, 0.0)
-        self.task_path_length_m: dict[int, float] = defaultdict(float)
-        self.state_time_s: dict[str, Counter] = {n: Counter() for n in self._names}
-        self.state_entries: dict[str, Counter] = {n: Counter({"WAIT_FOR_GOAL": 1}) for n in self._names}
-        self.yields: Counter = Counter()
-        self.passes: Counter = Counter()
-        self.robot_robot_collisions = 0
-        self.robot_wall_collisions = 0
+        self.metrics = RunMetrics(tuple(self._names))
+        m = self.metrics  # (aliases until the stages own them)
+        self.path_length_m, self.task_path_length_m = m.path_length_m, m.task_path_length_m
+        self.state_time_s, self.state_entries, self.yields, self.passes = m.state_time_s, m.state_entries, m.yields, m.passes
         self.events_log: list[dict[str, Any]] = []  # everything, for events.jsonl
         self._wall_t0 = time.perf_counter()
         self._rtf_mark = (self._wall_t0, 0.0)
@@ -699,12 +695,19 @@ class Engine:
             self._emit({"t": round(self.sim_time_s, 6), "robot": event.task.robot_name, "event": "task",
                         "task": event.task.id, "status": event.task.status.value, "kind": event.kind})
 
+    @property
+    def robot_robot_collisions(self) -> int:
+        return self.metrics.robot_robot_collisions
+
+    @property
+    def robot_wall_collisions(self) -> int:
+        return self.metrics.robot_wall_collisions
+
     def _record_contact(self, contact) -> None:
+        self.metrics.record_contact(contact[0] == "robot")
         if contact[0] == "robot":
-            self.robot_robot_collisions += 1
             self._emit({"t": round(self.sim_time_s, 6), "event": "collision", "robots": [contact[1], contact[2]]})
         else:
-            self.robot_wall_collisions += 1
             self._emit({"t": round(self.sim_time_s, 6), "event": "collision", "robots": [contact[1]], "wall": True})
 
     # ------------------------------------------------------------------ snapshots

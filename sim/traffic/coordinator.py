@@ -10,11 +10,13 @@ The coordinator decides; the engine carries the decisions out (FSM triggers and 
 
 from __future__ import annotations
 
+import enum
 import math
 from collections import defaultdict
 from dataclasses import dataclass
 
 from fsm.constants import YIELD_TRIGGER_DISTANCE_M
+from fsm.robot_fsm import RobotState
 from fsm.traffic_rules import Pose, crossing, gives_way, head_on, pass_released, yield_released
 
 # Ours: a YIELD or PASS is released at the latest after this long, so that a higher-priority
@@ -24,7 +26,18 @@ GIVE_WAY_TIMEOUT_S = 60.0
 RETRIGGER_COOLDOWN_S = 3.0
 NEIGHBOUR_CELL_M = YIELD_TRIGGER_DISTANCE_M
 
-NAVIGATING = "NAVIGATE_TO_GOAL"
+NAVIGATING = RobotState.NAVIGATE_TO_GOAL
+
+
+class GiveWayAction(enum.StrEnum):
+    """What a rules decision tells a robot to do (the events and the console keep these names)."""
+
+    YIELD = "yield"  # paper Sect. 4.2, head-on: step aside and wait
+    PASS = "pass"  # paper Sect. 4.2, crossing: stop and wait
+    CLEAR = "clear"  # the other robot is gone: carry on
+
+
+_SUSPENDED_OR_NAVIGATING = frozenset({RobotState.PAUSED, RobotState.EMERGENCY_STOP, NAVIGATING})
 
 
 @dataclass(frozen=True)
@@ -35,7 +48,7 @@ class RobotView:
     x_m: float
     y_m: float
     motion_yaw_rad: float
-    state: str  # leaf state (paper names)
+    state: RobotState  # leaf state
     priority: int | None  # ongoing task's priority; None when idle
     remaining_m: float  # remaining path length to the station
     radius_m: float  # bounding radius of the footprint
@@ -48,7 +61,7 @@ class RobotView:
 @dataclass(frozen=True)
 class Decision:
     robot: str
-    action: str  # "yield", "pass" or "clear"
+    action: GiveWayAction
     other: str
     other_priority: int | None
     reason: str = ""
@@ -56,7 +69,7 @@ class Decision:
 
 @dataclass
 class _GiveWay:
-    kind: str  # "yield" or "pass"
+    kind: GiveWayAction  # YIELD or PASS
     other: str
     since_s: float
     leave_point: tuple[float, float]
@@ -105,18 +118,18 @@ class TrafficCoordinator:
                          a_id=lpr.name, b_id=hpr.name):
             return None
         if head_on(lpr.pose, hpr.pose):
-            return Decision(lpr.name, "yield", hpr.name, hpr.priority, "head-on")
+            return Decision(lpr.name, GiveWayAction.YIELD, hpr.name, hpr.priority, "head-on")
         if crossing(lpr.pose, hpr.pose):
-            return Decision(lpr.name, "pass", hpr.name, hpr.priority, "crossing")
+            return Decision(lpr.name, GiveWayAction.PASS, hpr.name, hpr.priority, "crossing")
         return None
 
     def _releases(self, now_s: float, by_name: dict[str, RobotView]) -> list[Decision]:
         out = []
         for name, gw in list(self._giving_way.items()):
             lpr = by_name.get(name)
-            if lpr is None or lpr.state not in ("YIELD", "PASS"):
+            if lpr is None or not lpr.state.gives_way:
                 # Left YIELD/PASS some other way, or not yet entered (the FSM may be paused).
-                if lpr is None or lpr.state not in ("PAUSED", "EMERGENCY_STOP", NAVIGATING):
+                if lpr is None or lpr.state not in _SUSPENDED_OR_NAVIGATING:
                     del self._giving_way[name]
                 continue
             hpr = by_name.get(gw.other)
@@ -124,18 +137,18 @@ class TrafficCoordinator:
             if reason:
                 del self._giving_way[name]
                 self._cooldown[(name, gw.other)] = now_s + RETRIGGER_COOLDOWN_S
-                out.append(Decision(name, "clear", gw.other, hpr.priority if hpr else None, reason))
+                out.append(Decision(name, GiveWayAction.CLEAR, gw.other, hpr.priority if hpr else None, reason))
         return out
 
     @staticmethod
     def _release_reason(now_s: float, gw: _GiveWay, lpr: RobotView, hpr: RobotView | None) -> str:
         if hpr is None:
             return "higher-priority robot gone"
-        if hpr.state not in (NAVIGATING, "YIELD", "PASS", "PAUSED", "EMERGENCY_STOP"):
+        if hpr.state not in _SUSPENDED_OR_NAVIGATING and not hpr.state.gives_way:
             return f"{hpr.name} is no longer navigating ({hpr.state})"
         if now_s - gw.since_s >= GIVE_WAY_TIMEOUT_S:
             return f"timed out after {GIVE_WAY_TIMEOUT_S:g} s"
-        if gw.kind == "yield":
+        if gw.kind is GiveWayAction.YIELD:
             if yield_released(gw.leave_point, hpr.pose, clearance_m=lpr.radius_m + hpr.radius_m):
                 return f"{hpr.name} has passed"
             return ""

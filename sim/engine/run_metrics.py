@@ -1,0 +1,59 @@
+"""What a run measured, in one object: distances, time per state, give-way counts, contacts.
+
+The engine's metrics stage updates it after every physics step; `sim.engine.metrics` (summary.json),
+the experiment and the benchmarks read it, and nothing else of the engine.
+"""
+
+from __future__ import annotations
+
+from collections import Counter, defaultdict
+from collections.abc import Iterable
+from dataclasses import dataclass, field
+
+from fsm.robot_fsm import RobotState
+
+
+@dataclass
+class RunMetrics:
+    """Everything counted during one run, keyed by robot name or task id."""
+
+    robot_names: tuple[str, ...]
+    path_length_m: dict[str, float] = field(default_factory=dict)
+    """Distance each robot drove [m]."""
+    task_path_length_m: dict[int, float] = field(default_factory=lambda: defaultdict(float))
+    """Distance driven while each task was the robot's current one [m]."""
+    state_time_s: dict[str, Counter[str]] = field(default_factory=dict)
+    """Sim seconds each robot spent in each leaf state [s]."""
+    state_entries: dict[str, Counter[str]] = field(default_factory=dict)
+    """How often each robot entered each leaf state (the initial WAIT_FOR_GOAL counts once)."""
+    yields: Counter[str] = field(default_factory=Counter)
+    """YIELD decisions per robot."""
+    passes: Counter[str] = field(default_factory=Counter)
+    """PASS decisions per robot."""
+    robot_robot_collisions: int = 0
+    """Robot-robot contact episodes."""
+    robot_wall_collisions: int = 0
+    """Robot-wall contact episodes."""
+
+    def __post_init__(self) -> None:
+        for name in self.robot_names:
+            self.path_length_m.setdefault(name, 0.0)
+            self.state_time_s.setdefault(name, Counter())
+            self.state_entries.setdefault(name, Counter({RobotState.WAIT_FOR_GOAL: 1}))
+
+    def record_motion(self, moves: Iterable[tuple[str, float, str, int | None]], dt_s: float) -> None:
+        """One physics step: (robot, distance moved [m], its state, its current task id) per robot."""
+        for name, d, state, task_id in moves:
+            self.path_length_m[name] += d
+            self.state_time_s[name][state] += dt_s
+            if task_id is not None:
+                self.task_path_length_m[task_id] += d
+
+    def record_state_entry(self, robot: str, state: str) -> None:
+        self.state_entries[robot][state] += 1
+
+    def record_contact(self, with_robot: bool) -> None:
+        if with_robot:
+            self.robot_robot_collisions += 1
+        else:
+            self.robot_wall_collisions += 1
