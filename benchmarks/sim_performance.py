@@ -33,7 +33,8 @@ import numpy as np
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
-from sim.engine.engine import PHYSICS_DT_S, PLANNING_MARGIN_M, Engine, planning_radius_m  # noqa: E402
+from sim.engine.engine import PHYSICS_DT_S, Engine  # noqa: E402
+from sim.engine.world_setup import PLANNING_MARGIN_M, planning_radius_m  # noqa: E402
 from sim.physics.lidar import MAX_BATCH, angles as lidar_angles, start_offsets  # noqa: E402
 from sim.maps.map_loader import load_map  # noqa: E402
 from sim.motion.path_planner import GridPlanner  # noqa: E402

@@ -25,7 +25,8 @@ from console.sim_worker import SimController
 from console.task_form import TaskForm
 from console.task_table_model import TaskTableModel, format_time_s
 from console.tasks_view import TasksView
-from sim.engine.commands import AssignTask, EmergencyStop, ReleaseEmergencyStop
+from sim.contract.events import StateEvent
+from sim.contract.commands import AssignTask, EmergencyStop, ReleaseEmergencyStop
 
 log = logging.getLogger(__name__)
 
@@ -238,10 +239,10 @@ class MainWindow(QMainWindow):
             for tab in self.robot_tabs.values():
                 tab.track_tasks(snap.task_updates)
         for event in snap.events:
-            if event.get("event") == "state":
-                tab = self.robot_tabs.get(event.get("robot"))
+            if isinstance(event, StateEvent):
+                tab = self.robot_tabs.get(event.robot)
                 if tab is not None:
-                    tab.add_state_event(_event_time(event, snap.sim_time_s), event.get("to"))
+                    tab.add_state_event(event.t_s, event.dest)
         current = self.tabs.currentWidget()
         for robot in snap.robots:
             tab = self.robot_tabs.get(robot.name)
@@ -311,14 +312,6 @@ class MainWindow(QMainWindow):
         rtf = snap.real_time_factor if snap is not None and not self.toolbar.is_paused() else 0.0
         self.rtf_label.setText(f"×{rtf:.1f} real time")
         self.fps_label.setText(f"map {self.map.frame_rate():.0f} fps")
-
-
-def _event_time(event: dict, default: float) -> float:
-    for key in ("t", "t_s", "time_s", "sim_time_s", "time"):
-        value = event.get(key)
-        if isinstance(value, (int, float)):
-            return float(value)
-    return default
 
 
 def create_main_window(scenario_path: str | Path | None = None, db_path: str | Path | None = None, *,

@@ -19,8 +19,8 @@ from console.task_table_model import TaskFilterProxy, TaskTableModel, format_tim
 from console.tasks_view import make_task_table
 from fsm.constants import PRIORITY_MAX, PRIORITY_MIN
 from fsm.task import Task, TaskStatus
-from sim.engine.commands import CancelTask, PauseRobot, Reprioritise, ResumeRobot
-from sim.engine.snapshot import RobotSnapshot
+from sim.contract.commands import CancelTask, PauseRobot, Reprioritise, ResumeRobot
+from sim.contract.snapshot import RobotSnapshot
 
 QUEUE_COLUMNS = ("#", "ID", "Station", "Type", "Priority", "Wait (s)", "Assigned")
 GIVING_WAY_STATES = ("YIELD", "PASS")

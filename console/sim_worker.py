@@ -12,7 +12,6 @@ emit queued signals, so the GUI never calls the engine directly.
 
 from __future__ import annotations
 
-import dataclasses
 import logging
 import math
 import sys
@@ -24,6 +23,7 @@ from typing import Any
 from PySide6.QtCore import QCoreApplication, QObject, Qt, QThread, QTimer, Signal, Slot
 
 from fsm.config.errors import FleetInputError
+from sim.contract.snapshot import Changes
 
 log = logging.getLogger(__name__)
 
@@ -97,7 +97,7 @@ class SimWorker(QObject):
         self.tasks_loaded.emit(list(self._engine.all_tasks()))
         if self._lidar is not None:
             self._engine.set_lidar_robots(self._lidar)
-        first = self._engine.snapshot()
+        first = self._engine.snapshot().with_changes(self._engine.drain_changes())
         self._rtf_sim_start_s = first.sim_time_s
         self.snapshot_ready.emit(first)
         for command in self._backlog:
@@ -219,10 +219,11 @@ class SimWorker(QObject):
                 self._timer.stop()
             self.failed.emit(f"the simulation stopped: {type(exc).__name__}: {exc}")
             return
-        for task in snap.task_updates:
+        changes = self._engine.drain_changes()
+        for task in changes.task_updates:
             self._pending_updates.pop(task.id, None)
             self._pending_updates[task.id] = task
-        self._pending_events.extend(snap.events)
+        self._pending_events.extend(changes.events)
         self._pending = snap
         if emit_now:
             self._emit_pending()
@@ -238,12 +239,8 @@ class SimWorker(QObject):
             self._rtf_wall_start_s, self._rtf_sim_start_s = now, snap.sim_time_s
         elif self._paused:
             self._rtf = 0.0
-        merged = dataclasses.replace(
-            snap,
-            task_updates=tuple(self._pending_updates.values()),
-            events=tuple(self._pending_events),
-            real_time_factor=self._rtf,
-        )
+        merged = snap.with_changes(Changes(tuple(self._pending_updates.values()), tuple(self._pending_events)),
+                                   real_time_factor=self._rtf)
         self._pending = None
         self._pending_updates = {}
         self._pending_events = []

@@ -15,7 +15,7 @@ from PySide6.QtWidgets import QComboBox, QFormLayout, QLabel, QLineEdit, QPushBu
 
 from console.world_info import StationInfo
 from fsm.constants import PRIORITY_MAX, PRIORITY_MIN
-from sim.engine.commands import AssignTask
+from sim.contract.commands import AssignTask
 
 _ERROR_STYLE = "color: #b71c1c;"
 _OK_STYLE = "color: #1b5e20;"

@@ -8,24 +8,25 @@ from pathlib import Path
 from typing import Any
 
 from fsm.config.errors import ConfigError
+from sim.contract.events import write_jsonl
 from sim.engine.engine import Engine
 
 
 def summary(engine: Engine, wall_time_s: float) -> dict[str, Any]:
     """The run's summary (the `simulate` contract); wall-clock fields aside, deterministic."""
     sim_time = engine.sim_time_s
+    m = engine.metrics
     robots = {}
-    for name, rt in engine.robots.items():
-        machine = engine.fleet.robots[name]
+    for name, r in engine.robots.items():
         robots[name] = {
-            "model": rt.nav.model.name,
-            "path_length_m": round(engine.path_length_m[name], 4),
-            "final_state": machine.state,
-            "state_time_s": {k: round(v, 4) for k, v in sorted(engine.state_time_s[name].items())},
-            "transitions": dict(sorted(engine.state_entries[name].items())),
-            "yields": engine.yields[name],
-            "passes": engine.passes[name],
-            "replans": rt.nav.replans,
+            "model": r.nav.model.name,
+            "path_length_m": round(m.path_length_m[name], 4),
+            "final_state": r.machine.state,
+            "state_time_s": {k: round(v, 4) for k, v in sorted(m.state_time_s[name].items())},
+            "transitions": dict(sorted(m.state_entries[name].items())),
+            "yields": m.yields[name],
+            "passes": m.passes[name],
+            "replans": r.nav.replans,
         }
     tasks = []
     for t in engine.fleet.manager.tasks():
@@ -33,7 +34,7 @@ def summary(engine: Engine, wall_time_s: float) -> dict[str, Any]:
             "id": t.id, "robot": t.robot_name, "goal": t.goal_id, "task_type": t.task_type,
             "priority": t.priority, "wait_time": t.wait_time, "status": t.status.value, "reason": t.reason,
             "assigned_s": t.assigned_at, "started_s": t.started_at, "arrived_s": t.arrived_at,
-            "finished_s": t.finished_at, "path_length_m": round(engine.task_path_length_m.get(t.id, 0.0), 4),
+            "finished_s": t.finished_at, "path_length_m": round(m.task_path_length_m.get(t.id, 0.0), 4),
         })
     return {
         "scenario": engine.scenario.name,
@@ -43,7 +44,7 @@ def summary(engine: Engine, wall_time_s: float) -> dict[str, Any]:
         "wall_time_s": round(wall_time_s, 3),
         "real_time_factor": round(sim_time / wall_time_s, 2) if wall_time_s > 0 else None,
         "finished": engine.finished,
-        "collisions": {"robot_robot": engine.robot_robot_collisions, "robot_wall": engine.robot_wall_collisions},
+        "collisions": {"robot_robot": m.robot_robot_collisions, "robot_wall": m.robot_wall_collisions},
         "robots": robots,
         "tasks": tasks,
     }
@@ -67,8 +68,7 @@ def write_outputs(engine: Engine, out_dir: Path, wall_time_s: float) -> dict[str
     data = summary(engine, wall_time_s)
     (out_dir / "summary.json").write_text(json.dumps(data, indent=2) + "\n", encoding="utf-8")
     with open(out_dir / "events.jsonl", "w", encoding="utf-8") as fh:
-        for record in engine.events_log:
-            fh.write(json.dumps(record, separators=(",", ":")) + "\n")
+        write_jsonl(engine.events, fh)
     return data
 
 

@@ -9,7 +9,7 @@ Conditions (`CONDITIONS`):
   tasks=its tasks)``); the per-robot runs of a seed are merged into one run record.
 
 Seeds are 1..N. For any seed != 0 the engine jitters each start pose by up to
-`sim.engine.engine.START_JITTER_M` and delays each task's release by up to `sim.engine.engine.RELEASE_JITTER_S`.
+`sim.engine.world_setup.START_JITTER_M` and delays each task's release by up to `sim.engine.task_schedule.RELEASE_JITTER_S`.
 The free-flow runs get exactly the jittered starts and release times of the full scenario for that
 seed (read from an engine built for the full scenario, stepped until the robot's tasks are
 released), then run with seed 0 (no further jitter), so each free-flow task is the same problem as
@@ -263,14 +263,15 @@ def _collect(engine, scenario, indices: list[int]) -> dict[str, Any]:
             "released_s": t.assigned_at, "started_s": started, "arrived_s": arrived, "finished_s": finished,
             "task_time_s": finished - started if completed and started is not None and finished is not None else None,
             "arrival_time_s": arrived - started if arrived is not None and started is not None else None,
-            "path_length_m": float(engine.task_path_length_m.get(t.id, 0.0)),
+            "path_length_m": float(engine.metrics.task_path_length_m.get(t.id, 0.0)),
             "task_yields": within(yields_t), "task_passes": within(passes_t),
         })
     names = list(engine.world.robot_names)
     return {"tasks": out_tasks, "sim_time_s": round(engine.sim_time_s, 4),
-            "robot_collisions": int(engine.robot_robot_collisions),
-            "wall_collisions": int(engine.robot_wall_collisions),
-            "yields": {n: int(engine.yields[n]) for n in names}, "passes": {n: int(engine.passes[n]) for n in names}}
+            "robot_collisions": int(engine.metrics.robot_robot_collisions),
+            "wall_collisions": int(engine.metrics.robot_wall_collisions),
+            "yields": {n: int(engine.metrics.yields[n]) for n in names},
+            "passes": {n: int(engine.metrics.passes[n]) for n in names}}
 
 
 # ---------------------------------------------------------------------------------------------- many runs
@@ -520,7 +521,8 @@ def run_experiment(scenario_path: str | os.PathLike[str], seeds: Sequence[int], 
                    progress: ProgressBar | bool = True, runner: Callable[[Job], dict] = run_job) -> ExperimentResult:
     """Run the whole experiment and aggregate it (no files written; see `write_results`)."""
     _worker_init()  # the parent imports pybullet too (via sim.engine.engine): mute its banner
-    from sim.engine.engine import RELEASE_JITTER_S, START_JITTER_M
+    from sim.engine.task_schedule import RELEASE_JITTER_S
+    from sim.engine.world_setup import START_JITTER_M
     from sim.world.scenario import load_scenario
 
     path = os.fspath(Path(scenario_path).resolve())

@@ -20,7 +20,7 @@ from fsm.traffic_rules import wrap_angle
 from sim.motion.local_obstacles import ObstacleView, may_turn, speed_limit_mps
 from sim.motion.path_follower import make_follower
 from sim.motion.path_planner import GridPlanner
-from sim.robots.footprint import Drive
+from sim.robots.footprint import Drive, Footprint
 from sim.robots.robot_model import RobotModel
 
 # Progress watch (ours): re-plan after this long without progress, fail after this long.
@@ -114,6 +114,15 @@ class RobotNavigator:
         self.goal_xy = None
         self.path = None
         self.mode = NavMode.HOLD
+
+    # ------------------------------------------------------------------ what others may read
+    @property
+    def footprint(self) -> Footprint:
+        return self.model.footprint
+
+    def remaining_path(self, x: float, y: float) -> np.ndarray:
+        """The path still ahead of a robot at (x, y), from its nearest point on (M, 2) [m]."""
+        return self.follower.remaining_points(x, y)
 
     # ------------------------------------------------------------------ control
     def remaining_m(self, pose: tuple[float, float, float]) -> float:

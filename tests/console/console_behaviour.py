@@ -13,7 +13,7 @@ import time
 from PySide6.QtCore import Qt
 
 from fsm.task import TaskStatus
-from sim.engine.commands import AssignTask
+from sim.contract.commands import AssignTask
 
 REQUIRED_NAMES = ("taskRobotCombo", "taskStationCombo", "taskPriorityCombo", "taskTypeCombo", "taskWaitTimeEdit",
                   "taskSendButton", "allTasksView", "robotTabs", "mapView", "playPauseButton", "speedCombo",

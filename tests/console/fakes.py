@@ -19,9 +19,10 @@ import numpy as np
 
 from fsm.config.errors import TaskRejected
 from fsm.task import Task, TaskStatus
-from sim.engine.commands import (AssignTask, CancelTask, EmergencyStop, PauseRobot, ReleaseEmergencyStop, Reprioritise,
+from sim.contract.commands import (AssignTask, CancelTask, EmergencyStop, PauseRobot, ReleaseEmergencyStop, Reprioritise,
                           ResumeRobot)
-from sim.engine.snapshot import RobotSnapshot, Snapshot
+from sim.contract.events import EngineEvent, StateEvent, TaskEvent
+from sim.contract.snapshot import Changes, RobotSnapshot, Snapshot
 
 STATE_GRAPH = {
     "states": [
@@ -166,7 +167,7 @@ class FakeEngine:
         self.lidar_robots: set[str] = set()
         self._lock = threading.Lock()
         self._inbox: list[tuple[Any, Future]] = []
-        self._events: list[dict] = []
+        self._events: list[EngineEvent] = []
         self._updates: dict[int, Task] = {}
         self.emergency_stop = False
         self._robots: dict[str, _Robot] = {}
@@ -198,20 +199,22 @@ class FakeEngine:
         for _ in range(n):
             self._physics_step(dt)
         self._start_idle_robots()
-        return self.snapshot(consume=True)
+        return self.snapshot()
 
-    def snapshot(self, consume: bool = False) -> Snapshot:
+    def snapshot(self) -> Snapshot:
         self._check_thread()
         robots = tuple(self._robot_snapshot(r) for r in self._robots.values())
-        updates = tuple(t.copy() for t in self._updates.values()) if consume else ()
-        events = tuple(self._events) if consume else ()
-        if consume:
-            self._updates.clear()
-            self._events.clear()
         finished = all(t.status.is_final for t in self.store.tasks.values())
-        return Snapshot(sim_time_s=self.time, step_index=self.step_index, robots=robots, task_updates=updates,
-                        events=events, emergency_stop=self.emergency_stop, robot_robot_collisions=0,
+        return Snapshot(sim_time_s=self.time, step_index=self.step_index, robots=robots,
+                        emergency_stop=self.emergency_stop, robot_robot_collisions=0,
                         robot_wall_collisions=0, finished=finished)
+
+    def drain_changes(self) -> Changes:
+        self._check_thread()
+        changes = Changes(tuple(t.copy() for t in self._updates.values()), tuple(self._events))
+        self._updates.clear()
+        self._events.clear()
+        return changes
 
     def all_tasks(self) -> list[Task]:
         self._check_thread()
@@ -347,13 +350,12 @@ class FakeEngine:
         task.reason = reason
         task.finished_at = self.time
         self._touch(task)
-        self._events.append({"event": "task", "t": self.time, "task": task.id, "status": status.value})
+        self._events.append(TaskEvent(self.time, task.robot_name, task.id, status.value, status.value))
 
     def _set_state(self, robot: _Robot, state: str, other: str | None = None) -> None:
         if state == robot.state:
             return
-        self._events.append({"event": "state", "t": self.time, "robot": robot.name, "from": robot.state,
-                             "to": state, "other": other})
+        self._events.append(StateEvent(self.time, robot.name, robot.state, state, other, "fake"))
         robot.state = state
         robot.since = self.time
         if state not in ("YIELD", "PASS"):

@@ -9,7 +9,7 @@ from console.robot_tab import RobotTab
 from console.task_table_model import TaskTableModel
 from fakes import STATE_GRAPH, robot_snapshot, task
 from fsm.task import TaskStatus
-from sim.engine.commands import CancelTask, PauseRobot, Reprioritise, ResumeRobot
+from sim.contract.commands import CancelTask, PauseRobot, Reprioritise, ResumeRobot
 
 
 @pytest.fixture

@@ -10,7 +10,7 @@ import pytest
 
 from console.sim_worker import SimController, SimWorker
 from fakes import FakeEngine
-from sim.engine.commands import AssignTask, CancelTask
+from sim.contract.commands import AssignTask, CancelTask
 
 
 def test_engine_is_built_and_stepped_in_the_worker_thread(qtbot, fake_factory):
@@ -133,8 +133,8 @@ def test_snapshots_are_throttled_and_merged(qtbot):
         assert len(d.engine.step_calls) > 3 * len(d.snapshots)  # many steps per emitted snapshot
         seen = {t.id for s in d.snapshots for t in s.task_updates}
         assert 4 in seen  # the cancel's update survived the merging
-        events = [e for s in d.snapshots for e in s.events if e["event"] == "state"]
-        times = [e["t"] for e in events]
+        events = [e for s in d.snapshots for e in s.events if e.kind == "state"]
+        times = [e.t_s for e in events]
         assert times == sorted(times)
     finally:
         d.close()

@@ -8,7 +8,7 @@ from PySide6.QtCore import Qt
 from console.task_form import TaskForm, parse_wait_time
 from console.world_info import stations
 from fakes import make_world
-from sim.engine.commands import AssignTask
+from sim.contract.commands import AssignTask
 
 
 @pytest.mark.parametrize(("text", "value"), [("", None), ("   ", None), ("0", 0.0), ("12", 12.0), ("2.5", 2.5),

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import json
 
-from sim.engine import commands as cmds
+from sim.contract import commands as cmds
 from sim.engine.engine import Engine
 from sim.engine.metrics import summary
 from sim.world.scenario import load_scenario

@@ -54,7 +54,7 @@ def test_higher_priority_robot_keeps_its_course(head_on_east_urgent):
     assert states_entered(e, "east") <= {"NAVIGATE_TO_GOAL", "EXECUTING_GOAL", "WAIT_FOR_GOAL"}
     east_task = next(t for t in e.fleet.manager.tasks() if t.robot_name == "east")
     straight = 46.5 - 14.0
-    assert e.task_path_length_m[east_task.id] <= 1.05 * straight
+    assert e.metrics.task_path_length_m[east_task.id] <= 1.05 * straight
     assert e.robot_robot_collisions == 0
 
 
@@ -114,4 +114,4 @@ def test_an_idle_robot_in_the_corridor_makes_way_for_a_busy_one(tmp_path, parked
     assert made_way and made_way[0]["robot"] == "parked" and made_way[0]["other"] == "busy"
     assert states_entered(e, "parked") == set()  # it has no task: it stays in WAIT_FOR_GOAL
     assert e.robot_robot_collisions == 0
-    assert e.task_path_length_m[t.id] <= 1.05 * (46.5 - 14.0)  # the busy robot kept its course
+    assert e.metrics.task_path_length_m[t.id] <= 1.05 * (46.5 - 14.0)  # the busy robot kept its course

@@ -1,0 +1,117 @@
+"""What happened during a run, as typed, frozen events, and their one serialisation to events.jsonl.
+
+Each event carries its own sim time `t_s`. `to_record()` gives the events.jsonl record (the keys
+`t`, `event`, `robot`, ... that tools and the console read); nothing else writes those records.
+"""
+
+from __future__ import annotations
+
+import enum
+import json
+from collections.abc import Iterable
+from dataclasses import dataclass
+from typing import Any, ClassVar, TextIO
+
+
+class EventKind(enum.StrEnum):
+    """The `event` field of an events.jsonl record."""
+
+    STATE = "state"  # a robot's state machine changed state
+    TASK = "task"  # a task's status changed
+    COLLISION = "collision"  # a contact episode began
+    MAKE_WAY = "make_way"  # an idle robot moves off a busy robot's path
+    YIELD_BLOCKED = "yield_blocked"  # a robot told to YIELD found no room to step aside
+
+
+def _t(t_s: float) -> float:
+    return round(t_s, 6)
+
+
+@dataclass(frozen=True)
+class StateEvent:
+    """Robot `robot` went from `source` to `dest` (leaf names) on `trigger`."""
+
+    kind: ClassVar[EventKind] = EventKind.STATE
+    t_s: float
+    robot: str
+    source: str
+    dest: str
+    other: str | None  # the robot given way to, on entering YIELD or PASS
+    trigger: str
+
+    def to_record(self) -> dict[str, Any]:
+        return {"t": _t(self.t_s), "robot": self.robot, "event": self.kind.value, "from": self.source,
+                "to": self.dest, "other": self.other, "trigger": self.trigger}
+
+
+@dataclass(frozen=True)
+class TaskEvent:
+    """Task `task_id` of `robot` changed (`change`: the fleet event kind) to `status`."""
+
+    kind: ClassVar[EventKind] = EventKind.TASK
+    t_s: float
+    robot: str
+    task_id: int
+    status: str
+    change: str
+
+    def to_record(self) -> dict[str, Any]:
+        return {"t": _t(self.t_s), "robot": self.robot, "event": self.kind.value, "task": self.task_id,
+                "status": self.status, "kind": self.change}
+
+
+@dataclass(frozen=True)
+class CollisionEvent:
+    """A contact episode began between `robots` (two), or one robot and a wall."""
+
+    kind: ClassVar[EventKind] = EventKind.COLLISION
+    t_s: float
+    robots: tuple[str, ...]
+    wall: bool = False
+
+    @property
+    def robot(self) -> str:
+        return self.robots[0]
+
+    def to_record(self) -> dict[str, Any]:
+        record: dict[str, Any] = {"t": _t(self.t_s), "event": self.kind.value, "robots": list(self.robots)}
+        if self.wall:
+            record["wall"] = True
+        return record
+
+
+@dataclass(frozen=True)
+class MakeWayEvent:
+    """Idle robot `robot` moves to `to_xy` (None: found no free spot) for busy robot `other`."""
+
+    kind: ClassVar[EventKind] = EventKind.MAKE_WAY
+    t_s: float
+    robot: str
+    other: str
+    to_xy: tuple[float, float] | None
+
+    def to_record(self) -> dict[str, Any]:
+        to = None if self.to_xy is None else [round(self.to_xy[0], 3), round(self.to_xy[1], 3)]
+        return {"t": _t(self.t_s), "robot": self.robot, "event": self.kind.value, "other": self.other, "to": to}
+
+
+@dataclass(frozen=True)
+class YieldBlockedEvent:
+    """Robot `robot`, told to YIELD to `other`, found no room to step aside."""
+
+    kind: ClassVar[EventKind] = EventKind.YIELD_BLOCKED
+    t_s: float
+    robot: str
+    other: str
+
+    def to_record(self) -> dict[str, Any]:
+        return {"t": self.t_s, "robot": self.robot, "event": self.kind.value, "other": self.other}
+
+
+EngineEvent = StateEvent | TaskEvent | CollisionEvent | MakeWayEvent | YieldBlockedEvent
+
+
+def write_jsonl(events: Iterable[EngineEvent], fh: TextIO) -> None:
+    """events.jsonl: one compact JSON record per line, in the order the events happened."""
+    for event in events:
+        fh.write(json.dumps(event.to_record(), separators=(",", ":")) + "\n")

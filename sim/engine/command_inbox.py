@@ -1,0 +1,68 @@
+"""The commands stage: operator commands queued from any thread, applied at the start of a step."""
+
+from __future__ import annotations
+
+import logging
+import queue
+from concurrent.futures import Future
+from typing import Any
+
+from fsm.config.errors import TaskRejected
+from fsm.task import Task
+from fsm.task_manager import TaskManager
+from sim.contract import commands as cmds
+
+log = logging.getLogger(__name__)
+
+
+def apply_command(manager: TaskManager, command: cmds.Command) -> Task | None:
+    """Carry out one command on the task manager; the Task for assign/cancel/reprioritise."""
+    if isinstance(command, cmds.AssignTask):
+        return manager.assign(command.robot, command.station, command.priority, command.task_type,
+                              command.wait_time_s)
+    if isinstance(command, cmds.CancelTask):
+        return manager.cancel(command.task_id)
+    if isinstance(command, cmds.Reprioritise):
+        return manager.reprioritise(command.task_id, command.priority)
+    if isinstance(command, cmds.PauseRobot):
+        manager.pause_robot(command.robot)
+    elif isinstance(command, cmds.ResumeRobot):
+        manager.resume_robot(command.robot)
+    elif isinstance(command, cmds.EmergencyStop):
+        manager.emergency_stop()
+    elif isinstance(command, cmds.ReleaseEmergencyStop):
+        manager.release_emergency_stop()
+    else:
+        raise TypeError(f"unknown command {command!r}")
+    return None
+
+
+class CommandInbox:
+    """A thread-safe queue of (command, Future); the owner thread applies them all at once."""
+
+    def __init__(self, manager: TaskManager) -> None:
+        self._manager = manager
+        self._queue: queue.Queue[tuple[cmds.Command, Future[Any]]] = queue.Queue()
+
+    def submit(self, command: cmds.Command) -> Future[Any]:
+        """Queue a command (any thread); its Future resolves when the owner applies it."""
+        future: Future[Any] = Future()
+        self._queue.put((command, future))
+        return future
+
+    def apply_all(self) -> None:
+        """Apply every queued command (owner thread); a rejected one fails its Future only."""
+        while True:
+            try:
+                command, future = self._queue.get_nowait()
+            except queue.Empty:
+                return
+            if not future.set_running_or_notify_cancel():
+                continue
+            try:
+                future.set_result(apply_command(self._manager, command))
+            except TaskRejected as exc:
+                future.set_exception(exc)
+            except Exception as exc:  # a bug must not kill the loop; the caller sees it
+                log.exception("command %r failed", command)
+                future.set_exception(exc)

@@ -1,0 +1,84 @@
+"""The events stage: turns state-machine changes, fleet events and contacts into typed events,
+keeps the run's full log, and tracks which tasks changed since the last drain."""
+
+from __future__ import annotations
+
+import logging
+from collections.abc import Callable
+
+from fsm.fleet_events import FleetEvent, FleetEventKind
+from fsm.robot_fsm import StateChange
+from fsm.task import Task
+from sim.contract.events import CollisionEvent, EngineEvent, StateEvent, TaskEvent
+from sim.contract.snapshot import Changes
+
+log = logging.getLogger(__name__)
+
+# The fleet events that become `task` records in events.jsonl.
+_TASK_RECORD_KINDS = frozenset({
+    FleetEventKind.ASSIGNED, FleetEventKind.STARTED, FleetEventKind.COMPLETED, FleetEventKind.CANCELLED,
+    FleetEventKind.FAILED, FleetEventKind.PREEMPTED, FleetEventKind.RESTORED, FleetEventKind.ARRIVED,
+    FleetEventKind.REPRIORITISED})
+
+
+class EventLog:
+    """Collects events in the order they happen; `drain()` hands out what is new exactly once."""
+
+    def __init__(self, clock: Callable[[], float], task_lookup: Callable[[int], Task]) -> None:
+        self._clock = clock
+        self._task = task_lookup
+        self.events: list[EngineEvent] = []  # everything, for events.jsonl
+        self._pending: list[EngineEvent] = []
+        self._changed_task_ids: set[int] = set()
+        self.open_task_ids: set[int] = set()  # tasks not yet completed, cancelled or failed
+        self.emergency_stop = False
+        self.on_state_entry: Callable[[str, str], None] | None = None  # (robot, state), for the metrics
+
+    def emit(self, event: EngineEvent) -> None:
+        self.events.append(event)
+        self._pending.append(event)
+
+    def track_tasks(self, tasks: list[Task]) -> None:
+        """Tasks known at start (restored from a store): shown once, open ones awaited."""
+        for task in tasks:
+            self._changed_task_ids.add(task.id)
+            if not task.status.is_final:
+                self.open_task_ids.add(task.id)
+
+    def drain(self) -> Changes:
+        """The task updates and events since the previous drain (each handed out once)."""
+        updates = tuple(self._task(i) for i in sorted(self._changed_task_ids))
+        events = tuple(self._pending)
+        self._changed_task_ids.clear()
+        self._pending = []
+        return Changes(updates, events)
+
+    # ---- listeners ---------------------------------------------------------------------------
+    def state_changed(self, robot: str, change: StateChange, giving_way_to: str | None) -> None:
+        if self.on_state_entry is not None:
+            self.on_state_entry(robot, change.dest)
+        other = giving_way_to if change.dest in ("YIELD", "PASS") else None
+        self.emit(StateEvent(self._clock(), robot, change.source, change.dest, other, change.trigger))
+
+    def fleet_event(self, event: FleetEvent) -> None:
+        if event.kind == FleetEventKind.EMERGENCY_STOP:
+            self.emergency_stop = True
+        elif event.kind == FleetEventKind.EMERGENCY_RELEASED:
+            self.emergency_stop = False
+        if event.task is None:
+            return
+        self._changed_task_ids.add(event.task.id)
+        if event.task.status.is_final:
+            self.open_task_ids.discard(event.task.id)
+        else:
+            self.open_task_ids.add(event.task.id)
+        if event.kind in _TASK_RECORD_KINDS:
+            self.emit(TaskEvent(self._clock(), event.task.robot_name, event.task.id, event.task.status.value,
+                                event.kind))
+
+    def contact(self, contact: tuple[str, ...]) -> None:
+        """A new contact episode from the physics: ("robot", a, b) or ("wall", robot, ...)."""
+        if contact[0] == "robot":
+            self.emit(CollisionEvent(self._clock(), (contact[1], contact[2])))
+        else:
+            self.emit(CollisionEvent(self._clock(), (contact[1],), wall=True))

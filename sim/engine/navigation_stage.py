@@ -1,0 +1,130 @@
+"""The driving stage: each robot's drive follows its state machine, gets its velocity command,
+reports arrival, and is watched for progress towards its station.
+
+Per state: NAVIGATE_TO_GOAL plans (a new task) or re-plans (back from YIELD/PASS/pause) to the
+station; entering YIELD starts the side-step; an idle robot making way keeps moving aside; every
+other state holds (EXECUTING_GOAL, PASS, PAUSED, EMERGENCY_STOP) or drops the goal (idle).
+"""
+
+from __future__ import annotations
+
+import logging
+from collections.abc import Sequence
+
+import numpy as np
+
+from fsm.robot_fsm import RobotState
+from sim.motion.navigation import NavMode
+from sim.motion.sim_robot import SimRobot
+from sim.engine.sensing import ObstacleSensing
+from sim.traffic.traffic_stage import TrafficStage
+from sim.world.world_info import WorldInfo
+
+log = logging.getLogger(__name__)
+
+
+class NavigationStage:
+    """Owns what each robot's drive last saw of its machine (state and task)."""
+
+    def __init__(self, robots: Sequence[SimRobot], world: WorldInfo, traffic: TrafficStage,
+                 sensing: ObstacleSensing, planning_margin_m: float) -> None:
+        self._robots = list(robots)
+        self._by_name = {r.name: r for r in robots}
+        self._world = world
+        self._traffic = traffic
+        self._sensing = sensing
+        self._margin_m = planning_margin_m
+        self._seen_state = {r.name: r.machine.state for r in robots}
+        self._last_replan_key: dict[str, tuple] = {}  # where it was and what blocked it at its last re-plan
+
+    # ---- react to states -------------------------------------------------------------------------
+    def sync_all(self, poses: np.ndarray, now_s: float) -> None:
+        for r in self._robots:
+            self.sync(r.name, poses, now_s)
+
+    def sync(self, name: str, poses: np.ndarray, now_s: float) -> None:
+        """Bring robot `name`'s drive in line with its state machine."""
+        r = self._by_name[name]
+        machine, nav = r.machine, r.nav
+        state = machine.state
+        task_id = machine.current_task_id
+        entered = state != self._seen_state[name]
+        making_way = self._traffic.make_way.for_whom(name)
+        if state == RobotState.NAVIGATE_TO_GOAL and task_id is not None:
+            if task_id != nav.task_id or nav.mode is not NavMode.GOAL:
+                pose = tuple(poses[r.index])
+                goal_id = machine.current_goal_id
+                if task_id != nav.task_id:
+                    station = self._world.stations[goal_id]
+                    ok = nav.set_goal(task_id, (station.x_m, station.y_m), pose, now_s)
+                else:
+                    ok = nav.resume_goal(pose, now_s)
+                if not ok:
+                    self.fail(name, f"no path to station {goal_id!r} from ({pose[0]:.2f}, {pose[1]:.2f})")
+        elif state == RobotState.YIELD:
+            if entered:
+                self._traffic.start_yield(name, tuple(poses[r.index]), now_s)
+        elif state == RobotState.WAIT_FOR_GOAL and making_way is not None:
+            if nav.mode is NavMode.SIDESTEP and self._traffic.make_way.timed_out(name, now_s):
+                nav.hold()  # could not get there: stay where it is
+        else:
+            if state == RobotState.WAIT_FOR_GOAL or task_id != nav.task_id:
+                nav.clear_goal()
+            else:
+                nav.hold()
+        if state != RobotState.WAIT_FOR_GOAL:
+            self._traffic.make_way.forget(name)
+        self._seen_state[name] = machine.state
+
+    def fail(self, name: str, reason: str) -> None:
+        log.info("%s: task failed: %s", name, reason)
+        r = self._by_name[name]
+        r.nav.clear_goal()
+        self._traffic.forget(name)
+        r.machine.fail(reason)
+
+    # ---- drive -----------------------------------------------------------------------------------
+    def commands(self, poses: np.ndarray, dt_s: float) -> tuple[np.ndarray, list[str]]:
+        """Velocity commands (rows of vx, vy, wz by physics row) and the robots that arrived."""
+        commands: list = [None] * len(self._robots)
+        arrivals = []
+        pose_rows = poses.tolist()  # plain floats: the controllers' scalar arithmetic is faster on them
+        for r in self._robots:
+            pose = tuple(pose_rows[r.index])
+            view = self._sensing.state[r.name].view(holding=r.nav.mode is NavMode.HOLD)
+            vel, done = r.nav.command(pose, dt_s, view)
+            commands[r.index] = (vel.vx_mps, vel.vy_mps, vel.wz_radps)
+            if done and r.nav.mode is NavMode.GOAL:
+                arrivals.append(r.name)
+        return np.array(commands, dtype=float).reshape(-1, 3), arrivals
+
+    def arrive(self, names: list[str]) -> None:
+        """The robots reached their station this step: tell their machines."""
+        for name in names:
+            r = self._by_name[name]
+            if r.machine.state == RobotState.NAVIGATE_TO_GOAL:
+                r.nav.clear_goal()
+                r.machine.arrived()
+
+    # ---- progress watch --------------------------------------------------------------------------
+    def watch_progress(self, poses: np.ndarray, now_s: float) -> None:
+        for r in self._robots:
+            self._watch(r, tuple(poses[r.index]), now_s)
+
+    def _watch(self, r: SimRobot, pose: tuple, now_s: float) -> None:
+        verdict = r.nav.progress(pose, now_s)
+        if verdict == "replan":
+            path = r.nav.remaining_path(pose[0], pose[1])
+            reach = r.nav.planner.robot_radius_m + self._margin_m
+            blocked = self._traffic.robots_in_the_way(r.name, pose, path, reach)
+            # The same robots in the same places around a robot that has not moved would give the
+            # same detour again: a blocked search costs ~10-25 ms, so it is not repeated.
+            key = (round(pose[0], 1), round(pose[1], 1),
+                   tuple(sorted((round(x, 1), round(y, 1)) for x, y, _ in blocked)))
+            if key == self._last_replan_key.get(r.name):
+                r.nav.postpone_replan(now_s)
+                return
+            self._last_replan_key[r.name] = key
+            r.nav.replan(pose, now_s, blocked or None, reset_progress=False)
+        elif verdict == "fail":
+            self.fail(r.name, f"stuck: no progress towards the station for {r.nav.stalled_s(now_s):.0f} s")

@@ -1,0 +1,37 @@
+"""The scheduling stage: a scenario's tasks, released to the task manager at their sim time `at`."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from fsm.task_manager import TaskManager
+from sim.world.scenario import Scenario, ScheduledTask
+
+# Seeded variation (ours, for repeated experiments): any seed but 0 delays each scheduled task's
+# release by up to this much.
+RELEASE_JITTER_S = 0.5
+
+
+class TaskSchedule:
+    """The scenario's tasks in release order; empty when the task store already held tasks (a
+    reopened console database), so that they are never assigned twice."""
+
+    def __init__(self, scenario: Scenario, rng: np.random.Generator, *, enabled: bool) -> None:
+        self._due: list[tuple[float, int, ScheduledTask]] = []
+        if not enabled:
+            return
+        jitter = scenario.options.seed != 0
+        for i, task in enumerate(scenario.tasks):
+            at = task.at_s + (float(rng.uniform(0.0, RELEASE_JITTER_S)) if jitter else 0.0)
+            self._due.append((at, i, task))
+        self._due.sort(key=lambda item: (item[0], item[1]))
+
+    @property
+    def empty(self) -> bool:
+        return not self._due
+
+    def release_due(self, now_s: float, manager: TaskManager) -> None:
+        """Assign every task whose release time has come."""
+        while self._due and self._due[0][0] <= now_s + 1e-9:
+            _, _, t = self._due.pop(0)
+            manager.assign(t.robot, t.goal, t.priority, t.task_type, t.wait_time_s)

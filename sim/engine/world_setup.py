@@ -1,0 +1,65 @@
+"""Building a run's world once: seeded start poses, one planner per robot size, the physics bodies."""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Mapping
+
+import numpy as np
+
+from sim.motion.path_planner import GridPlanner
+from sim.robots.robot_model import RobotModel
+from sim.world.world_info import WorldInfo
+
+# Seeded variation (ours, for repeated experiments): seed 0 is the nominal scenario; any other
+# seed moves each start by up to this much (the release jitter is in sim.engine.task_schedule).
+START_JITTER_M = 0.05
+# Planning (ours): a round robot keeps its radius plus PLANNING_MARGIN_M off walls; a rectangular
+# one its inscribed radius plus RECT_TURNING_ALLOWANCE_M (its circumscribed radius would shut it
+# out of the hospital's 1.4 m doors) plus the margin. The margin is wider than the local obstacle
+# window (sim.motion.local_obstacles.LOCAL_MARGIN_M), so walls beside a planned path never stop a robot.
+PLANNING_MARGIN_M = 0.10
+RECT_TURNING_ALLOWANCE_M = 0.10
+
+
+def planning_radius_m(model: RobotModel) -> float:
+    """The disc the global planner keeps clear of walls (before PLANNING_MARGIN_M) [m]."""
+    if model.footprint.is_circle:
+        return model.radius_m
+    return model.inscribed_radius_m + RECT_TURNING_ALLOWANCE_M
+
+
+def jittered_starts(world: WorldInfo, seed: int, rng: np.random.Generator) -> dict[str, tuple[float, float, float]]:
+    """The scenario's start poses; with a seed other than 0, each moved by up to START_JITTER_M
+    to a free spot (the rng's first draws, so that a seed always gives the same run)."""
+    starts = dict(world.start_poses)
+    if seed == 0:
+        return starts
+    for name, (x, y, yaw) in starts.items():
+        radius = world.robot_models[name].inscribed_radius_m
+        for _ in range(20):
+            dx, dy = rng.uniform(-START_JITTER_M, START_JITTER_M, size=2)
+            if world.grid.footprint_free(x + dx, y + dy, radius):
+                starts[name] = (float(x + dx), float(y + dy), yaw)
+                break
+    return starts
+
+
+def build_planners(world: WorldInfo, models: Mapping[str, RobotModel]) -> tuple[dict[str, GridPlanner], float]:
+    """One planner per planning radius (robots of one size share it), every station's cost-to-go
+    field built now; the planner of each robot, and the seconds the fields took.
+
+    A field costs ~25 ms of C code that holds the GIL: built on a robot's first trip it would stall
+    the console's GUI thread mid-run and make planning latency jumpy; afterwards a plan takes ~1-2 ms."""
+    planners: dict[float, GridPlanner] = {}
+    by_robot: dict[str, GridPlanner] = {}
+    for name, model in models.items():
+        radius = round(planning_radius_m(model), 3)
+        if radius not in planners:
+            planners[radius] = GridPlanner(world.grid, robot_radius_m=radius, margin_m=PLANNING_MARGIN_M)
+        by_robot[name] = planners[radius]
+    t0 = time.perf_counter()
+    goals = [(st.x_m, st.y_m) for st in world.stations.values()]
+    for planner in planners.values():
+        planner.warm(goals)
+    return by_robot, time.perf_counter() - t0
