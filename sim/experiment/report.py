@@ -11,9 +11,14 @@ from __future__ import annotations
 import logging
 import math
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
+
+if TYPE_CHECKING:
+    from sim.experiment.records import Trajectory
+    from sim.experiment.runner import ExperimentResult
+    from sim.maps.occupancy_grid import OccupancyGrid
 
 log = logging.getLogger(__name__)
 
@@ -128,7 +133,7 @@ def _runs_table(summary: dict) -> list[str]:
     return lines
 
 
-def write_report(result, out_dir: str | Path, *, plots: bool = True) -> Path:
+def write_report(result: ExperimentResult, out_dir: str | Path, *, plots: bool = True) -> Path:
     """Write DIR/report.md (and the plots unless `plots` is False); returns the report's path."""
     out = Path(out_dir)
     s = result.summary
@@ -217,13 +222,13 @@ def _figure(w: float, h: float):
     return fig
 
 
-def write_plots(result, out: Path) -> dict[str, str]:
+def write_plots(result: ExperimentResult, out: Path) -> dict[str, str]:
     import matplotlib
 
     matplotlib.use("Agg", force=False)
     files = {}
     rows = result.rows
-    prios = sorted({r["priority"] for r in rows}, reverse=True)
+    prios = sorted({r.task.priority for r in rows}, reverse=True)
     conds = ["rules", "no_rules", "free_flow"]
 
     # 1. task time per priority class
@@ -231,8 +236,8 @@ def write_plots(result, out: Path) -> dict[str, str]:
     ax = fig.add_subplot(111)
     width = 0.8 / len(conds)
     for k, cond in enumerate(conds):
-        data = [[r["task_time_s"] for r in rows if r["condition"] == cond and r["priority"] == p
-                 and r["task_time_s"] is not None] or [math.nan] for p in prios]
+        data = [[r.task.task_time_s for r in rows if r.condition == cond and r.task.priority == p
+                 and r.task.task_time_s is not None] or [math.nan] for p in prios]
         pos = np.arange(len(prios)) + (k - 1) * width
         bp = ax.boxplot(data, positions=pos, widths=width * 0.85, whis=(5, 95), patch_artist=True,
                         showfliers=True, manage_ticks=False, medianprops={"color": "k"})
@@ -256,7 +261,8 @@ def write_plots(result, out: Path) -> dict[str, str]:
         for k, cond in enumerate(("rules", "no_rules")):
             med, lo, hi = [], [], []
             for p in prios:
-                v = [r[col] for r in rows if r["condition"] == cond and r["priority"] == p and r[col] is not None]
+                v = [getattr(r, col) for r in rows
+                     if r.condition == cond and r.task.priority == p and getattr(r, col) is not None]
                 if v:
                     m = float(np.median(v))
                     med.append(m)
@@ -280,16 +286,16 @@ def write_plots(result, out: Path) -> dict[str, str]:
     files["ratio"] = PLOT_FILES["ratio"]
 
     # 3. trajectories
-    trajectories = {r["condition"]: r["trajectory"] for r in result.runs if r.get("trajectory")}
+    trajectories = {r.condition: r.trajectory for r in result.runs if r.trajectory}
     if trajectories:
-        grid = _grid_of(result.summary["scenario_file"])
+        grid = result.grid
         panels = [c for c in ("rules", "no_rules") if c in trajectories]
         ratio = grid.height_m / grid.width_m if grid is not None else 0.6
         fig = _figure(7.5 * len(panels), 7.5 * ratio + 1.2)
         for i, cond in enumerate(panels):
             ax = fig.add_subplot(1, len(panels), i + 1)
             _draw_trajectories(ax, grid, trajectories[cond])
-            seed = next(r["seed"] for r in result.runs if r["condition"] == cond and r.get("trajectory"))
+            seed = next(r.seed for r in result.runs if r.condition == cond and r.trajectory)
             ax.set_title(f"{cond}, seed {seed}")
         fig.tight_layout()
         fig.savefig(out / PLOT_FILES["trajectories"])
@@ -297,35 +303,24 @@ def write_plots(result, out: Path) -> dict[str, str]:
     return files
 
 
-def _grid_of(scenario_file: str):
-    try:
-        from sim.world.scenario import load_scenario
-        from sim.world.world_info import resolve_world
-
-        return resolve_world(load_scenario(scenario_file)).grid
-    except Exception:
-        log.exception("cannot load the map of %s for the trajectory plot", scenario_file)
-        return None
-
-
-def _draw_trajectories(ax, grid, traj: dict) -> None:
+def _draw_trajectories(ax: Any, grid: OccupancyGrid | None, traj: Trajectory) -> None:
     if grid is not None:
         x0, y0 = grid.origin_x_m, grid.origin_y_m
         extent = (x0, x0 + grid.nx * grid.resolution_m, y0, y0 + grid.ny * grid.resolution_m)
         ax.imshow(grid.occupied.astype(float), origin="lower", extent=extent, cmap="Greys", vmin=0, vmax=1.6,
                   interpolation="nearest")
-    names = list(traj["x"])
+    names = list(traj.x)
     colours = {n: f"C{i % 10}" for i, n in enumerate(names)}
     for n in names:
-        x, y = np.asarray(traj["x"][n]), np.asarray(traj["y"][n])
+        x, y = np.asarray(traj.x[n]), np.asarray(traj.y[n])
         if x.size == 0:
             continue
         ax.plot(x, y, "-", color=colours[n], lw=1.6, label=n)
         ax.plot(x[0], y[0], "o", mfc="none", color=colours[n], ms=7)
         ax.plot(x[-1], y[-1], "x", color=colours[n], ms=7)
-    for mark in traj["marks"]:
-        ax.plot(mark["x_m"], mark["y_m"], "^" if mark["state"] == "YIELD" else "s", ms=9,
-                color=colours.get(mark["robot"], "k"), mec="k", mew=1.0)
+    for mark in traj.marks:
+        ax.plot(mark.x_m, mark.y_m, "^" if mark.state == "YIELD" else "s", ms=9,
+                color=colours.get(mark.robot, "k"), mec="k", mew=1.0)
     ax.plot([], [], "^", color="w", mec="k", label="YIELD")
     ax.plot([], [], "s", color="w", mec="k", label="PASS")
     ax.set_aspect("equal")

@@ -11,6 +11,9 @@ import pytest
 
 from hospital_fleet.cli import main
 from sim.experiment import runner as ex
+from sim.experiment.aggregation import task_rows
+from sim.experiment.records import RunRecord, RunStatus, TaskRecord
+from sim.experiment.report import write_report
 from tests.sim.scenario_factory import CORRIDOR_STATIONS, NORTH_CORRIDOR_Y, robot, task, write_scenario
 
 STATIONS = CORRIDOR_STATIONS + [{"id": "north_x34", "x": 34.0, "y": NORTH_CORRIDOR_Y, "name": "North corridor at x = 34"}]
@@ -78,19 +81,26 @@ def test_quick_experiment_writes_everything_and_free_flow_is_the_bound(tmp_path)
     assert "![trajectories](trajectories.png)" in report
 
 
-def test_a_crashing_run_is_reported_not_dropped(tmp_path, monkeypatch):
-    monkeypatch.setenv(ex.FAIL_ENV, "no_rules:2")
+def fail_no_rules_seed_2(job):
+    """A job runner that makes run no_rules seed 2 raise (module level, so a pool could pickle it)."""
+    if (job.condition, job.seed) == ("no_rules", 2):
+        raise RuntimeError("deliberate failure")
+    return ex.run_job(job)
+
+
+def test_a_crashing_run_is_reported_not_dropped(tmp_path):
     out = tmp_path / "out"
-    code = main(["experiment", str(head_on(tmp_path)), "--out", str(out), "--seeds", "2", "--jobs", "1", "--quiet",
-                 "--no-plots", "--max-sim-time", "60"])
-    assert code == 3
+    result = ex.run_experiment(head_on(tmp_path), [1, 2], jobs=1, max_sim_time_s=60, progress=False,
+                               runner=fail_no_rules_seed_2)
+    write_report(result, ex.write_results(result, out), plots=False)
     s = json.loads((out / "summary.json").read_text())
     crashed = [r for r in s["not_finished"] if r["status"] == "crashed"]
     assert [(r["condition"], r["seed"]) for r in crashed] == [("no_rules", 2)]
-    assert "deliberate failure" in crashed[0]["reason"]
+    assert crashed[0]["reason"] == "RuntimeError: deliberate failure"
     assert s["conditions"]["no_rules"]["runs"] == 2 and s["conditions"]["no_rules"]["runs_crashed"] == 1
     rows = [r for r in read_rows(out) if r["condition"] == "no_rules" and r["seed"] == "2"]
     assert len(rows) == 2 and {r["status"] for r in rows} == {"not_run"} and {r["run_status"] for r in rows} == {"crashed"}
+    assert {r["yields"] for r in rows} == {r["robot_collisions"] for r in rows} == {""}  # a crashed run counted nothing
     report = (out / "report.md").read_text()
     assert "did not finish" in report and "deliberate failure" in report
 
@@ -129,18 +139,17 @@ def test_no_ratio_for_a_task_started_after_its_robots_failed_task():
     scenario = SimpleNamespace(tasks=st)
 
     def t(index, status, started, finished, time_s):
-        return {"task_id": index + 1, "task_index": index, "robot": "r", "goal": st[index].goal, "task_type": "x",
-                "priority": st[index].priority, "status": status, "reason": None, "released_s": 0.0,
-                "started_s": started, "arrived_s": None, "finished_s": finished, "task_time_s": time_s,
-                "arrival_time_s": None, "path_length_m": 5.0, "task_yields": 0, "task_passes": 0}
+        return TaskRecord(task_id=index + 1, task_index=index, robot="r", goal=st[index].goal, task_type="x",
+                          priority=st[index].priority, status=status, reason=None, released_s=0.0,
+                          started_s=started, finished_s=finished, task_time_s=time_s, path_length_m=5.0,
+                          task_yields=0, task_passes=0)
 
     def run(cond, tasks):
-        return {"condition": cond, "seed": 1, "status": "finished", "reason": None, "tasks": tasks,
-                "yields": {"r": 0}, "passes": {"r": 0}, "robot_collisions": 0}
+        return RunRecord(cond, 1, status=RunStatus.FINISHED, tasks=tasks, yields={"r": 0}, passes={"r": 0})
 
     runs = [run("no_rules", [t(0, "failed", 0.0, 60.0, None), t(1, "completed", 60.0, 70.0, 10.0)]),
             run("free_flow", [t(0, "completed", 0.0, 30.0, 30.0), t(1, "completed", 30.0, 50.0, 20.0)])]
-    rows = {(r["condition"], r["task_index"]): r for r in ex.task_rows(runs, scenario)}
-    assert rows[("no_rules", 1)]["after_unfinished_task"] == 1
-    assert rows[("no_rules", 1)]["time_ratio_to_free_flow"] is None
-    assert rows[("free_flow", 1)]["time_ratio_to_free_flow"] == 1.0
+    rows = {(r.condition, r.task.task_index): r for r in task_rows(runs, scenario)}
+    assert rows[("no_rules", 1)].after_unfinished_task == 1
+    assert rows[("no_rules", 1)].time_ratio_to_free_flow is None
+    assert rows[("free_flow", 1)].time_ratio_to_free_flow == 1.0
