@@ -38,6 +38,7 @@ def run(args: argparse.Namespace) -> int:
     from fsm.config.errors import ConfigError
     from sim.experiment import runner as ex
     from sim.experiment.report import write_report
+    from sim.experiment.results import write_results
 
     if args.seeds is not None and args.seeds < 1:
         raise ConfigError(f"must be >= 1, got {args.seeds}", field="--seeds")
@@ -52,10 +53,10 @@ def run(args: argparse.Namespace) -> int:
     from sim.world.scenario import find_scenario
 
     ensure_output_dir(args.out)
-    result = ex.run_experiment(find_scenario(args.scenario), range(1, n + 1), jobs=args.jobs, max_sim_time_s=args.max_sim_time,
-                               run_timeout_s=args.run_timeout or ex.DEFAULT_RUN_TIMEOUT_S,
-                               progress=not args.quiet)
-    out = ex.write_results(result, args.out)
+    result = ex.run_experiment(find_scenario(args.scenario), range(1, n + 1), jobs=args.jobs,
+                               max_sim_time_s=args.max_sim_time,
+                               run_timeout_s=args.run_timeout or ex.DEFAULT_RUN_TIMEOUT_S, progress=not args.quiet)
+    out = write_results(result, args.out)
     report = write_report(result, out, plots=not args.no_plots)
     s = result.summary
     failed = s["not_finished"]

@@ -17,7 +17,7 @@ import numpy as np
 
 if TYPE_CHECKING:
     from sim.experiment.records import Trajectory
-    from sim.experiment.runner import ExperimentResult
+    from sim.experiment.results import ExperimentResult
     from sim.maps.occupancy_grid import OccupancyGrid
 
 log = logging.getLogger(__name__)
@@ -25,11 +25,13 @@ log = logging.getLogger(__name__)
 CONDITION_COLOURS = {"rules": "#1f77b4", "no_rules": "#d62728", "free_flow": "#2ca02c"}
 PLOT_FILES = {"time": "task_time_by_priority.png", "ratio": "ratio_to_free_flow.png",
               "trajectories": "trajectories.png"}
+NO_VALUE = "\N{EN DASH}"
+"""What a table cell or the seed range shows where there is no number."""
 
 
 def _fmt(v: Any, digits: int = 2, suffix: str = "") -> str:
     if v is None or (isinstance(v, float) and not math.isfinite(v)):
-        return "–"
+        return NO_VALUE
     return f"{v:.{digits}f}{suffix}"
 
 
@@ -110,7 +112,7 @@ def _table(summary: dict) -> list[str]:
              "path median [m] | time / free flow (median) | time / free flow (p95) | path / free flow (median) |",
              "|---|---|---|---|---|---|---|---|---|---|"]
     for cond, c in summary["conditions"].items():
-        for key in _priorities(summary) + ["all"]:
+        for key in [*_priorities(summary), "all"]:
             b = c["by_priority"].get(key)
             if b is None:
                 continue
@@ -144,10 +146,11 @@ def write_report(result: ExperimentResult, out_dir: str | Path, *, plots: bool =
         except Exception:  # a plot must not lose the numbers
             log.exception("plotting failed; the report is written without plots")
     m = s["machine"]
+    first, last = (s["seeds"][0], s["seeds"][-1]) if s["seeds"] else (NO_VALUE, NO_VALUE)
     lines = [
         f"# Experiment: {s['scenario']}",
         "",
-        f"Scenario `{s['scenario_file']}`, seeds {s['seeds'][0] if s['seeds'] else '–'}..{s['seeds'][-1] if s['seeds'] else '–'} "
+        f"Scenario `{s['scenario_file']}`, seeds {first}..{last} "
         f"({len(s['seeds'])} seeds) in three conditions: **rules** (traffic rules on), **no_rules** (off: robots "
         "rely on local obstacle handling alone — slow down, stop, replan) and **free_flow** (each robot alone on the "
         "map with its own tasks: the physical bound on each task's time and path).",
@@ -195,7 +198,7 @@ def write_report(result: ExperimentResult, out_dir: str | Path, *, plots: bool =
                     "ratio": "Task time and path length relative to free flow per priority class (bar: median, "
                              "whiskers 5th-95th percentile). 1.0 = as fast as alone on the map.",
                     "trajectories": "Trajectories of the first seed, rules (left) and no rules (right): one colour "
-                                    "per robot, ▲ YIELD entry, ■ PASS entry, ○ start, × end."}
+                                    "per robot, ▲ YIELD entry, ■ PASS entry, ○ start, × end."}  # noqa: RUF001
         for key, name in plot_files.items():
             lines += [captions[key], "", f"![{key}]({name})", ""]
     lines += ["## Files", "",
@@ -257,7 +260,8 @@ def write_plots(result: ExperimentResult, out: Path) -> dict[str, str]:
     # 2. ratio to free flow
     fig = _figure(max(7.0, 1.8 * len(prios) + 2), 4.2)
     axes = [fig.add_subplot(1, 2, 1), fig.add_subplot(1, 2, 2)]
-    for ax, col, label in zip(axes, ("time_ratio_to_free_flow", "path_ratio_to_free_flow"), ("task time", "path length")):
+    for ax, col, label in zip(axes, ("time_ratio_to_free_flow", "path_ratio_to_free_flow"),
+                              ("task time", "path length"), strict=True):
         for k, cond in enumerate(("rules", "no_rules")):
             med, lo, hi = [], [], []
             for p in prios:

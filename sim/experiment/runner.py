@@ -37,7 +37,6 @@ import logging
 import math
 import multiprocessing
 import os
-import platform
 import sys
 import time
 import traceback
@@ -45,20 +44,20 @@ from collections.abc import Callable, Sequence
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, NamedTuple, TextIO
+from typing import Any, NamedTuple
 
 import numpy as np
 
 from fsm.robot_fsm import RobotState
-from sim.experiment.aggregation import CONDITIONS, aggregate, task_rows
-from sim.experiment.records import (CSV_COLUMNS, CSV_EXTRA_COLUMNS, GiveWayMark, RunRecord, RunStatus, TaskRecord,
-                                    TaskRow, Trajectory)
+from sim.experiment.aggregation import CONDITIONS, task_rows
+from sim.experiment.progress_bar import ProgressBar
+from sim.experiment.records import GiveWayMark, RunRecord, RunStatus, TaskRecord, Trajectory
+from sim.experiment.results import ExperimentResult, summarise
 
 log = logging.getLogger(__name__)
 
-__all__ = ["CONDITIONS", "CSV_COLUMNS", "CSV_EXTRA_COLUMNS", "ExperimentResult", "Job", "ProgressBar", "RunRecord",
-           "RunStatus", "match_scenario_indices", "merge_free_flow", "plan_jobs", "run_experiment", "run_job",
-           "run_jobs", "write_results"]
+__all__ = ["CONDITIONS", "ExperimentResult", "Job", "JobRunner", "match_scenario_indices", "merge_free_flow",
+           "plan_jobs", "run_experiment", "run_job", "run_jobs"]
 
 DEFAULT_SEEDS = 10
 QUICK_SEEDS = 2
@@ -298,28 +297,6 @@ def plan_jobs(scenario: Any, scenario_path: str, seeds: Sequence[int], *, max_si
     return jobs
 
 
-class ProgressBar:
-    """`[#####.....] 12/30 runs, 2 failed` on a stream, rewritten in place."""
-
-    def __init__(self, total: int, stream: TextIO | None = None, width: int = 30) -> None:
-        self.total, self.done, self.failed = total, 0, 0
-        self.stream = sys.stderr if stream is None else stream
-        self.width = width
-
-    def update(self, failed: bool) -> None:
-        self.done += 1
-        self.failed += int(failed)
-        self.draw()
-
-    def text(self) -> str:
-        filled = round(self.width * self.done / self.total) if self.total else self.width
-        return f"[{'#' * filled}{'.' * (self.width - filled)}] {self.done}/{self.total} runs, {self.failed} failed"
-
-    def draw(self) -> None:
-        end = "\n" if self.done >= self.total else ""
-        print("\r" + self.text(), end=end, file=self.stream, flush=True)
-
-
 def _worker_init() -> None:
     """Import pybullet with stdout/stderr muted: its C banner would break the progress bar."""
     sys.stdout.flush()
@@ -407,20 +384,6 @@ def merge_free_flow(records: list[RunRecord]) -> list[RunRecord]:
 
 
 # ---------------------------------------------------------------------------------------------- the experiment
-def machine_info() -> dict[str, Any]:
-    return {"platform": platform.platform(), "machine": platform.machine(), "processor": platform.processor(),
-            "python": platform.python_version(), "cpu_count": os.cpu_count()}
-
-
-@dataclass
-class ExperimentResult:
-    summary: dict[str, Any]
-    rows: list[TaskRow]
-    runs: list[RunRecord]
-    grid: Any = None
-    """The map's OccupancyGrid under the trajectory plot (None: no trajectory, or the map did not load)."""
-
-
 def _map_grid(scenario: Any) -> Any:
     """The scenario's occupancy grid, from its map alone (no world, models or physics)."""
     from fsm.config.errors import ConfigError
@@ -438,8 +401,6 @@ def run_experiment(scenario_path: str | os.PathLike[str], seeds: Sequence[int], 
                    progress: ProgressBar | bool = True, runner: JobRunner = run_job) -> ExperimentResult:
     """Run the whole experiment and aggregate it (no files written; see `write_results`)."""
     _worker_init()  # the parent imports pybullet too (via sim.engine.engine): mute its banner
-    from sim.engine.task_schedule import RELEASE_JITTER_S
-    from sim.engine.world_setup import START_JITTER_M
     from sim.world.scenario import load_scenario
 
     path = os.fspath(Path(scenario_path).resolve())
@@ -457,61 +418,7 @@ def run_experiment(scenario_path: str | os.PathLike[str], seeds: Sequence[int], 
     wall = time.perf_counter() - t0
     runs = merge_free_flow(records)
     rows = task_rows(runs, scenario)
-    not_finished = [{"condition": r.condition, "seed": r.seed, "status": r.status, "reason": r.reason}
-                    for r in runs if r.failed]
-    summary = {
-        "scenario": scenario.name,
-        "scenario_file": path,
-        "seeds": seeds,
-        "conditions_run": list(CONDITIONS),
-        "jobs": jobs,
-        "simulations": len(plan),
-        "wall_time_s": round(wall, 2),
-        "cpu_time_s": round(sum(r.wall_time_s or 0.0 for r in records), 2),
-        "machine": machine_info(),
-        "seed_jitter": {"start_pose_m": START_JITTER_M, "release_time_s": RELEASE_JITTER_S,
-                        "note": "seed 0 is nominal; seeds 1..N jitter starts and task releases"},
-        "max_sim_time_s": max_sim_time_s or scenario.options.max_sim_time_s,
-        "run_timeout_s": run_timeout_s,
-        "definitions": {
-            "task_time_s": "finished - started (the task's start to its finish, incl. waiting at the goal)",
-            "arrival_time_s": "arrived - started",
-            "yields/passes": "YIELD/PASS entries of the task's robot during the whole run",
-            "robot_collisions": "robot-robot contact episodes in the whole run",
-            "ratio_to_free_flow": "per task, matched to free_flow by seed and scenario task index, then aggregated; "
-                                  "only completed tasks, and none started after an earlier task of the same robot "
-                                  "failed or was cancelled (after_unfinished_task = 1: it starts elsewhere)",
-        },
-        "runs": [r.to_row() for r in runs],
-        "not_finished": not_finished,
-        "conditions": aggregate(rows, runs),
-    }
+    summary = summarise(scenario, path, seeds, jobs=jobs, simulations=len(plan), wall_s=wall, records=records,
+                        runs=runs, rows=rows, max_sim_time_s=max_sim_time_s, run_timeout_s=run_timeout_s)
     grid = _map_grid(scenario) if any(r.trajectory for r in runs) else None
     return ExperimentResult(summary, rows, runs, grid)
-
-
-def write_results(result: ExperimentResult, out_dir: str | os.PathLike[str]) -> Path:
-    """DIR/runs.csv, DIR/summary.json, DIR/trajectories.json (report: sim.experiment.report)."""
-    import csv
-    import json
-
-    out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
-    columns = CSV_COLUMNS + CSV_EXTRA_COLUMNS
-    with open(out / "runs.csv", "w", newline="", encoding="utf-8") as fh:
-        w = csv.DictWriter(fh, fieldnames=columns)
-        w.writeheader()
-        for row in result.rows:
-            w.writerow({k: _csv_value(v) for k, v in row.to_row().items()})
-    (out / "summary.json").write_text(json.dumps(result.summary, indent=2) + "\n", encoding="utf-8")
-    traj = {r.condition: {"seed": r.seed, **r.trajectory.to_row()} for r in result.runs if r.trajectory}
-    (out / "trajectories.json").write_text(json.dumps(traj) + "\n", encoding="utf-8")
-    return out
-
-
-def _csv_value(v: Any) -> Any:
-    if v is None:
-        return ""
-    if isinstance(v, float):
-        return f"{v:.4f}"
-    return v

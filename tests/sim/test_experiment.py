@@ -11,12 +11,15 @@ import pytest
 
 from hospital_fleet.cli import main
 from sim.experiment import runner as ex
-from sim.experiment.aggregation import task_rows
+from sim.experiment.aggregation import CONDITIONS, task_rows
+from sim.experiment.progress_bar import ProgressBar
 from sim.experiment.records import RunRecord, RunStatus, TaskRecord
 from sim.experiment.report import write_report
+from sim.experiment.results import write_results
 from tests.sim.scenario_factory import CORRIDOR_STATIONS, NORTH_CORRIDOR_Y, robot, task, write_scenario
 
-STATIONS = CORRIDOR_STATIONS + [{"id": "north_x34", "x": 34.0, "y": NORTH_CORRIDOR_Y, "name": "North corridor at x = 34"}]
+STATIONS = [*CORRIDOR_STATIONS,
+            {"id": "north_x34", "x": 34.0, "y": NORTH_CORRIDOR_Y, "name": "North corridor at x = 34"}]
 DOCUMENTED_COLUMNS = ["condition", "seed", "robot", "task_id", "priority", "status", "task_time_s", "arrival_time_s",
                       "path_length_m", "yields", "passes", "robot_collisions"]
 TOLERANCE_S = 0.05
@@ -48,7 +51,7 @@ def test_quick_experiment_writes_everything_and_free_flow_is_the_bound(tmp_path)
     assert header[:len(DOCUMENTED_COLUMNS)] == DOCUMENTED_COLUMNS
     assert "task_index" in header
     rows = read_rows(out)
-    assert {r["condition"] for r in rows} == set(ex.CONDITIONS)
+    assert {r["condition"] for r in rows} == set(CONDITIONS)
     assert len(rows) == 3 * 2 * 2  # conditions x seeds x tasks
     assert all(r["status"] == "completed" for r in rows if r["condition"] != "no_rules")
     assert all(r["status"] in ("completed", "failed") for r in rows)  # head-on without rules may deadlock
@@ -65,8 +68,8 @@ def test_quick_experiment_writes_everything_and_free_flow_is_the_bound(tmp_path)
     assert s["seeds"] == [1, 2] and s["not_finished"] == []
     assert set(s) >= {"scenario", "seeds", "jobs", "wall_time_s", "machine", "seed_jitter", "runs", "not_finished",
                       "conditions"}
-    assert set(s["conditions"]) == set(ex.CONDITIONS)
-    for cond in ex.CONDITIONS:
+    assert set(s["conditions"]) == set(CONDITIONS)
+    for cond in CONDITIONS:
         c = s["conditions"][cond]
         assert c["runs"] == 2 and c["runs_finished"] == 2
         assert set(c["by_priority"]) == {"7", "3", "all"}
@@ -92,14 +95,15 @@ def test_a_crashing_run_is_reported_not_dropped(tmp_path):
     out = tmp_path / "out"
     result = ex.run_experiment(head_on(tmp_path), [1, 2], jobs=1, max_sim_time_s=60, progress=False,
                                runner=fail_no_rules_seed_2)
-    write_report(result, ex.write_results(result, out), plots=False)
+    write_report(result, write_results(result, out), plots=False)
     s = json.loads((out / "summary.json").read_text())
     crashed = [r for r in s["not_finished"] if r["status"] == "crashed"]
     assert [(r["condition"], r["seed"]) for r in crashed] == [("no_rules", 2)]
     assert crashed[0]["reason"] == "RuntimeError: deliberate failure"
     assert s["conditions"]["no_rules"]["runs"] == 2 and s["conditions"]["no_rules"]["runs_crashed"] == 1
     rows = [r for r in read_rows(out) if r["condition"] == "no_rules" and r["seed"] == "2"]
-    assert len(rows) == 2 and {r["status"] for r in rows} == {"not_run"} and {r["run_status"] for r in rows} == {"crashed"}
+    assert len(rows) == 2
+    assert {r["status"] for r in rows} == {"not_run"} and {r["run_status"] for r in rows} == {"crashed"}
     assert {r["yields"] for r in rows} == {r["robot_collisions"] for r in rows} == {""}  # a crashed run counted nothing
     report = (out / "report.md").read_text()
     assert "did not finish" in report and "deliberate failure" in report
@@ -110,7 +114,7 @@ def test_a_run_out_of_sim_time_is_a_timeout(tmp_path):
     assert main(["experiment", str(head_on(tmp_path)), "--out", str(out), "--seeds", "1", "--jobs", "1", "--quiet",
                  "--no-plots", "--max-sim-time", "3"]) == 3
     s = json.loads((out / "summary.json").read_text())
-    assert {(r["condition"], r["status"]) for r in s["not_finished"]} == {(c, "timeout") for c in ex.CONDITIONS}
+    assert {(r["condition"], r["status"]) for r in s["not_finished"]} == {(c, "timeout") for c in CONDITIONS}
     assert all("max sim time" in r["reason"] for r in s["not_finished"])
     assert {r["status"] for r in read_rows(out)} == {"ongoing"}
 
@@ -127,7 +131,7 @@ def test_tasks_match_scenario_indices_by_content_in_release_order():
 
 def test_progress_bar_text():
     stream = io.StringIO()
-    bar = ex.ProgressBar(30, stream=stream, width=10)
+    bar = ProgressBar(30, stream=stream, width=10)
     for i in range(12):
         bar.update(failed=i < 2)
     assert bar.text() == "[####......] 12/30 runs, 2 failed"
