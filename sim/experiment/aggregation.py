@@ -9,11 +9,14 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from sim.experiment.records import RunRecord, RunStatus, TaskRecord, TaskRow
+
+if TYPE_CHECKING:
+    from sim.world.scenario import Scenario
 
 CONDITIONS = ("rules", "no_rules", "free_flow")
 _UNMATCHED = 1 << 30  # sorts tasks without a scenario index last
@@ -27,7 +30,7 @@ def _stats(values: Sequence[float | None]) -> dict[str, Any]:
             "p95": round(float(np.percentile(v, 95)), 4)}
 
 
-def _with_owed_tasks(run: RunRecord, scenario: Any) -> list[TaskRecord]:
+def _with_owed_tasks(run: RunRecord, scenario: Scenario) -> list[TaskRecord]:
     """The run's tasks, plus a `not_run` task for each scenario task it never produced."""
     have = {t.task_index for t in run.tasks}
     owed = [TaskRecord.not_run(i, st, run.reason) for i, st in enumerate(scenario.tasks) if i not in have]
@@ -44,7 +47,7 @@ def _ratios(task: TaskRecord, ref: TaskRecord | None) -> tuple[float | None, flo
     return time_ratio, path_ratio
 
 
-def task_rows(runs: list[RunRecord], scenario: Any) -> list[TaskRow]:
+def task_rows(runs: list[RunRecord], scenario: Scenario) -> list[TaskRow]:
     """runs.csv rows: one per task per run (a crashed run: one `not_run` row per scenario task it owed)."""
     ff: dict[tuple[int, int | None], TaskRecord] = {}
     for run in runs:

@@ -14,7 +14,10 @@ from __future__ import annotations
 import dataclasses
 import enum
 from dataclasses import dataclass, field
-from typing import Any
+from typing import TYPE_CHECKING, Any
+
+if TYPE_CHECKING:
+    from sim.world.scenario import ScheduledTask
 
 
 class RunStatus(enum.StrEnum):
@@ -59,8 +62,8 @@ class TaskRecord:
     task_passes: int | None = None  # PASS entries of the robot during the task
 
     @classmethod
-    def not_run(cls, index: int, scheduled: Any, reason: str | None) -> TaskRecord:
-        """Scenario task `index` (`scheduled`: its ScheduledTask) that the run never released."""
+    def not_run(cls, index: int, scheduled: ScheduledTask, reason: str | None) -> TaskRecord:
+        """Scenario task `index` (`scheduled`) that the run never released."""
         return cls(task_id=None, task_index=index, robot=scheduled.robot, goal=scheduled.goal,
                    task_type=scheduled.task_type, priority=scheduled.priority, status=NOT_RUN, reason=reason)
 

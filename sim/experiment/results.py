@@ -13,10 +13,14 @@ import platform
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from sim.experiment.aggregation import CONDITIONS, aggregate
 from sim.experiment.records import CSV_COLUMNS, CSV_EXTRA_COLUMNS, RunRecord, TaskRow
+
+if TYPE_CHECKING:
+    from sim.maps.occupancy_grid import OccupancyGrid
+    from sim.world.scenario import Scenario
 
 DEFINITIONS = {
     "task_time_s": "finished - started (the task's start to its finish, incl. waiting at the goal)",
@@ -35,7 +39,7 @@ class ExperimentResult:
     summary: dict[str, Any]
     rows: list[TaskRow]
     runs: list[RunRecord]
-    grid: Any = None
+    grid: OccupancyGrid | None = None
     """The map's OccupancyGrid under the trajectory plot (None: no trajectory, or the map did not load)."""
 
 
@@ -44,7 +48,7 @@ def machine_info() -> dict[str, Any]:
             "python": platform.python_version(), "cpu_count": os.cpu_count()}
 
 
-def summarise(scenario: Any, scenario_file: str, seeds: list[int], *, jobs: int, simulations: int, wall_s: float,
+def summarise(scenario: Scenario, scenario_file: str, seeds: list[int], *, jobs: int, simulations: int, wall_s: float,
               records: Sequence[RunRecord], runs: list[RunRecord], rows: list[TaskRow],
               max_sim_time_s: float | None, run_timeout_s: float) -> dict[str, Any]:
     """summary.json. `records`: every simulation (for the CPU time); `runs`: free flow merged per seed."""

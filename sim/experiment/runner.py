@@ -44,7 +44,7 @@ from collections.abc import Callable, Sequence
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, NamedTuple
+from typing import TYPE_CHECKING, Any, NamedTuple
 
 import numpy as np
 
@@ -53,6 +53,11 @@ from sim.experiment.aggregation import CONDITIONS, task_rows
 from sim.experiment.progress_bar import ProgressBar
 from sim.experiment.records import GiveWayMark, RunRecord, RunStatus, TaskRecord, Trajectory
 from sim.experiment.results import ExperimentResult, summarise
+
+if TYPE_CHECKING:
+    from sim.engine.engine import Engine
+    from sim.maps.occupancy_grid import OccupancyGrid
+    from sim.world.scenario import Scenario
 
 log = logging.getLogger(__name__)
 
@@ -123,7 +128,7 @@ class GiveWayEntry(NamedTuple):
     other: str | None
 
 
-def give_way_entries(engine: Any) -> list[GiveWayEntry]:
+def give_way_entries(engine: Engine) -> list[GiveWayEntry]:
     """Every YIELD / PASS entry of the run, in order: the experiment's only read of the event log."""
     return [GiveWayEntry(e["t"], e["robot"], e["to"], e.get("other")) for e in engine.events_log
             if e.get("event") == "state" and e.get("to") in (RobotState.YIELD, RobotState.PASS)]
@@ -140,7 +145,7 @@ def _entries_during(entries: Sequence[GiveWayEntry], robot: str, state: str, sta
 
 
 # ---------------------------------------------------------------------------------------------- one run
-def _free_flow_scenario(scenario: Any, robot: str, seed: int) -> tuple[Any, list[int]]:
+def _free_flow_scenario(scenario: Scenario, robot: str, seed: int) -> tuple[Scenario, list[int]]:
     """The scenario reduced to `robot` and its tasks, with the full run's jittered start and releases."""
     from fsm.config.fleet_config import StartPose
     from sim.engine.engine import Engine
@@ -173,7 +178,7 @@ def _free_flow_scenario(scenario: Any, robot: str, seed: int) -> tuple[Any, list
     return reduced, indices
 
 
-def _build_engine(job: Job) -> tuple[Any, Any, list[int]]:
+def _build_engine(job: Job) -> tuple[Engine, Scenario, list[int]]:
     """(engine, the scenario it runs, the scenario task index of each of its tasks) for `job`."""
     from sim.engine.engine import Engine
     from sim.world.scenario import load_scenario
@@ -234,7 +239,7 @@ def run_job(job: Job) -> RunRecord:
     return record
 
 
-def _run_recording(engine: Any, check_wall: Callable[[], None]) -> Trajectory:
+def _run_recording(engine: Engine, check_wall: Callable[[], None]) -> Trajectory:
     """Step the engine, sampling poses every TRAJECTORY_SAMPLE_S; YIELD/PASS entries interpolated."""
     names = list(engine.metrics.robot_names)
     times: list[float] = []
@@ -257,7 +262,7 @@ def _run_recording(engine: Any, check_wall: Callable[[], None]) -> Trajectory:
     return Trajectory(times, xs, ys, marks)
 
 
-def _collect(engine: Any, scenario: Any, indices: list[int], record: RunRecord) -> None:
+def _collect(engine: Engine, scenario: Scenario, indices: list[int], record: RunRecord) -> None:
     """Fill `record` with the engine's tasks and measurements."""
     tasks = engine.fleet.manager.tasks()
     index_of = match_scenario_indices(tasks, list(zip(indices, scenario.tasks, strict=True)))
@@ -283,7 +288,7 @@ def _collect(engine: Any, scenario: Any, indices: list[int], record: RunRecord) 
 
 
 # ---------------------------------------------------------------------------------------------- many runs
-def plan_jobs(scenario: Any, scenario_path: str, seeds: Sequence[int], *, max_sim_time_s: float | None = None,
+def plan_jobs(scenario: Scenario, scenario_path: str, seeds: Sequence[int], *, max_sim_time_s: float | None = None,
               run_timeout_s: float = DEFAULT_RUN_TIMEOUT_S, trajectory_seed: int | None = None) -> list[Job]:
     """Every simulation of the experiment: per seed rules, no_rules, and one free_flow per robot with tasks."""
     robots_with_tasks = [r.name for r in scenario.robots if any(t.robot == r.name for t in scenario.tasks)]
@@ -384,7 +389,7 @@ def merge_free_flow(records: list[RunRecord]) -> list[RunRecord]:
 
 
 # ---------------------------------------------------------------------------------------------- the experiment
-def _map_grid(scenario: Any) -> Any:
+def _map_grid(scenario: Scenario) -> OccupancyGrid | None:
     """The scenario's occupancy grid, from its map alone (no world, models or physics)."""
     from fsm.config.errors import ConfigError
     from sim.maps.map_loader import load_map
