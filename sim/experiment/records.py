@@ -79,7 +79,7 @@ class TaskRecord:
 class GiveWayMark:
     """Where a robot entered YIELD or PASS on the trajectory plot (position interpolated) [m]."""
 
-    t: float
+    t_s: float
     robot: str
     state: str
     other: str | None
@@ -87,21 +87,22 @@ class GiveWayMark:
     y_m: float
 
     def to_row(self) -> dict[str, Any]:
-        return dataclasses.asdict(self)
+        return {"t": self.t_s, "robot": self.robot, "state": self.state, "other": self.other, "x_m": self.x_m,
+                "y_m": self.y_m}
 
 
 @dataclass(frozen=True)
 class Trajectory:
     """Poses sampled during one run: times [s], and x, y [m] per robot at those times."""
 
-    t: list[float]
-    x: dict[str, list[float]]
-    y: dict[str, list[float]]
+    t_s: list[float]
+    x_m: dict[str, list[float]]
+    y_m: dict[str, list[float]]
     marks: tuple[GiveWayMark, ...] = ()
 
     def to_row(self) -> dict[str, Any]:
         """trajectories.json's entry (without the seed)."""
-        return {"t": self.t, "x": self.x, "y": self.y, "marks": [m.to_row() for m in self.marks]}
+        return {"t": self.t_s, "x": self.x_m, "y": self.y_m, "marks": [m.to_row() for m in self.marks]}
 
 
 @dataclass

@@ -313,10 +313,10 @@ def _draw_trajectories(ax: Any, grid: OccupancyGrid | None, traj: Trajectory) ->
         extent = (x0, x0 + grid.nx * grid.resolution_m, y0, y0 + grid.ny * grid.resolution_m)
         ax.imshow(grid.occupied.astype(float), origin="lower", extent=extent, cmap="Greys", vmin=0, vmax=1.6,
                   interpolation="nearest")
-    names = list(traj.x)
+    names = list(traj.x_m)
     colours = {n: f"C{i % 10}" for i, n in enumerate(names)}
     for n in names:
-        x, y = np.asarray(traj.x[n]), np.asarray(traj.y[n])
+        x, y = np.asarray(traj.x_m[n]), np.asarray(traj.y_m[n])
         if x.size == 0:
             continue
         ax.plot(x, y, "-", color=colours[n], lw=1.6, label=n)

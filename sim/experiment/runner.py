@@ -55,6 +55,7 @@ from sim.experiment.records import GiveWayMark, RunRecord, RunStatus, TaskRecord
 from sim.experiment.results import ExperimentResult, summarise
 
 if TYPE_CHECKING:
+    from sim.contract.snapshot import Snapshot
     from sim.engine.engine import Engine
     from sim.maps.occupancy_grid import OccupancyGrid
     from sim.world.scenario import Scenario
@@ -120,9 +121,9 @@ def match_scenario_indices(tasks: Sequence[Any], scheduled: Sequence[tuple[int, 
 
 # ---------------------------------------------------------------------------------------------- events
 class GiveWayEntry(NamedTuple):
-    """A robot entering YIELD or PASS at sim time `t` [s] (`other`: the robot it gives way to)."""
+    """A robot entering YIELD or PASS at sim time `t_s` [s] (`other`: the robot it gives way to)."""
 
-    t: float
+    t_s: float
     robot: str
     state: str
     other: str | None
@@ -141,7 +142,7 @@ def _entries_during(entries: Sequence[GiveWayEntry], robot: str, state: str, sta
         return 0
     end_s = finished_s if finished_s is not None else math.inf
     return sum(1 for e in entries if e.robot == robot and e.state == state
-               and started_s - _EPS_S <= e.t <= end_s + _EPS_S)
+               and started_s - _EPS_S <= e.t_s <= end_s + _EPS_S)
 
 
 # ---------------------------------------------------------------------------------------------- one run
@@ -161,7 +162,7 @@ def _free_flow_scenario(scenario: Scenario, robot: str, seed: int) -> tuple[Scen
         last_at = max((scenario.tasks[i].at_s for i in indices), default=0.0)
         released: dict[int, float] = {}
         while True:
-            mine = [t for t in probe.fleet.manager.tasks() if t.robot_name == robot]
+            mine = [t for t in probe.all_tasks() if t.robot_name == robot]
             if len(mine) >= len(indices) or probe.sim_time_s > last_at + 5.0:
                 break
             probe.step(0.5)
@@ -241,12 +242,12 @@ def run_job(job: Job) -> RunRecord:
 
 def _run_recording(engine: Engine, check_wall: Callable[[], None]) -> Trajectory:
     """Step the engine, sampling poses every TRAJECTORY_SAMPLE_S; YIELD/PASS entries interpolated."""
-    names = list(engine.metrics.robot_names)
+    names = list(engine.world.robot_names)
     times: list[float] = []
     xs: dict[str, list[float]] = {n: [] for n in names}
     ys: dict[str, list[float]] = {n: [] for n in names}
 
-    def sample(snap: Any) -> None:
+    def sample(snap: Snapshot) -> None:
         times.append(snap.sim_time_s)
         for r in snap.robots:
             xs[r.name].append(r.x_m)
@@ -256,15 +257,15 @@ def _run_recording(engine: Engine, check_wall: Callable[[], None]) -> Trajectory
     while not engine.finished and not engine.timed_out:
         sample(engine.step(TRAJECTORY_SAMPLE_S))
         check_wall()
-    marks = tuple(GiveWayMark(e.t, e.robot, e.state, e.other, float(np.interp(e.t, times, xs[e.robot])),
-                              float(np.interp(e.t, times, ys[e.robot])))
+    marks = tuple(GiveWayMark(e.t_s, e.robot, e.state, e.other, float(np.interp(e.t_s, times, xs[e.robot])),
+                              float(np.interp(e.t_s, times, ys[e.robot])))
                   for e in give_way_entries(engine) if e.robot in xs)
     return Trajectory(times, xs, ys, marks)
 
 
 def _collect(engine: Engine, scenario: Scenario, indices: list[int], record: RunRecord) -> None:
     """Fill `record` with the engine's tasks and measurements."""
-    tasks = engine.fleet.manager.tasks()
+    tasks = engine.all_tasks()
     index_of = match_scenario_indices(tasks, list(zip(indices, scenario.tasks, strict=True)))
     entries = give_way_entries(engine)
     m = engine.metrics
