@@ -40,13 +40,15 @@ def scenarios(directory: Path) -> dict[str, tuple[str, list[str]]]:
     """name -> (scenario path or bundled name, extra simulate arguments)."""
     head_on = {"name": "fingerprint-head-on", "map": "hospital", "stations": CORRIDOR_STATIONS,
                "robots": [_robot("east", "tiago_base", 14.0, Y, 0.0), _robot("west", "tiago_base", 40.0, Y, math.pi)],
-               "tasks": [{"robot": "east", "goal": "north_east_end", "priority": 8, "task_type": "delivery", "at": 0.0},
-                         {"robot": "west", "goal": "north_west_end", "priority": 3, "task_type": "delivery", "at": 0.0}],
+               "tasks": [
+                   {"robot": "east", "goal": "north_east_end", "priority": 8, "task_type": "delivery", "at": 0.0},
+                   {"robot": "west", "goal": "north_west_end", "priority": 3, "task_type": "delivery", "at": 0.0}],
                "options": {"max_sim_time": 240}}
     make_way = {"name": "fingerprint-make-way", "map": "hospital", "stations": CORRIDOR_STATIONS,
                 "robots": [_robot("busy", "tiago_base", 14.0, Y, 0.0),
                            _robot("parked", "ridgeback", 27.0, Y, math.pi / 2)],
-                "tasks": [{"robot": "busy", "goal": "north_east_end", "priority": 5, "task_type": "delivery", "at": 0.0}],
+                "tasks": [
+                    {"robot": "busy", "goal": "north_east_end", "priority": 5, "task_type": "delivery", "at": 0.0}],
                 "options": {"max_sim_time": 240}}
     out = {"paper": ("paper", []), "paper-seed3": ("paper", ["--seed", "3"])}
     for name, data in (("head-on", head_on), ("make-way", make_way)):

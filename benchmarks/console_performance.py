@@ -74,7 +74,7 @@ def fleet_scenario(directory: Path, n_robots: int, seed: int = 1) -> Path:
     free = ~grid.inflated(0.7)
     rng = random.Random(seed)
     iy, ix = free.nonzero()
-    cells = list(zip(ix.tolist(), iy.tolist()))
+    cells = list(zip(ix.tolist(), iy.tolist(), strict=True))
     rng.shuffle(cells)
     starts: list[tuple[float, float]] = []
     for cx, cy in cells:

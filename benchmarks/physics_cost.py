@@ -20,9 +20,9 @@ import numpy as np
 
 sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
-from sim.physics.lidar import LidarScanner  # noqa: E402
-from sim.physics.physics_world import PhysicsWorld  # noqa: E402
-from sim.robots.robot_model import load_robot_model  # noqa: E402
+from sim.physics.lidar import LidarScanner
+from sim.physics.physics_world import PhysicsWorld
+from sim.robots.robot_model import load_robot_model
 
 
 def box_world(size_m: float = 30.0, cell_m: float = 5.0) -> list[tuple[float, float, float, float]]:

@@ -39,7 +39,7 @@ def run(iterations: int, seed: int) -> dict:
         build_s = time.perf_counter() - t0
         free_cells = np.argwhere(~grid.inflated(radius + 0.05))
 
-        def free_point() -> tuple[float, float]:
+        def free_point(free_cells: np.ndarray = free_cells) -> tuple[float, float]:
             iy, ix = free_cells[rng.integers(len(free_cells))]
             return grid.cell_center(int(ix), int(iy))
 

@@ -23,7 +23,6 @@ import json
 import math
 import os
 import platform
-import statistics
 import sys
 import time
 from pathlib import Path
@@ -35,15 +34,14 @@ sys.path.insert(0, str(ROOT))
 
 from sim.engine.engine import PHYSICS_DT_S, Engine  # noqa: E402
 from sim.engine.world_setup import PLANNING_MARGIN_M, planning_radius_m  # noqa: E402
-from sim.physics.lidar import MAX_BATCH, angles as lidar_angles, start_offsets  # noqa: E402
 from sim.maps.map_loader import load_map  # noqa: E402
+from sim.maps.wall_rectangles import rectangles_world  # noqa: E402
 from sim.motion.path_planner import GridPlanner  # noqa: E402
+from sim.physics.lidar import MAX_BATCH, angles as lidar_angles, start_offsets  # noqa: E402
 from sim.physics.physics_world import PhysicsWorld  # noqa: E402
+from sim.physics.pybullet_client import pybullet  # noqa: E402
 from sim.robots.robot_model import load_robot_model  # noqa: E402
 from sim.world.scenario import load_scenario, parse_scenario  # noqa: E402
-from sim.maps.wall_rectangles import rectangles_world  # noqa: E402
-
-from sim.physics.pybullet_client import pybullet  # noqa: E402
 
 PAPER = ROOT / "resources" / "scenarios" / "paper.yaml"
 
@@ -60,12 +58,13 @@ def run_engine(engine: Engine, sim_time_s: float | None) -> dict:
     if sim_time_s is None:
         engine.run()
     else:
-        steps = int(round(sim_time_s / PHYSICS_DT_S))
+        steps = round(sim_time_s / PHYSICS_DT_S)
         engine.step(steps * PHYSICS_DT_S)
     wall = time.perf_counter() - t0
     tasks = engine.fleet.manager.tasks()
     return {"robots": len(engine.robots), "sim_time_s": round(engine.sim_time_s, 2), "wall_s": round(wall, 3),
-            "real_time_factor": round(engine.sim_time_s / wall, 2), "steps_per_wall_s": round(engine.step_index / wall, 1),
+            "real_time_factor": round(engine.sim_time_s / wall, 2),
+            "steps_per_wall_s": round(engine.step_index / wall, 1),
             "tasks_completed": sum(t.status.value == "completed" for t in tasks), "tasks": len(tasks),
             "robot_robot_collisions": engine.robot_robot_collisions,
             "lidar_rays_per_scan": {m.name: m.lidar.rays for m in engine.world.robot_models.values()}}
@@ -168,7 +167,7 @@ def bare_loop(scenario, steps: int) -> dict:
         t_start = time.perf_counter()
         for k in range(steps):
             now = k * PHYSICS_DT_S
-            for b, w in zip(bodies, wz.tolist()):
+            for b, w in zip(bodies, wz.tolist(), strict=True):
                 pybullet.resetBaseVelocity(b, (0.0, 0.0, 0.0), (0.0, 0.0, w), physicsClientId=c)
             pybullet.stepSimulation(physicsClientId=c)
             raw = [pybullet.getBasePositionAndOrientation(b, physicsClientId=c) for b in bodies]
@@ -199,7 +198,8 @@ def bare_loop(scenario, steps: int) -> dict:
     finally:
         phys.close()
     return {"steps": steps, "wall_s": round(wall, 3), "steps_per_wall_s": round(steps / wall, 1),
-            "real_time_factor": round(steps * PHYSICS_DT_S / wall, 2), "rays_per_sim_s": round(rays / (steps * PHYSICS_DT_S))}
+            "real_time_factor": round(steps * PHYSICS_DT_S / wall, 2),
+            "rays_per_sim_s": round(rays / (steps * PHYSICS_DT_S))}
 
 
 def bench_overhead(scenario, sim_time_s: float) -> dict:
@@ -208,7 +208,7 @@ def bench_overhead(scenario, sim_time_s: float) -> dict:
         ours = run_engine(engine, sim_time_s)
     finally:
         engine.close()
-    bare = bare_loop(scenario, int(round(sim_time_s / PHYSICS_DT_S)))
+    bare = bare_loop(scenario, round(sim_time_s / PHYSICS_DT_S))
     return {"scenario": scenario.name, "sim_time_s": sim_time_s, "engine_steps_per_wall_s": ours["steps_per_wall_s"],
             "bare_steps_per_wall_s": bare["steps_per_wall_s"], "bare": bare,
             "engine_speed_over_bare": round(ours["steps_per_wall_s"] / bare["steps_per_wall_s"], 3),

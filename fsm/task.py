@@ -15,7 +15,7 @@ from dataclasses import dataclass
 from typing import Any
 
 
-class TaskStatus(str, enum.Enum):
+class TaskStatus(str, enum.Enum):  # noqa: UP042 - StrEnum changes str(); the StrEnum move is issue 9 item 3
     PENDING = "pending"
     ONGOING = "ongoing"
     COMPLETED = "completed"

@@ -29,9 +29,9 @@ from collections import deque
 from collections.abc import Callable
 from typing import Any
 
-from fsm.constants import PRIORITY_MAX, PRIORITY_MIN
 from fsm.config.errors import TaskRejected
 from fsm.config.fleet_config import FleetConfig
+from fsm.constants import PRIORITY_MAX, PRIORITY_MIN
 from fsm.fleet_events import FleetEvent
 from fsm.task import Task, TaskStatus
 from fsm.task_queue import RobotQueue
@@ -74,14 +74,14 @@ class _Change:
         self.state: dict[str, Any] | None = None
 
     def event(self, kind: str, robot: str | None, task: Task | None, detail: str | None = None,
-              *, operator: str | None | bool = True) -> None:
+              *, operator: str | bool | None = True) -> None:
         self.events.append(FleetEvent(kind, self.time_s, robot, task.copy() if task else None,
                                       detail))
         self.operators.append(self.operator if operator is True else operator or None)
 
     def audit(self) -> list[AuditEntry]:
         return [AuditEntry(e.kind, e.time_s, e.task.id if e.task else None, e.robot, op, e.detail)
-                for e, op in zip(self.events, self.operators)]
+                for e, op in zip(self.events, self.operators, strict=True)]
 
 
 class TaskManager:
@@ -360,7 +360,7 @@ class TaskManager:
                 change.event("reprioritised", robot, version, detail)
                 change.apply.append(lambda: queue.reprioritise(task.id, priority, seq=seq))
                 others = [t.priority for t in queue.ordered() if t.id != task.id]
-                self._plan_preemption(change, robot, max(others + [priority]), None,
+                self._plan_preemption(change, robot, max([*others, priority]), None,
                                       f"preempted by task {task.id}")
             else:  # ongoing, or pending for a robot no longer configured
                 change.updates[task.id] = (version, None)

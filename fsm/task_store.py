@@ -25,7 +25,7 @@ import threading
 from collections.abc import Iterable, Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass
-from datetime import datetime, timezone
+from datetime import UTC, datetime
 from typing import Any
 
 from fsm.config.errors import ConfigError
@@ -100,7 +100,7 @@ class AuditRow:
 
 
 def _utc_now_iso() -> str:
-    return datetime.now(timezone.utc).isoformat(timespec="milliseconds")
+    return datetime.now(UTC).isoformat(timespec="milliseconds")
 
 
 class TaskStore:
@@ -238,7 +238,7 @@ class TaskStore:
                 f"SELECT {', '.join(_TASK_COLUMNS)}, queue_seq FROM tasks ORDER BY id").fetchall()
         out = []
         for row in rows:
-            values = dict(zip(_TASK_COLUMNS, row[:-1]))
+            values = dict(zip(_TASK_COLUMNS, row[:-1], strict=True))
             values["status"] = TaskStatus(values["status"])
             out.append((Task(**values), row[-1]))
         return out

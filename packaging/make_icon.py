@@ -40,9 +40,11 @@ def svg_text() -> str:
              "  <title>hospital-fleet</title>"]
     for kind, (x0, y0, x1, y1), radius, colour in SHAPES:
         if kind == "rect":
-            parts.append(f'  <rect x="{x0}" y="{y0}" width="{x1 - x0}" height="{y1 - y0}" rx="{radius}" fill="{colour}"/>')
+            parts.append(f'  <rect x="{x0}" y="{y0}" width="{x1 - x0}" height="{y1 - y0}" rx="{radius}"'
+                         f' fill="{colour}"/>')
         else:
-            parts.append(f'  <circle cx="{(x0 + x1) / 2:g}" cy="{(y0 + y1) / 2:g}" r="{(x1 - x0) / 2:g}" fill="{colour}"/>')
+            parts.append(f'  <circle cx="{(x0 + x1) / 2:g}" cy="{(y0 + y1) / 2:g}" r="{(x1 - x0) / 2:g}"'
+                         f' fill="{colour}"/>')
     parts.append("</svg>")
     return "\n".join(parts) + "\n"
 

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import ast
 import configparser
+import contextlib
 import importlib.metadata
 import importlib.util
 import re
@@ -39,10 +40,8 @@ def _spec_constants() -> dict[str, object]:
     constants = {}
     for node in tree.body:
         if isinstance(node, ast.Assign) and len(node.targets) == 1 and isinstance(node.targets[0], ast.Name):
-            try:
+            with contextlib.suppress(ValueError):  # not a literal (Analysis(...), paths)
                 constants[node.targets[0].id] = ast.literal_eval(node.value)
-            except ValueError:
-                pass  # not a literal (Analysis(...), paths)
     return constants
 
 
@@ -57,7 +56,8 @@ def test_spec_lists_every_resource_directory_holding_data() -> None:
     patterns = constants["DATA_PATTERNS"]
     data_dirs = {p.parent.relative_to(ROOT).as_posix()
                  for pattern in patterns for p in (ROOT / "resources").rglob(pattern)}
-    assert data_dirs == set(constants["RESOURCE_DIRS"]), "a resources/ directory the spec does not check (or a stale one)"
+    assert data_dirs == set(constants["RESOURCE_DIRS"]), \
+        "a resources/ directory the spec does not check (or a stale one)"
     for required in ("resources/maps/hospital/map.pgm", "resources/maps/hospital/map.yaml",
                      "resources/fleet/task_types.yaml", "resources/scenarios/paper.yaml"):
         assert required in constants["REQUIRED_FILES"]

@@ -29,6 +29,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from itertools import pairwise
 from pathlib import Path
 from typing import Any
 
@@ -156,7 +157,7 @@ class FloorPlan:
         """Every straight wall box, door gaps cut out (for rasterising and drawing)."""
         raw: list[WallPiece] = []
         for wall in self.outer_walls() + self.walls:
-            for (ax, ay), (bx, by) in zip(wall.points[:-1], wall.points[1:]):
+            for (ax, ay), (bx, by) in pairwise(wall.points):
                 raw.append(WallPiece(ax, ay, bx, by, wall.thickness_m))
         cuts: dict[int, list[tuple[float, float]]] = {}
         for door in self.doors:
@@ -214,8 +215,8 @@ class FloorPlan:
         """The plan as an `OccupancyGrid` covering exactly the outline at ``resolution_m`` [m]."""
         if not resolution_m > 0:
             raise ValueError(f"resolution_m must be > 0, got {resolution_m}")
-        nx = int(round(self.width_m / resolution_m))
-        ny = int(round(self.height_m / resolution_m))
+        nx = round(self.width_m / resolution_m)
+        ny = round(self.height_m / resolution_m)
         occupied = np.zeros((ny, nx), dtype=bool)
         xs = self.origin_x_m + (np.arange(nx) + 0.5) * resolution_m
         ys = self.origin_y_m + (np.arange(ny) + 0.5) * resolution_m
@@ -244,10 +245,10 @@ def _fill_convex(occupied: np.ndarray, xs: np.ndarray, ys: np.ndarray, corners: 
     """Mark cells whose centre lies inside the convex counter-clockwise polygon ``corners``."""
     lo = corners.min(axis=0)
     hi = corners.max(axis=0)
-    ix0 = max(int(math.floor((lo[0] - ox) / res)), 0)
-    ix1 = min(int(math.ceil((hi[0] - ox) / res)) + 1, occupied.shape[1])
-    iy0 = max(int(math.floor((lo[1] - oy) / res)), 0)
-    iy1 = min(int(math.ceil((hi[1] - oy) / res)) + 1, occupied.shape[0])
+    ix0 = max(math.floor((lo[0] - ox) / res), 0)
+    ix1 = min(math.ceil((hi[0] - ox) / res) + 1, occupied.shape[1])
+    iy0 = max(math.floor((lo[1] - oy) / res), 0)
+    iy1 = min(math.ceil((hi[1] - oy) / res) + 1, occupied.shape[0])
     if ix0 >= ix1 or iy0 >= iy1:
         return
     px = xs[None, ix0:ix1]
@@ -394,7 +395,7 @@ def parse_floor_plan(doc: Any, path: str | Path) -> FloorPlan:
 
 def _pieces_of(wall: Wall) -> list[WallPiece]:
     return [WallPiece(a[0], a[1], b[0], b[1], wall.thickness_m)
-            for a, b in zip(wall.points[:-1], wall.points[1:])]
+            for a, b in pairwise(wall.points)]
 
 
 def load_floor_plan(path: str | Path) -> FloorPlan:

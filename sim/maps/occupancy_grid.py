@@ -154,11 +154,11 @@ class OccupancyGrid:
             return False
         return not bool(self.inflated(radius_m)[iy, ix])
 
-    def copy(self) -> "OccupancyGrid":
+    def copy(self) -> OccupancyGrid:
         """An independent copy (caches not shared)."""
         return OccupancyGrid(self.occupied.copy(), self.resolution_m, self.origin_x_m, self.origin_y_m)
 
-    def despeckled(self, min_cells: int = 2) -> "OccupancyGrid":
+    def despeckled(self, min_cells: int = 2) -> OccupancyGrid:
         """A copy with 8-connected occupied blobs smaller than ``min_cells`` cells removed (SLAM
         speckle). Optional: the planner copes with speckle without it."""
         labels, n = ndimage.label(self.occupied, structure=np.ones((3, 3), dtype=bool))

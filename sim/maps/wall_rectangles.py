@@ -25,7 +25,7 @@ def _row_runs(occupied: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]
     padded[:, 1:-1] = occupied
     edges = np.diff(padded, axis=1)
     sy, sx = np.nonzero(edges == 1)
-    ey, ex = np.nonzero(edges == -1)
+    _ey, ex = np.nonzero(edges == -1)
     # nonzero is row-major, and every start has its end in the same row, in order
     return sy, sx, ex
 
@@ -65,4 +65,4 @@ def rectangles_world(grid: OccupancyGrid) -> list[tuple[float, float, float, flo
     cy = grid.origin_y_m + 0.5 * (r[:, 1] + r[:, 3]) * res
     hx = 0.5 * (r[:, 2] - r[:, 0]) * res
     hy = 0.5 * (r[:, 3] - r[:, 1]) * res
-    return [(float(a), float(b), float(c), float(d)) for a, b, c, d in zip(cx, cy, hx, hy)]
+    return [(float(a), float(b), float(c), float(d)) for a, b, c, d in zip(cx, cy, hx, hy, strict=True)]

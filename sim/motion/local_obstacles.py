@@ -143,7 +143,7 @@ def assess_scans(models: list[RobotModel], directions_rad: list[float], ranges: 
     ox, c, s, corridor, near_w, front, thr = ([0.0] * n for _ in range(7))
     circle = np.zeros(n, dtype=bool)
     radius, hl, hw, bound = ([0.0] * n for _ in range(4))
-    for i, (model, d) in enumerate(zip(models, directions_rad)):
+    for i, (model, d) in enumerate(zip(models, directions_rad, strict=True)):
         ox[i] = model.lidar_offset_x_m
         c[i], s[i] = math.cos(d), math.sin(d)
         half, front[i] = footprint_extent(model, d)

@@ -2,8 +2,9 @@
 
 A `RobotNavigator` owns one robot's global path (from `GridPlanner`), its path follower (pure
 pursuit or holonomic), applies the local obstacle rules (`sim.motion.local_obstacles`: slow down and
-stop before anything the lidar sees inside the footprint plus a margin) and the progress watch (no progress: re-plan around the robots
-in the way; still none after `STUCK_FAIL_S`: the task fails with a reason).
+stop before anything the lidar sees inside the footprint plus a margin) and the progress watch (no
+progress: re-plan around the robots in the way; still none after `STUCK_FAIL_S`: the task fails with
+a reason).
 
 Localisation is the simulator's true pose: there is no amcl stand-in, the robot knows where it is.
 """

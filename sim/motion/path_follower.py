@@ -128,8 +128,8 @@ class PathFollower(ABC):
         """A short straight manoeuvre from (x0, y0) to (x, y), ending at ``yaw`` if given."""
         self.reset(np.array([[x0, y0], [x, y]], dtype=float), final_yaw=yaw, align_yaw_to_motion=False)
 
-    def _reset_state(self) -> None:
-        pass
+    def _reset_state(self) -> None:  # noqa: B027 - an optional hook: a follower with state of its own overrides it
+        """Clear the follower's own state when a new path starts (none here)."""
 
     @property
     def path_length_m(self) -> float:

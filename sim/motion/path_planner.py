@@ -59,7 +59,7 @@ class Path:
     length_m: float
 
     @staticmethod
-    def from_points(points: np.ndarray) -> "Path":
+    def from_points(points: np.ndarray) -> Path:
         pts = np.asarray(points, dtype=float).reshape(-1, 2)
         length = float(np.sum(np.hypot(*np.diff(pts, axis=0).T))) if len(pts) > 1 else 0.0
         pts.setflags(write=False)
@@ -92,7 +92,7 @@ class GridPlanner:
         self._cache_size = int(cache_size)
         self._cache: OrderedDict[int, tuple[np.ndarray, np.ndarray, float]] = OrderedDict()
 
-        self.factor = max(1, int(round(planning_resolution_m / grid.resolution_m)))
+        self.factor = max(1, round(planning_resolution_m / grid.resolution_m))
         self.resolution_m = self.factor * grid.resolution_m
         # clearance of the fine map, and the hard threshold matching OccupancyGrid.inflated
         self._fine_clear = grid.distance_to_obstacle_m()
@@ -156,8 +156,8 @@ class GridPlanner:
 
     def _node_at(self, x: float, y: float) -> tuple[int, float]:
         """(node, escape distance [m]) of the free coarse cell nearest to (x, y); (-1, inf) off-map."""
-        ix = int(math.floor((x - self.grid.origin_x_m) / self.resolution_m))
-        iy = int(math.floor((y - self.grid.origin_y_m) / self.resolution_m))
+        ix = math.floor((x - self.grid.origin_x_m) / self.resolution_m)
+        iy = math.floor((y - self.grid.origin_y_m) / self.resolution_m)
         if not (0 <= ix < self.shape[1] and 0 <= iy < self.shape[0]):
             return -1, math.inf
         if self.free[iy, ix]:
@@ -240,10 +240,10 @@ class GridPlanner:
                 continue
             # the cells whose centres can lie within `reach` (one cell of slack each way), then
             # exactly the test on the centres
-            ix0 = max(0, int(math.floor((bx - reach - self.grid.origin_x_m) / res)) - 1)
-            ix1 = min(nx, int(math.floor((bx + reach - self.grid.origin_x_m) / res)) + 2)
-            iy0 = max(0, int(math.floor((by - reach - self.grid.origin_y_m) / res)) - 1)
-            iy1 = min(ny, int(math.floor((by + reach - self.grid.origin_y_m) / res)) + 2)
+            ix0 = max(0, math.floor((bx - reach - self.grid.origin_x_m) / res) - 1)
+            ix1 = min(nx, math.floor((bx + reach - self.grid.origin_x_m) / res) + 2)
+            iy0 = max(0, math.floor((by - reach - self.grid.origin_y_m) / res) - 1)
+            iy1 = min(ny, math.floor((by + reach - self.grid.origin_y_m) / res) + 2)
             if ix0 >= ix1 or iy0 >= iy1:
                 continue
             idx = self._node_of[iy0:iy1, ix0:ix1].ravel()
@@ -314,7 +314,7 @@ class GridPlanner:
     def _segment_clearance(self, a: np.ndarray, b: np.ndarray) -> float:
         """Smallest fine-map clearance [m] sampled along segment a-b."""
         length = float(np.hypot(*(b - a)))
-        n = max(2, int(math.ceil(length / (0.5 * self.grid.resolution_m))) + 1)
+        n = max(2, math.ceil(length / (0.5 * self.grid.resolution_m)) + 1)
         t = _unit_steps(n)
         px = a[0] + t * (b[0] - a[0])
         py = a[1] + t * (b[1] - a[1])

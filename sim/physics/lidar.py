@@ -18,14 +18,15 @@ Conventions:
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from functools import lru_cache
-from typing import Sequence
+from itertools import pairwise
 
 import numpy as np
-from sim.physics.pybullet_client import pybullet
 
 from fsm.config.errors import ConfigError
 from sim.physics.physics_world import PhysicsWorld
+from sim.physics.pybullet_client import pybullet
 from sim.robots.robot_model import LidarSpec, RobotModel
 
 #: Rays start this far outside the robot's own footprint [m].
@@ -103,8 +104,8 @@ class RayBatch:
         """Ranges and hit bodies per robot, full sensor length: rays not cast (masked out) report NaN
         and body -1."""
         bounds = self.bounds()
-        out = [self.ranges[a:b] for a, b in zip(bounds[:-1], bounds[1:])]
-        bodies = [self.bodies[a:b] for a, b in zip(bounds[:-1], bounds[1:])]
+        out = [self.ranges[a:b] for a, b in pairwise(bounds)]
+        bodies = [self.bodies[a:b] for a, b in pairwise(bounds)]
         if ray_masks is not None:
             for i, mask in enumerate(ray_masks):
                 if mask is not None:
@@ -155,7 +156,7 @@ class LidarScanner:
 
     def ray_height_m(self) -> float:
         heights = [m.height_m for m in self.physics.models.values()]
-        return 0.5 * min(heights + [self.physics.wall_height_m])
+        return 0.5 * min([*heights, self.physics.wall_height_m])
 
     @staticmethod
     def angles(spec: LidarSpec) -> np.ndarray:
@@ -180,7 +181,7 @@ class LidarScanner:
         return batch.split(ray_masks)
 
     def cast(self, names: Sequence[str], specs: Sequence[LidarSpec], poses: np.ndarray,
-             ray_masks: Sequence[np.ndarray | None] | None = None) -> "RayBatch | None":
+             ray_masks: Sequence[np.ndarray | None] | None = None) -> RayBatch | None:
         """The rays actually cast for all robots, concatenated in robot order (see `RayBatch`);
         None for no robots. Arguments as for `scan`."""
         poses = np.asarray(poses, dtype=float).reshape(-1, 3)
@@ -196,7 +197,7 @@ class LidarScanner:
         sensor = np.empty((len(names), 4))  # sensor x, y, yaw, range per robot
         masks = list(ray_masks) if ray_masks is not None else [None] * len(names)
         models = self.physics.models
-        for i, (name, spec, (x, y, yaw), mask) in enumerate(zip(names, specs, poses.tolist(), masks)):
+        for i, (name, spec, (x, y, yaw), mask) in enumerate(zip(names, specs, poses.tolist(), masks, strict=True)):
             model = models.get(name)
             if model is None:
                 raise ConfigError(f"unknown robot {name!r}", field="lidar scan")

@@ -26,13 +26,15 @@ Design (measured, see ``benchmarks/physics_cost.py``):
 
 from __future__ import annotations
 
+import contextlib
 import math
-from typing import NamedTuple, Sequence
+from collections.abc import Sequence
+from typing import NamedTuple
 
 import numpy as np
-from sim.physics.pybullet_client import pybullet
 
 from fsm.config.errors import ConfigError
+from sim.physics.pybullet_client import pybullet
 from sim.robots.robot_model import RobotModel
 
 DEFAULT_TIMESTEP_S = 1.0 / 60.0
@@ -110,7 +112,7 @@ class PhysicsWorld:
         self.step_count = 0
         self.robot_robot_contacts = 0
         self.robot_wall_contacts = 0
-        self._release_steps = max(1, int(math.ceil(CONTACT_RELEASE_S / self.timestep_s)))
+        self._release_steps = max(1, math.ceil(CONTACT_RELEASE_S / self.timestep_s))
         self._active: dict[tuple[str, str, str | None], int] = {}
         self._pending: list[Contact] = []
 
@@ -209,7 +211,7 @@ class PhysicsWorld:
         get_pose = pybullet.getBasePositionAndOrientation
         cmd = self._cmd.tolist()
         bodies = self._body_ids
-        for body, (vx, vy, wz) in zip(bodies, cmd):
+        for body, (vx, vy, wz) in zip(bodies, cmd, strict=True):
             reset_vel(body, (vx, vy, 0.0), (0.0, 0.0, wz), physicsClientId=c)
         pybullet.stepSimulation(physicsClientId=c)
         self._prev_pose = self._pose
@@ -275,7 +277,8 @@ class PhysicsWorld:
 
     def poses(self) -> dict[str, tuple[float, float, float]]:
         """{name: (x, y, yaw)} after the last step."""
-        return {n: (float(p[0]), float(p[1]), float(p[2])) for n, p in zip(self._names, self._pose.tolist())}
+        return {n: (float(p[0]), float(p[1]), float(p[2]))
+                for n, p in zip(self._names, self._pose.tolist(), strict=True)}
 
     def pose(self, name: str) -> tuple[float, float, float]:
         x, y, yaw = self._pose[self._robot_index(name)].tolist()
@@ -326,14 +329,12 @@ class PhysicsWorld:
             finally:
                 self._client = None
 
-    def __enter__(self) -> "PhysicsWorld":
+    def __enter__(self) -> PhysicsWorld:
         return self
 
     def __exit__(self, *exc: object) -> None:
         self.close()
 
     def __del__(self) -> None:  # best effort; close() is the contract
-        try:
+        with contextlib.suppress(Exception):
             self.close()
-        except Exception:
-            pass

@@ -7,6 +7,7 @@ imports pybullet from here: `from sim.physics.pybullet_client import pybullet`.
 
 from __future__ import annotations
 
+import contextlib
 import ctypes
 import os
 import sys
@@ -16,10 +17,8 @@ def _import_quietly():
     if "pybullet" in sys.modules:
         return sys.modules["pybullet"]
     for stream in (sys.stdout, sys.stderr):
-        try:
+        with contextlib.suppress(AttributeError, OSError, ValueError):
             stream.flush()
-        except (AttributeError, OSError, ValueError):
-            pass
     try:
         libc = ctypes.CDLL(None)
     except OSError:

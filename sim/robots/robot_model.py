@@ -83,7 +83,7 @@ class RobotModel:
         """Largest circle inside the footprint [m]."""
         return self.footprint.inscribed_radius_m
 
-    def with_lidar_rays(self, n: int) -> "RobotModel":
+    def with_lidar_rays(self, n: int) -> RobotModel:
         """The same model casting ``n`` rays per scan over the same field of view."""
         if isinstance(n, bool) or not isinstance(n, int) or n < 1:
             raise ConfigError(f"must be a positive integer, got {n!r}", field="lidar.rays")

@@ -21,9 +21,8 @@ import os
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 
-from fsm.constants import PRIORITY_MAX, PRIORITY_MIN
-from fsm.config.errors import ConfigError
 import resources.scenarios as resources_scenarios
+from fsm.config.errors import ConfigError
 from fsm.config.fleet_config import RobotSpec, Station, bundled_task_types, parse_robots, parse_stations
 from fsm.config.yaml_source import (
     expect_list,
@@ -38,6 +37,7 @@ from fsm.config.yaml_source import (
     require_int,
     require_str,
 )
+from fsm.constants import PRIORITY_MAX, PRIORITY_MIN
 
 TOP_LEVEL_KEYS = ("name", "map", "stations", "robots", "tasks", "options")
 TASK_KEYS = ("robot", "goal", "priority", "task_type", "wait_time", "at")
@@ -168,7 +168,8 @@ def _parse_tasks(items, file: str, robot_names: set[str]) -> list[ScheduledTask]
     out = []
     for i, item in enumerate(items):
         ctx = field_path("tasks", i)
-        entry = expect_mapping(item, file=file, field=ctx, line=items.item_line(i) if hasattr(items, "item_line") else None)
+        entry = expect_mapping(item, file=file, field=ctx,
+                               line=items.item_line(i) if hasattr(items, "item_line") else None)
         reject_unknown_keys(entry, TASK_KEYS, file, ctx)
         robot = require_str(entry, "robot", file, ctx)
         if robot not in robot_names:
@@ -183,7 +184,8 @@ def _parse_tasks(items, file: str, robot_names: set[str]) -> list[ScheduledTask]
         wait = optional_number(entry, "wait_time", file, ctx, minimum=0.0)
         at = optional_number(entry, "at", file, ctx, default=0.0, minimum=0.0)
         out.append(ScheduledTask(robot=robot, goal=goal, priority=priority, task_type=task_type,
-                                 wait_time_s=wait, at_s=at, line=entry.key_line("goal") if hasattr(entry, "key_line") else None))
+                                 wait_time_s=wait, at_s=at,
+                                 line=entry.key_line("goal") if hasattr(entry, "key_line") else None))
     return out
 
 

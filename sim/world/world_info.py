@@ -11,14 +11,12 @@ import math
 from dataclasses import dataclass, field
 from typing import Any
 
-
+from fsm.config.errors import ConfigError
 from fsm.config.fleet_config import FleetConfig, RobotSpec, StartPose, Station, bundled_task_types
 from sim.maps.map_loader import LoadedMap, load_map
 from sim.maps.occupancy_grid import OccupancyGrid
 from sim.robots.robot_model import RobotModel, load_robot_model
 from sim.world.scenario import Scenario
-
-from fsm.config.errors import ConfigError
 
 # Coarse lidar (ours; PERF-NOTES: rays, not physics, set the pace): one ray per 7.5 degrees. At
 # 3 m the rays are 0.39 m apart, so a 0.54 m robot is always hit by at least one.
@@ -60,7 +58,7 @@ def _lidar_rays(model: RobotModel, mode: str | int) -> RobotModel:
     if mode == "full":
         return model.with_lidar_rays(model.lidar.full_rays)
     if mode == "coarse":
-        return model.with_lidar_rays(max(9, int(round(model.lidar.fov_rad / COARSE_LIDAR_RAD_PER_RAY)) + 1))
+        return model.with_lidar_rays(max(9, round(model.lidar.fov_rad / COARSE_LIDAR_RAD_PER_RAY) + 1))
     return model.with_lidar_rays(int(mode))
 
 
@@ -84,7 +82,8 @@ def resolve_world(scenario: Scenario) -> WorldInfo:
             try:
                 cache[spec.model] = _lidar_rays(load_robot_model(spec.model), scenario.options.lidar_rays)
             except ConfigError as exc:
-                raise scenario.error(f"robots[{i}].model", f"unknown or invalid robot model {spec.model!r} ({exc.problem})") from None
+                raise scenario.error(f"robots[{i}].model",
+                                     f"unknown or invalid robot model {spec.model!r} ({exc.problem})") from None
         models[spec.name] = cache[spec.model]
     starts: dict[str, tuple[float, float, float]] = {}
     for i, spec in enumerate(scenario.robots):

@@ -106,13 +106,13 @@ def test_restart_restores_statuses_and_exact_queue_order(tmp_path) -> None:
         assert restored.started_at is None and restored.arrived_at is None
         assert second.ongoing("r1") is None
         # the ongoing task is back at the front of its priority (4), ahead of the others of 4
-        assert [t.id for t in second.queue("r1")] == [running.id] + before
+        assert [t.id for t in second.queue("r1")] == [running.id, *before]
         assert second.next_task("r1").id == running.id
         assert [(e.kind, e.task.id) for e in second.restored_events] == [("restored", running.id)]
         restored_rows = [r for r in second.audit_rows(running.id) if r.action == "restored"]
         assert len(restored_rows) == 1 and restored_rows[0].fleet_time_s == 2.0
     with TaskManager(config(), TaskStore(db), clock=lambda: 3.0) as third:  # a second restart
-        assert [t.id for t in third.queue("r1")] == [running.id] + before
+        assert [t.id for t in third.queue("r1")] == [running.id, *before]
         assert third.restored_events == ()
 
 

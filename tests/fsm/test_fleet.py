@@ -9,8 +9,8 @@ from pathlib import Path
 
 import pytest
 
-from fsm.fleet import Fleet, RobotStateChange
 from fsm.config.fleet_config import FleetConfig, RobotSpec, Station
+from fsm.fleet import Fleet, RobotStateChange
 from fsm.robot_fsm import (
     EMERGENCY_STOP,
     EXECUTING_GOAL,

@@ -16,8 +16,10 @@ OUR_FIELDS = ["priority", "status", "reason", "assignedAt", "startedAt", "arrive
     Task(1, "ward_a", "delivery", "tiago_1", 5),
     Task(2, "lab", "lab_sample", "ridgeback_1", 9, 3.5, TaskStatus.ONGOING, None, 1.0, 2.0),
     Task(3, "pharmacy", "medication", "tiago_2", 0, 0.0, TaskStatus.COMPLETED, None, 0.0, 1.5, 20.25, 20.25),
-    Task(4, "ward_c", "linen", "tiago_1", 7, None, TaskStatus.FAILED, "stuck: no progress for 60 s", 3.0, 4.0, None, 64.0),
-    Task(5, "storage_a", "pickup", "tiago_2", 2, 10, TaskStatus.CANCELLED, "cancelled by operator", 1.0, None, None, 2.0),
+    Task(4, "ward_c", "linen", "tiago_1", 7, None, TaskStatus.FAILED, "stuck: no progress for 60 s",
+         3.0, 4.0, None, 64.0),
+    Task(5, "storage_a", "pickup", "tiago_2", 2, 10, TaskStatus.CANCELLED, "cancelled by operator",
+         1.0, None, None, 2.0),
 ])
 def test_json_round_trips_exactly(task):
     text = task.to_json()

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import sqlite3
-from datetime import datetime, timezone
+from datetime import UTC, datetime
 
 import pytest
 
@@ -83,7 +83,7 @@ def test_audit_rows(store) -> None:
     assert [(r.action, r.fleet_time_s, r.task_id, r.robot, r.operator) for r in rows] == [
         ("assigned", 10.0, 1, "r1", "alice"), ("emergency_stop", 12.0, None, None, "bob")]
     wall = datetime.fromisoformat(rows[0].wall_time)
-    assert wall.tzinfo is not None and wall.utcoffset() == timezone.utc.utcoffset(None)
+    assert wall.tzinfo is not None and wall.utcoffset() == UTC.utcoffset(None)
     assert [r.id for r in store.audit_rows(task_id=1)] == [rows[0].id]
     assert store.state("emergency_stopped") is True
     assert store.state("absent", "dflt") == "dflt"
@@ -126,5 +126,5 @@ def test_newer_schema_is_refused(tmp_path) -> None:
 
 
 def test_unopenable_path(tmp_path) -> None:
-    with pytest.raises(ConfigError, match="cannot open task store|not a hospital-fleet"):
+    with pytest.raises(ConfigError, match=r"cannot open task store|not a hospital-fleet"):
         TaskStore(tmp_path)  # a directory

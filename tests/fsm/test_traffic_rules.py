@@ -181,9 +181,7 @@ def test_gives_way_exactly_one_of_a_pair() -> None:
         ia, ib = rng.choice(["r1", "r2", "r3"]), rng.choice(["r1", "r2", "r3"])
         ab = gives_way(pa, ra, pb, rb, a_id=ia, b_id=ib)
         ba = gives_way(pb, rb, pa, ra, a_id=ib, b_id=ia)
-        if pa is None and pb is None:
-            assert not ab and not ba
-        elif (pa, ra, ia) == (pb, rb, ib):
+        if (pa is None and pb is None) or (pa, ra, ia) == (pb, rb, ib):
             assert not ab and not ba
         else:
             assert ab != ba
@@ -191,7 +189,7 @@ def test_gives_way_exactly_one_of_a_pair() -> None:
 
 @pytest.mark.parametrize("bad", [-1, 10])
 def test_gives_way_rejects_bad_priority(bad: int) -> None:
-    with pytest.raises(ValueError, match="outside 0..9"):
+    with pytest.raises(ValueError, match=r"outside 0\.\.9"):
         gives_way(bad, 1.0, 3, 1.0)
 
 

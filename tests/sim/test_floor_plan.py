@@ -13,8 +13,8 @@ from fsm.config.errors import ConfigError
 from sim.maps.export_hospital_map import export_is_current, export_map
 from sim.maps.floor_plan import load_floor_plan
 from sim.maps.map_loader import bundled_map_dir, bundled_map_names, load_map
-from sim.motion.path_planner import GridPlanner
 from sim.maps.ros_map import load_ros_map
+from sim.motion.path_planner import GridPlanner
 
 SMALL_PLAN = """
 size_m: [6.0, 4.0]
@@ -142,7 +142,7 @@ def test_load_ros_map_by_path_picks_up_stations(tmp_path: Path, hospital) -> Non
 
 
 def test_load_map_errors(tmp_path: Path) -> None:
-    with pytest.raises(ConfigError, match="unknown map 'nowhere'.*hospital"):
+    with pytest.raises(ConfigError, match=r"unknown map 'nowhere'.*hospital"):
         load_map("nowhere")
     with pytest.raises(ConfigError, match="not found"):
         load_map("missing/map.yaml", base_dir=tmp_path)

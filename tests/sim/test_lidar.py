@@ -74,7 +74,7 @@ def test_batch_larger_than_pybullet_limit_matches_single_scans():
         together = sc.scan_robots()
         single = [sc.scan_robots([n])[0] for n in names]
         assert sc.rays_cast == 2 * 20 * 1081
-    for t, s in zip(together, single):
+    for t, s in zip(together, single, strict=True):
         assert np.array_equal(t, s)
         assert np.any(t < RIDGEBACK.lidar.range_m)
 

@@ -3,14 +3,20 @@
 from __future__ import annotations
 
 import math
+from typing import ClassVar
 
 import numpy as np
 import pytest
 
-from fsm.constants import YIELD_SIDESTEP_M
 from fsm.config.errors import ConfigError
-from sim.motion.path_follower import (ARRIVAL_TOLERANCE_M, ARRIVAL_YAW_TOLERANCE_RAD, HolonomicFollower,
-                               PurePursuitFollower, make_follower)
+from fsm.constants import YIELD_SIDESTEP_M
+from sim.motion.path_follower import (
+    ARRIVAL_TOLERANCE_M,
+    ARRIVAL_YAW_TOLERANCE_RAD,
+    HolonomicFollower,
+    PurePursuitFollower,
+    make_follower,
+)
 from sim.physics.physics_world import PhysicsWorld
 from sim.robots.robot_model import RobotModel, load_robot_model
 
@@ -53,7 +59,7 @@ class FollowerSuite:
     model: RobotModel
     follower_type: type
 
-    L_PATH = [(0.0, 0.0), (4.0, 0.0), (4.0, 3.0)]
+    L_PATH: ClassVar[list[tuple[float, float]]] = [(0.0, 0.0), (4.0, 0.0), (4.0, 3.0)]
 
     def assert_within_limits(self, cmds: np.ndarray, poses: np.ndarray, dt: float, speed_cap=None):
         m = self.model
@@ -73,7 +79,7 @@ class FollowerSuite:
         assert type(make_follower(self.model)) is self.follower_type
 
     def test_follows_l_path_and_arrives_within_limits(self):
-        cmds, poses, f, done, remaining, dt = drive(self.model, self.L_PATH)
+        cmds, poses, _f, done, remaining, dt = drive(self.model, self.L_PATH)
         assert done
         x, y, _ = poses[-1]
         assert math.hypot(x - 4.0, y - 3.0) <= ARRIVAL_TOLERANCE_M
@@ -155,7 +161,7 @@ class TestRidgeback(FollowerSuite):
     follower_type = HolonomicFollower
 
     def test_side_step_strafes(self):
-        cmds, poses, *_ = drive(self.model, (0.0, YIELD_SIDESTEP_M), final_yaw=0.0, goto=True, max_s=20)
+        _cmds, poses, *_ = drive(self.model, (0.0, YIELD_SIDESTEP_M), final_yaw=0.0, goto=True, max_s=20)
         assert np.abs(poses[:, 2]).max() < 1e-6  # kept its heading
         assert np.abs(poses[:, 0]).max() < 0.02  # straight sideways
 

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from itertools import pairwise
+
 import numpy as np
 import pytest
 
@@ -32,7 +34,7 @@ def path_clearance(grid: OccupancyGrid, points: np.ndarray) -> float:
     """Smallest distance [m] from the path (sampled densely) to a blocked cell centre."""
     d = grid.distance_to_obstacle_m()
     samples = []
-    for a, b in zip(points[:-1], points[1:]):
+    for a, b in pairwise(points):
         n = max(2, int(np.hypot(*(b - a)) / 0.01))
         t = np.linspace(0, 1, n)[:, None]
         samples.append(a + t * (b - a))
@@ -78,7 +80,7 @@ def test_blocked_circle_forces_a_detour() -> None:
     detour = planner.plan(start, goal, blocked=blocked)
     assert detour is not None and detour.length_m > direct.length_m + 10.0  # via the south corridor
     pts = detour.points
-    for a, b in zip(pts[:-1], pts[1:]):
+    for a, b in pairwise(pts):
         t = np.linspace(0, 1, 200)[:, None]
         seg = a + t * (b - a)
         assert np.hypot(seg[:, 0] - 28.0, seg[:, 1] - 19.25).min() >= 1.0 + 0.27 - 1e-6

@@ -156,7 +156,7 @@ def test_bad_yaml_names_file_and_field(corner_map: Path, overrides: dict, field:
 
 def test_unreadable_image(tmp_path: Path) -> None:
     (tmp_path / "map.pgm").write_bytes(b"P5\n4 3\n255\n\x00")  # truncated
-    with pytest.raises(ConfigError, match="image.*truncated"):
+    with pytest.raises(ConfigError, match=r"image.*truncated"):
         load_ros_map(write_yaml(tmp_path / "map.yaml"))
     (tmp_path / "junk.png").write_bytes(b"not an image at all")
     with pytest.raises(ConfigError, match="image"):
@@ -166,7 +166,7 @@ def test_unreadable_image(tmp_path: Path) -> None:
 def test_not_yaml_or_not_a_mapping(tmp_path: Path) -> None:
     bad = tmp_path / "map.yaml"
     bad.write_text("image: [unclosed\n")
-    with pytest.raises(ConfigError, match="map.yaml"):
+    with pytest.raises(ConfigError, match=r"map\.yaml"):
         load_ros_map(bad)
     bad.write_text("- just\n- a list\n")
     with pytest.raises(ConfigError, match="mapping"):
