@@ -45,6 +45,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any, Protocol
 
+from transitions.core import EventData
 from transitions.extensions import HierarchicalMachine
 from transitions.extensions.nesting import NestedState
 
@@ -209,12 +210,12 @@ class TaskManagerPort(Protocol):
 
     def next_task(self, robot: str) -> Task | None: ...
     def ongoing(self, robot: str) -> Task | None: ...
-    def notify_started(self, task_id: int) -> Any: ...
-    def notify_arrived(self, task_id: int) -> Any: ...
-    def notify_executed(self, task_id: int) -> Any: ...
-    def notify_failed(self, task_id: int, reason: str) -> Any: ...
+    def notify_started(self, task_id: int) -> object: ...
+    def notify_arrived(self, task_id: int) -> object: ...
+    def notify_executed(self, task_id: int) -> object: ...
+    def notify_failed(self, task_id: int, reason: str) -> object: ...
     def is_paused(self, robot: str) -> bool: ...
-    def subscribe(self, callback: Callable[[FleetEvent], None]) -> Any: ...
+    def subscribe(self, callback: Callable[[FleetEvent], None]) -> object: ...
 
 
 @dataclass(frozen=True)
@@ -494,12 +495,12 @@ class RobotStateMachine:
             self._fire("pause" if paused else "resume")
 
     # ---- transitions callbacks (send_event=True: each gets the EventData) ----------------
-    def _prepare_event(self, event: Any) -> None:
+    def _prepare_event(self, event: EventData) -> None:
         self._source_state = self.full_state
         self._cause = None
 
-    def _publish(self, event: Any) -> None:
-        if event.transition.dest is None:
+    def _publish(self, event: EventData) -> None:
+        if event.transition is None or event.transition.dest is None:
             return  # internal transition: no state change
         change = StateChange(self._now_s, _leaf(self._source_state), self.state,
                              event.event.name, self._cause)
@@ -510,19 +511,19 @@ class RobotStateMachine:
         for listener in list(self._listeners):
             listener(change)
 
-    def _has_next(self, event: Any) -> bool:
+    def _has_next(self, event: EventData) -> bool:
         return self.manager.next_task(self.name) is not None
 
-    def _holds_task(self, event: Any) -> bool:
+    def _holds_task(self, event: EventData) -> bool:
         return self._task is not None
 
-    def _is_resume_target(self, event: Any) -> bool:
-        return event.transition.dest == self._resume_to
+    def _is_resume_target(self, event: EventData) -> bool:
+        return event.transition is not None and event.transition.dest == self._resume_to
 
-    def _still_paused(self, event: Any) -> bool:
+    def _still_paused(self, event: EventData) -> bool:
         return self._paused
 
-    def _begin_next_task(self, event: Any) -> None:
+    def _begin_next_task(self, event: EventData) -> None:
         task = self.manager.next_task(self.name)
         if task is None:  # guarded by _has_next
             raise RuntimeError(f"{self.name}: no next task to start")
@@ -538,79 +539,82 @@ class RobotStateMachine:
         self._exec_remaining_s = 0.0
         return task
 
-    def _finish_executed(self, event: Any) -> None:
+    def _finish_executed(self, event: EventData) -> None:
         task = self._release_task()
         if task is not None:
             self.manager.notify_executed(task.id)
             self._cause = f"task {task.id} completed"
 
-    def _finish_failed(self, event: Any) -> None:
-        reason = str(event.args[0]) if event.args else "failed"
+    def _finish_failed(self, event: EventData) -> None:
+        args = tuple(event.args)
+        reason = str(args[0]) if args else "failed"
         task = self._release_task()
         if task is not None:
             self.manager.notify_failed(task.id, reason)
         self._cause = reason
 
-    def _finish_dropped(self, event: Any) -> None:
-        kind = event.args[0] if event.args else "dropped"
-        detail = event.args[1] if len(event.args) > 1 else None
+    def _finish_dropped(self, event: EventData) -> None:
+        args = tuple(event.args)
+        kind = args[0] if args else "dropped"
+        detail = args[1] if len(args) > 1 else None
         task = self._release_task()
         tid = task.id if task is not None else "?"
         self._cause = f"task {tid} {kind}" + (f" ({detail})" if detail else "")
 
-    def _finish_failed_suspended(self, event: Any) -> None:
+    def _finish_failed_suspended(self, event: EventData) -> None:
         self._finish_failed(event)
         self._resume_to = WAIT_FOR_GOAL
 
-    def _finish_dropped_suspended(self, event: Any) -> None:
+    def _finish_dropped_suspended(self, event: EventData) -> None:
         self._finish_dropped(event)
         self._resume_to = WAIT_FOR_GOAL
         _LOGGER.info("%s: %s while %s", self.name, self._cause, self.state)
 
-    def _on_arrived(self, event: Any) -> None:
+    def _on_arrived(self, event: EventData) -> None:
         assert self._task is not None
         self.manager.notify_arrived(self._task.id)
         self._exec_remaining_s = float(self._task.wait_time or 0.0)
         self._cause = f"task {self._task.id} at {self._task.goal_id}"
 
-    def _on_enter_executing(self, event: Any) -> None:
+    def _on_enter_executing(self, event: EventData) -> None:
         self._exec_deadline_s = self._now_s + self._exec_remaining_s
         if self._exec_remaining_s <= 0.0:
             self._fire("complete")  # queued: runs right after this transition
 
-    def _on_exit_executing(self, event: Any) -> None:
+    def _on_exit_executing(self, event: EventData) -> None:
         self._exec_remaining_s = max(0.0, self._exec_deadline_s - self._now_s)
 
-    def _on_enter_wait_for_goal(self, event: Any) -> None:
+    def _on_enter_wait_for_goal(self, event: EventData) -> None:
         self._fire("start_next")  # queued; back from a pause with a task waiting
 
-    def _set_giving_way(self, event: Any) -> None:
-        other, other_priority = event.args[0], event.args[1] if len(event.args) > 1 else None
+    def _set_giving_way(self, event: EventData) -> None:
+        args = tuple(event.args)
+        other, other_priority = args[0], args[1] if len(args) > 1 else None
         self._giving_way_to = str(other)
         self._giving_way_priority = other_priority
         self._cause = f"{other} (priority {other_priority})"
 
-    def _clear_giving_way(self, event: Any) -> None:
+    def _clear_giving_way(self, event: EventData) -> None:
         self._cause = f"{self._giving_way_to} passed"
         self._giving_way_to = None
         self._giving_way_priority = None
 
-    def _suspend_pause(self, event: Any) -> None:
+    def _suspend_pause(self, event: EventData) -> None:
         self._resume_to = self.full_state
         self._paused = True
         self._cause = "operator pause"
 
-    def _mark_paused(self, event: Any) -> None:
+    def _mark_paused(self, event: EventData) -> None:
         self._paused = True
 
-    def _unmark_paused(self, event: Any) -> None:
+    def _unmark_paused(self, event: EventData) -> None:
         self._paused = False
         self._cause = "operator resume"
 
-    def _suspend_estop(self, event: Any) -> None:
+    def _suspend_estop(self, event: EventData) -> None:
         if self.full_state != PAUSED:  # from PAUSED: keep what the pause interrupted
             self._resume_to = self.full_state
         self._cause = "emergency stop"
 
-    def _note_release(self, event: Any) -> None:
+    def _note_release(self, event: EventData) -> None:
         self._cause = "emergency stop released"

@@ -70,7 +70,7 @@ class _Change:
         self.updates: dict[int, tuple[Task, int | None]] = {}
         self.events: list[FleetEvent] = []
         self.operators: list[str | None] = []
-        self.apply: list[Callable[[], None]] = []
+        self.apply: list[Callable[[], object]] = []  # run in order; what each returns is ignored
         self.state: dict[str, Any] | None = None
 
     def event(self, kind: str, robot: str | None, task: Task | None, detail: str | None = None,
@@ -251,7 +251,7 @@ class TaskManager:
     @staticmethod
     def _check_priority(priority: Any) -> int:
         if (isinstance(priority, bool) or not isinstance(priority, numbers.Integral)
-                or not PRIORITY_MIN <= priority <= PRIORITY_MAX):
+                or not PRIORITY_MIN <= int(priority) <= PRIORITY_MAX):
             raise TaskRejected(f"must be an integer from {PRIORITY_MIN} to {PRIORITY_MAX}, "
                                f"got {priority!r}", field="priority")
         return int(priority)
@@ -306,7 +306,8 @@ class TaskManager:
                 self._next_id = task.id + 1
                 queue.insert(task, seq)
             change.apply.append(step)
-            top = max(priority, queue.peek().priority) if len(queue) else priority
+            head = queue.peek()
+            top = max(priority, head.priority) if head is not None else priority
             self._plan_preemption(change, robot, top, None, f"preempted by task {task.id}")
             self._commit(change)
             return task.copy()
@@ -366,8 +367,8 @@ class TaskManager:
                 change.updates[task.id] = (version, None)
                 change.event("reprioritised", robot, version, detail)
                 change.apply.append(lambda: setattr(task, "priority", priority))
-                if queue is not None and self._ongoing.get(robot) is task and len(queue):
-                    top = queue.peek()
+                top = queue.peek() if queue is not None and self._ongoing.get(robot) is task else None
+                if top is not None:
                     self._plan_preemption(change, robot, top.priority, version,
                                           f"preempted by task {top.id}")
             self._commit(change)

@@ -271,7 +271,8 @@ class TaskStore:
     def journal_mode(self) -> str:
         """The SQLite journal mode in effect ("wal" for files, "memory" for ":memory:")."""
         with self._lock:
-            return self._conn.execute("PRAGMA journal_mode").fetchone()[0]
+            mode: str = self._conn.execute("PRAGMA journal_mode").fetchone()[0]
+            return mode
 
     # -- lifetime --------------------------------------------------------------------------------
     def close(self) -> None:

@@ -137,7 +137,7 @@ def _items(data: Any, key: str, file: PathLike | None, what: str) -> list[tuple[
 
 def _identifier(mapping: Mapping[Any, Any], key: str, file: PathLike | None, context: str) -> str:
     """A name/id: a non-empty string, or an integer (room numbers), read as its decimal string."""
-    value = require(mapping, key, (str, int), file, context)
+    value: str | int = require(mapping, key, (str, int), file, context)
     if isinstance(value, int):
         return str(value)
     if not value.strip():

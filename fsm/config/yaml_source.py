@@ -17,8 +17,8 @@ from __future__ import annotations
 
 import math
 import os
-from collections.abc import Iterable, Mapping, Sequence
-from typing import Any
+from collections.abc import Iterable, Iterator, Mapping, Sequence
+from typing import Any, overload
 
 import yaml
 
@@ -49,24 +49,27 @@ __all__ = [
 _MISSING = object()
 
 
-class YamlMap(dict):
+class YamlMap(dict[Any, Any]):
     """A mapping loaded from YAML. `line` is the 1-based line where it starts (0: not from a file)."""
 
     line: int = 0
+    _key_lines: dict[Any, int]  # set by the loader; absent on a YamlMap built by hand
 
     def key_line(self, key: Any) -> int:
         """1-based line of `key` in the source; the mapping's own line if unknown."""
-        return getattr(self, "_key_lines", {}).get(key, self.line)
+        lines: dict[Any, int] = getattr(self, "_key_lines", {})
+        return lines.get(key, self.line)
 
 
-class YamlList(list):
+class YamlList(list[Any]):
     """A sequence loaded from YAML. `line` is the 1-based line where it starts (0: not from a file)."""
 
     line: int = 0
+    _item_lines: list[int]  # set by the loader; absent on a YamlList built by hand
 
     def item_line(self, index: int) -> int:
         """1-based line of item `index` in the source; the list's own line if unknown."""
-        lines = getattr(self, "_item_lines", [])
+        lines: list[int] = getattr(self, "_item_lines", [])
         if -len(lines) <= index < len(lines):
             return lines[index]
         return self.line
@@ -76,7 +79,7 @@ class _LineLoader(yaml.SafeLoader):
     """SafeLoader whose mappings and sequences are `YamlMap`/`YamlList` carrying source lines."""
 
 
-def _construct_map(loader: _LineLoader, node: yaml.MappingNode):
+def _construct_map(loader: _LineLoader, node: yaml.MappingNode) -> Iterator[YamlMap]:
     data = YamlMap()
     data.line = node.start_mark.line + 1
     yield data
@@ -101,7 +104,7 @@ def _construct_map(loader: _LineLoader, node: yaml.MappingNode):
         data._key_lines[key] = key_node.start_mark.line + 1  # later pairs win, as values do
 
 
-def _construct_seq(loader: _LineLoader, node: yaml.SequenceNode):
+def _construct_seq(loader: _LineLoader, node: yaml.SequenceNode) -> Iterator[YamlList]:
     data = YamlList()
     data.line = node.start_mark.line + 1
     data._item_lines = [item.start_mark.line + 1 for item in node.value]
@@ -280,6 +283,12 @@ def require_str(mapping: Mapping[Any, Any], key: str, file: str | os.PathLike[st
     return _non_blank(value, mapping, key, file, context, allow_empty)
 
 
+@overload
+def optional_str(mapping: Mapping[Any, Any], key: str, file: str | os.PathLike[str] | None = None,
+                 context: str = "", *, default: str, allow_empty: bool = False) -> str: ...
+@overload
+def optional_str(mapping: Mapping[Any, Any], key: str, file: str | os.PathLike[str] | None = None,
+                 context: str = "", default: None = None, *, allow_empty: bool = False) -> str | None: ...
 def optional_str(mapping: Mapping[Any, Any], key: str, file: str | os.PathLike[str] | None = None,
                  context: str = "", default: str | None = None, *,
                  allow_empty: bool = False) -> str | None:
@@ -322,6 +331,16 @@ def require_number(mapping: Mapping[Any, Any], key: str,
     return _finite(value, mapping, key, file, context, minimum, maximum, exclusive_minimum)
 
 
+@overload
+def optional_number(mapping: Mapping[Any, Any], key: str,
+                    file: str | os.PathLike[str] | None = None, context: str = "", *,
+                    default: float, minimum: float | None = None,
+                    maximum: float | None = None, exclusive_minimum: bool = False) -> float: ...
+@overload
+def optional_number(mapping: Mapping[Any, Any], key: str,
+                    file: str | os.PathLike[str] | None = None, context: str = "",
+                    default: None = None, *, minimum: float | None = None,
+                    maximum: float | None = None, exclusive_minimum: bool = False) -> float | None: ...
 def optional_number(mapping: Mapping[Any, Any], key: str,
                     file: str | os.PathLike[str] | None = None, context: str = "",
                     default: float | None = None, *, minimum: float | None = None,
@@ -348,16 +367,24 @@ def require_int(mapping: Mapping[Any, Any], key: str, file: str | os.PathLike[st
                 context: str = "", *, minimum: int | None = None,
                 maximum: int | None = None) -> int:
     """An integer field (not a bool, not 2.5), optionally bounded."""
-    value = require(mapping, key, int, file, context)
+    value: int = require(mapping, key, int, file, context)
     _check_range(value, mapping, key, file, context, minimum, maximum, False)
     return value
 
 
+@overload
+def optional_int(mapping: Mapping[Any, Any], key: str, file: str | os.PathLike[str] | None = None,
+                 context: str = "", *, default: int, minimum: int | None = None,
+                 maximum: int | None = None) -> int: ...
+@overload
+def optional_int(mapping: Mapping[Any, Any], key: str, file: str | os.PathLike[str] | None = None,
+                 context: str = "", default: None = None, *, minimum: int | None = None,
+                 maximum: int | None = None) -> int | None: ...
 def optional_int(mapping: Mapping[Any, Any], key: str, file: str | os.PathLike[str] | None = None,
                  context: str = "", default: int | None = None, *, minimum: int | None = None,
                  maximum: int | None = None) -> int | None:
     """Like `require_int`, but absent or null gives `default`."""
-    value = optional(mapping, key, int, file, context)
+    value: int | None = optional(mapping, key, int, file, context)
     if value is None:
         return default
     _check_range(value, mapping, key, file, context, minimum, maximum, False)

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import logging
 import random
+import sqlite3
 from collections.abc import Iterator
 from pathlib import Path
 
@@ -189,6 +190,17 @@ def test_fail_is_recorded_by_the_manager(fleet: Fleet) -> None:
     task = fleet.manager.task(tid)
     assert task.status is TaskStatus.FAILED and task.reason == "no path to ward_a"
     assert fleet.robots["tiago_1"].history[-1].cause == "no path to ward_a"
+
+
+def test_close_closes_the_task_store(config: FleetConfig, tmp_path: Path) -> None:
+    """Fleet.close() -> TaskManager.close() -> TaskStore.close(): what an owner of a fleet calls."""
+    store = TaskStore(tmp_path / "tasks.sqlite")
+    fleet = Fleet(config, store)
+    assert store.journal_mode() == "wal"
+    fleet.close()
+    with pytest.raises(sqlite3.ProgrammingError, match="closed database"):
+        store.journal_mode()
+    fleet.close()  # idempotent
 
 
 def test_restart_restores_pending_tasks_and_pause(config: FleetConfig, tmp_path: Path) -> None:
