@@ -28,10 +28,11 @@ Rasterisation marks a cell occupied when its centre lies inside a wall box or fu
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from itertools import pairwise
 from pathlib import Path
-from typing import Any
+from typing import Any, TypeGuard
 
 import numpy as np
 
@@ -271,7 +272,7 @@ class _Ctx:
     def fail(self, problem: str, node: Any, key: Any, field_name: str) -> ConfigError:
         return ConfigError(problem, file=self.file, line=line_of(node, key), field=field_name)
 
-    def number(self, node: dict, key: str, where: str, *, positive: bool = False,
+    def number(self, node: dict[str, Any], key: str, where: str, *, positive: bool = False,
                default: float | None = None) -> float:
         if key not in node:
             if default is not None:
@@ -284,14 +285,14 @@ class _Ctx:
             raise self.fail(f"must be > 0, got {value}", node, key, f"{where}{key}")
         return float(value)
 
-    def pair(self, node: dict, key: str, where: str) -> tuple[float, float]:
+    def pair(self, node: dict[str, Any], key: str, where: str) -> tuple[float, float]:
         value = node.get(key)
         if not _is_numbers(value, 2):
             raise self.fail(f"must be [x, y] (two numbers), got {value!r}", node, key,
                             f"{where}{key}")
         return float(value[0]), float(value[1])
 
-    def rect(self, node: dict, where: str) -> tuple[float, float, float, float]:
+    def rect(self, node: dict[str, Any], where: str) -> tuple[float, float, float, float]:
         value = node.get("rect")
         if not _is_numbers(value, 4):
             raise self.fail(f"must be [x0, y0, x1, y1] (four numbers), got {value!r}", node,
@@ -302,7 +303,7 @@ class _Ctx:
                             f"{where}rect")
         return x0, y0, x1, y1
 
-    def items(self, doc: dict, key: str) -> list:
+    def items(self, doc: dict[str, Any], key: str) -> list[dict[str, Any]]:
         value = doc.get(key, [])
         if value is None:
             return []
@@ -314,7 +315,7 @@ class _Ctx:
         return value
 
 
-def _is_numbers(value: Any, n: int) -> bool:
+def _is_numbers(value: Any, n: int) -> TypeGuard[Sequence[float]]:
     return (isinstance(value, (list, tuple)) and len(value) == n
             and all(not isinstance(v, bool) and isinstance(v, (int, float)) and math.isfinite(v)
                     for v in value))

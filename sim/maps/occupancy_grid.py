@@ -29,7 +29,7 @@ class OccupancyGrid:
     origin_y_m: float = 0.0
     """world y [m] of the lower-left corner of cell [0, 0]."""
     _edt_cache: np.ndarray | None = field(default=None, init=False, repr=False, compare=False)
-    _inflation_cache: dict = field(default_factory=dict, init=False, repr=False, compare=False)
+    _inflation_cache: dict[float, np.ndarray] = field(default_factory=dict, init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         occ = np.asarray(self.occupied)
@@ -46,15 +46,16 @@ class OccupancyGrid:
     @property
     def shape(self) -> tuple[int, int]:
         """``(rows, cols)`` = ``(ny, nx)``."""
-        return self.occupied.shape  # type: ignore[return-value]
+        rows, cols = self.occupied.shape
+        return int(rows), int(cols)
 
     @property
     def nx(self) -> int:
-        return self.occupied.shape[1]
+        return int(self.occupied.shape[1])
 
     @property
     def ny(self) -> int:
-        return self.occupied.shape[0]
+        return int(self.occupied.shape[0])
 
     @property
     def width_m(self) -> float:

@@ -36,6 +36,7 @@ import numpy as np
 import yaml
 
 from fsm.config.errors import ConfigError
+from fsm.config.yaml_source import load_yaml
 from sim.maps.occupancy_grid import OccupancyGrid
 
 MODES = ("trinary", "scale", "raw")
@@ -51,35 +52,17 @@ SAVE_FREE_THRESH = 0.196
 
 # --- YAML helpers (shared by floor_plan and map_loader) ------------------------------------------
 def read_yaml_file(path: Path) -> Any:
-    """Load a YAML file; line-aware through ``fsm.config.yaml_source.load_yaml`` when it is available.
-    Missing, unreadable or malformed files raise a one-line `ConfigError` naming the file."""
+    """Load a YAML file, line-aware (``fsm.config.yaml_source.load_yaml``). Missing, unreadable or
+    malformed files raise a one-line `ConfigError` naming the file."""
     path = Path(path)
     if not path.is_file():
         raise ConfigError("file not found", file=str(path))
     try:
-        from fsm.config.yaml_source import load_yaml  # type: ignore[import-not-found]
-    except ImportError:
-        load_yaml = None
-    if load_yaml is not None:
-        try:
-            return load_yaml(path)
-        except ConfigError:
-            raise
-        except (OSError, UnicodeDecodeError, yaml.YAMLError) as exc:
-            raise ConfigError(f"not readable YAML ({_one_line(exc)})", file=str(path)) from exc
-    try:
-        text = path.read_text(encoding="utf-8")
-    except (OSError, UnicodeDecodeError) as exc:
-        raise ConfigError(f"cannot read file ({_one_line(exc)})", file=str(path)) from exc
-    try:
-        return yaml.safe_load(text)
-    except yaml.YAMLError as exc:
-        line = None
-        mark = getattr(exc, "problem_mark", None)
-        if mark is not None:
-            line = mark.line + 1
-        problem = getattr(exc, "problem", None) or "malformed"
-        raise ConfigError(f"not valid YAML ({problem})", file=str(path), line=line) from exc
+        return load_yaml(path)
+    except ConfigError:
+        raise
+    except (OSError, UnicodeDecodeError, yaml.YAMLError) as exc:
+        raise ConfigError(f"not readable YAML ({_one_line(exc)})", file=str(path)) from exc
 
 
 def line_of(node: Any, key: Any = None) -> int | None:
@@ -87,20 +70,23 @@ def line_of(node: Any, key: Any = None) -> int | None:
     try:
         if key is None:
             return getattr(node, "line", None)
+        line: int  # YamlList.item_line / YamlMap.key_line
         if isinstance(node, list) and isinstance(key, int) and hasattr(node, "item_line"):
-            return node.item_line(key)
-        if hasattr(node, "key_line"):
-            return node.key_line(key)
+            line = node.item_line(key)
+        elif hasattr(node, "key_line"):
+            line = node.key_line(key)
+        else:
+            return getattr(node, "line", None)
+        return line
     except (KeyError, IndexError, AttributeError, TypeError):
         return None
-    return getattr(node, "line", None)
 
 
 def _one_line(exc: BaseException) -> str:
     return " ".join(str(exc).split()) or type(exc).__name__
 
 
-def _number(doc: dict, key: str, file: str) -> float:
+def _number(doc: dict[str, Any], key: str, file: str) -> float:
     value = doc[key]
     if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
         raise ConfigError(f"must be a finite number, got {value!r}", file=file,
@@ -243,8 +229,9 @@ def read_image_channels(image_path: Path, file: str) -> tuple[np.ndarray, bool]:
         raise ConfigError(f"reading {image_path.suffix or 'this'} images needs Pillow; use a PGM",
                           file=file, field="image") from exc
     try:
-        with Image.open(image_path) as img:
-            img.load()
+        with Image.open(image_path) as opened:
+            opened.load()
+            img: Image.Image = opened
             mode = img.mode
             if mode == "P":
                 img = img.convert("RGBA" if "transparency" in img.info else "RGB")

@@ -51,7 +51,7 @@ def merge_occupied_cells(occupied: np.ndarray) -> list[tuple[int, int, int, int]
     by_rows = _stack_runs(occ)
     by_cols = _stack_runs(occ.T)[:, [1, 0, 3, 2]]  # transposed back: (x0, y0, x1, y1)
     best = by_rows if len(by_rows) <= len(by_cols) else by_cols
-    return [tuple(int(v) for v in r) for r in best]
+    return [(ix0, iy0, ix1, iy1) for ix0, iy0, ix1, iy1 in best.tolist()]
 
 
 def rectangles_world(grid: OccupancyGrid) -> list[tuple[float, float, float, float]]:

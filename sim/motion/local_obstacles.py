@@ -21,6 +21,7 @@ it off the ray's hit body.
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -156,7 +157,7 @@ def assess_scans(models: list[RobotModel], directions_rad: list[float], ranges: 
         else:
             hl[i], hw[i], bound[i] = model.length_m / 2.0, model.width_m / 2.0, model.bounding_radius_m
 
-    def rep(values) -> np.ndarray:
+    def rep(values: Sequence[float] | np.ndarray) -> np.ndarray:
         return np.repeat(np.asarray(values, dtype=float), counts_arr)
 
     r = ranges

@@ -301,7 +301,8 @@ class PurePursuitFollower(PathFollower):
         v = self._limit_speed(0.0, v, dt)
         return v * math.cos(yaw), v * math.sin(yaw)
 
-    def _track(self, x, y, yaw, vx, vy, wz, dt, remaining, cap):
+    def _track(self, x: float, y: float, yaw: float, vx: float, vy: float, wz: float, dt: float,
+               remaining: float, cap: float) -> VelocityCommand:
         m = self.model
         v_cur = vx * math.cos(yaw) + vy * math.sin(yaw)
         lookahead = self._lookahead(v_cur)
@@ -346,10 +347,11 @@ class HolonomicFollower(PathFollower):
             nx, ny = nx * m.max_speed_mps / sp, ny * m.max_speed_mps / sp
         return nx, ny
 
-    def _brake_linear(self, yaw, vx, vy, dt):
+    def _brake_linear(self, yaw: float, vx: float, vy: float, dt: float) -> tuple[float, float]:
         return self._limit_vector(0.0, 0.0, vx, vy, dt)
 
-    def _track(self, x, y, yaw, vx, vy, wz, dt, remaining, cap):
+    def _track(self, x: float, y: float, yaw: float, vx: float, vy: float, wz: float, dt: float,
+               remaining: float, cap: float) -> VelocityCommand:
         speed = math.hypot(vx, vy)
         lookahead = self._lookahead(speed)
         lx, ly = self._point_at(self.progress_m + lookahead)
@@ -372,10 +374,11 @@ class HolonomicFollower(PathFollower):
         return VelocityCommand(nvx, nvy, w, False)
 
 
-def make_follower(model: RobotModel, **kwargs) -> PathFollower:
+def make_follower(model: RobotModel, arrival_tolerance_m: float = ARRIVAL_TOLERANCE_M,
+                  arrival_yaw_tolerance_rad: float = ARRIVAL_YAW_TOLERANCE_RAD) -> PathFollower:
     """The follower for ``model.drive``: pure pursuit (differential) or holonomic (omnidirectional)."""
     if model.drive is Drive.DIFFERENTIAL:
-        return PurePursuitFollower(model, **kwargs)
+        return PurePursuitFollower(model, arrival_tolerance_m, arrival_yaw_tolerance_rad)
     if model.drive is Drive.OMNIDIRECTIONAL:
-        return HolonomicFollower(model, **kwargs)
+        return HolonomicFollower(model, arrival_tolerance_m, arrival_yaw_tolerance_rad)
     raise ConfigError(f"unknown drive {model.drive!r}", field="drive")

@@ -218,10 +218,10 @@ class GridPlanner:
             while len(self._cache) > self._cache_size:
                 self._cache.popitem(last=False)
 
-    def _blocked_graph(self, blocked: list[tuple[float, float, float]], start_xy, goal_xy
-                       ) -> csr_matrix | None:
+    def _blocked_graph(self, blocked: list[tuple[float, float, float]], start_xy: tuple[float, float],
+                       goal_xy: tuple[float, float]) -> csr_matrix | None:
         """A copy of the graph whose edges into cells covered by ``blocked`` are prohibitive."""
-        if self._node_cx is None:
+        if self._node_cx is None or self._node_cy is None:
             self._node_cx = self.grid.origin_x_m + (self._node_ix + 0.5) * self.resolution_m
             self._node_cy = self.grid.origin_y_m + (self._node_iy + 0.5) * self.resolution_m
             # entries of the graph's data per column (edges INTO a node), for the weight change
@@ -327,7 +327,8 @@ class GridPlanner:
             return 0.0
         return float(self._fine_clear[iy, ix].min())
 
-    def _clear_of_blocked(self, a: np.ndarray, b: np.ndarray, blocked) -> bool:
+    def _clear_of_blocked(self, a: np.ndarray, b: np.ndarray,
+                          blocked: list[tuple[float, float, float]] | None) -> bool:
         if not blocked:
             return True
         d = b - a
@@ -344,7 +345,7 @@ class GridPlanner:
         return True
 
     def _shortcut(self, raw: np.ndarray, raw_clear: np.ndarray, *, escape: bool,
-                  blocked_graph: bool, blocked) -> np.ndarray:
+                  blocked_graph: bool, blocked: list[tuple[float, float, float]] | None) -> np.ndarray:
         """Greedy line-of-sight shortcuts along the grid path ``raw`` (galloping search for the
         farthest visible point from each anchor; every accepted segment is verified)."""
         n = len(raw)

@@ -64,6 +64,7 @@ def _start_offsets(kind: str, radius_m: float, length_m: float, width_m: float, 
     """Distance from the sensor to just outside the own footprint, per ray [m]."""
     a = _angles_cached(fov_rad, rays)
     dx, dy = np.cos(a), np.sin(a)
+    t: np.ndarray
     if kind == "circle":
         b = offset_x_m * dx
         c = offset_x_m ** 2 - radius_m ** 2  # < 0: the sensor is inside
@@ -97,7 +98,8 @@ class RayBatch:
         self.ranges, self.bodies, self.angles, self.counts, self.range_m = ranges, bodies, angles_rad, counts, range_m
 
     def bounds(self) -> list[int]:
-        return np.concatenate([[0], np.cumsum(self.counts)]).tolist()
+        bounds: list[int] = np.concatenate([[0], np.cumsum(self.counts)]).tolist()
+        return bounds
 
     def split(self, ray_masks: Sequence[np.ndarray | None] | None = None
               ) -> tuple[list[np.ndarray], list[np.ndarray]]:
@@ -133,7 +135,9 @@ class LidarScanner:
         self.physics = physics
         self.num_threads = int(num_threads)
         self.rays_cast = 0
-        self._ray_cache: dict[tuple, tuple] = {}
+        # (robot, id(spec), id(mask)) -> (spec, mask, model, angles, start offsets)
+        self._ray_cache: dict[tuple[str, int, int],
+                              tuple[LidarSpec, np.ndarray | None, RobotModel, np.ndarray, np.ndarray]] = {}
 
     def _rays_of(self, name: str, model: RobotModel, spec: LidarSpec, mask: np.ndarray | None
                  ) -> tuple[np.ndarray, np.ndarray]:

@@ -234,6 +234,7 @@ class PhysicsWorld:
         active = self._active
         names = self._body_to_name
         walls = self._wall_ids
+        key: tuple[str, str, str | None]  # (kind, robot, other robot or None for a wall)
         for cp in pybullet.getContactPoints(physicsClientId=self._client):
             if cp[8] > CONTACT_DISTANCE_M:
                 continue

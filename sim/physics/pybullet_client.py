@@ -11,9 +11,10 @@ import contextlib
 import ctypes
 import os
 import sys
+import types
 
 
-def _import_quietly():
+def _import_quietly() -> types.ModuleType:
     if "pybullet" in sys.modules:
         return sys.modules["pybullet"]
     for stream in (sys.stdout, sys.stderr):
@@ -28,7 +29,7 @@ def _import_quietly():
     try:
         for fd in saved:
             os.dup2(devnull, fd)
-        import pybullet
+        import pybullet  # a plain import statement, so that PyInstaller finds it
         if libc is not None:
             libc.fflush(None)  # anything the banner left in C's buffers goes to /dev/null too
     finally:
@@ -36,7 +37,8 @@ def _import_quietly():
             os.dup2(copy, fd)
             os.close(copy)
         os.close(devnull)
-    return pybullet
+    module: types.ModuleType = pybullet  # no stubs: its functions are untyped
+    return module
 
 
 pybullet = _import_quietly()

@@ -133,7 +133,7 @@ class _Reader:
     def fail(self, field: str | None, problem: str) -> ConfigError:
         return ConfigError(problem, file=self.source, field=field)
 
-    def mapping(self, value: Any, field: str | None, allowed: set[str], required: set[str]) -> dict:
+    def mapping(self, value: Any, field: str | None, allowed: set[str], required: set[str]) -> dict[str, Any]:
         if not isinstance(value, dict):
             raise self.fail(field, f"must be a mapping, got {type(value).__name__}")
         prefix = f"{field}." if field else ""
@@ -149,14 +149,14 @@ class _Reader:
                maximum: float | None = None) -> float:
         if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
             raise self.fail(field, f"must be a finite number, got {value!r}")
-        value = float(value)
-        if positive and value <= 0:
-            raise self.fail(field, f"must be > 0, got {value:g}")
-        if minimum is not None and value < minimum:
-            raise self.fail(field, f"must be >= {minimum:g}, got {value:g}")
-        if maximum is not None and value > maximum:
-            raise self.fail(field, f"must be <= {maximum:g}, got {value:g}")
-        return value
+        number = float(value)
+        if positive and number <= 0:
+            raise self.fail(field, f"must be > 0, got {number:g}")
+        if minimum is not None and number < minimum:
+            raise self.fail(field, f"must be >= {minimum:g}, got {number:g}")
+        if maximum is not None and number > maximum:
+            raise self.fail(field, f"must be <= {maximum:g}, got {number:g}")
+        return number
 
     def integer(self, value: Any, field: str) -> int:
         if isinstance(value, bool) or not isinstance(value, int) or value < 1:

@@ -18,13 +18,16 @@ starts, unknown models) run when the scenario is resolved against its world (`si
 from __future__ import annotations
 
 import os
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field, replace
 from pathlib import Path
+from typing import Any
 
 import resources.scenarios as resources_scenarios
 from fsm.config.errors import ConfigError
 from fsm.config.fleet_config import RobotSpec, Station, bundled_task_types, parse_robots, parse_stations
 from fsm.config.yaml_source import (
+    config_error,
     expect_list,
     expect_mapping,
     field_path,
@@ -90,7 +93,8 @@ class Scenario:
         """A one-line error about `field_name` of this scenario, with its line when known."""
         return ConfigError(problem, file=self.source, line=self.field_lines.get(field_name), field=field_name)
 
-    def with_options(self, **changes) -> Scenario:
+    def with_options(self, **changes: Any) -> Scenario:
+        """This scenario with some `ScenarioOptions` fields replaced (`dataclasses.replace`)."""
         return replace(self, options=replace(self.options, **changes))
 
 
@@ -119,19 +123,19 @@ def load_scenario(path: str | os.PathLike[str]) -> Scenario:
                           default_name=Path(file).stem)
 
 
-def parse_scenario(data, *, file: str, base_dir: Path, default_name: str = "scenario") -> Scenario:
+def parse_scenario(data: Any, *, file: str, base_dir: Path, default_name: str = "scenario") -> Scenario:
     top = expect_mapping(data, file=file, field="scenario")
     reject_unknown_keys(top, TOP_LEVEL_KEYS, file)
     name = optional(top, "name", str, file) or default_name
     map_spec = require_str(top, "map", file)
-    stations = ()
+    stations: tuple[Station, ...] = ()
     if top.get("stations") is not None:
         stations = tuple(parse_stations(expect_list(top["stations"], file=file, field="stations"), file).values())
     robots_data = require(top, "robots", list, file)
     if not robots_data:
         raise _error("must list at least one robot", file, "robots", top, "robots")
     robots = tuple(parse_robots(robots_data, file).values())
-    tasks = ()
+    tasks: tuple[ScheduledTask, ...] = ()
     if top.get("tasks") is not None:
         tasks = tuple(_parse_tasks(expect_list(top["tasks"], file=file, field="tasks"), file,
                                    {r.name for r in robots}))
@@ -140,7 +144,7 @@ def parse_scenario(data, *, file: str, base_dir: Path, default_name: str = "scen
                     tasks=tasks, options=options, source=file, field_lines=_field_lines(top))
 
 
-def _field_lines(top) -> dict[str, int]:
+def _field_lines(top: Mapping[str, Any]) -> dict[str, int]:
     """Lines of the fields that are checked only once the map is loaded."""
     lines: dict[str, int] = {}
     if hasattr(top, "key_line"):
@@ -155,15 +159,13 @@ def _field_lines(top) -> dict[str, int]:
     return lines
 
 
-def _error(problem: str, file: str, field_name: str, container, key=None):
-    from fsm.config.yaml_source import config_error
-
+def _error(problem: str, file: str, field_name: str, container: Any, key: Any = None) -> ConfigError:
     if key is None:
         return config_error(problem, file=file, field=field_name, container=container)
     return config_error(problem, file=file, field=field_name, container=container, key=key)
 
 
-def _parse_tasks(items, file: str, robot_names: set[str]) -> list[ScheduledTask]:
+def _parse_tasks(items: Sequence[Any], file: str, robot_names: set[str]) -> list[ScheduledTask]:
     task_types = set(bundled_task_types())
     out = []
     for i, item in enumerate(items):
@@ -189,7 +191,7 @@ def _parse_tasks(items, file: str, robot_names: set[str]) -> list[ScheduledTask]
     return out
 
 
-def _parse_options(data, file: str) -> ScenarioOptions:
+def _parse_options(data: Any, file: str) -> ScenarioOptions:
     if data is None:
         return ScenarioOptions()
     opts = expect_mapping(data, file=file, field="options")
