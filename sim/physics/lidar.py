@@ -196,7 +196,7 @@ class LidarScanner:
             return None
         z = self.ray_height_m()
         # Gather every robot's rays first, then build all start/end points with one set of numpy
-        # operations (PERF-NOTES: per-ray or per-robot array building dominates otherwise).
+        # operations (docs/PERFORMANCE.md: per-ray or per-robot array building dominates otherwise).
         angle_parts, t0_parts, counts = [], [], []
         sensor = np.empty((len(names), 4))  # sensor x, y, yaw, range per robot
         masks = list(ray_masks) if ray_masks is not None else [None] * len(names)

@@ -18,7 +18,7 @@ from sim.maps.occupancy_grid import OccupancyGrid
 from sim.robots.robot_model import RobotModel, load_robot_model
 from sim.world.scenario import Scenario
 
-# Coarse lidar (ours; PERF-NOTES: rays, not physics, set the pace): one ray per 7.5 degrees. At
+# Coarse lidar (ours; docs/PERFORMANCE.md: rays, not physics, set the pace): one ray per 7.5 degrees. At
 # 3 m the rays are 0.39 m apart, so a 0.54 m robot is always hit by at least one.
 COARSE_LIDAR_RAD_PER_RAY = math.radians(7.5)
 
