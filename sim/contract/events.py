@@ -21,6 +21,7 @@ class EventKind(enum.StrEnum):
     COLLISION = "collision"  # a contact episode began
     MAKE_WAY = "make_way"  # an idle robot moves off a busy robot's path
     YIELD_BLOCKED = "yield_blocked"  # a robot told to YIELD found no room to step aside
+    DEADLOCK = "deadlock"  # robots waited for each other in a cycle; one backs out
 
 
 def _t(t_s: float) -> float:
@@ -108,7 +109,26 @@ class YieldBlockedEvent:
         return {"t": self.t_s, "robot": self.robot, "event": self.kind.value, "other": self.other}
 
 
-EngineEvent = StateEvent | TaskEvent | CollisionEvent | MakeWayEvent | YieldBlockedEvent
+@dataclass(frozen=True)
+class DeadlockEvent:
+    """`robots` waited for each other in a cycle (each for the next); `resolved_by` backs out."""
+
+    kind: ClassVar[EventKind] = EventKind.DEADLOCK
+    t_s: float
+    robots: tuple[str, ...]
+    resolved_by: str
+    resolution: str  # "backs out", or "no refuge" when it found nowhere to go
+
+    @property
+    def robot(self) -> str:
+        return self.resolved_by
+
+    def to_record(self) -> dict[str, Any]:
+        return {"t": _t(self.t_s), "robot": self.resolved_by, "event": self.kind.value, "robots": list(self.robots),
+                "resolution": self.resolution}
+
+
+EngineEvent = DeadlockEvent | StateEvent | TaskEvent | CollisionEvent | MakeWayEvent | YieldBlockedEvent
 
 
 def write_jsonl(events: Iterable[EngineEvent], fh: TextIO) -> None:

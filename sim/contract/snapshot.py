@@ -36,6 +36,7 @@ class RobotSnapshot:
     queue_ids: tuple[int, ...]  # pending task ids in execution order
     lidar_ranges_m: tuple[float, ...] | None = None  # only when asked for
     lidar_angles_rad: tuple[float, ...] | None = None  # robot frame, same length as ranges
+    waiting_reason: str | None = None  # why it waits, e.g. "waiting for tiago_2 (p8), which waits for ..."
 
 
 @dataclass(frozen=True)

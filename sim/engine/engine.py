@@ -43,8 +43,7 @@ from sim.motion.navigation import RobotNavigator
 from sim.motion.sim_robot import SimRobot
 from sim.physics.lidar import LidarScanner
 from sim.physics.physics_world import PhysicsWorld
-from sim.traffic.coordinator import GiveWayAction
-from sim.traffic.traffic_stage import TrafficStage
+from sim.traffic.traffic_stage import GiveWayAction, TrafficStage
 from sim.world.scenario import Scenario, load_scenario
 from sim.world.world_info import WorldInfo, resolve_world
 
@@ -96,8 +95,10 @@ class Engine:
         self._events.on_state_entry = self.metrics.record_state_entry
         self.sensing = ObstacleSensing(LidarScanner(self.physics), robots, list(body_ids.values()),
                                        max(list(body_ids.values()) + self.physics.wall_body_ids + [0]))
-        self.traffic = TrafficStage(robots, world.grid, enabled=opts.traffic_rules, poses=self.physics.pose_array,
+        stations = {sid: (st.x_m, st.y_m) for sid, st in world.stations.items()}
+        self.traffic = TrafficStage(robots, world.grid, stations, enabled=opts.traffic_rules, poses=self.physics.pose_array,
                                     emit=self._events.emit, count_decision=self._count_decision)
+        self.sensing.robots_by_claims = opts.traffic_rules
         self._navigation = NavigationStage(robots, self.world, self.traffic, self.sensing, PLANNING_MARGIN_M)
         self._aside_bodies: Callable[[], dict[str, list[int]]] = lambda: {
             k: [body_ids[n] for n in v] for k, v in self.traffic.standing_aside().items()}
@@ -180,7 +181,8 @@ class Engine:
     def snapshot(self) -> Snapshot:
         """The world as it is now (pure: changes nothing; no task updates or events in it)."""
         robots = robot_snapshots(list(self.robots.values()), self.physics.pose_array(), self.fleet.manager,
-                                 self.sensing, self.metrics)
+                                 self.sensing, self.metrics,
+                                 self.traffic.reason if self.traffic.enabled else lambda _name: None)
         return build_snapshot(sim_time_s=self.sim_time_s, step_index=self.step_index, robots=robots,
                               emergency_stop=self.emergency_stop, metrics=self.metrics, finished=self.finished)
 

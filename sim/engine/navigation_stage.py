@@ -9,6 +9,7 @@ other state holds (EXECUTING_GOAL, PASS, PAUSED, EMERGENCY_STOP) or drops the go
 from __future__ import annotations
 
 import logging
+import math
 from collections.abc import Sequence
 
 import numpy as np
@@ -22,12 +23,16 @@ from sim.world.world_info import WorldInfo
 
 log = logging.getLogger(__name__)
 
+HOME_TOLERANCE_M = 0.5  # an idle robot this near its home stays where it is
+HOME_RETRY_S = 10.0  # an idle robot that found no way home tries again after this long
+
 
 class NavigationStage:
     """Owns what each robot's drive last saw of its machine (state and task)."""
 
     def __init__(self, robots: Sequence[SimRobot], world: WorldInfo, traffic: TrafficStage,
-                 sensing: ObstacleSensing, planning_margin_m: float) -> None:
+                 sensing: ObstacleSensing, planning_margin_m: float,
+                 homes: dict[str, tuple[float, float]] | None = None) -> None:
         self._robots = list(robots)
         self._by_name = {r.name: r for r in robots}
         self._world = world
@@ -36,6 +41,9 @@ class NavigationStage:
         self._margin_m = planning_margin_m
         self._seen_state = {r.name: r.machine.state for r in robots}
         self._last_replan_key: dict[str, tuple] = {}  # where it was and what blocked it at its last re-plan
+        self._homes = dict(homes or {})
+        self._homing: set[str] = set()
+        self._home_retry_s: dict[str, float] = {}
 
     # ---- react to states -------------------------------------------------------------------------
     def sync_all(self, poses: np.ndarray, now_s: float) -> None:
@@ -49,7 +57,7 @@ class NavigationStage:
         state = machine.state
         task_id = machine.current_task_id
         entered = state != self._seen_state[name]
-        making_way = self._traffic.make_way.for_whom(name)
+        making_way = self._traffic.making_way_for(name)
         if state == RobotState.NAVIGATE_TO_GOAL and task_id is not None:
             if task_id != nav.task_id or nav.mode is not NavMode.GOAL:
                 pose = tuple(poses[r.index])
@@ -64,17 +72,36 @@ class NavigationStage:
         elif state == RobotState.YIELD:
             if entered:
                 self._traffic.start_yield(name, tuple(poses[r.index]), now_s)
-        elif state == RobotState.WAIT_FOR_GOAL and making_way is not None:
-            if nav.mode is NavMode.SIDESTEP and self._traffic.make_way.timed_out(name, now_s):
-                nav.hold()  # could not get there: stay where it is
+        elif state == RobotState.WAIT_FOR_GOAL:
+            if making_way is None and name not in self._homing:
+                if nav.goal_xy is not None or nav.mode is not NavMode.HOLD:
+                    nav.clear_goal()
+                self._go_home(r, poses, now_s)
+            elif name in self._homing and nav.mode is NavMode.HOLD:
+                self._homing.discard(name)  # home (or as near as it got)
         else:
-            if state == RobotState.WAIT_FOR_GOAL or task_id != nav.task_id:
+            if task_id != nav.task_id:
                 nav.clear_goal()
             else:
                 nav.hold()
         if state != RobotState.WAIT_FOR_GOAL:
-            self._traffic.make_way.forget(name)
+            self._homing.discard(name)
         self._seen_state[name] = machine.state
+
+    def _go_home(self, r: SimRobot, poses: np.ndarray, now_s: float) -> None:
+        """An idle robot away from its home (parking spot) drives there."""
+        home = self._homes.get(r.name)
+        if home is None or now_s < self._home_retry_s.get(r.name, 0.0):
+            return
+        x, y = float(poses[r.index][0]), float(poses[r.index][1])
+        if math.hypot(home[0] - x, home[1] - y) <= HOME_TOLERANCE_M:
+            return
+        path = r.nav.planner.plan((x, y), home)
+        if path is None:
+            self._home_retry_s[r.name] = now_s + HOME_RETRY_S
+            return
+        r.nav.start_route(path.points)
+        self._homing.add(r.name)
 
     def fail(self, name: str, reason: str) -> None:
         log.info("%s: task failed: %s", name, reason)
@@ -112,7 +139,7 @@ class NavigationStage:
             self._watch(r, tuple(poses[r.index]), now_s)
 
     def _watch(self, r: SimRobot, pose: tuple, now_s: float) -> None:
-        verdict = r.nav.progress(pose, now_s)
+        verdict = r.nav.progress(pose, now_s, waiting=self._traffic.is_waiting(r.name))
         if verdict == "replan":
             path = r.nav.remaining_path(pose[0], pose[1])
             reach = r.nav.planner.robot_radius_m + self._margin_m

@@ -67,6 +67,10 @@ class ObstacleSensing:
         self._ray_units: dict[str, tuple[np.ndarray, np.ndarray]] = {}
         self._forward_cones: dict[str, np.ndarray] = {}
         self.shown: frozenset[str] = frozenset()  # robots whose rays go into snapshots (any thread swaps it)
+        # With the traffic layer on, its claims keep robots apart: the lidar then brakes for walls
+        # only (and its contact guard for anything); braking for robots as well would stop robots
+        # that the claims let pass each other.
+        self.robots_by_claims = False
 
     def add_odometry(self, moved_m: list[float]) -> None:
         """Distance each robot moved this step, by physics row."""
@@ -89,7 +93,7 @@ class ObstacleSensing:
         masks = [None if r.name in shown else self._ray_cone(r.nav.model, d) for r, d in zip(due, directions)]
         batch = self._scanner.cast(names, specs, poses[[r.index for r in due]], masks)
         kinds = np.zeros(self._max_body_id + 2, dtype=np.int8)  # index -1 (no hit) is the last
-        kinds[self._robot_body_list] = HIT_ROBOT
+        kinds[self._robot_body_list] = HIT_STANDING_ASIDE if self.robots_by_claims else HIT_ROBOT
         kinds = kinds[batch.bodies]
         bounds = batch.bounds()
         aside = standing_aside()

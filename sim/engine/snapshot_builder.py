@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 
 import numpy as np
 
@@ -16,7 +16,8 @@ from sim.physics.lidar import angles as lidar_angles
 
 
 def robot_snapshots(robots: Sequence[SimRobot], poses: np.ndarray, manager: TaskManager,
-                    sensing: ObstacleSensing, metrics: RunMetrics) -> tuple[RobotSnapshot, ...]:
+                    sensing: ObstacleSensing, metrics: RunMetrics,
+                    reason: Callable[[str], str | None]) -> tuple[RobotSnapshot, ...]:
     lidar_names = sensing.shown
     out = []
     for r in robots:
@@ -39,7 +40,7 @@ def robot_snapshots(robots: Sequence[SimRobot], poses: np.ndarray, manager: Task
             goal_id=task.goal_id if task else None, path_xy=path,
             giving_way_to=machine.giving_way_to, giving_way_priority=machine.giving_way_priority,
             path_length_m=metrics.path_length_m[r.name], queue_ids=tuple(t.id for t in manager.queue(r.name)),
-            lidar_ranges_m=ranges, lidar_angles_rad=angles))
+            lidar_ranges_m=ranges, lidar_angles_rad=angles, waiting_reason=reason(r.name)))
     return tuple(out)
 
 

@@ -65,6 +65,7 @@ class RobotNavigator:
         self._last_progress_s = 0.0
         self._last_replan_s = -math.inf
         self.sidestep_done = False
+        self.traffic_cap_mps: float | None = None  # the traffic layer's speed limit (None: none)
         self.front_m = model.footprint.front_m
         self.half_width_m = model.footprint.half_width_m
 
@@ -74,6 +75,7 @@ class RobotNavigator:
         """Plan to `goal_xy` for `task_id`; False when no path exists."""
         self.task_id = task_id
         self.goal_xy = goal_xy
+        self._best_remaining_m = math.inf  # progress towards this goal starts now
         return self.replan(pose, now_s, blocked)
 
     def replan(self, pose: tuple[float, float, float], now_s: float,
@@ -89,7 +91,6 @@ class RobotNavigator:
         self.path = path.points
         self.follower.reset(path.points)
         self.mode = NavMode.GOAL
-        self._best_remaining_m = path.length_m
         if reset_progress:
             self._last_progress_s = now_s
         return True
@@ -105,6 +106,14 @@ class RobotNavigator:
         self.mode = NavMode.SIDESTEP
         self.sidestep_done = False
         self.path = np.array([[pose[0], pose[1]], [target_xy[0], target_xy[1]]])
+        self.follower.reset(self.path)
+
+    def start_route(self, points: np.ndarray) -> None:
+        """A manoeuvre along `points` (N, 2) [m] that is not the task's path: out of another
+        robot's way, or home. It ends in HOLD with `sidestep_done`."""
+        self.mode = NavMode.SIDESTEP
+        self.sidestep_done = False
+        self.path = np.asarray(points, dtype=float)
         self.follower.reset(self.path)
 
     def hold(self) -> None:
@@ -153,6 +162,8 @@ class RobotNavigator:
             return self.velocity, False
         obstacles = obstacles or ObstacleView()
         limit = speed_limit_mps(obstacles, self.model)
+        if self.traffic_cap_mps is not None:
+            limit = min(limit, self.traffic_cap_mps)
         cmd = self.follower.command(pose[0], pose[1], pose[2], self.velocity.vx_mps, self.velocity.vy_mps,
                                     self.velocity.wz_radps, dt_s, speed_limit_mps=limit)
         wz = cmd.yaw_rate
@@ -190,12 +201,16 @@ class RobotNavigator:
         return Velocity(v.vx_mps * scale, v.vy_mps * scale, wz)
 
     # ------------------------------------------------------------------ progress watch
-    def progress(self, pose: tuple[float, float, float], now_s: float) -> str | None:
-        """'replan' or 'fail' when the robot has made no progress for too long, else None."""
-        if self.mode is not NavMode.GOAL:
+    def progress(self, pose: tuple[float, float, float], now_s: float, *, waiting: bool = False) -> str | None:
+        """'replan' or 'fail' when the robot has made no progress for too long, else None.
+
+        Progress is measured against the goal's cost-to-go, not along the current path, so a
+        detour that leads nowhere never counts. A robot `waiting` for a reason the traffic layer
+        can name (another robot, a station) is not stalled."""
+        if self.mode is not NavMode.GOAL or waiting:
             self._last_progress_s = now_s
             return None
-        remaining = self.remaining_m(pose)
+        remaining = self._goal_distance(pose)
         if remaining < self._best_remaining_m - PROGRESS_STEP_M:
             self._best_remaining_m = remaining
             self._last_progress_s = now_s
@@ -206,6 +221,11 @@ class RobotNavigator:
         if stalled >= STUCK_REPLAN_S and now_s - self._last_replan_s >= STUCK_REPLAN_S:
             return "replan"
         return None
+
+    def _goal_distance(self, pose: tuple[float, float, float]) -> float:
+        assert self.goal_xy is not None
+        cost = self.planner.cost_to_go((pose[0], pose[1]), self.goal_xy)
+        return self.remaining_m(pose) if cost is None else cost
 
     def postpone_replan(self, now_s: float) -> None:
         """Skip this re-plan (nothing changed since the last); ask again after STUCK_REPLAN_S."""

@@ -206,6 +206,17 @@ class GridPlanner:
             return None
         return dist, pred
 
+    def cost_to_go(self, start_xy: tuple[float, float], goal_xy: tuple[float, float]) -> float | None:
+        """The cost-to-go field's value at `start_xy` for `goal_xy` (path length weighted by the
+        wall cost: it only falls as a robot truly gets nearer, whatever detour it takes); None
+        when unreachable."""
+        start, _ = self._node_at(float(start_xy[0]), float(start_xy[1]))
+        goal, _ = self._node_at(float(goal_xy[0]), float(goal_xy[1]))
+        if start < 0 or goal < 0:
+            return None
+        field = self._field(goal, start)
+        return None if field is None else float(field[0][start])
+
     def warm(self, goals_xy: list[tuple[float, float]]) -> None:
         """Precompute full cost-to-go fields for these goals (e.g. every station)."""
         for x, y in goals_xy:

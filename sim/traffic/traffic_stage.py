@@ -1,140 +1,470 @@
-"""The traffic stage: the paper's rules each rules tick, carried out on the robots.
+"""The traffic stage: claims, waits and giving way, each rules tick (ours, after paper Sect. 4.2).
 
-The coordinator (pure) decides who yields or passes for whom; this stage fires the state-machine
-triggers, places the YIELD side-step, moves idle robots out of the way, and answers the other
-stages' questions about who stands aside for whom.
+Every tick each robot claims the floor ahead of it (`sim.traffic.claims`): the more urgent robot
+claims first, so it is the one that keeps moving. A robot whose claim is cut short waits for the
+owner of the floor that cut it, and may drive only as far as its claim reaches: robots never drive
+into the same floor. The waits form a wait-for graph (`sim.traffic.wait_for`):
+
+- waiting for a more urgent robot is the paper's PASS: stop, and go on when the floor is free;
+- a less urgent robot standing in a more urgent one's way gives way: with a task it YIELDs (paper
+  Sect. 4.2), idle it makes way; either way it goes to a refuge out of the other's corridor
+  (`sim.traffic.refuge`), borrowing that robot's precedence for the move, and goes on once the
+  other has passed;
+- a cycle of waits is a deadlock: its least urgent robot backs out to a refuge off everyone's
+  corridor, and the deadlock and its resolution are events;
+- a robot that cannot move (working at a station, paused, stopped) is planned around.
 """
 
 from __future__ import annotations
 
+import enum
+import logging
 import math
 from collections.abc import Callable, Sequence
+from dataclasses import dataclass
 
 import numpy as np
 
 from fsm.robot_fsm import RobotState
-from fsm.traffic_rules import Pose
-from sim.contract.events import EngineEvent, YieldBlockedEvent
+from sim.contract.events import DeadlockEvent, EngineEvent, MakeWayEvent, YieldBlockedEvent
 from sim.maps.occupancy_grid import OccupancyGrid
 from sim.motion.navigation import NavMode
 from sim.motion.sim_robot import SimRobot
-from sim.traffic.coordinator import GiveWayAction, RobotView, TrafficCoordinator
-from sim.traffic.geometry import disc_clear_of, distance_to_polyline
-from sim.traffic.give_way import yield_spot
-from sim.traffic.make_way import MakeWay
+from sim.traffic.claims import (CLAIM_MARGIN_M, ClaimGrid, ClaimRequest, ClaimResult, resample_path,
+                                resolve_claims, stopping_distance_m)
+from sim.traffic.geometry import distance_to_polyline
+from sim.traffic.refuge import Keepout, find_refuge
+from sim.traffic.wait_for import chain, cycles
 
+log = logging.getLogger(__name__)
+
+
+class GiveWayAction(enum.StrEnum):
+    """How a robot gives way (the events and the console keep these names)."""
+
+    YIELD = "yield"  # paper Sect. 4.2: step out of a more urgent robot's way and wait
+    PASS = "pass"  # paper Sect. 4.2: stop and wait for a more urgent robot to go by
+    CLEAR = "clear"  # the other robot has gone by: carry on
+    MAKE_WAY = "make_way"  # an idle robot moves out of a busy robot's way (ours)
+    QUEUE = "queue"  # a robot waits near its station while another works there (ours)
+
+
+WAIT_FREE_M = 0.35  # a robot that may drive less than this along its path is waiting [m]
+STOP_GAP_M = 0.05  # ... and stops this short of the end of its claim [m]
+BRAKING_FRACTION = 0.7  # of the deceleration limit, braking towards the end of a claim
+GIVE_WAY_TIMEOUT_S = 60.0  # a robot gives way at most this long, then tries again
+GIVE_WAY_STUCK_S = 2.0  # a robot whose way out is blocked this long looks for another
+REPLAN_AROUND_EVERY_S = 5.0  # planning around a robot that cannot move, at most this often
+KEEPOUT_AHEAD_M = 10.0  # a refuge keeps out of this much of the other robot's path [m]
+KEEPOUT_QUANTUM_M = 0.1  # claim cells are this coarse: refuges keep this much more away [m]
 # A robot in the way is planned around with this much room beyond its footprint.
 BLOCKED_ROBOT_MARGIN_M = 0.15
-# Robots this close to a robot without progress are candidates to plan around [m].
 BLOCKING_SEARCH_RADIUS_M = 3.0
+# One robot at a station at a time: another robot bound for it that comes this near waits at a
+# spot off the way (ours).
+STATION_QUEUE_RADIUS_M = 3.0
+
+
+@dataclass
+class GivingWay:
+    """A robot out of another's way, or on its way out."""
+
+    for_robot: str
+    action: GiveWayAction
+    since_s: float
+    keepouts: tuple[Keepout, ...]
+    precedence: tuple[float, ...]  # the rank it borrows while it moves out
+    leave_xy: tuple[float, float]  # where it left its way (paper Sect. 4.2: released once passed)
+    station: str | None = None  # QUEUE: the station it waits for
+    stuck_since_s: float | None = None  # its way out has been blocked since
 
 
 class TrafficStage:
-    """Owns the coordinator, which robots found no room to yield, and the idle robots making way."""
+    """Owns the claims, the wait-for graph, and who gives way to whom."""
 
-    def __init__(self, robots: Sequence[SimRobot], grid: OccupancyGrid, *, enabled: bool,
+    def __init__(self, robots: Sequence[SimRobot], grid: OccupancyGrid, stations: dict[str, tuple[float, float]], *,
+                 enabled: bool,
                  poses: Callable[[], np.ndarray], emit: Callable[[EngineEvent], None],
                  count_decision: Callable[[str, GiveWayAction], None]) -> None:
         self.robots = {r.name: r for r in robots}
         self._order = list(robots)
         self._grid = grid
+        self._stations = stations
         self._poses = poses
         self._emit = emit
         self._count = count_decision
-        self.coordinator = TrafficCoordinator(enabled=enabled)
-        self.make_way = MakeWay(grid, robots, emit)
+        self.enabled = enabled
+        x0, y0, x1, y1 = grid.bounds_m
+        self._claims = ClaimGrid(x0, y0, x1 - x0, y1 - y0)
+        self.giving: dict[str, GivingWay] = {}
+        self.waits_for: dict[str, str] = {}
+        self.results: dict[str, ClaimResult] = {}
         self.yield_blocked: set[str] = set()
-
-    @property
-    def enabled(self) -> bool:
-        return self.coordinator.enabled
+        self._replanned_around: dict[tuple[str, str], float] = {}
+        self._deadlocks_seen: set[tuple[str, ...]] = set()
 
     # ---- the rules tick ------------------------------------------------------------------------
     def apply(self, poses: np.ndarray, now_s: float, on_decided: Callable[[str], None]) -> None:
-        """Evaluate the rules and carry out the decisions; `on_decided(robot)` after each."""
-        for d in self.coordinator.update(now_s, self._views(poses)):
-            machine = self.robots[d.robot].machine
-            if d.action is GiveWayAction.YIELD:
-                machine.yield_to(d.other, d.other_priority)
-            elif d.action is GiveWayAction.PASS:
-                machine.pass_for(d.other, d.other_priority)
-            else:
-                machine.clear()
-            if d.action is not GiveWayAction.CLEAR:
-                self._count(d.robot, d.action)
-            on_decided(d.robot)
-        self.make_way.update(poses, now_s, self._poses)
-
-    def _views(self, poses: np.ndarray) -> list[RobotView]:
-        views = []
         rows = poses.tolist()
+        ranks = {r.name: self._rank(r, rows[r.index]) for r in self._order}
+        requests = [self._request(r, rows[r.index], ranks[r.name]) for r in self._order]
+        self.results = resolve_claims(self._claims, requests)
+        wanting = {q.name for q in requests if len(q.path_xy) > 1}
+        blocked = {n: res.blocked_by for n, res in self.results.items()
+                   if n in wanting and res.blocked_by is not None}
+        self.waits_for = {n: b for n, b in blocked.items()
+                          if self.results[n].free_m < WAIT_FREE_M or self.robots[n].nav.velocity.speed_mps < 0.05}
         for r in self._order:
-            pose = tuple(rows[r.index])
-            views.append(RobotView(r.name, pose[0], pose[1], r.nav.motion_yaw(pose), r.machine.state,
-                                   r.machine.priority, r.nav.remaining_m(pose), r.nav.footprint.bounding_radius_m))
-        return views
+            res = self.results[r.name]
+            r.nav.traffic_cap_mps = None if res.complete else self._cap(r, res.free_m)
+        self._release(now_s, rows, on_decided)
+        ranks = {r.name: self._rank(r, rows[r.index]) for r in self._order}  # releases change ranks
+        self._resolve_deadlocks(now_s, rows, ranks, on_decided)
+        self._queue_at_stations(now_s, rows, ranks, on_decided)
+        for a in sorted(blocked, key=lambda n: ranks[n]):
+            b = blocked[a]
+            if a in self.giving:
+                continue
+            if ranks[b] < ranks[a]:
+                gb = self.giving.get(b)
+                if gb is not None and gb.for_robot == a:
+                    continue  # it is moving out of a's way: a just waits
+                if self._in_corridor(a, b, rows) and self.robots[a].machine.state == RobotState.NAVIGATE_TO_GOAL:
+                    # Head-on (paper Sect. 4.2 rule 1): a robot that stands in a more urgent
+                    # robot's corridor steps out of it as soon as their claims meet.
+                    self._give_way(a, b, now_s, rows, ranks, (self._keepout(b, a, rows),), on_decided)
+                elif a in self.waits_for:
+                    self._wait_for_more_urgent(a, b, on_decided)
+            else:
+                self._clear_the_way(a, b, now_s, rows, ranks, on_decided)
 
-    # ---- YIELD ---------------------------------------------------------------------------------
+    @staticmethod
+    def _cap(r: SimRobot, free_m: float) -> float:
+        gap = free_m - STOP_GAP_M
+        return 0.0 if gap <= 0.0 else math.sqrt(2.0 * BRAKING_FRACTION * r.nav.model.max_decel_mps2 * gap)
+
+    def _rank(self, r: SimRobot, pose: Sequence[float]) -> tuple[float, ...]:
+        gw = self.giving.get(r.name)
+        if gw is not None:  # just before the robot it gives way to while it moves out, just after it once out
+            return gw.precedence if r.nav.mode is NavMode.SIDESTEP else gw.precedence[:2] + (1.0,) + gw.precedence[3:]
+        prio = r.machine.priority
+        urgency = -1.0 if prio is None else float(prio)
+        remaining = r.nav.remaining_m(tuple(pose)) if prio is not None else 0.0
+        # more urgent first; on equal priority the robot with more path left (paper Sect. 4.2)
+        return (-urgency, -remaining, 0.0, float(r.index))
+
+    def _request(self, r: SimRobot, pose: Sequence[float], rank: tuple[float, ...]) -> ClaimRequest:
+        x, y, yaw = pose[0], pose[1], pose[2]
+        nav = r.nav
+        path = np.zeros((0, 2))
+        state = r.machine.state
+        moving = nav.mode is not NavMode.HOLD
+        wants = moving or (state == RobotState.PASS and nav.path is not None)
+        if wants and nav.path is not None:
+            ahead = nav.remaining_path(x, y)
+            path = resample_path(np.vstack([[x, y], ahead]))
+        fp = nav.footprint
+        half = fp.half_width_m if fp.is_circle else max(fp.half_width_m, fp.extent(nav.motion_yaw(tuple(pose)) - yaw)[0])
+        return ClaimRequest(r.name, rank, self._claims.body_cells(fp, x, y, yaw), path, half + CLAIM_MARGIN_M,
+                            stopping_distance_m(nav.velocity.speed_mps, nav.model.max_decel_mps2))
+
+    # ---- waiting and giving way -------------------------------------------------------------------
+    def _wait_for_more_urgent(self, a: str, b: str, on_decided: Callable[[str], None]) -> None:
+        machine = self.robots[a].machine
+        if machine.state == RobotState.NAVIGATE_TO_GOAL:
+            other = self.robots[b].machine
+            machine.pass_for(b, other.priority)
+            self._count(a, GiveWayAction.PASS)
+            on_decided(a)
+
+    def _clear_the_way(self, a: str, b: str, now_s: float, rows: list, ranks: dict,
+                       on_decided: Callable[[str], None]) -> None:
+        """`a` waits for the less urgent `b`: `b` gives way if it can move, else `a` goes around."""
+        rb = self.robots[b]
+        state = rb.machine.state
+        if b in self.giving:
+            return
+        if state in (RobotState.WAIT_FOR_GOAL, RobotState.NAVIGATE_TO_GOAL, RobotState.PASS):
+            if state != RobotState.WAIT_FOR_GOAL and self.waits_for.get(b) is None and \
+                    rb.nav.velocity.speed_mps > 0.1 and rb.nav.mode is not NavMode.HOLD:
+                return  # it is moving on: follow it
+            self._give_way(b, a, now_s, rows, ranks, (self._keepout(a, b, rows),), on_decided)
+            return
+        self._plan_around(a, b, now_s, rows)
+
+    def _give_way(self, b: str, a: str, now_s: float, rows: list, ranks: dict, keepouts: tuple[Keepout, ...],
+                  on_decided: Callable[[str], None], station: str | None = None) -> bool:
+        rb = self.robots[b]
+        precedence = ranks[a][:2] + (-1.0, ranks[a][3])  # just before `a`
+        state = rb.machine.state
+        if state == RobotState.WAIT_FOR_GOAL:
+            route = self._refuge(b, a, rows, keepouts)
+            self._emit(MakeWayEvent(now_s, b, a, None if route is None else (float(route[-1][0]), float(route[-1][1]))))
+            if route is None:
+                self._plan_around(a, b, now_s, rows)
+                return False
+            self.giving[b] = GivingWay(a, GiveWayAction.MAKE_WAY, now_s, keepouts, precedence,
+                                       (rows[rb.index][0], rows[rb.index][1]))
+            rb.nav.start_route(route)
+            return True
+        action = GiveWayAction.YIELD if station is None else GiveWayAction.QUEUE
+        self.giving[b] = GivingWay(a, action, now_s, keepouts, precedence, (rows[rb.index][0], rows[rb.index][1]),
+                                   station)
+        if state == RobotState.PASS:
+            rb.machine.clear()
+        rb.machine.yield_to(a, self.robots[a].machine.priority)
+        self._count(b, GiveWayAction.YIELD)
+        on_decided(b)  # entering YIELD: start_yield() finds the refuge
+        return True
+
     def start_yield(self, name: str, pose: tuple[float, float, float], now_s: float) -> None:
-        """The robot just entered YIELD: step aside for the robot it yields to, or hold if no room."""
+        """The robot just entered YIELD: go to a refuge out of the other's corridor, or hold."""
         r = self.robots[name]
-        gw = self.coordinator.giving_way(name)
-        other = gw.other if gw else r.machine.giving_way_to
+        gw = self.giving.get(name)
+        other = gw.for_robot if gw is not None else r.machine.giving_way_to
         if other is None:
             r.nav.hold()
             return
-        o = self.robots[other]
-        poses = self._poses()
-        op = tuple(poses[o.index].tolist())
-        hpr_pose = Pose(op[0], op[1], o.nav.motion_yaw(op))
-        lpr_pose = Pose(pose[0], pose[1], r.nav.motion_yaw(pose))
-        radius = r.nav.footprint.bounding_radius_m
-        others = [(float(poses[q.index][0]), float(poses[q.index][1]), q.nav.footprint.bounding_radius_m)
-                  for q in self._order if q.name != name]
-
-        def is_free(x: float, y: float) -> bool:
-            return self._grid.footprint_free(x, y, radius) and disc_clear_of(x, y, radius, others)
-
-        spot = yield_spot(lpr_pose, hpr_pose, radius, o.nav.half_width_m, is_free)
-        if spot is None:
+        rows = self._poses().tolist()
+        keepouts = gw.keepouts if gw is not None else (self._keepout(other, name, rows),)
+        route = self._refuge(name, other, rows, keepouts)
+        if route is None:
             self.yield_blocked.add(name)
             self._emit(YieldBlockedEvent(now_s, name, other))
             r.nav.hold()
+            self._plan_around(other, name, now_s, rows)
             return
         self.yield_blocked.discard(name)
-        r.nav.start_sidestep(pose, spot)
+        r.nav.start_route(route)
 
-    def forget(self, name: str) -> None:
-        """The robot's task ended: it gives way to nobody any more."""
-        self.coordinator.forget(name)
+    def _refuge(self, b: str, a: str, rows: list, keepouts: tuple[Keepout, ...]) -> np.ndarray | None:
+        rb, ra = self.robots[b], self.robots[a]
+        pa = rows[ra.index]
+        others = [(rows[o.index][0], rows[o.index][1], o.nav.footprint.bounding_radius_m)
+                  for o in self._order if o.name not in (a, b)]
+        # the route keeps as far from the other's body as their claims need to stay apart
+        avoid = (pa[0], pa[1], ra.nav.footprint.bounding_radius_m + 2.0 * CLAIM_MARGIN_M + KEEPOUT_QUANTUM_M)
+        pb = rows[rb.index]
+        # the refuge keeps the planner's margin off walls too: a robot parked against a corner
+        # could not leave it again without its lidar stopping it
+        radius = rb.nav.planner.robot_radius_m + 0.5 * rb.nav.planner.margin_m
+        return find_refuge(self._grid, rb.nav.planner, (pb[0], pb[1]), radius, keepouts, others, avoid)
+
+    def _keepout(self, a: str, b: str, rows: list) -> Keepout:
+        """`a`'s corridor ahead, as far from it as `b`'s centre must stay."""
+        ra, rb = self.robots[a], self.robots[b]
+        pa = rows[ra.index]
+        path = ra.nav.remaining_path(pa[0], pa[1]) if ra.nav.path is not None else np.zeros((0, 2))
+        pts = np.vstack([[pa[0], pa[1]], path]) if len(path) else np.array([[pa[0], pa[1]]])
+        pts = resample_path(pts, KEEPOUT_AHEAD_M) if len(pts) > 1 else pts
+        fb = rb.nav.footprint
+        across_b = fb.radius_m if fb.is_circle else fb.half_width_m
+        clearance = ra.nav.footprint.half_width_m + across_b + 2.0 * CLAIM_MARGIN_M + KEEPOUT_QUANTUM_M
+        return Keepout(pts, clearance)
+
+    def _in_corridor(self, a: str, b: str, rows: list) -> bool:
+        """Whether `a` stands in `b`'s corridor ahead (it would block it, head-on or from behind)."""
+        ko = self._keepout(b, a, rows)
+        p = rows[self.robots[a].index]
+        return len(ko.path_xy) > 1 and distance_to_polyline(p[0], p[1], ko.path_xy) < ko.clearance_m
+
+    def _plan_around(self, a: str, b: str, now_s: float, rows: list) -> None:
+        """`b` cannot move out of `a`'s way: `a` plans around it (not too often)."""
+        key = (a, b)
+        if now_s - self._replanned_around.get(key, -math.inf) < REPLAN_AROUND_EVERY_S:
+            return
+        self._replanned_around[key] = now_s
+        ra, rb = self.robots[a], self.robots[b]
+        if ra.nav.goal_xy is None or ra.machine.state != RobotState.NAVIGATE_TO_GOAL:
+            return
+        pb = rows[rb.index]
+        pa = rows[ra.index]
+        blocked = [(pb[0], pb[1], rb.nav.footprint.bounding_radius_m + BLOCKED_ROBOT_MARGIN_M)]
+        ra.nav.replan(tuple(pa), now_s, blocked, reset_progress=False)
+
+    # ---- deadlocks -------------------------------------------------------------------------------
+    def _resolve_deadlocks(self, now_s: float, rows: list, ranks: dict, on_decided: Callable[[str], None]) -> None:
+        for cycle in cycles(self.waits_for):
+            if len(cycle) < 2 or any(n in self.giving for n in cycle):
+                continue
+            loser = max(cycle, key=lambda n: ranks[n])  # the least urgent
+            waited = self.waits_for[loser]
+            keepouts = tuple(self._keepout(n, loser, rows) for n in cycle if n != loser)
+            if len(cycle) == 2:
+                continue  # a head-on pair: the urgent one's wait makes the other YIELD (below)
+            key = tuple(cycle)
+            self._deadlocks_seen.add(key)
+            ok = self._give_way(loser, waited, now_s, rows, ranks, keepouts, on_decided)
+            self._emit(DeadlockEvent(now_s, tuple(cycle), loser, "backs out" if ok else "no refuge"))
+
+    # ---- stations ---------------------------------------------------------------------------------
+    def _bound_for(self, station: str) -> list[SimRobot]:
+        return [r for r in self._order if r.machine.current_goal_id == station and r.machine.state.in_task]
+
+    def _near(self, r: SimRobot, station: str, rows: list) -> bool:
+        sx, sy = self._stations[station]
+        p = rows[r.index]
+        return math.hypot(p[0] - sx, p[1] - sy) <= STATION_QUEUE_RADIUS_M
+
+    def _holder(self, station: str, rows: list, ranks: dict) -> SimRobot | None:
+        """The robot the station is for now: the one working there, else the most urgent near it
+        that is not queueing."""
+        bound = self._bound_for(station)
+        working = [r for r in bound if r.machine.state == RobotState.EXECUTING_GOAL]
+        if working:
+            return working[0]
+        near = [r for r in bound if self._near(r, station, rows) and
+                (self.giving.get(r.name) is None or self.giving[r.name].action is not GiveWayAction.QUEUE)]
+        return min(near, key=lambda r: ranks[r.name]) if near else None
+
+    def _queue_at_stations(self, now_s: float, rows: list, ranks: dict, on_decided: Callable[[str], None]) -> None:
+        for station in self._stations:
+            holder = self._holder(station, rows, ranks)
+            if holder is None:
+                continue
+            for r in self._bound_for(station):
+                if r is holder or r.name in self.giving or r.machine.state != RobotState.NAVIGATE_TO_GOAL:
+                    continue
+                if not self._near(r, station, rows):
+                    continue
+                sx, sy = self._stations[station]
+                fp = r.nav.footprint
+                own = self._keepout(r.name, holder.name, rows)  # its own way in: the holder's way out
+                at_station = Keepout(np.array([[sx, sy]]), holder.nav.footprint.bounding_radius_m +
+                                     fp.bounding_radius_m + 2.0 * CLAIM_MARGIN_M + KEEPOUT_QUANTUM_M)
+                self._give_way(r.name, holder.name, now_s, rows, ranks, (own, at_station), on_decided, station)
+
+    def _station_free_for(self, name: str, station: str, rows: list) -> bool:
+        """Whether `name`, queueing for `station`, may go: nobody works there or heads in, and no
+        more urgent robot queues for it."""
+        others = [r for r in self._bound_for(station) if r.name != name]
+        for r in others:
+            gw = self.giving.get(r.name)
+            queued = gw is not None and gw.action is GiveWayAction.QUEUE
+            if r.machine.state == RobotState.EXECUTING_GOAL or (not queued and self._near(r, station, rows)):
+                return False
+        mine = self._rank(self.robots[name], rows[self.robots[name].index])
+        return all(self._rank(r, rows[r.index]) > mine for r in others
+                   if (gw := self.giving.get(r.name)) is not None and gw.station == station)
+
+    def reason(self, name: str) -> str | None:
+        """Why the robot waits, in words (None: it does not)."""
+        gw = self.giving.get(name)
+        if gw is not None and gw.station is not None:
+            return f"waiting for station {gw.station} (occupied by {gw.for_robot})"
+        if gw is not None:
+            verb = {GiveWayAction.YIELD: "yielding to", GiveWayAction.MAKE_WAY: "making way for"}.get(gw.action, "")
+            return f"{verb} {self._who(gw.for_robot)}"
+        other = self.waits_for.get(name)
+        if other is None:
+            return None
+        return "waiting for " + ", which waits for ".join(self._who(n) for n in self.waiting_chain(name)[1:])
+
+    def _who(self, name: str) -> str:
+        prio = self.robots[name].machine.priority
+        return name if prio is None else f"{name} (p{prio})"
+
+    # ---- releases --------------------------------------------------------------------------------
+    def _release(self, now_s: float, rows: list, on_decided: Callable[[str], None]) -> None:
+        for name, gw in list(self.giving.items()):
+            r = self.robots[name]
+            state = r.machine.state
+            if gw.action in (GiveWayAction.YIELD, GiveWayAction.QUEUE) and state != RobotState.YIELD:
+                del self.giving[name]  # left YIELD some other way (task ended, paused, ...)
+                continue
+            if gw.action is GiveWayAction.MAKE_WAY and state != RobotState.WAIT_FOR_GOAL:
+                del self.giving[name]
+                continue
+            if r.nav.mode is NavMode.SIDESTEP and name in self.waits_for:
+                if gw.stuck_since_s is None:
+                    gw.stuck_since_s = now_s
+                elif now_s - gw.stuck_since_s >= GIVE_WAY_STUCK_S:
+                    # its way out is blocked: stop here; the next tick looks for another way out
+                    del self.giving[name]
+                    r.nav.hold()
+                    if state == RobotState.YIELD:
+                        r.machine.clear()
+                        on_decided(name)
+                    continue
+            else:
+                gw.stuck_since_s = None
+            if not self._may_go_on(name, gw, now_s, rows):
+                continue
+            del self.giving[name]
+            self.yield_blocked.discard(name)
+            if state == RobotState.YIELD:
+                r.machine.clear()
+                on_decided(name)
+            elif r.nav.mode is NavMode.SIDESTEP:
+                r.nav.hold()
+        for r in self._order:
+            if r.machine.state != RobotState.PASS:
+                continue
+            other = r.machine.giving_way_to
+            if self.waits_for.get(r.name) != other or other is None:
+                r.machine.clear()
+                on_decided(r.name)
+
+    def _may_go_on(self, name: str, gw: GivingWay, now_s: float, rows: list) -> bool:
+        if gw.station is not None:
+            return self._station_free_for(name, gw.station, rows)
+        if now_s - gw.since_s >= GIVE_WAY_TIMEOUT_S:
+            return True
+        other = self.robots.get(gw.for_robot)
+        if other is None or other.machine.state not in (RobotState.NAVIGATE_TO_GOAL, RobotState.PASS,
+                                                        RobotState.YIELD, RobotState.PAUSED):
+            return True
+        r = self.robots[name]
+        if r.nav.mode is NavMode.SIDESTEP:
+            return False  # still on its way out
+        # the other has gone by the point where this one left its way (paper Sect. 4.2, rule 1)
+        ko = self._keepout(gw.for_robot, name, rows)
+        return distance_to_polyline(gw.leave_xy[0], gw.leave_xy[1], ko.path_xy) >= ko.clearance_m
 
     # ---- questions from the other stages ---------------------------------------------------------
+    def forget(self, name: str) -> None:
+        """The robot's task ended: it gives way to nobody any more."""
+        gw = self.giving.get(name)
+        if gw is not None and gw.action is not GiveWayAction.MAKE_WAY:
+            del self.giving[name]
+
+    def making_way_for(self, name: str) -> str | None:
+        gw = self.giving.get(name)
+        return gw.for_robot if gw is not None and gw.action is GiveWayAction.MAKE_WAY else None
+
     def gives_way_to(self, robot: str, other: str) -> bool:
-        """Whether `robot` stands aside (YIELD with room, or PASS) for `other`."""
+        """Whether `robot` stands aside (YIELD with room, PASS, or making way) for `other`."""
         machine = self.robots[robot].machine
-        return (machine.state.gives_way and machine.giving_way_to == other and robot not in self.yield_blocked)
+        if machine.state.gives_way and machine.giving_way_to == other and robot not in self.yield_blocked:
+            return True
+        return self.making_way_for(robot) == other
 
     def standing_aside(self) -> dict[str, list[str]]:
-        """robot -> the robots standing aside for it: in PASS for it, in YIELD for it with the
-        side-step done (while still manoeuvring, a yielding robot is braked for), or done making
-        way for it. Its lidar does not brake for them."""
+        """robot -> the robots standing aside for it (PASS, or a finished move out of its way)."""
         out: dict[str, list[str]] = {}
         for r in self._order:
             aside = r.nav.sidestep_done and r.nav.mode is NavMode.HOLD
-            target = r.machine.giving_way_to
-            if target is not None and self.gives_way_to(r.name, target) and \
-                    (r.machine.state == RobotState.PASS or aside):
+            gw = self.giving.get(r.name)
+            target = gw.for_robot if gw is not None else r.machine.giving_way_to
+            if target is None:
+                continue
+            if r.machine.state == RobotState.PASS or (aside and self.gives_way_to(r.name, target)):
                 out.setdefault(target, []).append(r.name)
-            making_way_for = self.make_way.for_whom(r.name)
-            if making_way_for is not None and aside:
-                out.setdefault(making_way_for, []).append(r.name)
         return out
+
+    def is_waiting(self, name: str) -> bool:
+        """Whether the robot waits for another robot, or gives way to one (a named reason)."""
+        return self.enabled and (name in self.waits_for or name in self.giving
+                                 or self.robots[name].machine.state.gives_way)
+
+    def waiting_chain(self, name: str) -> list[str]:
+        """`name`, whom it waits for, whom that one waits for, ..."""
+        return chain(self.waits_for, name)
 
     def robots_in_the_way(self, name: str, pose: tuple[float, ...], path: np.ndarray,
                           reach_m: float) -> list[tuple[float, float, float]]:
         """(x, y, radius) of the robots near `name` whose discs touch its remaining `path` within
-        `reach_m`, leaving out those giving way to it (paper Sect. 4.2: a higher-priority robot
-        does not change its plan because of a lower-priority one), unless one found no room."""
+        `reach_m`, leaving out those giving way to it, unless one found no room."""
         poses = self._poses()
         out = []
         for o in self._order:

@@ -36,7 +36,10 @@ def task(robot_name: str, goal: str, priority: int, at: float = 0.0, wait_time: 
 def write_scenario(directory: Path, name: str, robots: list[dict], tasks: list[dict] | None = None, *,
                    map_name: str = "hospital", stations: list[dict] | None = None, **options: Any) -> Path:
     data: dict[str, Any] = {"name": name, "map": map_name, "robots": robots}
-    data["stations"] = CORRIDOR_STATIONS if stations is None else stations
+    if stations is None:
+        data["stations"] = CORRIDOR_STATIONS
+    elif stations:  # an empty list: the map's own stations only
+        data["stations"] = stations
     if tasks:
         data["tasks"] = tasks
     opts = {"max_sim_time": 240}

@@ -1,0 +1,166 @@
+"""Space claims: who may drive where next (ours; the safety half of the traffic layer).
+
+Every rules tick each robot claims the floor its footprint will sweep: its body now, the stretch
+it needs to stop from its present speed ("committed", claimed by everyone first, whatever their
+priority), then, in precedence order, its path ahead up to `CLAIM_HORIZON_M`. Claims live on a
+coarse cell grid and never overlap: a robot's claim ends where another's begins, and it may drive
+only as far as its claim reaches. Two robots therefore never drive into the same floor, and a
+robot that cannot claim further knows whom it waits for (the owner of the cell that stopped it):
+the edges of the wait-for graph.
+
+Pure numpy on plain data: no pybullet, no state machines.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+from functools import lru_cache
+
+import numpy as np
+
+from fsm.constants import YIELD_TRIGGER_DISTANCE_M
+from sim.robots.footprint import Footprint
+
+CLAIM_CELL_M = 0.1  # claim grid resolution [m]
+CLAIM_MARGIN_M = 0.06  # a claim is this much wider than the footprint on every side [m]
+CLAIM_SAMPLE_M = 0.1  # path samples this far apart [m]
+# Robots claim this far ahead: the paper's trigger distance for its rules (Sect. 4.2), so robots
+# see each other as early as the paper's YIELD / PASS would.
+CLAIM_HORIZON_M = YIELD_TRIGGER_DISTANCE_M
+STOP_EXTRA_M = 0.2  # claimed beyond the stopping distance, for the control delay [m]
+
+
+@dataclass(frozen=True)
+class ClaimRequest:
+    """What one robot asks for this tick."""
+
+    name: str
+    rank: tuple[float, ...]  # precedence: the smallest rank claims first
+    body_cells: np.ndarray  # flat cell ids under the footprint (plus margin) now
+    path_xy: np.ndarray  # (K, 2) samples along the path ahead, CLAIM_SAMPLE_M apart, first at the robot [m]
+    half_width_m: float  # half width of the swept corridor around the samples (footprint + margin) [m]
+    committed_m: float  # the path it needs to stop: claimed before any precedence applies [m]
+
+
+@dataclass(frozen=True)
+class ClaimResult:
+    free_m: float  # how far along its path the robot may drive [m]
+    blocked_by: str | None  # whose claim stopped it (None: it claimed all it asked for)
+    complete: bool  # it claimed its whole request
+
+
+class ClaimGrid:
+    """The cell grid claims are made on, covering a map's bounds."""
+
+    def __init__(self, x0_m: float, y0_m: float, width_m: float, height_m: float) -> None:
+        self.x0_m, self.y0_m = x0_m, y0_m
+        self.nx = int(math.ceil(width_m / CLAIM_CELL_M)) + 1
+        self.ny = int(math.ceil(height_m / CLAIM_CELL_M)) + 1
+
+    def cells_of_points(self, xy: np.ndarray, radius_m: float) -> np.ndarray:
+        """(K, S) flat cell ids of a disc of `radius_m` around each of the K points; -1 off the grid."""
+        dx, dy = _disc_stencil(round(radius_m, 3))
+        ix = np.floor((xy[:, 0] - self.x0_m) / CLAIM_CELL_M).astype(np.int64)[:, None] + dx[None, :]
+        iy = np.floor((xy[:, 1] - self.y0_m) / CLAIM_CELL_M).astype(np.int64)[:, None] + dy[None, :]
+        ok = (ix >= 0) & (ix < self.nx) & (iy >= 0) & (iy < self.ny)
+        return np.where(ok, iy * self.nx + ix, -1)
+
+    def body_cells(self, footprint: Footprint, x_m: float, y_m: float, yaw_rad: float) -> np.ndarray:
+        """Flat cell ids covered by `footprint` at the pose, grown by CLAIM_MARGIN_M."""
+        if footprint.is_circle:
+            cells = self.cells_of_points(np.array([[x_m, y_m]]), footprint.radius_m + CLAIM_MARGIN_M)[0]
+            return cells[cells >= 0]
+        reach = footprint.bounding_radius_m + CLAIM_MARGIN_M
+        n = int(math.ceil(reach / CLAIM_CELL_M)) + 1
+        ix0 = int(math.floor((x_m - self.x0_m) / CLAIM_CELL_M))
+        iy0 = int(math.floor((y_m - self.y0_m) / CLAIM_CELL_M))
+        gx, gy = np.meshgrid(np.arange(ix0 - n, ix0 + n + 1), np.arange(iy0 - n, iy0 + n + 1))
+        cx = self.x0_m + (gx + 0.5) * CLAIM_CELL_M - x_m
+        cy = self.y0_m + (gy + 0.5) * CLAIM_CELL_M - y_m
+        c, s = math.cos(yaw_rad), math.sin(yaw_rad)
+        lx, ly = c * cx + s * cy, -s * cx + c * cy
+        half = CLAIM_CELL_M / 2.0  # a cell counts when its centre is within half a cell of it
+        inside = (np.abs(lx) <= footprint.front_m + CLAIM_MARGIN_M + half) & \
+                 (np.abs(ly) <= footprint.half_width_m + CLAIM_MARGIN_M + half)
+        ok = inside & (gx >= 0) & (gx < self.nx) & (gy >= 0) & (gy < self.ny)
+        return (gy * self.nx + gx)[ok]
+
+
+@lru_cache(maxsize=64)
+def _disc_stencil(radius_m: float) -> tuple[np.ndarray, np.ndarray]:
+    n = int(math.ceil(radius_m / CLAIM_CELL_M)) + 1
+    dx, dy = np.meshgrid(np.arange(-n, n + 1), np.arange(-n, n + 1))
+    # a cell whose centre lies within the radius (plus half a cell: the point's own cell offset)
+    keep = np.hypot(dx, dy) * CLAIM_CELL_M <= radius_m + 0.5 * CLAIM_CELL_M
+    return dx[keep].astype(np.int64), dy[keep].astype(np.int64)
+
+
+def resample_path(points: np.ndarray, horizon_m: float = CLAIM_HORIZON_M) -> np.ndarray:
+    """Points every CLAIM_SAMPLE_M along the polyline `points` (N, 2), up to `horizon_m` [m]."""
+    if len(points) == 0:
+        return np.zeros((0, 2))
+    seg = np.hypot(*np.diff(points, axis=0).T) if len(points) > 1 else np.zeros(0)
+    s = np.concatenate([[0.0], np.cumsum(seg)])
+    end = min(float(s[-1]), horizon_m)
+    ts = np.arange(0.0, end + 1e-9, CLAIM_SAMPLE_M)
+    if ts[-1] < end - 1e-6:
+        ts = np.append(ts, end)
+    return np.column_stack([np.interp(ts, s, points[:, 0]), np.interp(ts, s, points[:, 1])])
+
+
+def stopping_distance_m(speed_mps: float, decel_mps2: float) -> float:
+    """The path a robot needs to stop from `speed_mps`, plus STOP_EXTRA_M [m]."""
+    return speed_mps * speed_mps / (2.0 * decel_mps2) + STOP_EXTRA_M
+
+
+def resolve_claims(grid: ClaimGrid, requests: Sequence[ClaimRequest]) -> dict[str, ClaimResult]:
+    """Grant the claims: bodies and committed stretches first, then the rest by rank."""
+    owner = np.full(grid.nx * grid.ny + 1, -1, dtype=np.int32)  # the last cell stands for "off the grid"
+    order = sorted(range(len(requests)), key=lambda i: requests[i].rank)
+    sample_cells = [grid.cells_of_points(r.path_xy, r.half_width_m) if len(r.path_xy) else
+                    np.zeros((0, 1), dtype=np.int64) for r in requests]
+    committed_k = [min(len(r.path_xy), int(math.ceil(r.committed_m / CLAIM_SAMPLE_M)) + 1) for r in requests]
+    pre_blocked: dict[int, int] = {}
+    for i in order:  # bodies first, everyone: nobody may claim the floor another robot stands on
+        cells = requests[i].body_cells
+        taken = owner[cells]
+        clash = taken[(taken >= 0) & (taken != i)]
+        if clash.size:
+            pre_blocked.setdefault(i, int(clash[0]))
+        owner[cells[taken < 0]] = i
+    for i in order:  # then the stretches needed to stop, everyone
+        cells = sample_cells[i][:committed_k[i]].ravel()
+        cells = cells[cells >= 0]
+        taken = owner[cells]
+        clash = taken[(taken >= 0) & (taken != i)]
+        if clash.size:
+            pre_blocked.setdefault(i, int(clash[0]))
+        owner[cells[taken < 0]] = i
+    results: dict[str, ClaimResult] = {}
+    for i in order:
+        req = requests[i]
+        k0 = committed_k[i]
+        rows = sample_cells[i]
+        if i in pre_blocked:
+            results[req.name] = ClaimResult(0.0, requests[pre_blocked[i]].name, False)
+            continue
+        rest = rows[k0:]
+        if rest.size:
+            taken = owner[np.where(rest >= 0, rest, owner.size - 1)]
+            blocked_rows = ((taken >= 0) & (taken != i)).any(axis=1)
+            first = int(np.argmax(blocked_rows)) if blocked_rows.any() else len(rest)
+            granted = rest[:first].ravel()
+            owner[granted[granted >= 0]] = i
+        else:
+            first, blocked_rows = 0, np.zeros(0, dtype=bool)
+        last = k0 + first - 1  # the last sample whose disc is claimed (samples are CLAIM_SAMPLE_M apart)
+        free = max(0, last) * CLAIM_SAMPLE_M
+        blocked_by = None
+        if first < len(rest):
+            row = taken[first]
+            foreign = row[(row >= 0) & (row != i)]
+            blocked_by = requests[int(foreign[0])].name
+        results[req.name] = ClaimResult(free, blocked_by, blocked_by is None)
+    return results

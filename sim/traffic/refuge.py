@@ -1,0 +1,100 @@
+"""Where a robot in another's way can go: the nearest free spot off that robot's corridor.
+
+Used for every kind of giving way: a YIELD (paper Sect. 4.2; ours: only where the spot is out of
+the other's swept corridor), an idle robot making way, and the robot that backs out of a deadlock.
+Where no spot nearby can be reached in a straight line, the planner finds one farther away (out
+of a doorway back into the room, out of a narrow passage), never through the other robot.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from sim.maps.occupancy_grid import OccupancyGrid
+from sim.motion.path_planner import GridPlanner
+from sim.traffic.geometry import distance_to_polyline
+
+REFUGE_GAP_M = 0.25  # room between the refuge's footprint and other robots' [m]
+REFUGE_ARRIVAL_M = 0.1  # a robot stops within this of its refuge (the followers' arrival tolerance) [m]
+REFUGE_RING_STEP_M = 0.3
+REFUGE_NEAR_M = 3.0  # spots this near are tried in a straight line ...
+REFUGE_FAR_M = 8.0  # ... those up to this far through the planner
+REFUGE_PLANNED_TRIES = 6
+REFUGE_DETOUR_FACTOR = 3.0  # a planned route to a spot may be this much longer than the straight line
+
+
+@dataclass(frozen=True)
+class Keepout:
+    """A corridor to stay out of: a path and how far from it a footprint's centre must stay."""
+
+    path_xy: np.ndarray  # (M, 2) [m]
+    clearance_m: float
+
+
+def find_refuge(grid: OccupancyGrid, planner: GridPlanner, start_xy: tuple[float, float], radius_m: float,
+                keepouts: Sequence[Keepout], robots: Sequence[tuple[float, float, float]],
+                avoid: tuple[float, float, float] | None) -> np.ndarray | None:
+    """A route (N, 2) from `start_xy` to the nearest spot where a disc of `radius_m` is free on the
+    map, clear of every keep-out corridor and of the discs `robots` (x, y, r); the route keeps off
+    `avoid` (the robot it makes way for). None when there is no such spot within REFUGE_FAR_M."""
+    sx, sy = start_xy
+    ring_angles = [j * math.pi / 12.0 for j in range(24)]
+    candidates: list[tuple[float, float, float]] = []
+    k = 1
+    while k * REFUGE_RING_STEP_M <= REFUGE_FAR_M + 1e-9:
+        r = k * REFUGE_RING_STEP_M
+        for a in ring_angles:
+            x, y = sx + r * math.cos(a), sy + r * math.sin(a)
+            if _acceptable(grid, x, y, radius_m, keepouts, robots):
+                candidates.append((r, x, y))
+        k += 1
+    planned = 0
+    for r, x, y in candidates:
+        if r <= REFUGE_NEAR_M and _straight_free(grid, sx, sy, x, y, radius_m, avoid):
+            return np.array([[sx, sy], [x, y]])
+        if planned < REFUGE_PLANNED_TRIES and r > REFUGE_RING_STEP_M:
+            planned += 1
+            path = planner.plan((sx, sy), (x, y), blocked=[avoid] if avoid is not None else None)
+            if path is not None and path.length_m <= REFUGE_DETOUR_FACTOR * r + 1.0 and \
+                    not _approaches(path.points, avoid):
+                return path.points
+    return None
+
+
+def _approaches(route: np.ndarray, avoid: tuple[float, float, float] | None) -> bool:
+    """Whether the route leads nearer to `avoid` than where it starts (towards the robot it
+    should get away from: they would block each other)."""
+    if avoid is None or len(route) < 2:
+        return False
+    seg = np.hypot(*np.diff(route, axis=0).T)
+    s = np.concatenate([[0.0], np.cumsum(seg)])
+    ts = np.arange(0.0, s[-1], 0.2)
+    xs, ys = np.interp(ts, s, route[:, 0]), np.interp(ts, s, route[:, 1])
+    d = np.hypot(xs - avoid[0], ys - avoid[1])
+    return bool(d.min() < d[0] - 0.3)
+
+
+def _acceptable(grid: OccupancyGrid, x: float, y: float, radius_m: float, keepouts: Sequence[Keepout],
+                robots: Sequence[tuple[float, float, float]]) -> bool:
+    if not grid.footprint_free(x, y, radius_m):
+        return False
+    for ko in keepouts:
+        if distance_to_polyline(x, y, ko.path_xy) < ko.clearance_m + REFUGE_ARRIVAL_M:
+            return False
+    return all(math.hypot(ox - x, oy - y) >= radius_m + orr + REFUGE_GAP_M for ox, oy, orr in robots)
+
+
+def _straight_free(grid: OccupancyGrid, x0: float, y0: float, x1: float, y1: float, radius_m: float,
+                   avoid: tuple[float, float, float] | None) -> bool:
+    n = max(2, int(math.hypot(x1 - x0, y1 - y0) / 0.1) + 1)
+    for f in np.linspace(0.0, 1.0, n)[1:]:
+        x, y = x0 + f * (x1 - x0), y0 + f * (y1 - y0)
+        if not grid.footprint_free(x, y, radius_m):
+            return False
+        if avoid is not None and math.hypot(avoid[0] - x, avoid[1] - y) < avoid[2] + radius_m:
+            return False
+    return True

@@ -1,0 +1,70 @@
+"""Space claims: disjoint, granted by precedence, bodies and stopping distances first."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from sim.robots.footprint import Footprint
+from sim.traffic.claims import (CLAIM_SAMPLE_M, ClaimGrid, ClaimRequest, resample_path, resolve_claims,
+                                stopping_distance_m)
+
+GRID = ClaimGrid(0.0, 0.0, 30.0, 10.0)
+TIAGO = Footprint.circle(0.54)
+
+
+def request(name: str, x: float, y: float, to_x: float, rank: float, *, speed: float = 0.0) -> ClaimRequest:
+    path = resample_path(np.array([[x, y], [to_x, y]])) if to_x != x else np.zeros((0, 2))
+    return ClaimRequest(name, (rank,), GRID.body_cells(TIAGO, x, y, 0.0), path, 0.27 + 0.06,
+                        stopping_distance_m(speed, 1.0))
+
+
+def test_a_robot_alone_claims_its_whole_horizon():
+    (res,) = resolve_claims(GRID, [request("a", 2.0, 5.0, 20.0, 0)]).values()
+    assert res.complete and res.blocked_by is None
+    assert res.free_m == pytest.approx(4.0, abs=CLAIM_SAMPLE_M)
+
+
+def test_head_on_the_higher_precedence_claims_first_and_the_other_waits_for_it():
+    out = resolve_claims(GRID, [request("low", 9.0, 5.0, 2.0, 5), request("high", 6.0, 5.0, 20.0, 1)])
+    assert out["high"].blocked_by == "low"  # it reaches the other's body
+    assert out["low"].blocked_by == "high"
+    # the urgent one's claim reaches up to the other's body; the other gets what is left between
+    assert out["high"].free_m > out["low"].free_m
+
+
+def test_nobody_claims_the_floor_another_robot_stands_on():
+    out = resolve_claims(GRID, [request("mover", 2.0, 5.0, 20.0, 0), request("standing", 4.0, 5.0, 4.0, 9)])
+    assert out["mover"].blocked_by == "standing"
+    # its centre stops where its claim ends: more than a footprint short of the standing robot
+    assert out["mover"].free_m <= 2.0 - 0.54 - 0.1
+
+
+def test_claims_never_overlap_whatever_the_order():
+    rng = np.random.default_rng(3)
+    for _ in range(20):
+        reqs = [request(f"r{i}", float(rng.uniform(1, 29)), float(rng.uniform(1, 9)), float(rng.uniform(1, 29)),
+                        float(rng.uniform(0, 9)), speed=float(rng.uniform(0, 1))) for i in range(6)]
+        out = resolve_claims(GRID, reqs)
+        cells = {}
+        for q in reqs:
+            res = out[q.name]
+            k = int(round(res.free_m / CLAIM_SAMPLE_M))
+            own = set(q.body_cells.tolist())
+            if len(q.path_xy) and res.free_m > 0:
+                c = GRID.cells_of_points(q.path_xy[:k + 1], q.half_width_m).ravel()
+                own |= set(c[c >= 0].tolist())
+            cells[q.name] = own
+        names = list(cells)
+        for i, a in enumerate(names):
+            for b in names[i + 1:]:
+                # bodies may touch only if the robots were placed overlapping; paths never
+                if not set(reqs[i].body_cells.tolist()) & set(reqs[names.index(b)].body_cells.tolist()):
+                    assert not (cells[a] & cells[b]) or out[a].free_m == 0.0 or out[b].free_m == 0.0
+
+
+def test_a_fast_robot_keeps_its_stopping_distance_even_against_a_more_urgent_one():
+    fast = request("fast", 5.0, 5.0, 20.0, 9, speed=1.0)  # needs ~0.7 m to stop
+    urgent = request("urgent", 7.5, 5.0, 2.0, 0)
+    out = resolve_claims(GRID, [fast, urgent])
+    assert out["fast"].free_m >= stopping_distance_m(1.0, 1.0) - CLAIM_SAMPLE_M

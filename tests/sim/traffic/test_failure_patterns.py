@@ -1,0 +1,100 @@
+"""The traffic failure patterns of issue 10, each as a small scenario that used to fail.
+
+Every test asserts what a hospital needs: every task arrives, nobody touches anybody, and the
+urgent robot is the one that keeps moving.
+"""
+
+from __future__ import annotations
+
+import math
+
+import pytest
+
+from sim.engine.engine import Engine
+from sim.world.scenario import load_scenario
+from tests.sim.scenario_factory import robot, task, write_scenario
+
+pytestmark = pytest.mark.slow
+
+
+def run(path, **overrides) -> Engine:
+    e = Engine(load_scenario(path), **overrides)
+    try:
+        e.run()
+    finally:
+        e.physics.close()
+    return e
+
+
+def assert_all_delivered_without_contact(e: Engine) -> None:
+    tasks = e.all_tasks()
+    assert e.finished, "ran out of sim time"
+    assert [(t.id, t.status.value, t.reason) for t in tasks if t.status.value != "completed"] == []
+    assert e.metrics.robot_robot_collisions == 0
+    assert e.metrics.robot_wall_collisions == 0
+
+
+def events(e: Engine, kind: str) -> list[dict]:
+    return [ev for ev in e.events_log if ev["event"] == kind]
+
+
+def test_four_robots_sent_to_one_station_all_arrive_one_at_a_time(tmp_path):
+    """Occupied goal: one robot at a station at a time; the others queue near it and take turns."""
+    starts = [(12.0, 19.25), (20.0, 19.25), (24.0, 16.5), (27.0, 19.25)]
+    robots = [robot(f"r{i}", "tiago_base", x, y, 0.0) for i, (x, y) in enumerate(starts)]
+    tasks = [task(f"r{i}", "ward_b", 5 + i, wait_time=3.0) for i in range(4)]
+    e = run(write_scenario(tmp_path, "four_to_one", robots, tasks, stations=[], max_sim_time=400))
+    assert_all_delivered_without_contact(e)
+    # never two robots working at the station at once
+    spans = sorted((t.arrived_at, t.finished_at) for t in e.all_tasks())
+    assert all(a[1] <= b[0] + 1e-6 for a, b in zip(spans, spans[1:]))
+
+
+def test_two_robots_swapping_wards_both_arrive(tmp_path):
+    """Swap: one robot goes from ward A to ward C while the other goes from ward C to ward A."""
+    robots = [robot("a", "tiago_base", 16.0, 23.5, -math.pi / 2), robot("c", "ridgeback", 38.0, 23.5, -math.pi / 2)]
+    tasks = [task("a", "ward_c", 4), task("c", "ward_a", 6)]
+    e = run(write_scenario(tmp_path, "swap", robots, tasks, stations=[], max_sim_time=300))
+    assert_all_delivered_without_contact(e)
+
+
+def test_three_robots_in_a_cycle_all_arrive(tmp_path):
+    """Cycle: three robots each bound for the next one's room."""
+    robots = [robot("a", "tiago_base", 16.0, 23.5, -math.pi / 2), robot("b", "tiago_base", 24.0, 23.5, -math.pi / 2),
+              robot("c", "ridgeback", 30.8, 23.8, math.pi)]
+    tasks = [task("a", "ward_b", 3), task("b", "pharmacy", 3), task("c", "ward_a", 3)]
+    e = run(write_scenario(tmp_path, "cycle", robots, tasks, stations=[], max_sim_time=300))
+    assert_all_delivered_without_contact(e)
+
+
+def test_a_robot_left_standing_in_a_doorway_is_no_obstacle(tmp_path):
+    """Robots left in the way: an idle robot in the ward's doorway; the urgent one still gets in."""
+    robots = [robot("idle", "tiago_base", 24.0, 21.0, math.pi / 2), robot("urgent", "ridgeback", 12.0, 19.25, 0.0)]
+    tasks = [task("urgent", "ward_b", 9)]
+    e = run(write_scenario(tmp_path, "doorway_idle", robots, tasks, stations=[], max_sim_time=200))
+    assert_all_delivered_without_contact(e)
+    assert any(ev["robot"] == "idle" for ev in events(e, "make_way"))
+
+
+def test_head_on_in_a_doorway_the_urgent_robot_goes_through(tmp_path):
+    """Yield with no room: the lower-priority robot meets the urgent one in a ward's doorway; it
+    backs out to where there is room instead of blocking the door, and the urgent one is not held up."""
+    robots = [robot("out", "tiago_base", 24.0, 23.0, -math.pi / 2), robot("urgent", "tiago_base", 18.0, 19.25, 0.0)]
+    tasks = [task("out", "storage_c", 2), task("urgent", "ward_b", 9)]
+    path = write_scenario(tmp_path, "door_head_on", robots, tasks, stations=[], max_sim_time=200)
+    e = run(path)
+    assert_all_delivered_without_contact(e)
+    urgent = next(t for t in e.all_tasks() if t.robot_name == "urgent")
+    alone = run(write_scenario(tmp_path, "door_alone", [robots[1]], [tasks[1]], stations=[], max_sim_time=200))
+    alone_t = alone.all_tasks()[0]
+    assert urgent.finished_at - urgent.started_at <= 1.10 * (alone_t.finished_at - alone_t.started_at)
+
+
+def test_a_preempted_robot_turning_round_does_not_run_into_the_robot_beside_it(tmp_path):
+    """Preemption turnaround: a robot gets an urgent task that sends it back the way it came, past
+    a robot that was standing aside for it."""
+    robots = [robot("turner", "tiago_base", 14.0, 19.25, 0.0), robot("aside", "tiago_base", 34.0, 19.25, math.pi)]
+    tasks = [task("turner", "ward_c", 6), task("aside", "ward_a", 2),
+             task("turner", "reception", 9, at=14.0)]
+    e = run(write_scenario(tmp_path, "preempt_turn", robots, tasks, stations=[], max_sim_time=400))
+    assert_all_delivered_without_contact(e)
