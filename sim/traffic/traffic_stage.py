@@ -375,7 +375,7 @@ class TrafficStage:
             if gw.action is GiveWayAction.MAKE_WAY and state != RobotState.WAIT_FOR_GOAL:
                 del self.giving[name]
                 continue
-            if r.nav.mode is NavMode.SIDESTEP and name in self.waits_for:
+            if r.nav.mode is NavMode.SIDESTEP and (name in self.waits_for or r.nav.velocity.speed_mps < 0.02):
                 if gw.stuck_since_s is None:
                     gw.stuck_since_s = now_s
                 elif now_s - gw.stuck_since_s >= GIVE_WAY_STUCK_S:
