@@ -11,8 +11,9 @@ import argparse
 import importlib
 import logging
 import sys
+import typing
 
-from fsm.config.errors import FleetInputError
+from fsm.config.errors import FleetInputError, one_line
 from hospital_fleet._version import __version__
 
 log = logging.getLogger(__name__)
@@ -37,8 +38,16 @@ def _available_subcommands() -> dict[str, object]:
     return found
 
 
+class OneLineArgumentParser(argparse.ArgumentParser):
+    """An ArgumentParser whose usage errors are one line (`prog: error: ...`, exit 2), not four
+    lines of usage: the same shape as every other bad input. `--help` still shows the usage."""
+
+    def error(self, message: str) -> typing.NoReturn:
+        self.exit(2, f"{self.prog}: error: {one_line(message)} (see --help)\n")
+
+
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
+    parser = OneLineArgumentParser(
         prog="hospital-fleet",
         description="Task manager, traffic rules and simulator for hospital transport robots.",
     )

@@ -2,6 +2,25 @@
 
 from __future__ import annotations
 
+import re
+
+from fsm.config.limits import MAX_MESSAGE_CHARS, MAX_QUOTED_VALUE_CHARS
+
+_CONTROL = re.compile(r"[\x00-\x1f\x7f]")
+
+
+def one_line(text: str, limit: int = MAX_MESSAGE_CHARS) -> str:
+    """`text` on one line: line breaks become spaces, other control characters (a NUL) `\\x00`,
+    cut to `limit` characters with '...'."""
+    text = " ".join(text.splitlines())
+    text = _CONTROL.sub(lambda m: f"\\x{ord(m.group()):02x}", text)
+    return text if len(text) <= limit else text[:limit - 3] + "..."
+
+
+def clip(text: str, limit: int = MAX_QUOTED_VALUE_CHARS) -> str:
+    """A user's value for a message: one line, at most `limit` characters."""
+    return one_line(text, limit)
+
 
 class FleetInputError(Exception):
     """Bad input from a user: a file, a field, or a command argument. Its str() is one line."""
@@ -16,7 +35,7 @@ class FleetInputError(Exception):
         if file:
             where = f"{file}:{line}: " if line else f"{file}: "
         what = f"{field}: " if field else ""
-        super().__init__(f"{where}{what}{message}")
+        super().__init__(one_line(f"{where}{what}{message}"))
 
 
 class ConfigError(FleetInputError):

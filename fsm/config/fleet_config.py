@@ -5,7 +5,7 @@ File formats (each file's top level is either the list itself or a mapping with 
 ```yaml
 stations:                 # x, y in metres in the map frame; yaw in radians (optional)
   - {id: pharmacy, x: 3.5, y: 12.0, yaw: 1.57, name: Pharmacy}
-  - {id: 101, x: 20.0, y: 4.0}          # a number id is read as the string "101"; name defaults to id
+  - {id: '101', x: 20.0, y: 4.0}        # ids are strings: quote a room number; name defaults to id
 robots:
   - {name: tiago_1, model: tiago_base, start: pharmacy}             # start at a station
   - {name: ridgeback, model: ridgeback, start: {x: 1.0, y: 2.0, yaw: 0.0}}
@@ -13,7 +13,9 @@ task_types: [delivery, pickup, medication]
 ```
 
 Every mistake raises `ConfigError` naming the file, the line and the field (`stations[2].x`,
-0-based index) and the problem. Unknown keys are refused; booleans are not numbers.
+0-based index) and the problem. Unknown keys are refused; booleans are not numbers; numbers are not
+ids (`id: 5` is refused: a station `5` and a task's `goal: '5'` would silently differ); lists are
+bounded (`fsm.config.limits`).
 """
 
 from __future__ import annotations
@@ -24,6 +26,8 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
 
+from fsm.config.errors import clip
+from fsm.config.limits import MAX_SCENARIO_ROBOTS, MAX_STATIONS
 from fsm.config.yaml_source import (
     config_error,
     describe,
@@ -126,20 +130,27 @@ def _top_list(data: Any, key: str, file: PathLike | None) -> Any:
     return data
 
 
-def _items(data: Any, key: str, file: PathLike | None, what: str) -> list[tuple[str, Any, int | None]]:
-    """(field path, item, line) for each item of a non-empty list."""
+def _items(data: Any, key: str, file: PathLike | None, what: str,
+           limit: int) -> list[tuple[str, Any, int | None]]:
+    """(field path, item, line) for each item of a non-empty list of at most `limit` items."""
     items = data if isinstance(data, list) else _top_list(data, key, file)
     if not items:
         raise config_error(f"must list at least one {what}", file=file, field=key,
                            line=line_of(items))
+    if len(items) > limit:
+        raise config_error(f"lists {len(items)} {what}s; at most {limit} are allowed", file=file,
+                           field=key, line=line_of(items))
     return [(field_path(key, i), item, line_of(items, i)) for i, item in enumerate(items)]
 
 
 def _identifier(mapping: Mapping[Any, Any], key: str, file: PathLike | None, context: str) -> str:
-    """A name/id: a non-empty string, or an integer (room numbers), read as its decimal string."""
-    value: str | int = require(mapping, key, (str, int), file, context)
-    if isinstance(value, int):
-        return str(value)
+    """A name/id: a non-empty string without surrounding spaces (a number must be quoted)."""
+    given = mapping.get(key)
+    if isinstance(given, (int, float)) and not isinstance(given, bool):
+        raise config_error(f"must be a string, got the number {describe(given)} (quote it: "
+                           f"'{clip(str(given))}')", file=file, field=field_path(context, key),
+                           container=mapping, key=key)
+    value: str = require(mapping, key, str, file, context)
     if not value.strip():
         raise config_error("must not be empty", file=file, field=field_path(context, key),
                            container=mapping, key=key)
@@ -153,7 +164,7 @@ def parse_stations(data: Any, file: PathLike | None = None) -> dict[str, Station
     """Stations from loaded YAML: a list of `{id, x, y, yaw?, name?}` (or `{stations: [...]}`)."""
     stations: dict[str, Station] = {}
     first_line: dict[str, int | None] = {}
-    for field, item, line in _items(data, "stations", file, "station"):
+    for field, item, line in _items(data, "stations", file, "station", MAX_STATIONS):
         expect_mapping(item, file=file, field=field, line=line)
         reject_unknown_keys(item, ("id", "x", "y", "yaw", "name"), file, field)
         station_id = _identifier(item, "id", file, field)
@@ -175,7 +186,7 @@ def parse_stations(data: Any, file: PathLike | None = None) -> dict[str, Station
 def _start(item: Mapping[Any, Any], file: PathLike | None, field: str,
            stations: Mapping[str, Station] | None) -> StartPose | str:
     start_field = field_path(field, "start")
-    value = require(item, "start", (str, int, dict), file, field)
+    value = require(item, "start", (str, int, float, dict), file, field)
     if isinstance(value, Mapping):
         reject_unknown_keys(value, ("x", "y", "yaw"), file, start_field)
         return StartPose(
@@ -199,7 +210,7 @@ def parse_robots(data: Any, file: PathLike | None = None,
     """
     robots: dict[str, RobotSpec] = {}
     first_line: dict[str, int | None] = {}
-    for field, item, line in _items(data, "robots", file, "robot"):
+    for field, item, line in _items(data, "robots", file, "robot", MAX_SCENARIO_ROBOTS):
         expect_mapping(item, file=file, field=field, line=line)
         reject_unknown_keys(item, ("name", "model", "start"), file, field)
         name = _identifier(item, "name", file, field)

@@ -3,8 +3,11 @@
 `load_yaml(path)` has `yaml.safe_load` semantics (only plain data: mappings, lists, strings,
 numbers, booleans, null, dates), except that every mapping is a `YamlMap` and every sequence a
 `YamlList`, both plain `dict`/`list` subclasses that know their 1-based source line and the line of
-each key or item. Two more differences: a key repeated within one mapping is an error (safe_load
-keeps the last one silently), and every failure is a `ConfigError` naming the file and line.
+each key or item. More differences: a key repeated within one mapping is an error (safe_load
+keeps the last one silently); a file over `MAX_YAML_FILE_BYTES`, a document nested deeper than
+`MAX_YAML_DEPTH` or of more than `MAX_YAML_NODES` nodes (an alias counts as the nodes it stands
+for, so an "alias bomb" is refused while it is composed) and a recursive alias are errors; and
+every failure is a `ConfigError` naming the file and line.
 
 The helpers below (`require`, `optional`, `require_number`, `reject_unknown_keys`, ...) check one
 field of a loaded mapping and raise a `ConfigError` whose message is one line:
@@ -22,7 +25,8 @@ from typing import Any, overload
 
 import yaml
 
-from fsm.config.errors import ConfigError
+from fsm.config.errors import ConfigError, clip
+from fsm.config.limits import MAX_YAML_DEPTH, MAX_YAML_FILE_BYTES, MAX_YAML_NODES
 
 __all__ = [
     "YamlMap",
@@ -76,7 +80,43 @@ class YamlList(list[Any]):
 
 
 class _LineLoader(yaml.SafeLoader):
-    """SafeLoader whose mappings and sequences are `YamlMap`/`YamlList` carrying source lines."""
+    """SafeLoader whose mappings and sequences are `YamlMap`/`YamlList` carrying source lines,
+    and whose composer refuses documents that are too deep or expand to too many nodes."""
+
+    def __init__(self, stream: str) -> None:
+        super().__init__(stream)
+        self._depth = 0
+        self._nodes = 0  # nodes composed so far, an alias counted as its whole expansion
+
+    def _count(self, nodes: int, mark: yaml.Mark) -> None:
+        self._nodes += nodes
+        if self._nodes > MAX_YAML_NODES:
+            raise yaml.composer.ComposerError(
+                None, None, f"document expands to more than {MAX_YAML_NODES} values "
+                "(aliases count as everything they repeat)", mark)
+
+    def compose_node(self, parent: yaml.Node | None, index: Any) -> yaml.Node:
+        mark = self.peek_event().start_mark
+        if self.check_event(yaml.AliasEvent):
+            node = super().compose_node(parent, index)
+            size = getattr(node, "_expanded_size", None)
+            if size is None:
+                raise yaml.composer.ComposerError(
+                    None, None, "recursive alias (it refers to a value that contains it)", mark)
+            self._count(size, mark)
+            return node
+        self._depth += 1
+        if self._depth > MAX_YAML_DEPTH:
+            raise yaml.composer.ComposerError(
+                None, None, f"nested deeper than {MAX_YAML_DEPTH} levels", mark)
+        before = self._nodes
+        try:
+            node = super().compose_node(parent, index)
+        finally:
+            self._depth -= 1
+        self._count(1, mark)
+        node._expanded_size = self._nodes - before  # type: ignore[attr-defined]
+        return node
 
 
 def _construct_map(loader: _LineLoader, node: yaml.MappingNode) -> Iterator[YamlMap]:
@@ -125,16 +165,29 @@ def parse_yaml(text: str, source_name: str = "<string>") -> Any:
         line = mark.line + 1 if mark is not None else None
         problem = exc.problem or exc.context or "invalid YAML"
         raise ConfigError(f"invalid YAML: {problem}", file=source_name, line=line) from None
+    except yaml.reader.ReaderError as exc:  # a NUL or other control character; not "marked"
+        line = text.count("\n", 0, exc.position) + 1 if isinstance(exc.position, int) else None
+        what = f"#x{exc.character:04x}" if isinstance(exc.character, int) else "a byte"
+        raise ConfigError(f"invalid YAML: unacceptable character {what} ({exc.reason})",
+                          file=source_name, line=line) from None
     except yaml.YAMLError as exc:
         raise ConfigError(f"invalid YAML: {exc}", file=source_name) from None
+    except ValueError as exc:  # e.g. an integer of more than 4,300 digits (Python's own limit)
+        raise ConfigError(f"invalid YAML value: {clip(str(exc))}", file=source_name) from None
 
 
 def load_yaml(path: str | os.PathLike[str]) -> Any:
-    """Load one YAML file (UTF-8). A missing/unreadable file or a syntax error is a ConfigError."""
+    """Load one YAML file (UTF-8). A missing/unreadable/oversized file or a syntax error is a
+    ConfigError; a file over `MAX_YAML_FILE_BYTES` is refused before it is read."""
     name = os.fspath(path)
     try:
-        with open(name, encoding="utf-8") as handle:
-            text = handle.read()
+        with open(name, "rb") as handle:
+            if os.fstat(handle.fileno()).st_size > MAX_YAML_FILE_BYTES:
+                raise _too_big(name)
+            data = handle.read(MAX_YAML_FILE_BYTES + 1)  # a pipe or device has no size
+        if len(data) > MAX_YAML_FILE_BYTES:
+            raise _too_big(name)
+        text = data.decode("utf-8")
     except FileNotFoundError:
         raise ConfigError("file not found", file=name) from None
     except IsADirectoryError:
@@ -144,6 +197,11 @@ def load_yaml(path: str | os.PathLike[str]) -> Any:
     except OSError as exc:
         raise ConfigError(f"cannot read file: {exc.strerror or exc}", file=name) from None
     return parse_yaml(text, name)
+
+
+def _too_big(name: str) -> ConfigError:
+    return ConfigError(f"file is larger than {MAX_YAML_FILE_BYTES // 1024} KiB; not a "
+                       "hospital-fleet file (see fsm/config/limits.py)", file=name)
 
 
 # --------------------------------------------------------------------------- field helpers
@@ -163,15 +221,14 @@ def describe(value: Any) -> str:
     if isinstance(value, bool):
         return "true" if value else "false"
     if isinstance(value, str):
-        return repr(value) if value else "an empty string"
+        return clip(repr(value)) if value else "an empty string"
     if isinstance(value, Mapping):
         return "a mapping"
     if isinstance(value, (list, tuple)):
         return "a list"
     if isinstance(value, float) and math.isnan(value):
         return ".nan"
-    text = repr(value)
-    return text if len(text) <= 40 else text[:37] + "..."
+    return clip(repr(value))
 
 
 def line_of(container: Any, key: Any = _MISSING) -> int | None:

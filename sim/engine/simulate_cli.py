@@ -20,21 +20,31 @@ def configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--no-rules", action="store_true", help="turn the traffic rules off (baseline)")
     parser.add_argument("--seed", type=int, default=None, help="seed (0: nominal; others jitter starts and releases)")
     parser.add_argument("--max-sim-time", type=float, default=None, metavar="S", help="stop after S sim seconds")
+    parser.add_argument("--db", type=Path, metavar="PATH",
+                        help="task database to run on (restores its tasks; refused while a console or "
+                             "another run holds it); default: in memory")
     parser.add_argument("--quiet", action="store_true", help="no progress line")
 
 
 def run(args: argparse.Namespace) -> int:
+    import math
+
     from fsm.config.errors import ConfigError
+    from fsm.config.limits import MAX_SIM_TIME_S
     from sim.engine.engine import Engine
     from sim.engine.metrics import WallClock, ensure_output_dir, write_outputs
 
     if args.seed is not None and args.seed < 0:
         raise ConfigError(f"must be >= 0, got {args.seed}", field="--seed")
-    if args.max_sim_time is not None and not args.max_sim_time > 0:
-        raise ConfigError(f"must be > 0, got {args.max_sim_time:g}", field="--max-sim-time")
+    if args.max_sim_time is not None and not (math.isfinite(args.max_sim_time)
+                                              and 0 < args.max_sim_time <= MAX_SIM_TIME_S):
+        raise ConfigError(f"must be > 0 and at most {MAX_SIM_TIME_S:g} s, got {args.max_sim_time:g}",
+                          field="--max-sim-time")
+    if args.db is not None and args.db.is_dir():
+        raise ConfigError("is a directory, not a task database", file=str(args.db), field="--db")
     ensure_output_dir(args.out)
     engine = Engine.from_file(args.scenario, seed=args.seed, traffic_rules=False if args.no_rules else None,
-                              max_sim_time_s=args.max_sim_time)
+                              max_sim_time_s=args.max_sim_time, db_path=args.db)
     clock = WallClock()
     limit = engine.scenario.options.max_sim_time_s
 

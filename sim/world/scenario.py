@@ -11,7 +11,9 @@ The contract shared by the console, the headless CLI and the tests::
       - {robot: tiago_1, goal: ward_a, priority: 5, task_type: delivery, wait_time: 3.0, at: 0.0}
     options: {traffic_rules: true, preempt: true, seed: 0, max_sim_time: 900, lidar_rays: coarse}
 
-Unknown keys are errors. Checks that need the map (stations and starts inside walls, overlapping
+Unknown keys are errors, and so is null for a flag (`preempt: null`). Counts and times are bounded
+(`fsm.config.limits`): at most MAX_SCENARIO_TASKS tasks, a wait of at most a day, an `at` no later
+than `max_sim_time`, at most MAX_LIDAR_RAYS rays. Checks that need the map (stations and starts inside walls, overlapping
 starts, unknown models) run when the scenario is resolved against its world (`sim.world.world_info`).
 """
 
@@ -26,8 +28,10 @@ from typing import Any
 import resources.scenarios as resources_scenarios
 from fsm.config.errors import ConfigError
 from fsm.config.fleet_config import RobotSpec, Station, bundled_task_types, parse_robots, parse_stations
+from fsm.config.limits import MAX_LIDAR_RAYS, MAX_SCENARIO_TASKS, MAX_SIM_TIME_S, MAX_WAIT_TIME_S
 from fsm.config.yaml_source import (
     config_error,
+    describe,
     expect_list,
     expect_mapping,
     field_path,
@@ -47,6 +51,7 @@ TASK_KEYS = ("robot", "goal", "priority", "task_type", "wait_time", "at")
 OPTION_KEYS = ("traffic_rules", "preempt", "seed", "max_sim_time", "lidar_rays")
 DEFAULT_MAX_SIM_TIME_S = 900.0
 LIDAR_RAY_MODES = ("coarse", "full")
+MAX_SEED = 2**63 - 1  # numpy's generators take any int; a CLI seed is an int64 elsewhere too
 
 
 @dataclass(frozen=True)
@@ -135,11 +140,15 @@ def parse_scenario(data: Any, *, file: str, base_dir: Path, default_name: str = 
     if not robots_data:
         raise _error("must list at least one robot", file, "robots", top, "robots")
     robots = tuple(parse_robots(robots_data, file).values())
+    options = _parse_options(top.get("options"), file)
     tasks: tuple[ScheduledTask, ...] = ()
     if top.get("tasks") is not None:
-        tasks = tuple(_parse_tasks(expect_list(top["tasks"], file=file, field="tasks"), file,
-                                   {r.name for r in robots}))
-    options = _parse_options(top.get("options"), file)
+        task_items = expect_list(top["tasks"], file=file, field="tasks")
+        if len(task_items) > MAX_SCENARIO_TASKS:
+            raise _error(f"lists {len(task_items)} tasks; at most {MAX_SCENARIO_TASKS} are allowed",
+                         file, "tasks", top, "tasks")
+        tasks = tuple(_parse_tasks(task_items, file, {r.name for r in robots},
+                                   options.max_sim_time_s))
     return Scenario(name=name, map=map_spec, base_dir=base_dir, stations=stations, robots=robots,
                     tasks=tasks, options=options, source=file, field_lines=_field_lines(top))
 
@@ -165,7 +174,8 @@ def _error(problem: str, file: str, field_name: str, container: Any, key: Any = 
     return config_error(problem, file=file, field=field_name, container=container, key=key)
 
 
-def _parse_tasks(items: Sequence[Any], file: str, robot_names: set[str]) -> list[ScheduledTask]:
+def _parse_tasks(items: Sequence[Any], file: str, robot_names: set[str],
+                 max_sim_time_s: float) -> list[ScheduledTask]:
     task_types = set(bundled_task_types())
     out = []
     for i, item in enumerate(items):
@@ -183,8 +193,11 @@ def _parse_tasks(items: Sequence[Any], file: str, robot_names: set[str]) -> list
         if task_type not in task_types:
             raise _error(f"unknown task type {task_type!r} (known: {', '.join(sorted(task_types))})",
                          file, field_path(ctx, "task_type"), entry, "task_type")
-        wait = optional_number(entry, "wait_time", file, ctx, minimum=0.0)
+        wait = optional_number(entry, "wait_time", file, ctx, minimum=0.0, maximum=MAX_WAIT_TIME_S)
         at = optional_number(entry, "at", file, ctx, default=0.0, minimum=0.0)
+        if at >= max_sim_time_s:
+            raise _error(f"must be before options.max_sim_time ({max_sim_time_s:g} s), got {at:g}",
+                         file, field_path(ctx, "at"), entry, "at")
         out.append(ScheduledTask(robot=robot, goal=goal, priority=priority, task_type=task_type,
                                  wait_time_s=wait, at_s=at,
                                  line=entry.key_line("goal") if hasattr(entry, "key_line") else None))
@@ -197,14 +210,23 @@ def _parse_options(data: Any, file: str) -> ScenarioOptions:
     opts = expect_mapping(data, file=file, field="options")
     reject_unknown_keys(opts, OPTION_KEYS, file, "options")
     rays = opts.get("lidar_rays", "coarse")
-    if isinstance(rays, bool) or not (rays in LIDAR_RAY_MODES or (isinstance(rays, int) and rays >= 1)):
-        raise _error(f"must be 'coarse', 'full' or a ray count >= 1, got {rays!r}", file,
-                     "options.lidar_rays", opts, "lidar_rays")
+    if isinstance(rays, bool) or not (rays in LIDAR_RAY_MODES
+                                      or (isinstance(rays, int) and 1 <= rays <= MAX_LIDAR_RAYS)):
+        raise _error(f"must be 'coarse', 'full' or a ray count from 1 to {MAX_LIDAR_RAYS}, "
+                     f"got {describe(rays)}", file, "options.lidar_rays", opts, "lidar_rays")
     return ScenarioOptions(
-        traffic_rules=optional(opts, "traffic_rules", bool, file, "options", default=True),
-        preempt=optional(opts, "preempt", bool, file, "options", default=True),
-        seed=optional_int(opts, "seed", file, "options", default=0, minimum=0),
+        traffic_rules=_flag(opts, "traffic_rules", file),
+        preempt=_flag(opts, "preempt", file),
+        seed=optional_int(opts, "seed", file, "options", default=0, minimum=0, maximum=MAX_SEED),
         max_sim_time_s=optional_number(opts, "max_sim_time", file, "options",
-                                       default=DEFAULT_MAX_SIM_TIME_S, exclusive_minimum=True, minimum=0.0),
+                                       default=DEFAULT_MAX_SIM_TIME_S, exclusive_minimum=True, minimum=0.0,
+                                       maximum=MAX_SIM_TIME_S),
         lidar_rays=rays,
     )
+
+
+def _flag(opts: Mapping[str, Any], key: str, file: str, default: bool = True) -> bool:
+    """An on/off option: absent gives `default`; written, it must be true or false (not null)."""
+    if key in opts and opts[key] is None:
+        raise _error("must be true or false, got null", file, field_path("options", key), opts, key)
+    return optional(opts, key, bool, file, "options", default=default)

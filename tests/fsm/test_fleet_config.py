@@ -24,7 +24,7 @@ from fsm.config.yaml_source import parse_yaml
 STATIONS = """\
 stations:
   - {id: pharmacy, x: 3.5, y: 12, yaw: 1.57, name: Pharmacy}
-  - id: 101
+  - id: '101'
     x: -2
     y: 0.5
 """
@@ -35,7 +35,7 @@ robots:
   - name: ridgeback
     model: ridgeback
     start: {x: 1.0, y: 2.0}
-  - {name: tiago_2, model: tiago_base, start: 101}
+  - {name: tiago_2, model: tiago_base, start: '101'}
 """
 
 
@@ -81,7 +81,8 @@ STATION_ERRORS = [
     ("- {x: 1, y: 1}\n", 1, "stations[0].id", "missing required field"),
     ("- {id: '', x: 1, y: 1}\n", 1, "stations[0].id", "must not be empty"),
     ("- {id: ' a', x: 1, y: 1}\n", 1, "stations[0].id", "must not start or end with spaces"),
-    ("- {id: true, x: 1, y: 1}\n", 1, "stations[0].id", "must be a string or an integer, got true"),
+    ("- {id: true, x: 1, y: 1}\n", 1, "stations[0].id", "must be a string, got true"),
+    ("- {id: 5, x: 1, y: 1}\n", 1, "stations[0].id", "must be a string, got the number 5 (quote it: '5')"),
     ("- {id: a, x: 1, y: 1, z: 3}\n", 1, "stations[0].z", "unknown field"),
     ("- {id: a, x: 1, y: 1, name: 7}\n", 1, "stations[0].name", "must be a string, got 7"),
     ("- {id: a, x: 1, y: 1}\n- {id: a, x: 2, y: 2}\n", 2, "stations[1].id",
