@@ -3,7 +3,8 @@
 A bundled map is a directory under ``resources/maps/`` holding a vector ``floor_plan.yaml``
 (preferred, rasterised at 0.05 m) or a ROS ``map.yaml``, plus ``stations.yaml``. A ROS map given
 by path gets the stations of a ``stations.yaml`` beside it, if there is one, else none.
-Every station must lie on a free cell of the map (else a `ConfigError` naming the station).
+Every station must lie on a free cell of the map (else a `ConfigError` naming the station). A map
+of more than ``MAX_MAP_CELLS`` cells is refused before it is rasterised or decoded.
 """
 
 from __future__ import annotations
@@ -17,7 +18,7 @@ from fsm.config.errors import ConfigError
 from fsm.config.fleet_config import Station, parse_stations
 from sim.maps.floor_plan import FloorPlan, load_floor_plan
 from sim.maps.occupancy_grid import OccupancyGrid
-from sim.maps.ros_map import line_of, load_ros_map, read_yaml_file
+from sim.maps.ros_map import check_map_cells, line_of, load_ros_map, read_yaml_file
 
 BUNDLED_DIR = Path(resources.maps.__file__).resolve().parent
 FLOOR_PLAN_FILE = "floor_plan.yaml"
@@ -77,12 +78,19 @@ def load_stations_file(path: Path, grid: OccupancyGrid | None = None) -> dict[st
     return stations
 
 
+def _rasterise(plan: FloorPlan, path: Path) -> OccupancyGrid:
+    """The plan at ``RASTER_RESOLUTION_M``, refused first if that is more than the map-size limit."""
+    check_map_cells(round(plan.width_m / RASTER_RESOLUTION_M), round(plan.height_m / RASTER_RESOLUTION_M),
+                    os.fspath(path), field="outline")
+    return plan.rasterise(RASTER_RESOLUTION_M)
+
+
 def _load_dir(name: str, directory: Path) -> LoadedMap:
     plan_path = directory / FLOOR_PLAN_FILE
     plan: FloorPlan | None = None
     if plan_path.is_file():
         plan = load_floor_plan(plan_path)
-        grid = plan.rasterise(RASTER_RESOLUTION_M)
+        grid = _rasterise(plan, plan_path)
         source = plan_path
     else:
         source = directory / ROS_MAP_FILE
@@ -119,7 +127,7 @@ def load_map(spec: str, base_dir: Path | None = None) -> LoadedMap:
     stations_path = path.parent / STATIONS_FILE
     if path.name == FLOOR_PLAN_FILE:
         plan = load_floor_plan(path)
-        grid = plan.rasterise(RASTER_RESOLUTION_M)
+        grid = _rasterise(plan, path)
         stations = load_stations_file(stations_path, grid) if stations_path.is_file() else {}
         return LoadedMap(path.parent.name, grid, stations, plan, path)
     grid = load_ros_map(path, despeckle=SLAM_SPECKLE_CELLS)

@@ -21,13 +21,15 @@ in-between cells are passable, as costmap_2d's static layer treats them (a cost,
 
 Images: PGM (binary P5 and ascii P2, any maxval) are read here; PNG and everything else through
 Pillow (``PIL``). Palette images are converted to RGB(A) first (map_server would read palette
-indices, which is never what the author meant).
+indices, which is never what the author meant). An image file over ``MAX_MAP_IMAGE_BYTES`` or of
+more than ``MAX_MAP_CELLS`` pixels is refused from its size and header, before it is decoded.
 """
 
 from __future__ import annotations
 
 import math
 import re
+import warnings
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -36,7 +38,8 @@ import numpy as np
 import yaml
 
 from fsm.config.errors import ConfigError
-from fsm.config.yaml_source import load_yaml
+from fsm.config.limits import MAX_MAP_CELLS, MAX_MAP_IMAGE_BYTES
+from fsm.config.yaml_source import describe, load_yaml
 from sim.maps.occupancy_grid import OccupancyGrid
 
 MODES = ("trinary", "scale", "raw")
@@ -86,10 +89,17 @@ def _one_line(exc: BaseException) -> str:
     return " ".join(str(exc).split()) or type(exc).__name__
 
 
+def check_map_cells(width: int, height: int, file: str, field: str = "image") -> None:
+    """Refuse a map of more than `MAX_MAP_CELLS` cells (one line, before anything is allocated)."""
+    if width * height > MAX_MAP_CELLS:
+        raise ConfigError(f"map of {width} x {height} cells is larger than the limit of "
+                          f"{MAX_MAP_CELLS / 1e6:g} M cells", file=file, field=field)
+
+
 def _number(doc: dict[str, Any], key: str, file: str) -> float:
     value = doc[key]
     if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
-        raise ConfigError(f"must be a finite number, got {value!r}", file=file,
+        raise ConfigError(f"must be a finite number, got {describe(value)}", file=file,
                           line=line_of(doc, key), field=key)
     return float(value)
 
@@ -123,7 +133,7 @@ def read_map_yaml(yaml_path: str | Path) -> RosMapMeta:
             raise ConfigError("missing required key", file=file, field=key)
     image = doc["image"]
     if not isinstance(image, str) or not image.strip():
-        raise ConfigError(f"must be an image file name, got {image!r}", file=file,
+        raise ConfigError(f"must be an image file name, got {describe(image)}", file=file,
                           line=line_of(doc, "image"), field="image")
     resolution = _number(doc, "resolution", file)
     if resolution <= 0:
@@ -133,14 +143,14 @@ def read_map_yaml(yaml_path: str | Path) -> RosMapMeta:
     if (not isinstance(origin, (list, tuple)) or len(origin) != 3
             or any(isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v)
                    for v in origin)):
-        raise ConfigError(f"must be [x, y, yaw] (three numbers), got {origin!r}", file=file,
+        raise ConfigError(f"must be [x, y, yaw] (three numbers), got {describe(origin)}", file=file,
                           line=line_of(doc, "origin"), field="origin")
     if abs(float(origin[2])) > 1e-9:
-        raise ConfigError(f"yaw {origin[2]} is not supported; only 0 (an axis-aligned map)",
+        raise ConfigError(f"yaw {describe(origin[2])} is not supported; only 0 (an axis-aligned map)",
                           file=file, line=line_of(doc, "origin"), field="origin")
     negate = doc["negate"]
     if negate not in (0, 1) or (not isinstance(negate, (bool, int))):
-        raise ConfigError(f"must be 0 or 1, got {negate!r}", file=file,
+        raise ConfigError(f"must be 0 or 1, got {describe(negate)}", file=file,
                           line=line_of(doc, "negate"), field="negate")
     occ = _number(doc, "occupied_thresh", file)
     free = _number(doc, "free_thresh", file)
@@ -153,7 +163,7 @@ def read_map_yaml(yaml_path: str | Path) -> RosMapMeta:
                           line=line_of(doc, "free_thresh"), field="free_thresh")
     mode = doc.get("mode", "trinary")
     if mode not in MODES:
-        raise ConfigError(f"must be one of {', '.join(MODES)}, got {mode!r}", file=file,
+        raise ConfigError(f"must be one of {', '.join(MODES)}, got {describe(mode)}", file=file,
                           line=line_of(doc, "mode"), field="mode")
     if mode == "scale" and occ <= free:
         raise ConfigError("scale mode needs occupied_thresh > free_thresh", file=file,
@@ -185,6 +195,7 @@ def _read_pgm(data: bytes, file: str) -> np.ndarray:
     width, height, maxval = header
     if width <= 0 or height <= 0 or not 0 < maxval < 65536:
         raise ConfigError(f"bad PGM size/maxval {width}x{height}/{maxval}", file=file, field="image")
+    check_map_cells(width, height, file)
     if magic == b"P5":
         pos += 1  # exactly one whitespace byte after maxval
         dtype = np.dtype(">u2") if maxval > 255 else np.dtype(np.uint8)
@@ -217,6 +228,10 @@ def read_image_channels(image_path: Path, file: str) -> tuple[np.ndarray, bool]:
     if not image_path.is_file():
         raise ConfigError(f"image file {str(image_path)!r} not found", file=file, field="image")
     try:
+        size = image_path.stat().st_size
+        if size > MAX_MAP_IMAGE_BYTES:
+            raise ConfigError(f"image {str(image_path)!r} is {size / 2**20:.0f} MiB, larger than the "
+                              f"limit of {MAX_MAP_IMAGE_BYTES // 2**20} MiB", file=file, field="image")
         data = image_path.read_bytes()
     except OSError as exc:
         raise ConfigError(f"cannot read image {str(image_path)!r} ({_one_line(exc)})", file=file,
@@ -229,7 +244,18 @@ def read_image_channels(image_path: Path, file: str) -> tuple[np.ndarray, bool]:
         raise ConfigError(f"reading {image_path.suffix or 'this'} images needs Pillow; use a PGM",
                           file=file, field="image") from exc
     try:
-        with Image.open(image_path) as opened:
+        with warnings.catch_warnings():  # our own limit decides, in one line (Pillow warns > 89 M)
+            warnings.simplefilter("ignore", Image.DecompressionBombWarning)
+            opened = Image.open(image_path)
+    except Image.DecompressionBombError:
+        raise ConfigError(f"image {str(image_path)!r} is larger than the limit of "
+                          f"{MAX_MAP_CELLS / 1e6:g} M cells", file=file, field="image") from None
+    except (OSError, UnidentifiedImageError, ValueError) as exc:
+        raise ConfigError(f"cannot decode image {str(image_path)!r} ({_one_line(exc)})", file=file,
+                          field="image") from None
+    try:
+        with opened:
+            check_map_cells(*opened.size, file)  # from the header, before Pillow decodes anything
             opened.load()
             img: Image.Image = opened
             mode = img.mode

@@ -1,7 +1,8 @@
 """A scenario resolved against its map: the static world an engine runs in.
 
 This is where the checks that need the map happen: unknown station or model, a station or a
-start inside a wall or off the map, two robots starting overlapping. Each is a one-line
+start inside a wall or off the map (the robot's whole footprint, at its start yaw, must lie on
+the map), two robots starting overlapping. Each is a one-line
 `ConfigError` naming the scenario file, the field and the problem.
 """
 
@@ -97,6 +98,11 @@ def resolve_world(scenario: Scenario) -> WorldInfo:
         if not grid.footprint_free(start.x_m, start.y_m, model.inscribed_radius_m):
             raise scenario.error(f"robots[{i}].start", f"robot {spec.name!r} starts at ({start.x_m:g}, {start.y_m:g}), "
                                  f"{_where(grid, start.x_m, start.y_m, model.inscribed_radius_m)}")
+        if not _footprint_on_map(grid, model, start):
+            x0, y0, x1, y1 = grid.bounds_m
+            raise scenario.error(f"robots[{i}].start", f"robot {spec.name!r} at ({start.x_m:g}, {start.y_m:g}) does "
+                                 f"not fit on the map: its footprint reaches past the map's edge (the map spans "
+                                 f"x {x0:g} to {x1:g} m, y {y0:g} to {y1:g} m)")
         for other, (ox, oy, _) in starts.items():
             gap = math.hypot(ox - start.x_m, oy - start.y_m)
             if gap < models[other].inscribed_radius_m + model.inscribed_radius_m:
@@ -108,6 +114,19 @@ def resolve_world(scenario: Scenario) -> WorldInfo:
             raise scenario.error(f"tasks[{i}].goal", f"unknown station {task.goal!r}")
     return WorldInfo(name=scenario.name, grid=grid, rooms=_rooms_of(loaded), stations=stations,
                      robot_models=models, start_poses=starts, task_types=bundled_task_types())
+
+
+def _footprint_on_map(grid: OccupancyGrid, model: RobotModel, start: StartPose) -> bool:
+    """Whether the robot's footprint (circle, or rectangle turned to the start yaw) lies on the map."""
+    if model.footprint_kind == "circle":
+        half_x = half_y = model.radius_m
+    else:
+        c, s = abs(math.cos(start.yaw_rad)), abs(math.sin(start.yaw_rad))
+        half_x = 0.5 * (model.length_m * c + model.width_m * s)
+        half_y = 0.5 * (model.length_m * s + model.width_m * c)
+    x0, y0, x1, y1 = grid.bounds_m
+    return (x0 <= start.x_m - half_x and start.x_m + half_x <= x1
+            and y0 <= start.y_m - half_y and start.y_m + half_y <= y1)
 
 
 def _where(grid: OccupancyGrid, x: float, y: float, radius_m: float = 0.0) -> str:
