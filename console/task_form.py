@@ -8,12 +8,15 @@ the Send button. A valid form emits `task_requested(AssignTask)`.
 from __future__ import annotations
 
 import math
+import re
 
 from PySide6.QtCore import Qt, Signal
 from PySide6.QtGui import QKeySequence, QShortcut
 from PySide6.QtWidgets import QComboBox, QFormLayout, QLabel, QLineEdit, QPushButton, QVBoxLayout, QWidget
 
 from console.world_info import StationInfo
+from fsm.config.errors import clip
+from fsm.config.limits import MAX_WAIT_TIME_S
 from fsm.constants import PRIORITY_MAX, PRIORITY_MIN
 from sim.contract.commands import AssignTask
 
@@ -21,20 +24,29 @@ _ERROR_STYLE = "color: #b71c1c;"
 _OK_STYLE = "color: #1b5e20;"
 
 
+_SECONDS = re.compile(r"\+?(\d+(\.\d*)?|\.\d+)([eE][+-]?\d+)?")  # plain decimal, no "1_000"
+
+
 def parse_wait_time(text: str) -> tuple[float | None, str | None]:
     """``(seconds or None, None)`` for a valid wait time, ``(None, reason)`` otherwise.
-    Blank means no wait; anything else must be a finite number of seconds >= 0."""
+    Blank means no wait; anything else must be a plain decimal number of seconds from 0 to
+    ``MAX_WAIT_TIME_S`` (24 h), the bound a scenario file and the task manager use too."""
     text = text.strip()
     if not text:
         return None, None
+    shown = clip(text, 20)
+    if text.startswith("-") and _SECONDS.fullmatch(text[1:]):
+        return None, "must be 0 s or more"
     try:
         value = float(text)
     except ValueError:
-        return None, f"“{text}” is not a number of seconds"
-    if not math.isfinite(value):
+        value = None
+    if value is not None and not math.isfinite(value):
         return None, "must be a finite number of seconds"
-    if value < 0:
-        return None, "must be 0 s or more"
+    if value is None or not _SECONDS.fullmatch(text):  # float() also takes "1_000"
+        return None, f"“{shown}” is not a number of seconds"
+    if value > MAX_WAIT_TIME_S:
+        return None, f"must be at most {MAX_WAIT_TIME_S:g} s (24 h)"
     return value, None
 
 

@@ -29,11 +29,11 @@ from collections import deque
 from collections.abc import Callable
 from typing import Any
 
-from fsm.config.errors import TaskRejected
+from fsm.config.errors import ConfigError, TaskRejected
 from fsm.config.fleet_config import FleetConfig
-from fsm.constants import PRIORITY_MAX, PRIORITY_MIN
 from fsm.fleet_events import FleetEvent
 from fsm.task import Task, TaskStatus
+from fsm.task_fields import priority_problem, wait_time_problem
 from fsm.task_queue import RobotQueue
 from fsm.task_store import AuditEntry, AuditRow, TaskStore
 
@@ -90,7 +90,8 @@ class TaskManager:
     `store`: where tasks live (None: a fresh in-memory store); the manager owns it and closes it
     in `close()`. Constructing a manager on a store that already holds tasks restores them: final
     tasks stay final, ongoing ones become pending at the front of their priority ("restored"),
-    queues come back in their exact order. `clock` gives fleet time [s] (sim seconds in a
+    queues come back in their exact order; an unfinished task whose station is not in the
+    configuration (the map changed) is kept and failed with that reason ("failed"). `clock` gives fleet time [s] (sim seconds in a
     simulation). `operator` is written into the audit (default: the OS user name).
     """
 
@@ -121,9 +122,13 @@ class TaskManager:
         orphans: dict[str, int] = {}
         was_ongoing: list[Task] = []
         pending: list[tuple[int, Task]] = []
+        change = _Change(self._clock(), None)
         for task, seq in stored:
             self._tasks[task.id] = task
             self._next_id = max(self._next_id, task.id + 1)
+            if not task.status.is_final and task.goal_id not in self._config.stations:
+                self._plan_fail_unknown_station(change, task)
+                continue
             if task.robot_name not in self._queues:
                 orphans[task.robot_name] = orphans.get(task.robot_name, 0) + 1
             if task.status is TaskStatus.ONGOING:
@@ -136,7 +141,7 @@ class TaskManager:
         for seq, task in sorted(pending, key=lambda item: item[0]):
             queue = self._queues[task.robot_name]
             queue.insert(task, seq if seq not in _seqs(queue) else queue.next_back_seq())
-        change = _Change(self._clock(), None)
+        failed = len(change.events)
         fronts = {name: queue.next_front_seq() for name, queue in self._queues.items()}
         for task in sorted(was_ongoing, key=lambda t: t.id, reverse=True):
             version = dataclasses.replace(task, status=TaskStatus.PENDING, started_at=None,
@@ -148,15 +153,35 @@ class TaskManager:
             change.event("restored", task.robot_name, version,
                          "was ongoing when the manager stopped", operator=None)
             change.apply.append(self._step_requeue_front(task, version, seq))
-        change.events.reverse()  # report in id order
-        change.operators.reverse()
-        self._paused = set(self._store.state(_STATE_PAUSED, [])) & set(self._queues)
-        self._estop = bool(self._store.state(_STATE_ESTOP, False))
+        change.events[failed:] = reversed(change.events[failed:])  # report in id order
+        change.operators[failed:] = reversed(change.operators[failed:])
+        paused = self._store.state(_STATE_PAUSED, [])
+        if not isinstance(paused, list) or not all(isinstance(n, str) for n in paused):
+            raise self._damaged(_STATE_PAUSED, "must be a list of robot names")
+        estop = self._store.state(_STATE_ESTOP, False)
+        if not isinstance(estop, bool):
+            raise self._damaged(_STATE_ESTOP, "must be true or false")
+        self._paused = set(paused) & set(self._queues)
+        self._estop = estop
         if self._estop:
             logger.warning("the fleet was emergency-stopped when the manager stopped; still stopped")
         if change.updates:
             self._write(change)
             self._restored = tuple(change.events)
+
+    def _damaged(self, key: str, problem: str) -> ConfigError:
+        return ConfigError(f"damaged task store: {problem}", file=self._store.path,
+                           field=f"meta.state.{key}")
+
+    def _plan_fail_unknown_station(self, change: _Change, task: Task) -> None:
+        """A stored task for a station the configuration (the map) lacks: keep it, as failed."""
+        reason = f"station {task.goal_id!r} is not on this map"
+        version = dataclasses.replace(task, status=TaskStatus.FAILED, reason=reason,
+                                      finished_at=change.time_s)
+        change.updates[task.id] = (version, None)
+        change.event("failed", task.robot_name, version, reason, operator=None)
+        change.apply.append(lambda: _copy_fields(version, task))
+        logger.warning("task %d: %s; kept as failed", task.id, reason)
 
     @property
     def restored_events(self) -> tuple[FleetEvent, ...]:
@@ -250,21 +275,17 @@ class TaskManager:
 
     @staticmethod
     def _check_priority(priority: Any) -> int:
-        if (isinstance(priority, bool) or not isinstance(priority, numbers.Integral)
-                or not PRIORITY_MIN <= int(priority) <= PRIORITY_MAX):
-            raise TaskRejected(f"must be an integer from {PRIORITY_MIN} to {PRIORITY_MAX}, "
-                               f"got {priority!r}", field="priority")
+        problem = priority_problem(priority)
+        if problem:
+            raise TaskRejected(problem, field="priority")
         return int(priority)
 
     @staticmethod
     def _check_wait_time(wait_time: Any) -> float | None:
-        if wait_time is None:
-            return None
-        if (isinstance(wait_time, bool) or not isinstance(wait_time, numbers.Real)
-                or not math.isfinite(wait_time) or wait_time < 0):
-            raise TaskRejected(f"must be empty or a number of seconds >= 0, got {wait_time!r}",
-                               field="wait_time")
-        return float(wait_time)
+        problem = wait_time_problem(wait_time)
+        if problem:
+            raise TaskRejected(problem, field="wait_time")
+        return None if wait_time is None else float(wait_time)
 
     def _check_task_id(self, task_id: Any) -> Task:
         if isinstance(task_id, bool) or not isinstance(task_id, numbers.Integral):

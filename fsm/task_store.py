@@ -13,14 +13,25 @@ The file runs with `journal_mode=WAL` and `synchronous=FULL`: each write method 
 transaction (`BEGIN IMMEDIATE` ... `COMMIT`), durable on disk before the method returns, so a
 crash or SIGKILL loses nothing that a caller was told about. Task ids come from the `next_task_id`
 counter in `meta`, raised in the same transaction that inserts the task, so ids stay unique across
-restarts. One `TaskManager` per database file at a time.
+restarts.
+
+One manager per database file: opening a file takes an OS lock (`fcntl.flock`, non-blocking) on
+the sidecar `<db>.lock`, which holds the holder's pid and host. A second opener is refused in one
+line naming the holder; the OS releases the lock when the holder exits or is killed, so a crash
+never leaves the file locked. Opening checks everything before anything is written, so a refused
+file is left byte-identical: a read-only file or folder, a lock another program holds, a missing
+table, column or `next_task_id`, unreadable fleet state, and every stored row, held to the same
+rules as input (`fsm.task_fields`). Each problem is a `ConfigError` naming the file.
 """
 
 from __future__ import annotations
 
 import json
+import numbers
 import os
+import socket
 import sqlite3
+import stat
 import threading
 from collections.abc import Iterable, Iterator
 from contextlib import contextmanager
@@ -28,10 +39,19 @@ from dataclasses import dataclass
 from datetime import UTC, datetime
 from typing import Any
 
-from fsm.config.errors import ConfigError
+from fsm.config.errors import ConfigError, clip
+from fsm.config.limits import DB_OPEN_BUSY_TIMEOUT_MS, DB_WRITE_BUSY_TIMEOUT_MS
 from fsm.task import Task, TaskStatus
+from fsm.task_fields import name_problem, priority_problem, time_problem, wait_time_problem
 
-__all__ = ["TaskStore", "AuditEntry", "AuditRow", "SCHEMA_NAME", "SCHEMA_VERSION"]
+try:
+    import fcntl
+except ImportError:  # pragma: no cover - Windows: no flock; one manager per file is then on trust
+    fcntl = None  # type: ignore[assignment]
+
+__all__ = ["TaskStore", "AuditEntry", "AuditRow", "SCHEMA_NAME", "SCHEMA_VERSION", "LOCK_SUFFIX"]
+
+LOCK_SUFFIX = ".lock"  # the sidecar lock file is "<db>.lock"
 
 SCHEMA_NAME = "hospital-fleet-tasks"
 SCHEMA_VERSION = 1
@@ -113,26 +133,35 @@ class TaskStore:
     def __init__(self, path: str | os.PathLike[str] = ":memory:") -> None:
         self.path = os.fspath(path)
         self._lock = threading.RLock()
+        self._lock_file: int | None = None
+        if self.path != ":memory:":
+            _check_writable(self.path)
+            self._lock_file = _take_file_lock(self.path)
         try:
             self._conn = sqlite3.connect(self.path, isolation_level=None, check_same_thread=False)
         except sqlite3.Error as exc:
-            raise ConfigError(f"cannot open task store: {exc}", file=self.path) from None
+            self._release_file_lock()
+            raise ConfigError(f"cannot open task store: {_explain(exc)}", file=self.path) from None
         try:
             self._open()
         except sqlite3.DatabaseError as exc:
             self._conn.close()
-            raise ConfigError(f"not a hospital-fleet task store ({exc})", file=self.path) from None
+            self._release_file_lock()
+            raise ConfigError(_explain(exc, "not a hospital-fleet task store"),
+                              file=self.path) from None
         except BaseException:
             self._conn.close()
+            self._release_file_lock()
             raise
 
     # -- opening ---------------------------------------------------------------------------------
     def _open(self) -> None:
         conn = self._conn
-        conn.execute("PRAGMA busy_timeout = 5000")
+        conn.execute(f"PRAGMA busy_timeout = {DB_OPEN_BUSY_TIMEOUT_MS}")
         tables = {row[0] for row in conn.execute(
             "SELECT name FROM sqlite_master WHERE type = 'table' AND name NOT LIKE 'sqlite_%'")}
         if not tables:
+            conn.execute(f"PRAGMA busy_timeout = {DB_WRITE_BUSY_TIMEOUT_MS}")
             conn.execute("PRAGMA journal_mode = WAL")
             conn.execute("PRAGMA synchronous = FULL")
             with self._transaction() as cur:  # executescript would COMMIT early
@@ -145,19 +174,48 @@ class TaskStore:
             return
         if not {"meta", "tasks", "audit"} <= tables:
             raise ConfigError("not a hospital-fleet task store (tables: "
-                              f"{', '.join(sorted(tables))})", file=self.path)
+                              f"{clip(', '.join(sorted(tables)))})", file=self.path)
+        self._check_columns()
         meta = dict(conn.execute("SELECT key, value FROM meta"))
         if meta.get("schema") != SCHEMA_NAME:
             raise ConfigError("not a hospital-fleet task store (no schema marker)", file=self.path)
         try:
             version = int(meta.get("schema_version", ""))
-        except ValueError:
+        except (TypeError, ValueError):
             raise ConfigError("task store has an unreadable schema_version", file=self.path) from None
         if version > SCHEMA_VERSION:
             raise ConfigError(f"task store schema version {version} is newer than this program "
                               f"supports ({SCHEMA_VERSION})", file=self.path)
+        next_id = meta.get("next_task_id")
+        if not (isinstance(next_id, str) and next_id.isdigit() and int(next_id) >= 1):
+            problem = "is missing" if next_id is None else f"must be an integer >= 1, got {clip(repr(next_id))}"
+            raise ConfigError(f"damaged task store: {problem}", file=self.path,
+                              field="meta.next_task_id")
+        for key, value in meta.items():
+            if isinstance(key, str) and key.startswith("state."):
+                try:
+                    json.loads(value)
+                except (TypeError, ValueError):
+                    raise ConfigError(f"damaged task store: not valid JSON: {clip(repr(value))}",
+                                      file=self.path, field=f"meta.{clip(key)}") from None
+        self.load_tasks()  # every row is checked now, before anything is written
+        conn.execute(f"PRAGMA busy_timeout = {DB_WRITE_BUSY_TIMEOUT_MS}")
         conn.execute("PRAGMA journal_mode = WAL")
         conn.execute("PRAGMA synchronous = FULL")
+
+    def _check_columns(self) -> None:
+        for table, wanted in _COLUMNS.items():
+            have = {row[1] for row in self._conn.execute(f"PRAGMA table_info({table})")}
+            missing = [c for c in wanted if c not in have]
+            if missing:
+                raise ConfigError(f"damaged task store: table {table} lacks column(s) "
+                                  f"{clip(', '.join(missing))}", file=self.path, field=table)
+
+    def _release_file_lock(self) -> None:
+        if self._lock_file is not None:
+            os.ftruncate(self._lock_file, 0)  # still ours: nobody reads a stale holder
+            os.close(self._lock_file)  # closing it drops the flock
+            self._lock_file = None
 
     @contextmanager
     def _transaction(self) -> Iterator[sqlite3.Cursor]:
@@ -232,16 +290,41 @@ class TaskStore:
                      for c in _TASK_COLUMNS)
 
     def load_tasks(self) -> list[tuple[Task, int | None]]:
-        """Every stored task with its queue sequence number, in id order."""
+        """Every stored task with its queue sequence number, in id order. A row that breaks the
+        rules input is held to (`fsm.task_fields`) is a `ConfigError` naming it and the field."""
         with self._lock:
             rows = self._conn.execute(
                 f"SELECT {', '.join(_TASK_COLUMNS)}, queue_seq FROM tasks ORDER BY id").fetchall()
         out = []
         for row in rows:
             values = dict(zip(_TASK_COLUMNS, row[:-1], strict=True))
+            self._check_row(values, row[-1])
             values["status"] = TaskStatus(values["status"])
             out.append((Task(**values), row[-1]))
         return out
+
+    def _check_row(self, values: dict[str, Any], queue_seq: Any) -> None:
+        task_id = values["id"]
+        checks: list[tuple[str, Any, str | None]] = [
+            ("id", task_id, None if _is_int(task_id) and task_id >= 1 else
+             f"must be an integer >= 1, got {clip(repr(task_id))}"),
+            ("goal_id", values["goal_id"], name_problem(values["goal_id"])),
+            ("task_type", values["task_type"], name_problem(values["task_type"])),
+            ("robot_name", values["robot_name"], name_problem(values["robot_name"])),
+            ("priority", values["priority"], priority_problem(values["priority"])),
+            ("wait_time", values["wait_time"], wait_time_problem(values["wait_time"])),
+            ("status", values["status"], None if values["status"] in _STATUSES else
+             f"must be one of {', '.join(_STATUSES)}, got {clip(repr(values['status']))}"),
+            ("reason", values["reason"], None if values["reason"] is None
+             or isinstance(values["reason"], str) else "must be empty or a text"),
+            ("queue_seq", queue_seq, None if queue_seq is None or _is_int(queue_seq) else
+             f"must be empty or an integer, got {clip(repr(queue_seq))}"),
+        ] + [(c, values[c], time_problem(values[c]))
+             for c in ("assigned_at", "started_at", "arrived_at", "finished_at")]
+        for column, _value, problem in checks:
+            if problem:
+                raise ConfigError(f"damaged task store: {problem}", file=self.path,
+                                  field=f"tasks[id={clip(repr(task_id))}].{column}")
 
     def state(self, key: str, default: Any = None) -> Any:
         """A fleet-state value stored by `write(state=...)` / `record(state=...)`."""
@@ -276,15 +359,92 @@ class TaskStore:
 
     # -- lifetime --------------------------------------------------------------------------------
     def close(self) -> None:
-        """Close the database (idempotent)."""
+        """Close the database and release its lock file (idempotent)."""
         with self._lock:
             self._conn.close()
+            self._release_file_lock()
 
     def __enter__(self) -> TaskStore:
         return self
 
     def __exit__(self, *exc_info: object) -> None:
         self.close()
+
+
+_COLUMNS = {
+    "meta": ("key", "value"),
+    "tasks": (*_TASK_COLUMNS, "queue_seq"),
+    "audit": ("id", "wall_time", "fleet_time_s", "action", "task_id", "robot", "operator", "detail"),
+}
+_STATUSES = tuple(s.value for s in TaskStatus)
+
+
+def _is_int(value: Any) -> bool:
+    return isinstance(value, numbers.Integral) and not isinstance(value, bool)
+
+
+def _explain(exc: sqlite3.Error, fallback: str = "") -> str:
+    """What an SQLite error at open means, in words (not "attempt to write a readonly database")."""
+    text = str(exc)
+    if "locked" in text or "busy" in text:
+        return ("locked by another program (SQLite: database is locked); close the program "
+                "that holds it (e.g. a sqlite3 shell) and try again")
+    if "readonly" in text or "read-only" in text:
+        return ("cannot be written (read-only file, folder or file system); hospital-fleet must "
+                "record every task: make it writable or choose another --db")
+    if "unable to open" in text:
+        return "cannot be opened (a missing folder, or no permission)"
+    return f"{fallback} ({clip(text)})" if fallback else clip(text)
+
+
+def _check_writable(path: str) -> None:
+    """Refuse, before anything is opened or created, a database the program could not write."""
+    folder = os.path.dirname(os.path.abspath(path))
+    try:
+        info = os.stat(path)
+    except FileNotFoundError:
+        info = None
+    except OSError as exc:
+        raise ConfigError(f"cannot open task store: {exc.strerror or exc}", file=path) from None
+    if info is not None and stat.S_ISDIR(info.st_mode):
+        raise ConfigError("is a directory, not a task database", file=path)
+    if info is not None and (not os.access(path, os.R_OK | os.W_OK) or not info.st_mode & 0o222):
+        raise ConfigError("the task database is read-only; hospital-fleet must record every task: "
+                          "make it writable (chmod u+w) or choose another --db", file=path)
+    try:
+        folder_mode = os.stat(folder).st_mode
+    except OSError as exc:
+        raise ConfigError(f"cannot open task store: its folder {clip(folder)!r}: "
+                          f"{exc.strerror or exc}", file=path) from None
+    if not os.access(folder, os.W_OK | os.X_OK) or not folder_mode & 0o222:
+        what = "the database's folder" if info is not None else "cannot create the database: its folder"
+        raise ConfigError(f"{what} {clip(folder)!r} is read-only; SQLite writes its journal "
+                          "(-wal, -shm) and hospital-fleet its .lock file there: choose a writable "
+                          "folder for --db", file=path)
+
+
+def _take_file_lock(path: str) -> int | None:
+    """Lock `<path>.lock` (non-blocking flock) and write our pid and host into it; refuse in one
+    line, naming the holder, if another process holds it. The OS drops the lock when we die."""
+    if fcntl is None:  # pragma: no cover
+        return None
+    lock_path = path + LOCK_SUFFIX
+    try:
+        fd = os.open(lock_path, os.O_RDWR | os.O_CREAT, 0o644)
+    except OSError as exc:
+        raise ConfigError(f"cannot create the lock file {clip(lock_path)!r}: "
+                          f"{exc.strerror or exc}", file=path) from None
+    try:
+        fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except OSError:
+        holder = os.pread(fd, 200, 0).decode("utf-8", "replace").strip() or "unknown process"
+        os.close(fd)
+        raise ConfigError(f"in use by another hospital-fleet ({clip(holder)}); one console or "
+                          "simulate per task database: close it, or choose another --db",
+                          file=path) from None
+    os.ftruncate(fd, 0)
+    os.pwrite(fd, f"pid {os.getpid()} on {socket.gethostname()}\n".encode(), 0)
+    return fd
 
 
 def _entries(audit: AuditEntry | Iterable[AuditEntry]) -> list[AuditEntry]:

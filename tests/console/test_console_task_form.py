@@ -12,13 +12,15 @@ from sim.contract.commands import AssignTask
 
 
 @pytest.mark.parametrize(("text", "value"), [("", None), ("   ", None), ("0", 0.0), ("12", 12.0), ("2.5", 2.5),
-                                             (" 3 ", 3.0), ("1e1", 10.0)])
+                                             (" 3 ", 3.0), ("1e1", 10.0), ("86400", 86400.0), (".5", 0.5), ("+2", 2.0)])
 def test_valid_wait_times(text, value):
     assert parse_wait_time(text) == (value, None)
 
 
 @pytest.mark.parametrize(("text", "reason"), [("-1", "0 s or more"), ("soon", "not a number"), ("1,5", "not a number"),
-                                              ("nan", "finite"), ("inf", "finite"), ("5s", "not a number")])
+                                              ("nan", "finite"), ("inf", "finite"), ("5s", "not a number"),
+                                              ("1_000", "not a number"), ("99999999999999999999", "at most 86400 s"),
+                                              ("86400.5", "at most 86400 s"), ("1e400", "finite")])
 def test_invalid_wait_times(text, reason):
     value, problem = parse_wait_time(text)
     assert value is None and reason in problem

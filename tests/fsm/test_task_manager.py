@@ -9,7 +9,7 @@ import sqlite3
 import pytest
 
 from fsm import task_manager as task_manager_module
-from fsm.config.errors import TaskRejected
+from fsm.config.errors import ConfigError, TaskRejected
 from fsm.config.fleet_config import FleetConfig, RobotSpec, Station
 from fsm.fleet_events import EVENT_KINDS, FleetEvent
 from fsm.task import TaskStatus
@@ -479,3 +479,51 @@ def test_operator_defaults_to_os_user(make_manager, monkeypatch) -> None:
         raise OSError("no user")
     monkeypatch.setattr(task_manager_module.getpass, "getuser", no_user)
     assert make_manager(operator=None).operator == "unknown"
+
+
+# ---------------------------------------------------------------------------------- restore checks
+
+
+def test_restored_task_for_a_station_the_map_lacks_is_kept_as_failed(tmp_path, make_manager) -> None:
+    path = tmp_path / "tasks.db"
+    kitchen = make_config()
+    kitchen = FleetConfig({**kitchen.stations, "kitchen": Station("kitchen", 9.0, 0.0, None, "Kitchen")},
+                          kitchen.robots, kitchen.task_types)
+    first = make_manager(config=kitchen, store=TaskStore(path))
+    done = first.assign("r1", "kitchen", 5, "delivery")
+    first.notify_started(done.id)
+    first.notify_executed(done.id)
+    ongoing = first.assign("r1", "kitchen", 5, "delivery")
+    first.notify_started(ongoing.id)
+    pending = first.assign("r2", "kitchen", 3, "delivery")
+    fine = first.assign("r2", "lab", 3, "delivery")
+    first.close()
+
+    second = make_manager(store=TaskStore(path))  # the same fleet on a map without the kitchen
+    by_id = {t.id: t for t in second.tasks()}
+    assert len(by_id) == 4  # nothing lost
+    assert by_id[done.id].status is TaskStatus.COMPLETED and by_id[done.id].reason is None
+    for task_id in (ongoing.id, pending.id):
+        assert by_id[task_id].status is TaskStatus.FAILED
+        assert by_id[task_id].reason == "station 'kitchen' is not on this map"
+    assert [t.id for t in second.queue("r2")] == [fine.id] and second.queue("r1") == []
+    assert [(e.kind, e.task.id) for e in second.restored_events] == [
+        ("failed", ongoing.id), ("failed", pending.id)]
+    assert second.next_task("r1") is None and second.next_task("r2").id == fine.id
+
+
+def test_restored_rows_are_held_to_the_input_rules(tmp_path, make_manager) -> None:
+    path = tmp_path / "tasks.db"
+    first = make_manager(store=TaskStore(path))
+    task = first.assign("r1", "lab", 5, "delivery")
+    first.close()
+    conn = sqlite3.connect(path)
+    conn.execute("UPDATE tasks SET priority = 99 WHERE id = ?", (task.id,))
+    conn.commit()
+    conn.close()
+    before = path.read_bytes()
+    with pytest.raises(ConfigError) as info:
+        TaskStore(path)
+    assert str(info.value) == (f"{path}: tasks[id={task.id}].priority: damaged task store: "
+                               "must be an integer from 0 to 9, got 99")
+    assert path.read_bytes() == before

@@ -126,5 +126,5 @@ def test_newer_schema_is_refused(tmp_path) -> None:
 
 
 def test_unopenable_path(tmp_path) -> None:
-    with pytest.raises(ConfigError, match=r"cannot open task store|not a hospital-fleet"):
+    with pytest.raises(ConfigError, match="is a directory, not a task database"):
         TaskStore(tmp_path)  # a directory
