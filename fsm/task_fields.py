@@ -13,7 +13,7 @@ from fsm.config.errors import clip
 from fsm.config.limits import MAX_WAIT_TIME_S
 from fsm.constants import PRIORITY_MAX, PRIORITY_MIN
 
-__all__ = ["priority_problem", "wait_time_problem", "name_problem", "time_problem"]
+__all__ = ["name_problem", "priority_problem", "time_problem", "wait_time_problem"]
 
 
 def describe(value: Any) -> str:
