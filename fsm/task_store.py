@@ -199,6 +199,8 @@ class TaskStore:
                     raise ConfigError(f"damaged task store: not valid JSON: {clip(repr(value))}",
                                       file=self.path, field=f"meta.{clip(key)}") from None
         self.load_tasks()  # every row is checked now, before anything is written
+        conn.execute("BEGIN IMMEDIATE")  # can we write? (another program may hold SQLite's lock)
+        conn.execute("ROLLBACK")
         conn.execute(f"PRAGMA busy_timeout = {DB_WRITE_BUSY_TIMEOUT_MS}")
         conn.execute("PRAGMA journal_mode = WAL")
         conn.execute("PRAGMA synchronous = FULL")

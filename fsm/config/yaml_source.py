@@ -87,28 +87,45 @@ class _LineLoader(yaml.SafeLoader):
         super().__init__(stream)
         self._depth = 0
         self._nodes = 0  # nodes composed so far, an alias counted as its whole expansion
+        self._path: list[str | int] = []  # where the composer is, to name the field in errors
+
+    def _refuse(self, problem: str, mark: yaml.Mark) -> _LimitError:
+        shown = self._path[:4]
+        field = ""
+        for key in shown:
+            field = field_path(field, key if isinstance(key, int) else clip(str(key), 30))
+        return _LimitError(problem, mark, field + ("..." if len(self._path) > len(shown) else ""))
 
     def _count(self, nodes: int, mark: yaml.Mark) -> None:
         self._nodes += nodes
         if self._nodes > MAX_YAML_NODES:
-            raise yaml.composer.ComposerError(
-                None, None, f"document expands to more than {MAX_YAML_NODES} values "
-                "(aliases count as everything they repeat)", mark)
+            raise self._refuse(f"document expands to more than {MAX_YAML_NODES} values "
+                               "(aliases count as everything they repeat)", mark)
 
     def compose_node(self, parent: yaml.Node | None, index: Any) -> yaml.Node:
         mark = self.peek_event().start_mark
+        if isinstance(index, yaml.ScalarNode):  # a mapping value: index is its key's node
+            self._path.append(index.value)
+        elif isinstance(index, int):  # a sequence item
+            self._path.append(index)
+        else:  # a key, or the document itself
+            self._path.append("")
+        try:
+            return self._compose_counted(parent, index, mark)
+        finally:
+            self._path.pop()
+
+    def _compose_counted(self, parent: yaml.Node | None, index: Any, mark: yaml.Mark) -> yaml.Node:
         if self.check_event(yaml.AliasEvent):
             node = super().compose_node(parent, index)
             size = getattr(node, "_expanded_size", None)
             if size is None:
-                raise yaml.composer.ComposerError(
-                    None, None, "recursive alias (it refers to a value that contains it)", mark)
+                raise self._refuse("recursive alias (it refers to a value that contains it)", mark)
             self._count(size, mark)
             return node
         self._depth += 1
         if self._depth > MAX_YAML_DEPTH:
-            raise yaml.composer.ComposerError(
-                None, None, f"nested deeper than {MAX_YAML_DEPTH} levels", mark)
+            raise self._refuse(f"nested deeper than {MAX_YAML_DEPTH} levels", mark)
         before = self._nodes
         try:
             node = super().compose_node(parent, index)
@@ -117,6 +134,14 @@ class _LineLoader(yaml.SafeLoader):
         self._count(1, mark)
         node._expanded_size = self._nodes - before  # type: ignore[attr-defined]
         return node
+
+
+class _LimitError(yaml.composer.ComposerError):
+    """A document over one of the limits; `field` is where (``options.lidar_rays``)."""
+
+    def __init__(self, problem: str, mark: yaml.Mark, field: str) -> None:
+        super().__init__(None, None, problem, mark)
+        self.field = field
 
 
 def _construct_map(loader: _LineLoader, node: yaml.MappingNode) -> Iterator[YamlMap]:
@@ -164,7 +189,8 @@ def parse_yaml(text: str, source_name: str = "<string>") -> Any:
         mark = exc.problem_mark or exc.context_mark
         line = mark.line + 1 if mark is not None else None
         problem = exc.problem or exc.context or "invalid YAML"
-        raise ConfigError(f"invalid YAML: {problem}", file=source_name, line=line) from None
+        raise ConfigError(f"invalid YAML: {problem}", file=source_name, line=line,
+                          field=getattr(exc, "field", None) or None) from None
     except yaml.reader.ReaderError as exc:  # a NUL or other control character; not "marked"
         line = text.count("\n", 0, exc.position) + 1 if isinstance(exc.position, int) else None
         what = f"#x{exc.character:04x}" if isinstance(exc.character, int) else "a byte"
