@@ -31,8 +31,8 @@ def run(args: argparse.Namespace) -> int:
 
     from fsm.config.errors import ConfigError
     from fsm.config.limits import MAX_SIM_TIME_S
-    from sim.engine.engine import Engine
-    from sim.engine.metrics import WallClock, ensure_output_dir, write_outputs
+    from fsm.task_store import TaskStore
+    from sim.world.scenario import load_scenario
 
     if args.seed is not None and args.seed < 0:
         raise ConfigError(f"must be >= 0, got {args.seed}", field="--seed")
@@ -42,9 +42,21 @@ def run(args: argparse.Namespace) -> int:
                           field="--max-sim-time")
     if args.db is not None and args.db.is_dir():
         raise ConfigError("is a directory, not a task database", file=str(args.db), field="--db")
+    # Bad input fails here, in one line, before the engine's heavy imports (numpy, scipy, pybullet).
+    scenario = load_scenario(args.scenario)
+    from sim.engine.metrics import WallClock, ensure_output_dir, write_outputs
+
     ensure_output_dir(args.out)
-    engine = Engine.from_file(args.scenario, seed=args.seed, traffic_rules=False if args.no_rules else None,
-                              max_sim_time_s=args.max_sim_time, db_path=args.db)
+    store = TaskStore(args.db) if args.db is not None else None  # locked, damaged: refused here
+    try:
+        from sim.engine.engine import Engine
+
+        engine = Engine(scenario, store=store, seed=args.seed, max_sim_time_s=args.max_sim_time,
+                        traffic_rules=False if args.no_rules else None)
+    except BaseException:
+        if store is not None:
+            store.close()
+        raise
     clock = WallClock()
     limit = engine.scenario.options.max_sim_time_s
 
