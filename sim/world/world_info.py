@@ -117,13 +117,9 @@ def resolve_world(scenario: Scenario) -> WorldInfo:
 
 
 def _footprint_on_map(grid: OccupancyGrid, model: RobotModel, start: StartPose) -> bool:
-    """Whether the robot's footprint (circle, or rectangle turned to the start yaw) lies on the map."""
-    if model.footprint_kind == "circle":
-        half_x = half_y = model.radius_m
-    else:
-        c, s = abs(math.cos(start.yaw_rad)), abs(math.sin(start.yaw_rad))
-        half_x = 0.5 * (model.length_m * c + model.width_m * s)
-        half_y = 0.5 * (model.length_m * s + model.width_m * c)
+    """Whether the robot's footprint (turned to its start yaw) lies on the map."""
+    _, half_x = model.footprint.extent(-start.yaw_rad)  # reach along the world's x axis
+    _, half_y = model.footprint.extent(math.pi / 2 - start.yaw_rad)  # ... and y axis
     x0, y0, x1, y1 = grid.bounds_m
     return (x0 <= start.x_m - half_x and start.x_m + half_x <= x1
             and y0 <= start.y_m - half_y and start.y_m + half_y <= y1)
