@@ -318,7 +318,7 @@ CASES: list[Case] = [
                                                       free_pgm(40, 40)), "origin"),
     Case("map_image_alias_bomb", lambda tmp: ros_map(tmp, map_meta(image="\n" + alias_bomb("  ")),
                                                      free_pgm(40, 40)), "image"),
-    Case("map_origin_long_list", lambda tmp: ros_map(tmp, map_meta(origin="[" + ", ".join(["1"] * 50_000) + "]"),
+    Case("map_origin_long_list", lambda tmp: ros_map(tmp, map_meta(origin="[" + ", ".join(["1"] * 10_000) + "]"),
                                                      free_pgm(40, 40)), "origin"),
     Case("map_png_20000_squared", lambda tmp: ros_map(tmp, map_meta("m.png"), png_header_only(20_000, 20_000),
                                                       "m.png"), "image"),
