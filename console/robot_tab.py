@@ -237,6 +237,9 @@ class RobotTab(QWidget):
             text = f"task {robot.task_id} → {robot.goal_id or '?'} (priority {robot.task_priority})"
         else:
             wait = f", wait {format_wait_s(task.wait_time)} s" if task.wait_time is not None else ""
+            if task.wait_time is not None and task.arrived_at is not None:  # waiting at the station now
+                left_s = max(0.0, task.arrived_at + task.wait_time - self._sim_time_s)
+                wait = f", waiting: {left_s:.0f} s of {format_wait_s(task.wait_time)} s left"
             text = (f"<b>task {task.id}</b> → station <b>{task.goal_id}</b>, {task.task_type}, "
                     f"priority {task.priority}{wait}; started {format_time_s(task.started_at)}")
         if self.ongoing_label.text() != text:

@@ -128,3 +128,15 @@ def test_timeline_gets_events_and_the_first_state(tab):
     tab.add_state_event(1.0, "NAVIGATE_TO_GOAL")
     tab.update_robot(robot_snapshot(state="NAVIGATE_TO_GOAL", state_since_s=1.0, task_id=1), 3.0)
     assert tab.timeline.segments() == [(0.0, 1.0, "WAIT_FOR_GOAL"), (1.0, 3.0, "NAVIGATE_TO_GOAL")]
+
+
+def test_the_wait_time_left_counts_down_while_the_robot_waits(tab, model):
+    model.upsert([task(1, status=TaskStatus.ONGOING, priority=4, started_at=1.0, goal_id="S2", wait_time=30.0)])
+    tab.update_robot(robot_snapshot(state="NAVIGATE_TO_GOAL", task_id=1, goal_id="S2"), 5.0)
+    assert "wait 30 s" in tab.ongoing_label.text()
+    model.upsert([task(1, status=TaskStatus.ONGOING, priority=4, started_at=1.0, goal_id="S2", wait_time=30.0,
+                       arrived_at=10.0)])
+    tab.update_robot(robot_snapshot(state="EXECUTING_GOAL", task_id=1, goal_id="S2"), 22.0)
+    assert "waiting: 18 s of 30 s left" in tab.ongoing_label.text()
+    tab.update_robot(robot_snapshot(state="EXECUTING_GOAL", task_id=1, goal_id="S2"), 41.0)
+    assert "waiting: 0 s of 30 s left" in tab.ongoing_label.text()
