@@ -24,7 +24,7 @@ def describe(value: Any) -> str:
 def priority_problem(value: Any) -> str | None:
     """A priority is an integer from PRIORITY_MIN to PRIORITY_MAX (paper Sect. 3)."""
     if (isinstance(value, bool) or not isinstance(value, numbers.Integral)
-            or not PRIORITY_MIN <= value <= PRIORITY_MAX):
+            or not PRIORITY_MIN <= int(value) <= PRIORITY_MAX):
         return f"must be an integer from {PRIORITY_MIN} to {PRIORITY_MAX}, got {describe(value)}"
     return None
 
@@ -34,9 +34,9 @@ def wait_time_problem(value: Any) -> str | None:
     if value is None:
         return None
     if (isinstance(value, bool) or not isinstance(value, numbers.Real)
-            or not math.isfinite(value) or value < 0):
+            or not math.isfinite(value) or float(value) < 0):
         return f"must be empty or a number of seconds >= 0, got {describe(value)}"
-    if value > MAX_WAIT_TIME_S:
+    if float(value) > MAX_WAIT_TIME_S:
         return f"must be at most {MAX_WAIT_TIME_S:g} s (24 h), got {describe(value)}"
     return None
 

@@ -102,7 +102,7 @@ class _LineLoader(yaml.SafeLoader):
             raise self._refuse(f"document expands to more than {MAX_YAML_NODES} values "
                                "(aliases count as everything they repeat)", mark)
 
-    def compose_node(self, parent: yaml.Node | None, index: Any) -> yaml.Node:
+    def compose_node(self, parent: yaml.Node | None, index: Any) -> Any:
         mark = self.peek_event().start_mark
         if isinstance(index, yaml.ScalarNode):  # a mapping value: index is its key's node
             self._path.append(index.value)
@@ -115,7 +115,8 @@ class _LineLoader(yaml.SafeLoader):
         finally:
             self._path.pop()
 
-    def _compose_counted(self, parent: yaml.Node | None, index: Any, mark: yaml.Mark) -> yaml.Node:
+    def _compose_counted(self, parent: yaml.Node | None, index: Any, mark: yaml.Mark) -> Any:
+        node: Any
         if self.check_event(yaml.AliasEvent):
             node = super().compose_node(parent, index)
             size = getattr(node, "_expanded_size", None)
@@ -132,7 +133,7 @@ class _LineLoader(yaml.SafeLoader):
         finally:
             self._depth -= 1
         self._count(1, mark)
-        node._expanded_size = self._nodes - before  # type: ignore[attr-defined]
+        node._expanded_size = self._nodes - before
         return node
 
 

@@ -194,7 +194,7 @@ def _parse_tasks(items: Sequence[Any], file: str, robot_names: set[str],
             raise _error(f"unknown task type {task_type!r} (known: {', '.join(sorted(task_types))})",
                          file, field_path(ctx, "task_type"), entry, "task_type")
         wait = optional_number(entry, "wait_time", file, ctx, minimum=0.0, maximum=MAX_WAIT_TIME_S)
-        at = optional_number(entry, "at", file, ctx, default=0.0, minimum=0.0)
+        at = optional_number(entry, "at", file, ctx, default=0.0, minimum=0.0) or 0.0
         if at >= max_sim_time_s:
             raise _error(f"must be before options.max_sim_time ({max_sim_time_s:g} s), got {at:g}",
                          file, field_path(ctx, "at"), entry, "at")
