@@ -11,9 +11,8 @@ from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
-import yaml
-
 from fsm.config.errors import ConfigError
+from fsm.config.yaml_source import load_yaml
 from resources.robots import ROBOTS_DIR
 from sim.robots.footprint import Drive, Footprint, FootprintKind
 
@@ -106,15 +105,7 @@ def load_robot_model(name_or_path: str | Path) -> RobotModel:
             raise ConfigError(
                 f"no such robot model file or bundled model (bundled: {', '.join(bundled_model_names())})",
                 file=text)
-    try:
-        data = yaml.safe_load(path.read_text(encoding="utf-8"))
-    except (OSError, UnicodeDecodeError) as exc:
-        raise ConfigError(f"cannot read: {exc}", file=str(path)) from None
-    except yaml.YAMLError as exc:
-        mark = getattr(exc, "problem_mark", None)
-        line = mark.line + 1 if mark is not None else None
-        problem = getattr(exc, "problem", None) or "invalid YAML"
-        raise ConfigError(f"invalid YAML: {problem}", file=str(path), line=line) from None
+    data = load_yaml(path)  # bounded like every input: size, aliases, depth (fsm.config.limits)
     return robot_model_from_dict(data, source=str(path))
 
 

@@ -258,6 +258,12 @@ CASES: list[Case] = [
          "invalid YAML value"),
     Case("not_utf8", lambda tmp: (tmp.joinpath("bad.yaml").write_bytes(b"map: \xff\xfe\n"),
                                   Run(simulate(tmp, tmp / "bad.yaml")))[1], "not UTF-8"),
+    Case("robot_model_alias_bomb", lambda tmp: (tmp.joinpath("bomb.yaml").write_text(
+        "name: bomb\nlidar:\n" + alias_bomb("  ")), mutated(lambda d: d["robots"][0].update(
+            model=str(tmp / "bomb.yaml")))(tmp))[1], "robots[0].model"),
+    Case("robot_model_50_mb", lambda tmp: (tmp.joinpath("big.yaml").write_text("#" * 50_000_000),
+                                           mutated(lambda d: d["robots"][0].update(
+                                               model=str(tmp / "big.yaml")))(tmp))[1], "robots[0].model"),
     Case("station_id_integer", mutated(lambda d: d.update(stations=[{"id": 5, "x": 5.2, "y": 15.0}])),
          "stations[0].id"),
     Case("robot_name_integer", mutated(lambda d: d["robots"][0].update(name=7)), "robots[0].name"),
