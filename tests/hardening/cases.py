@@ -119,6 +119,14 @@ def free_pgm(width: int, height: int) -> bytes:
     return f"P5\n{width} {height}\n255\n".encode() + b"\xfe" * (width * height)
 
 
+def sparse_pgm(path: Path, width: int, height: int) -> None:
+    """A full-size PGM of width x height free pixels, written as a sparse file (no disk used)."""
+    header = f"P5\n{width} {height}\n255\n".encode()
+    with open(path, "wb") as handle:
+        handle.write(header)
+        handle.truncate(len(header) + width * height)
+
+
 def png_header_only(width: int, height: int) -> bytes:
     """A PNG that claims width x height pixels (one row of data): a decompression bomb's header."""
     def chunk(kind: bytes, data: bytes) -> bytes:
@@ -329,6 +337,8 @@ CASES: list[Case] = [
     Case("map_png_20000_squared", lambda tmp: ros_map(tmp, map_meta("m.png"), png_header_only(20_000, 20_000),
                                                       "m.png"), "image"),
     Case("map_pgm_20000_squared", lambda tmp: ros_map(tmp, map_meta(), b"P5\n20000 20000\n255\n" + b"\xfe" * 4096),
+         "image"),
+    Case("map_pgm_20000_squared_full", lambda tmp: ros_map(tmp, map_meta(), sparse_pgm(tmp / "m.pgm", 20_000, 20_000)),
          "image"),
     Case("map_1x1_with_a_robot", lambda tmp: ros_map(tmp, map_meta(), free_pgm(1, 1), robot_at=(0.025, 0.025)),
          "robots[0].start"),
