@@ -6,51 +6,34 @@ row that was in the database before."""
 from __future__ import annotations
 
 import contextlib
+import json
 import os
-import resource
-import signal
 import sqlite3
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 import pytest
 
 from tests.hardening.cases import CASES, REPO, Case
 
-MEMORY_LIMIT_BYTES = 1024 * 2**20  # address space; a runaway case dies here, not in swap
 MAX_RSS_MB = 500
 MAX_WALL_S = 5.0
-KILL_AFTER_S = 30.0
-
-
-def _limit_child() -> None:  # runs in the child between fork and exec
-    resource.setrlimit(resource.RLIMIT_AS, (MEMORY_LIMIT_BYTES, MEMORY_LIMIT_BYTES))
-    resource.setrlimit(resource.RLIMIT_CPU, (int(KILL_AFTER_S), int(KILL_AFTER_S)))
+LAUNCHER = Path(__file__).with_name("_limited_run.py")
 
 
 def run_cli(argv: list[str], cwd: Path) -> tuple[int, str, float, float]:
-    """(exit code, stderr, wall s, peak RSS MB) of `python -m hospital_fleet ARGV`."""
+    """(exit code, stderr, wall s, peak RSS MB) of `python -m hospital_fleet ARGV`, run by the
+    launcher under RLIMIT_AS 1 GiB and RLIMIT_CPU 30 s."""
     env = dict(os.environ, PYTHONPATH=os.pathsep.join(
         p for p in (str(REPO), os.environ.get("PYTHONPATH")) if p),
         QT_QPA_PLATFORM="offscreen", OPENBLAS_NUM_THREADS="1", OMP_NUM_THREADS="1")
     err_path = cwd / "stderr.txt"
-    with open(err_path, "wb") as err:
-        start = time.perf_counter()
-        child = subprocess.Popen([sys.executable, "-m", "hospital_fleet", *argv], cwd=cwd, env=env,
-                                 stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL, stderr=err,
-                                 preexec_fn=_limit_child)
-        while True:  # os.wait4, not Popen.wait: we want this child's own peak memory
-            done, status, usage = os.wait4(child.pid, os.WNOHANG)
-            if done:
-                break
-            if time.perf_counter() - start > KILL_AFTER_S:
-                os.kill(child.pid, signal.SIGKILL)
-            time.sleep(0.01)
-        wall = time.perf_counter() - start
-        child.returncode = os.waitstatus_to_exitcode(status)  # reaped here; Popen must not wait
-    return child.returncode, err_path.read_text(errors="replace"), wall, usage.ru_maxrss / 1024
+    done = subprocess.run([sys.executable, str(LAUNCHER), str(err_path), *argv], cwd=cwd, env=env,
+                          capture_output=True, text=True, timeout=120, check=True)
+    report = json.loads(done.stdout)
+    return (report["code"], err_path.read_text(errors="replace"), report["wall_s"],
+            report["max_rss_mb"])
 
 
 def _rows(db: Path) -> dict[int, tuple]:
