@@ -42,6 +42,14 @@ MAX_WAIT_TIME_S = 24 * 3600.0
 # before the run's max_sim_time (a task after the end would never be released).
 MAX_SIM_TIME_S = 7 * 24 * 3600.0
 
+# `experiment --seeds`: the paper's claim is measured over 10 seeds (our default); 1,000 seeds x 3
+# conditions is already days of simulation on one machine.
+MAX_EXPERIMENT_SEEDS = 1_000
+
+# `experiment --jobs`: worker processes, each with its own pybullet world (~150 MB); more than 64
+# exhausts memory before it adds speed on any machine we run on.
+MAX_EXPERIMENT_JOBS = 64
+
 # Cells of a map (image pixels or rasterised floor plan): 100 M cells is a 500 m x 500 m floor at
 # 0.05 m, larger than any hospital; the grid, its inflations and distance fields cost ~10 bytes a
 # cell, 1 GB at this size. A 20000 x 20000 image (400 M) is refused before it is decoded.

@@ -40,14 +40,18 @@ def run(args: argparse.Namespace) -> int:
     from sim.experiment.report import write_report
     from sim.experiment.results import write_results
 
-    if args.seeds is not None and args.seeds < 1:
-        raise ConfigError(f"must be >= 1, got {args.seeds}", field="--seeds")
-    if args.jobs is not None and args.jobs < 1:
-        raise ConfigError(f"must be >= 1, got {args.jobs}", field="--jobs")
+    import math
+
+    from fsm.config.limits import MAX_EXPERIMENT_JOBS, MAX_EXPERIMENT_SEEDS, MAX_SIM_TIME_S
+
+    for name, value, top in (("--seeds", args.seeds, MAX_EXPERIMENT_SEEDS), ("--jobs", args.jobs, MAX_EXPERIMENT_JOBS)):
+        if value is not None and not 1 <= value <= top:
+            raise ConfigError(f"must be from 1 to {top}, got {value}", field=name)
     for name in ("max_sim_time", "run_timeout"):
         value = getattr(args, name)
-        if value is not None and not value > 0:
-            raise ConfigError(f"must be > 0, got {value:g}", field="--" + name.replace("_", "-"))
+        if value is not None and not (math.isfinite(value) and 0 < value <= MAX_SIM_TIME_S):
+            raise ConfigError(f"must be > 0 and at most {MAX_SIM_TIME_S:g} s, got {value:g}",
+                              field="--" + name.replace("_", "-"))
     n = args.seeds if args.seeds is not None else (ex.QUICK_SEEDS if args.quick else ex.DEFAULT_SEEDS)
     from sim.engine.metrics import ensure_output_dir
     from sim.world.scenario import find_scenario
