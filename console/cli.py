@@ -28,7 +28,7 @@ def configure(parser: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
 
     from fsm.config.errors import ConfigError
-    from fsm.task_store import TaskStore
+    from fsm.task_store import open_task_store
     from sim.world.scenario import find_scenario, load_scenario
 
     # Bad input is reported here, in one line and before any window opens.
@@ -42,7 +42,9 @@ def run(args: argparse.Namespace) -> int:
         db_path.parent.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
         raise ConfigError(f"cannot create its folder: {exc.strerror or exc}", file=str(db_path), field="--db") from None
-    TaskStore(db_path).close()  # a file that is not a task database fails here, not in the worker
+    # A database that is damaged, read-only, or held by another console or simulate is refused
+    # here, in one line naming the holder, not in the worker.
+    open_task_store(db_path).close()
 
     from console.app import ensure_application, run_smoke_test
     from console.main_window import create_main_window

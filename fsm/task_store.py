@@ -42,14 +42,27 @@ from typing import Any
 from fsm.config.errors import ConfigError, clip
 from fsm.config.limits import DB_OPEN_BUSY_TIMEOUT_MS, DB_WRITE_BUSY_TIMEOUT_MS
 from fsm.task import Task, TaskStatus
-from fsm.task_fields import name_problem, priority_problem, time_problem, wait_time_problem
+from fsm.task_fields import (
+    name_problem,
+    priority_problem,
+    time_problem,
+    wait_time_problem,
+)
 
 try:
     import fcntl
 except ImportError:  # pragma: no cover - Windows: no flock; one manager per file is then on trust
     fcntl = None  # type: ignore[assignment]
 
-__all__ = ["TaskStore", "AuditEntry", "AuditRow", "SCHEMA_NAME", "SCHEMA_VERSION", "LOCK_SUFFIX"]
+__all__ = [
+    "LOCK_SUFFIX",
+    "SCHEMA_NAME",
+    "SCHEMA_VERSION",
+    "AuditEntry",
+    "AuditRow",
+    "TaskStore",
+    "open_task_store",
+]
 
 LOCK_SUFFIX = ".lock"  # the sidecar lock file is "<db>.lock"
 
@@ -371,6 +384,17 @@ class TaskStore:
 
     def __exit__(self, *exc_info: object) -> None:
         self.close()
+
+
+def open_task_store(path: str | os.PathLike[str], option: str = "--db") -> TaskStore:
+    """`TaskStore(path)` for a command-line option: a refusal that names no field of the file
+    (locked, read-only, not a task store) names the option instead, e.g. ``tasks.db: --db: ...``."""
+    try:
+        return TaskStore(path)
+    except ConfigError as exc:
+        if exc.field:
+            raise
+        raise ConfigError(exc.problem, file=exc.file, line=exc.line, field=option) from None
 
 
 _COLUMNS = {

@@ -31,7 +31,7 @@ def run(args: argparse.Namespace) -> int:
 
     from fsm.config.errors import ConfigError
     from fsm.config.limits import MAX_SIM_TIME_S
-    from fsm.task_store import TaskStore
+    from fsm.task_store import open_task_store
     from sim.world.scenario import load_scenario
 
     if args.seed is not None and args.seed < 0:
@@ -47,7 +47,7 @@ def run(args: argparse.Namespace) -> int:
     from sim.engine.metrics import WallClock, ensure_output_dir, write_outputs
 
     ensure_output_dir(args.out)
-    store = TaskStore(args.db) if args.db is not None else None  # locked, damaged: refused here
+    store = open_task_store(args.db) if args.db is not None else None  # locked, damaged: refused here
     try:
         from sim.engine.engine import Engine
 

@@ -12,7 +12,7 @@ from pathlib import Path
 import pytest
 
 from fsm.config.errors import ConfigError
-from fsm.task_store import LOCK_SUFFIX, TaskStore
+from fsm.task_store import LOCK_SUFFIX, TaskStore, open_task_store
 
 REPO = Path(__file__).resolve().parents[2]
 HOLDER = ("import sys, time\n"
@@ -62,3 +62,11 @@ def test_a_refused_open_leaves_no_connection_behind(tmp_path) -> None:
     for _ in range(2):  # the first refusal released its lock, so the second is refused the same way
         with pytest.raises(ConfigError, match="not a hospital-fleet task store"):
             TaskStore(db)
+
+
+def test_open_task_store_names_the_option_when_the_file_names_no_field(tmp_path) -> None:
+    db = tmp_path / "tasks.db"
+    with TaskStore(db), pytest.raises(ConfigError) as info:
+        open_task_store(db, "--db")
+    assert str(info.value).startswith(f"{db}: --db: in use by another hospital-fleet (pid {os.getpid()} on ")
+    assert info.value.field == "--db"
