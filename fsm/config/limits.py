@@ -8,8 +8,8 @@ or a MemoryError. Each comment says why the number is what it is.
 from __future__ import annotations
 
 # A YAML file (scenario, stations, robots, floor plan, map.yaml). Our largest bundled file is the
-# hospital floor plan, 6.4 KB; PyYAML (pure Python, as the line-aware loader must be) parses about
-# 0.2-0.5 MB/s on a loaded 2-core machine, so 512 KiB is 80x that file and still parses in ~2 s.
+# hospital floor plan, 6.4 KB; PyYAML (pure Python, as the line-aware loader must be) parsed a 1 MB
+# task list in 5.4 s on our loaded 2-core machine, so 512 KiB is 80x that file and parses in < 3 s.
 MAX_YAML_FILE_BYTES = 512 * 1024
 
 # Nodes of one YAML document, with every alias counted as the nodes it expands to. A 512 KiB
