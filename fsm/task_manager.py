@@ -91,8 +91,9 @@ class TaskManager:
     in `close()`. Constructing a manager on a store that already holds tasks restores them: final
     tasks stay final, ongoing ones become pending at the front of their priority ("restored"),
     queues come back in their exact order; an unfinished task whose station is not in the
-    configuration (the map changed) is kept and failed with that reason ("failed"). `clock` gives fleet time [s] (sim seconds in a
-    simulation). `operator` is written into the audit (default: the OS user name).
+    configuration (the map changed) is kept and failed with that reason ("failed"). `clock`
+    gives fleet time [s] (sim seconds in a simulation). `operator` is written into the audit
+    (default: the OS user name).
     """
 
     def __init__(self, config: FleetConfig, store: TaskStore | None = None,

@@ -51,8 +51,10 @@ from fsm.task_fields import (
 
 try:
     import fcntl
+
+    _HAVE_FLOCK = True
 except ImportError:  # pragma: no cover - Windows: no flock; one manager per file is then on trust
-    fcntl = None  # type: ignore[assignment]
+    _HAVE_FLOCK = False
 
 __all__ = [
     "LOCK_SUFFIX",
@@ -452,7 +454,7 @@ def _check_writable(path: str) -> None:
 def _take_file_lock(path: str) -> int | None:
     """Lock `<path>.lock` (non-blocking flock) and write our pid and host into it; refuse in one
     line, naming the holder, if another process holds it. The OS drops the lock when we die."""
-    if fcntl is None:  # pragma: no cover
+    if not _HAVE_FLOCK:  # pragma: no cover
         return None
     lock_path = path + LOCK_SUFFIX
     try:

@@ -103,7 +103,7 @@ class _LineLoader(yaml.SafeLoader):
                                "(aliases count as everything they repeat)", mark)
 
     def compose_node(self, parent: yaml.Node | None, index: Any) -> Any:
-        mark = self.peek_event().start_mark
+        mark = self.peek_event().start_mark  # type: ignore[no-untyped-call]
         if isinstance(index, yaml.ScalarNode):  # a mapping value: index is its key's node
             self._path.append(index.value)
         elif isinstance(index, int):  # a sequence item

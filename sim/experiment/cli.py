@@ -35,14 +35,13 @@ def configure(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    import math
+
     from fsm.config.errors import ConfigError
+    from fsm.config.limits import MAX_EXPERIMENT_JOBS, MAX_EXPERIMENT_SEEDS, MAX_SIM_TIME_S
     from sim.experiment import runner as ex
     from sim.experiment.report import write_report
     from sim.experiment.results import write_results
-
-    import math
-
-    from fsm.config.limits import MAX_EXPERIMENT_JOBS, MAX_EXPERIMENT_SEEDS, MAX_SIM_TIME_S
 
     for name, value, top in (("--seeds", args.seeds, MAX_EXPERIMENT_SEEDS), ("--jobs", args.jobs, MAX_EXPERIMENT_JOBS)):
         if value is not None and not 1 <= value <= top:

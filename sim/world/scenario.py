@@ -13,8 +13,9 @@ The contract shared by the console, the headless CLI and the tests::
 
 Unknown keys are errors, and so is null for a flag (`preempt: null`). Counts and times are bounded
 (`fsm.config.limits`): at most MAX_SCENARIO_TASKS tasks, a wait of at most a day, an `at` no later
-than `max_sim_time`, at most MAX_LIDAR_RAYS rays. Checks that need the map (stations and starts inside walls, overlapping
-starts, unknown models) run when the scenario is resolved against its world (`sim.world.world_info`).
+than `max_sim_time`, at most MAX_LIDAR_RAYS rays. Checks that need the map (stations and starts
+inside walls, overlapping starts, unknown models) run when the scenario is resolved against its
+world (`sim.world.world_info`).
 """
 
 from __future__ import annotations
@@ -229,4 +230,4 @@ def _flag(opts: Mapping[str, Any], key: str, file: str, default: bool = True) ->
     """An on/off option: absent gives `default`; written, it must be true or false (not null)."""
     if key in opts and opts[key] is None:
         raise _error("must be true or false, got null", file, field_path("options", key), opts, key)
-    return optional(opts, key, bool, file, "options", default=default)
+    return bool(optional(opts, key, bool, file, "options", default=default))

@@ -33,7 +33,7 @@ def main() -> None:
         start = time.perf_counter()
         child = subprocess.Popen([sys.executable, "-m", "hospital_fleet", *argv], stdin=subprocess.DEVNULL,
                                  stdout=subprocess.DEVNULL, stderr=err,
-                                 preexec_fn=_limit)  # noqa: PLW1509 - this launcher has one thread
+                                 preexec_fn=_limit)  # safe: this launcher has one thread
         while True:  # os.wait4, not Popen.wait: it gives this child's own peak memory
             done, status, usage = os.wait4(child.pid, os.WNOHANG)
             if done:
