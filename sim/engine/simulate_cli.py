@@ -44,13 +44,12 @@ def run(args: argparse.Namespace) -> int:
         raise ConfigError("is a directory, not a task database", file=str(args.db), field="--db")
     # Bad input fails here, in one line, before the engine's heavy imports (numpy, scipy, pybullet).
     scenario = load_scenario(args.scenario)
-    from sim.engine.metrics import WallClock, ensure_output_dir, write_outputs
-
-    ensure_output_dir(args.out)
     store = open_task_store(args.db) if args.db is not None else None  # locked, damaged: refused here
     try:
         from sim.engine.engine import Engine
+        from sim.engine.metrics import WallClock, ensure_output_dir, write_outputs
 
+        ensure_output_dir(args.out)
         engine = Engine(scenario, store=store, seed=args.seed, max_sim_time_s=args.max_sim_time,
                         traffic_rules=False if args.no_rules else None)
     except BaseException:
