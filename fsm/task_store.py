@@ -33,6 +33,7 @@ import socket
 import sqlite3
 import stat
 import threading
+import weakref
 from collections.abc import Iterable, Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass
@@ -152,6 +153,8 @@ class TaskStore:
         if self.path != ":memory:":
             _check_writable(self.path)
             self._lock_file = _take_file_lock(self.path)
+            if self._lock_file is not None:  # a store dropped without close() still lets go
+                self._lock_finalizer = weakref.finalize(self, os.close, self._lock_file)
         try:
             self._conn = sqlite3.connect(self.path, isolation_level=None, check_same_thread=False)
         except sqlite3.Error as exc:
@@ -231,7 +234,7 @@ class TaskStore:
     def _release_file_lock(self) -> None:
         if self._lock_file is not None:
             os.ftruncate(self._lock_file, 0)  # still ours: nobody reads a stale holder
-            os.close(self._lock_file)  # closing it drops the flock
+            self._lock_finalizer()  # closes the file, which drops the flock
             self._lock_file = None
 
     @contextmanager

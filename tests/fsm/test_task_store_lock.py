@@ -70,3 +70,12 @@ def test_open_task_store_names_the_option_when_the_file_names_no_field(tmp_path)
         open_task_store(db, "--db")
     assert str(info.value).startswith(f"{db}: --db: in use by another hospital-fleet (pid {os.getpid()} on ")
     assert info.value.field == "--db"
+
+
+def test_a_store_dropped_without_close_releases_its_lock(tmp_path) -> None:
+    db = tmp_path / "tasks.db"
+    store = TaskStore(db)
+    store._conn.close()  # what garbage collection does to the connection
+    del store  # e.g. an engine that failed to build after its store was opened
+    with TaskStore(db):
+        pass
