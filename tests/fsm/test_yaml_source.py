@@ -164,3 +164,48 @@ def test_field_checks_return_values() -> None:
     assert optional_int(ITEM, "absent", "item.yaml") is None
     assert require(ITEM, "b", bool, "item.yaml") is True
     reject_unknown_keys({"a": 1}, ["a", "b"], "x.yaml")
+
+
+# ---------------------------------------------------------------------------------- limits
+
+def _alias_bomb(levels: int = 9) -> str:
+    lines = ['a: &a ["lol", "lol", "lol", "lol", "lol", "lol", "lol", "lol", "lol"]']
+    for i in range(1, levels):
+        prev, name = chr(ord("a") + i - 1), chr(ord("a") + i)
+        lines.append(f"{name}: &{name} [" + ", ".join([f"*{prev}"] * 9) + "]")
+    return "\n".join(lines) + "\n"
+
+
+@pytest.mark.parametrize(("text", "message"), [
+    ("options:\n  rays:\n" + "".join("    " + line + "\n" for line in _alias_bomb().splitlines()),
+     "doc.yaml:8: options.rays.f...: invalid YAML: document expands to more than 200000 values"),
+    ("x: " + "[" * 5000, "doc.yaml:1: x[0][0]...: invalid YAML: nested deeper than 64 levels"),
+    ("x: &a [1, *a]\n", "doc.yaml:1: x[1]: invalid YAML: recursive alias"),
+    ("a: 1\nb: x\x00y\n", "doc.yaml:2: invalid YAML: unacceptable character #x0000"),
+    ("a: " + "7" * 5000 + "\n", "doc.yaml: invalid YAML value: Exceeds the limit (4300 digits)"),
+])
+def test_documents_past_a_limit_are_refused_in_one_line(text, message) -> None:
+    with pytest.raises(ConfigError) as info:
+        parse_yaml(text, "doc.yaml")
+    assert str(info.value).startswith(message), str(info.value)
+    assert "\n" not in str(info.value) and len(str(info.value)) <= 400
+
+
+def test_aliases_within_the_limit_still_work() -> None:
+    data = parse_yaml(_alias_bomb(levels=4), "doc.yaml")  # 9^4 = 6,561 values
+    assert len(data["d"]) == 9 and data["d"][0][0][0] == ["lol"] * 9
+
+
+def test_a_file_over_the_size_limit_is_refused_before_it_is_read(tmp_path) -> None:
+    from fsm.config.limits import MAX_YAML_FILE_BYTES
+
+    path = tmp_path / "big.yaml"
+    with open(path, "wb") as handle:
+        handle.truncate(MAX_YAML_FILE_BYTES + 1)  # sparse: nothing to read in time
+    with pytest.raises(ConfigError, match="file is larger than 512 KiB"):
+        load_yaml(path)
+
+
+def test_describe_cuts_a_long_value_to_60_characters() -> None:
+    text = describe("x" * 10_000)
+    assert len(text) == 60 and text.endswith("...")
