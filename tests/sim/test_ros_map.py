@@ -173,3 +173,28 @@ def test_not_yaml_or_not_a_mapping(tmp_path: Path) -> None:
         load_ros_map(bad)
     with pytest.raises(ConfigError, match="not found"):
         load_ros_map(tmp_path / "nope.yaml")
+
+
+# ---------------------------------------------------------------------------------- size limits
+
+def _png_header(width: int, height: int) -> bytes:
+    import struct
+    import zlib
+
+    def chunk(kind: bytes, data: bytes) -> bytes:
+        return struct.pack(">I", len(data)) + kind + data + struct.pack(">I", zlib.crc32(kind + data) & 0xFFFFFFFF)
+    return (b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", struct.pack(">IIBBBBB", width, height, 8, 0, 0, 0, 0))
+            + chunk(b"IDAT", zlib.compress(b"\x00" * 1001)) + chunk(b"IEND", b""))
+
+
+@pytest.mark.parametrize(("name", "data"), [
+    ("big.pgm", b"P5\n20000 20000\n255\n" + b"\xfe" * 64),  # refused from the header
+    ("big.png", _png_header(20000, 20000)),  # Pillow's decompression-bomb limit, said our way
+    ("wide.png", _png_header(100_000, 1_001)),  # 100.1 M: under Pillow's limit, over ours
+])
+def test_a_map_image_over_the_cell_limit_is_refused_before_decoding(tmp_path, name, data) -> None:
+    from sim.maps.ros_map import read_image_channels
+
+    (tmp_path / name).write_bytes(data)
+    with pytest.raises(ConfigError, match=r"m\.yaml: image: .*larger than the limit of 100 M cells"):
+        read_image_channels(tmp_path / name, "m.yaml")
