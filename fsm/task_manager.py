@@ -136,6 +136,10 @@ class TaskManager:
                 was_ongoing.append(task)
             elif task.status is TaskStatus.PENDING and task.robot_name in self._queues:
                 pending.append((task.id if seq is None else seq, task))
+        lost_stations = sorted({self._tasks[task_id].goal_id for task_id in change.updates})
+        if lost_stations:
+            logger.warning("%d unfinished task(s) for station(s) not on this map (%s) are kept as "
+                           "failed", len(change.updates), _known(lost_stations))
         for robot, count in sorted(orphans.items()):
             logger.warning("task store holds %d task(s) for robot %r, which is not in the fleet "
                            "configuration; they are kept but not queued", count, robot)
@@ -182,7 +186,6 @@ class TaskManager:
         change.updates[task.id] = (version, None)
         change.event("failed", task.robot_name, version, reason, operator=None)
         change.apply.append(lambda: _copy_fields(version, task))
-        logger.warning("task %d: %s; kept as failed", task.id, reason)
 
     @property
     def restored_events(self) -> tuple[FleetEvent, ...]:
