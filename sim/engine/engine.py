@@ -96,7 +96,8 @@ class Engine:
         self.sensing = ObstacleSensing(LidarScanner(self.physics), robots, list(body_ids.values()),
                                        max(list(body_ids.values()) + self.physics.wall_body_ids + [0]))
         stations = {sid: (st.x_m, st.y_m) for sid, st in world.stations.items()}
-        self.traffic = TrafficStage(robots, world.grid, stations, enabled=opts.traffic_rules, poses=self.physics.pose_array,
+        self.traffic = TrafficStage(robots, world.grid, stations, enabled=opts.traffic_rules,
+                                    poses=self.physics.pose_array,
                                     emit=self._events.emit, count_decision=self._count_decision)
         self.sensing.robots_by_claims = opts.traffic_rules
         self._navigation = NavigationStage(robots, self.world, self.traffic, self.sensing, PLANNING_MARGIN_M)
@@ -104,7 +105,8 @@ class Engine:
             k: [body_ids[n] for n in v] for k, v in self.traffic.standing_aside().items()}
 
         for r in robots:
-            r.machine.add_listener(lambda change, r=r: self._events.state_changed(r.name, change, r.machine.giving_way_to))
+            r.machine.add_listener(
+                lambda change, r=r: self._events.state_changed(r.name, change, r.machine.giving_way_to))
         manager.subscribe(self._events.fleet_event)
         self._events.track_tasks(restored)
 
@@ -162,7 +164,7 @@ class Engine:
             self._inbox.apply_all()
             self.fleet.tick(self.sim_time_s)
             return self.snapshot()
-        steps = max(1, int(round(dt_s / PHYSICS_DT_S)))
+        steps = max(1, round(dt_s / PHYSICS_DT_S))
         for _ in range(steps):
             self._physics_step()
         return self.snapshot()

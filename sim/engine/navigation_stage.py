@@ -15,9 +15,9 @@ from collections.abc import Sequence
 import numpy as np
 
 from fsm.robot_fsm import RobotState
+from sim.engine.sensing import ObstacleSensing
 from sim.motion.navigation import NavMode
 from sim.motion.sim_robot import SimRobot
-from sim.engine.sensing import ObstacleSensing
 from sim.traffic.traffic_stage import TrafficStage
 from sim.world.world_info import WorldInfo
 

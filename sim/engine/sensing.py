@@ -10,15 +10,14 @@ from __future__ import annotations
 import dataclasses
 import math
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
 from sim.motion.local_obstacles import HIT_ROBOT, HIT_STANDING_ASIDE, ObstacleView, assess_scans
 from sim.motion.navigation import NavMode
 from sim.motion.sim_robot import SimRobot
-from sim.physics.lidar import LidarScanner, RayBatch
-from sim.physics.lidar import angles as lidar_angles
+from sim.physics.lidar import LidarScanner, RayBatch, angles as lidar_angles
 from sim.robots.footprint import Drive
 from sim.robots.robot_model import LidarSpec, RobotModel
 
@@ -35,7 +34,7 @@ class ScanState:
     """One robot's latest scan and how far it has driven since."""
 
     next_scan_s: float = 0.0
-    obstacles: ObstacleView = ObstacleView()
+    obstacles: ObstacleView = field(default_factory=ObstacleView)
     scanned_at_odometer_m: float = 0.0
     odometer_m: float = 0.0
     scan_cast: np.ndarray | None = None  # the last scan's rays as cast ...
@@ -90,7 +89,8 @@ class ObstacleSensing:
         directions = [self._motion_direction_robot_frame(r, tuple(rows[r.index])) for r in due]
         # Rays pointing behind the direction of motion cannot change the checks below; they are
         # cast only for a robot on screen.
-        masks = [None if r.name in shown else self._ray_cone(r.nav.model, d) for r, d in zip(due, directions)]
+        masks = [None if r.name in shown else self._ray_cone(r.nav.model, d)
+                 for r, d in zip(due, directions, strict=True)]
         batch = self._scanner.cast(names, specs, poses[[r.index for r in due]], masks)
         kinds = np.zeros(self._max_body_id + 2, dtype=np.int8)  # index -1 (no hit) is the last
         kinds[self._robot_body_list] = HIT_STANDING_ASIDE if self.robots_by_claims else HIT_ROBOT
@@ -108,7 +108,7 @@ class ObstacleSensing:
                 seg[batch.bodies[a:b] == body] = HIT_STANDING_ASIDE
         views = assess_scans([r.nav.model for r in due], directions, batch.ranges, batch.angles, kinds,
                              [spec.range_m for spec in specs], batch.counts.tolist())
-        for r, view in zip(due, views):
+        for r, view in zip(due, views, strict=True):
             self.state[r.name].obstacles = view
 
     def _ray_cone(self, model: RobotModel, direction_rad: float) -> np.ndarray:
@@ -126,7 +126,8 @@ class ObstacleSensing:
         if unit is None:
             a = lidar_angles(model.lidar)
             unit = self._ray_units[model.name] = (np.cos(a), np.sin(a))
-        return unit[0] * math.cos(direction_rad) + unit[1] * math.sin(direction_rad) >= math.cos(OBSTACLE_CONE_RAD) - 1e-9
+        cos_to_direction = unit[0] * math.cos(direction_rad) + unit[1] * math.sin(direction_rad)
+        return cos_to_direction >= math.cos(OBSTACLE_CONE_RAD) - 1e-9
 
     @staticmethod
     def _motion_direction_robot_frame(robot: SimRobot, pose: tuple[float, ...]) -> float:

@@ -15,7 +15,8 @@ EXIT_TIME_RAN_OUT = 3
 
 
 def configure(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("scenario", type=Path, help="scenario YAML file, or a bundled scenario's name (paper, hospital)")
+    parser.add_argument("scenario", type=Path,
+                        help="scenario YAML file, or a bundled scenario's name (paper, hospital)")
     parser.add_argument("--out", type=Path, required=True, help="output directory")
     parser.add_argument("--no-rules", action="store_true", help="turn the traffic rules off (baseline)")
     parser.add_argument("--seed", type=int, default=None, help="seed (0: nominal; others jitter starts and releases)")

@@ -27,7 +27,7 @@ def robot_snapshots(robots: Sequence[SimRobot], poses: np.ndarray, manager: Task
         task = machine.current_task
         path: tuple = ()
         if nav.path is not None and nav.mode is not NavMode.HOLD:
-            path = ((x, y),) + tuple(map(tuple, nav.remaining_path(x, y).tolist()))
+            path = ((x, y), *tuple(map(tuple, nav.remaining_path(x, y).tolist())))
         ranges = angles = None
         scan = sensing.state[r.name]
         if r.name in lidar_names and scan.ranges is not None:

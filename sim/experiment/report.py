@@ -198,7 +198,7 @@ def write_report(result: ExperimentResult, out_dir: str | Path, *, plots: bool =
                     "ratio": "Task time and path length relative to free flow per priority class (bar: median, "
                              "whiskers 5th-95th percentile). 1.0 = as fast as alone on the map.",
                     "trajectories": "Trajectories of the first seed, rules (left) and no rules (right): one colour "
-                                    "per robot, ▲ YIELD entry, ■ PASS entry, ○ start, × end."}  # noqa: RUF001
+                                    "per robot, ▲ YIELD entry, ■ PASS entry, ○ start, × end."}
         for key, name in plot_files.items():
             lines += [captions[key], "", f"![{key}]({name})", ""]
     lines += ["## Files", "",

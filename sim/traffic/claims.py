@@ -56,8 +56,8 @@ class ClaimGrid:
 
     def __init__(self, x0_m: float, y0_m: float, width_m: float, height_m: float) -> None:
         self.x0_m, self.y0_m = x0_m, y0_m
-        self.nx = int(math.ceil(width_m / CLAIM_CELL_M)) + 1
-        self.ny = int(math.ceil(height_m / CLAIM_CELL_M)) + 1
+        self.nx = math.ceil(width_m / CLAIM_CELL_M) + 1
+        self.ny = math.ceil(height_m / CLAIM_CELL_M) + 1
 
     def cells_of_points(self, xy: np.ndarray, radius_m: float) -> np.ndarray:
         """(K, S) flat cell ids of a disc of `radius_m` around each of the K points; -1 off the grid."""
@@ -73,9 +73,9 @@ class ClaimGrid:
             cells = self.cells_of_points(np.array([[x_m, y_m]]), footprint.radius_m + CLAIM_MARGIN_M)[0]
             return cells[cells >= 0]
         reach = footprint.bounding_radius_m + CLAIM_MARGIN_M
-        n = int(math.ceil(reach / CLAIM_CELL_M)) + 1
-        ix0 = int(math.floor((x_m - self.x0_m) / CLAIM_CELL_M))
-        iy0 = int(math.floor((y_m - self.y0_m) / CLAIM_CELL_M))
+        n = math.ceil(reach / CLAIM_CELL_M) + 1
+        ix0 = math.floor((x_m - self.x0_m) / CLAIM_CELL_M)
+        iy0 = math.floor((y_m - self.y0_m) / CLAIM_CELL_M)
         gx, gy = np.meshgrid(np.arange(ix0 - n, ix0 + n + 1), np.arange(iy0 - n, iy0 + n + 1))
         cx = self.x0_m + (gx + 0.5) * CLAIM_CELL_M - x_m
         cy = self.y0_m + (gy + 0.5) * CLAIM_CELL_M - y_m
@@ -90,7 +90,7 @@ class ClaimGrid:
 
 @lru_cache(maxsize=64)
 def _disc_stencil(radius_m: float) -> tuple[np.ndarray, np.ndarray]:
-    n = int(math.ceil(radius_m / CLAIM_CELL_M)) + 1
+    n = math.ceil(radius_m / CLAIM_CELL_M) + 1
     dx, dy = np.meshgrid(np.arange(-n, n + 1), np.arange(-n, n + 1))
     # a cell whose centre lies within the radius (plus half a cell: the point's own cell offset)
     keep = np.hypot(dx, dy) * CLAIM_CELL_M <= radius_m + 0.5 * CLAIM_CELL_M
@@ -121,7 +121,7 @@ def resolve_claims(grid: ClaimGrid, requests: Sequence[ClaimRequest]) -> dict[st
     order = sorted(range(len(requests)), key=lambda i: requests[i].rank)
     sample_cells = [grid.cells_of_points(r.path_xy, r.half_width_m) if len(r.path_xy) else
                     np.zeros((0, 1), dtype=np.int64) for r in requests]
-    committed_k = [min(len(r.path_xy), int(math.ceil(r.committed_m / CLAIM_SAMPLE_M)) + 1) for r in requests]
+    committed_k = [min(len(r.path_xy), math.ceil(r.committed_m / CLAIM_SAMPLE_M) + 1) for r in requests]
     pre_blocked: dict[int, int] = {}
     for i in order:  # bodies first, everyone: nobody may claim the floor another robot stands on
         cells = requests[i].body_cells

@@ -23,7 +23,7 @@ REFUGE_ARRIVAL_M = 0.1  # a robot stops within this of its refuge (the followers
 REFUGE_RING_STEP_M = 0.3
 REFUGE_NEAR_M = 3.0  # spots this near are tried in a straight line ...
 REFUGE_FAR_M = 8.0  # ... those up to this far through the planner
-REFUGE_PLANNED_TRIES = 6
+REFUGE_PLANNED_TRIES = 16
 REFUGE_DETOUR_FACTOR = 3.0  # a planned route to a spot may be this much longer than the straight line
 
 

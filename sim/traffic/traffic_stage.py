@@ -30,8 +30,15 @@ from sim.contract.events import DeadlockEvent, EngineEvent, MakeWayEvent, YieldB
 from sim.maps.occupancy_grid import OccupancyGrid
 from sim.motion.navigation import NavMode
 from sim.motion.sim_robot import SimRobot
-from sim.traffic.claims import (CLAIM_MARGIN_M, ClaimGrid, ClaimRequest, ClaimResult, resample_path,
-                                resolve_claims, stopping_distance_m)
+from sim.traffic.claims import (
+    CLAIM_MARGIN_M,
+    ClaimGrid,
+    ClaimRequest,
+    ClaimResult,
+    resample_path,
+    resolve_claims,
+    stopping_distance_m,
+)
 from sim.traffic.geometry import distance_to_polyline
 from sim.traffic.refuge import Keepout, find_refuge
 from sim.traffic.wait_for import chain, cycles
@@ -146,7 +153,7 @@ class TrafficStage:
     def _rank(self, r: SimRobot, pose: Sequence[float]) -> tuple[float, ...]:
         gw = self.giving.get(r.name)
         if gw is not None:  # just before the robot it gives way to while it moves out, just after it once out
-            return gw.precedence if r.nav.mode is NavMode.SIDESTEP else gw.precedence[:2] + (1.0,) + gw.precedence[3:]
+            return gw.precedence if r.nav.mode is NavMode.SIDESTEP else (*gw.precedence[:2], 1.0, *gw.precedence[3:])
         prio = r.machine.priority
         urgency = -1.0 if prio is None else float(prio)
         remaining = r.nav.remaining_m(tuple(pose)) if prio is not None else 0.0
@@ -164,7 +171,8 @@ class TrafficStage:
             ahead = nav.remaining_path(x, y)
             path = resample_path(np.vstack([[x, y], ahead]))
         fp = nav.footprint
-        half = fp.half_width_m if fp.is_circle else max(fp.half_width_m, fp.extent(nav.motion_yaw(tuple(pose)) - yaw)[0])
+        half = fp.half_width_m if fp.is_circle else \
+            max(fp.half_width_m, fp.extent(nav.motion_yaw(tuple(pose)) - yaw)[0])
         return ClaimRequest(r.name, rank, self._claims.body_cells(fp, x, y, yaw), path, half + CLAIM_MARGIN_M,
                             stopping_distance_m(nav.velocity.speed_mps, nav.model.max_decel_mps2))
 
@@ -195,7 +203,7 @@ class TrafficStage:
     def _give_way(self, b: str, a: str, now_s: float, rows: list, ranks: dict, keepouts: tuple[Keepout, ...],
                   on_decided: Callable[[str], None], station: str | None = None) -> bool:
         rb = self.robots[b]
-        precedence = ranks[a][:2] + (-1.0, ranks[a][3])  # just before `a`
+        precedence = (*ranks[a][:2], -1.0, ranks[a][3])  # just before `a`
         state = rb.machine.state
         if state == RobotState.WAIT_FOR_GOAL:
             route = self._refuge(b, a, rows, keepouts)

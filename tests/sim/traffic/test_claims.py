@@ -6,8 +6,14 @@ import numpy as np
 import pytest
 
 from sim.robots.footprint import Footprint
-from sim.traffic.claims import (CLAIM_SAMPLE_M, ClaimGrid, ClaimRequest, resample_path, resolve_claims,
-                                stopping_distance_m)
+from sim.traffic.claims import (
+    CLAIM_SAMPLE_M,
+    ClaimGrid,
+    ClaimRequest,
+    resample_path,
+    resolve_claims,
+    stopping_distance_m,
+)
 
 GRID = ClaimGrid(0.0, 0.0, 30.0, 10.0)
 TIAGO = Footprint.circle(0.54)
@@ -49,7 +55,7 @@ def test_claims_never_overlap_whatever_the_order():
         cells = {}
         for q in reqs:
             res = out[q.name]
-            k = int(round(res.free_m / CLAIM_SAMPLE_M))
+            k = round(res.free_m / CLAIM_SAMPLE_M)
             own = set(q.body_cells.tolist())
             if len(q.path_xy) and res.free_m > 0:
                 c = GRID.cells_of_points(q.path_xy[:k + 1], q.half_width_m).ravel()

@@ -6,6 +6,7 @@ urgent robot is the one that keeps moving.
 
 from __future__ import annotations
 
+import itertools
 import math
 
 import pytest
@@ -47,7 +48,7 @@ def test_four_robots_sent_to_one_station_all_arrive_one_at_a_time(tmp_path):
     assert_all_delivered_without_contact(e)
     # never two robots working at the station at once
     spans = sorted((t.arrived_at, t.finished_at) for t in e.all_tasks())
-    assert all(a[1] <= b[0] + 1e-6 for a, b in zip(spans, spans[1:]))
+    assert all(a[1] <= b[0] + 1e-6 for a, b in itertools.pairwise(spans))
 
 
 def test_two_robots_swapping_wards_both_arrive(tmp_path):

@@ -1,0 +1,73 @@
+"""What a scan means for the next control steps (`assess_scans`): walls, robots, the contact guard."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from sim.motion.local_obstacles import (
+    HIT_NOTHING_OR_WALL,
+    HIT_ROBOT,
+    HIT_STANDING_ASIDE,
+    ROBOT_STANDOFF_M,
+    assess_scans,
+    speed_limit_mps,
+)
+from sim.robots.robot_model import load_robot_model
+
+TIAGO = load_robot_model("tiago_base")
+RIDGEBACK = load_robot_model("ridgeback")
+RANGE_M = 3.0
+
+
+def scan_with(model, hits: list[tuple[float, float, int]]):
+    """A scan whose rays all miss except `hits`: (angle [rad], range from the sensor [m], kind)."""
+    angles = np.array([a for a, _, _ in hits] + [math.pi / 2 + 0.3])
+    ranges = np.array([r for _, r, _ in hits] + [RANGE_M])
+    kinds = np.array([k for _, _, k in hits] + [HIT_NOTHING_OR_WALL], dtype=np.int8)
+    return angles, ranges, kinds
+
+
+def view(model, hits, direction_rad=0.0):
+    angles, ranges, kinds = scan_with(model, hits)
+    (v,) = assess_scans([model], [direction_rad], ranges, angles, kinds, [RANGE_M], [len(ranges)])
+    return v
+
+
+@pytest.mark.parametrize("model", [TIAGO, RIDGEBACK], ids=lambda m: m.name)
+def test_a_wall_straight_ahead_is_its_distance_from_the_footprint_front(model):
+    v = view(model, [(0.0, 2.0, HIT_NOTHING_OR_WALL)])
+    assert v.ahead_m == pytest.approx(model.lidar_offset_x_m + 2.0 - model.footprint.front_m)
+
+
+def test_a_robot_ahead_is_kept_a_standoff_further_away_than_a_wall():
+    wall = view(TIAGO, [(0.0, 2.0, HIT_NOTHING_OR_WALL)])
+    robot = view(TIAGO, [(0.0, 2.0, HIT_ROBOT)])
+    assert robot.ahead_m == pytest.approx(wall.ahead_m - ROBOT_STANDOFF_M)
+    assert robot.near_m is not None
+
+
+def test_a_robot_standing_aside_is_not_braked_for_but_still_counts_for_the_contact_guard():
+    v = view(TIAGO, [(0.0, 1.0, HIT_STANDING_ASIDE)])
+    assert v.ahead_m is None and v.near_m is None
+    close = view(TIAGO, [(0.0, TIAGO.radius_m - TIAGO.lidar_offset_x_m + 0.02, HIT_STANDING_ASIDE)])
+    assert close.clearance_m == pytest.approx(0.02, abs=1e-9)
+    assert speed_limit_mps(close, TIAGO) == 0.0
+
+
+def test_returns_behind_the_direction_of_motion_do_not_stop_the_robot():
+    v = view(RIDGEBACK, [(math.pi, 0.9, HIT_NOTHING_OR_WALL)], direction_rad=0.0)
+    assert v.ahead_m is None
+    assert speed_limit_mps(v, RIDGEBACK) == RIDGEBACK.max_speed_mps
+
+
+def test_the_batch_gives_each_robot_what_it_alone_would_get():
+    one = view(TIAGO, [(0.1, 1.5, HIT_NOTHING_OR_WALL)])
+    two = view(RIDGEBACK, [(-0.2, 2.5, HIT_ROBOT)], direction_rad=0.3)
+    a1, r1, k1 = scan_with(TIAGO, [(0.1, 1.5, HIT_NOTHING_OR_WALL)])
+    a2, r2, k2 = scan_with(RIDGEBACK, [(-0.2, 2.5, HIT_ROBOT)])
+    both = assess_scans([TIAGO, RIDGEBACK], [0.0, 0.3], np.concatenate([r1, r2]), np.concatenate([a1, a2]),
+                        np.concatenate([k1, k2]), [RANGE_M, RANGE_M], [len(r1), len(r2)])
+    assert both == [one, two]
