@@ -25,9 +25,11 @@ from typing import Any
 import numpy as np
 
 from fsm.fleet import Fleet
+from fsm.robot_fsm import StateChange
 from fsm.task import Task
 from fsm.task_store import TaskStore
 from sim.contract import commands as cmds
+from sim.contract.engine_api import EngineAPI
 from sim.contract.events import EngineEvent
 from sim.contract.snapshot import Changes, Snapshot
 from sim.engine.command_inbox import CommandInbox
@@ -105,8 +107,7 @@ class Engine:
             k: [body_ids[n] for n in v] for k, v in self.traffic.standing_aside().items()}
 
         for r in robots:
-            r.machine.add_listener(
-                lambda change, r=r: self._events.state_changed(r.name, change, r.machine.giving_way_to))
+            r.machine.add_listener(self._state_listener(r))
         manager.subscribe(self._events.fleet_event)
         self._events.track_tasks(restored)
 
@@ -219,9 +220,18 @@ class Engine:
                                     for r in self.robots.values()), PHYSICS_DT_S)
         for contact in self.physics.new_contacts():
             self.metrics.record_contact(contact[0] == "robot")
-            self._events.contact(tuple(contact))
+            self._events.contact(contact)
         self._navigation.arrive(arrivals)
         self._navigation.watch_progress(new_poses, self.sim_time_s)
 
+    def _state_listener(self, r: SimRobot) -> Callable[[StateChange], None]:
+        def listener(change: StateChange) -> None:
+            self._events.state_changed(r.name, change, r.machine.giving_way_to)
+        return listener
+
     def _count_decision(self, robot: str, action: GiveWayAction) -> None:
         (self.metrics.yields if action is GiveWayAction.YIELD else self.metrics.passes)[robot] += 1
+
+
+def _implements_the_contract(engine: Engine) -> EngineAPI:
+    return engine  # the type checker proves that Engine satisfies EngineAPI

@@ -11,6 +11,7 @@ from fsm.robot_fsm import StateChange
 from fsm.task import Task
 from sim.contract.events import CollisionEvent, EngineEvent, StateEvent, TaskEvent
 from sim.contract.snapshot import Changes
+from sim.physics.physics_world import Contact
 
 log = logging.getLogger(__name__)
 
@@ -76,9 +77,9 @@ class EventLog:
             self.emit(TaskEvent(self._clock(), event.task.robot_name, event.task.id, event.task.status.value,
                                 event.kind))
 
-    def contact(self, contact: tuple[str, ...]) -> None:
-        """A new contact episode from the physics: ("robot", a, b) or ("wall", robot, ...)."""
-        if contact[0] == "robot":
-            self.emit(CollisionEvent(self._clock(), (contact[1], contact[2])))
+    def contact(self, contact: Contact) -> None:
+        """A new contact episode from the physics: between two robots, or a robot and a wall."""
+        if contact.kind == "robot" and contact.b is not None:
+            self.emit(CollisionEvent(self._clock(), (contact.a, contact.b)))
         else:
-            self.emit(CollisionEvent(self._clock(), (contact[1],), wall=True))
+            self.emit(CollisionEvent(self._clock(), (contact.a,), wall=True))

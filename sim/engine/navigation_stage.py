@@ -27,6 +27,11 @@ HOME_TOLERANCE_M = 0.5  # an idle robot this near its home stays where it is
 HOME_RETRY_S = 10.0  # an idle robot that found no way home tries again after this long
 
 
+def _pose(poses: np.ndarray, row: int) -> tuple[float, float, float]:
+    x, y, yaw = poses[row].tolist()
+    return x, y, yaw
+
+
 class NavigationStage:
     """Owns what each robot's drive last saw of its machine (state and task)."""
 
@@ -40,7 +45,7 @@ class NavigationStage:
         self._sensing = sensing
         self._margin_m = planning_margin_m
         self._seen_state = {r.name: r.machine.state for r in robots}
-        self._last_replan_key: dict[str, tuple] = {}  # where it was and what blocked it at its last re-plan
+        self._last_replan_key: dict[str, tuple[object, ...]] = {}  # where it was and what blocked it at its last re-plan
         self._homes = dict(homes or {})
         self._homing: set[str] = set()
         self._home_retry_s: dict[str, float] = {}
@@ -60,8 +65,9 @@ class NavigationStage:
         making_way = self._traffic.making_way_for(name)
         if state == RobotState.NAVIGATE_TO_GOAL and task_id is not None:
             if task_id != nav.task_id or nav.mode is not NavMode.GOAL:
-                pose = tuple(poses[r.index])
+                pose = _pose(poses, r.index)
                 goal_id = machine.current_goal_id
+                assert goal_id is not None  # a task always has a station
                 if task_id != nav.task_id:
                     station = self._world.stations[goal_id]
                     ok = nav.set_goal(task_id, (station.x_m, station.y_m), pose, now_s)
@@ -71,7 +77,7 @@ class NavigationStage:
                     self.fail(name, f"no path to station {goal_id!r} from ({pose[0]:.2f}, {pose[1]:.2f})")
         elif state == RobotState.YIELD:
             if entered:
-                self._traffic.start_yield(name, tuple(poses[r.index]), now_s)
+                self._traffic.start_yield(name, _pose(poses, r.index), now_s)
         elif state == RobotState.WAIT_FOR_GOAL:
             if making_way is None and name not in self._homing:
                 if nav.goal_xy is not None or nav.mode is not NavMode.HOLD:
@@ -113,7 +119,7 @@ class NavigationStage:
     # ---- drive -----------------------------------------------------------------------------------
     def commands(self, poses: np.ndarray, dt_s: float) -> tuple[np.ndarray, list[str]]:
         """Velocity commands (rows of vx, vy, wz by physics row) and the robots that arrived."""
-        commands: list = [None] * len(self._robots)
+        commands: list[tuple[float, float, float]] = [(0.0, 0.0, 0.0)] * len(self._robots)
         arrivals = []
         pose_rows = poses.tolist()  # plain floats: the controllers' scalar arithmetic is faster on them
         for r in self._robots:
@@ -136,9 +142,9 @@ class NavigationStage:
     # ---- progress watch --------------------------------------------------------------------------
     def watch_progress(self, poses: np.ndarray, now_s: float) -> None:
         for r in self._robots:
-            self._watch(r, tuple(poses[r.index]), now_s)
+            self._watch(r, _pose(poses, r.index), now_s)
 
-    def _watch(self, r: SimRobot, pose: tuple, now_s: float) -> None:
+    def _watch(self, r: SimRobot, pose: tuple[float, float, float], now_s: float) -> None:
         verdict = r.nav.progress(pose, now_s, waiting=self._traffic.is_waiting(r.name))
         if verdict == "replan":
             path = r.nav.remaining_path(pose[0], pose[1])

@@ -22,7 +22,7 @@ class RunMetrics:
     """Distance each robot drove [m]."""
     task_path_length_m: dict[int, float] = field(default_factory=lambda: defaultdict(float))
     """Distance driven while each task was the robot's current one [m]."""
-    state_time_s: dict[str, Counter[str]] = field(default_factory=dict)
+    state_time_s: dict[str, dict[str, float]] = field(default_factory=dict)
     """Sim seconds each robot spent in each leaf state [s]."""
     state_entries: dict[str, Counter[str]] = field(default_factory=dict)
     """How often each robot entered each leaf state (the initial WAIT_FOR_GOAL counts once)."""
@@ -38,7 +38,7 @@ class RunMetrics:
     def __post_init__(self) -> None:
         for name in self.robot_names:
             self.path_length_m.setdefault(name, 0.0)
-            self.state_time_s.setdefault(name, Counter())
+            self.state_time_s.setdefault(name, defaultdict(float))
             self.state_entries.setdefault(name, Counter({RobotState.WAIT_FOR_GOAL: 1}))
 
     def record_motion(self, moves: Iterable[tuple[str, float, str, int | None]], dt_s: float) -> None:

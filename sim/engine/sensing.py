@@ -86,12 +86,14 @@ class ObstacleSensing:
         names = [r.name for r in due]
         specs: list[LidarSpec] = [r.nav.model.lidar if r.name in shown else self._obstacle_specs[r.name] for r in due]
         rows = poses.tolist()
-        directions = [self._motion_direction_robot_frame(r, tuple(rows[r.index])) for r in due]
+        directions = [self._motion_direction_robot_frame(r, (rows[r.index][0], rows[r.index][1], rows[r.index][2]))
+                      for r in due]
         # Rays pointing behind the direction of motion cannot change the checks below; they are
         # cast only for a robot on screen.
         masks = [None if r.name in shown else self._ray_cone(r.nav.model, d)
                  for r, d in zip(due, directions, strict=True)]
         batch = self._scanner.cast(names, specs, poses[[r.index for r in due]], masks)
+        assert batch is not None  # robots were due
         kinds = np.zeros(self._max_body_id + 2, dtype=np.int8)  # index -1 (no hit) is the last
         kinds[self._robot_body_list] = HIT_STANDING_ASIDE if self.robots_by_claims else HIT_ROBOT
         kinds = kinds[batch.bodies]
@@ -130,7 +132,7 @@ class ObstacleSensing:
         return cos_to_direction >= math.cos(OBSTACLE_CONE_RAD) - 1e-9
 
     @staticmethod
-    def _motion_direction_robot_frame(robot: SimRobot, pose: tuple[float, ...]) -> float:
+    def _motion_direction_robot_frame(robot: SimRobot, pose: tuple[float, float, float]) -> float:
         if robot.nav.model.drive is Drive.DIFFERENTIAL:
             return 0.0
         return robot.nav.motion_yaw(pose) - pose[2]

@@ -25,7 +25,7 @@ def robot_snapshots(robots: Sequence[SimRobot], poses: np.ndarray, manager: Task
         model = nav.model
         x, y, yaw = (float(v) for v in poses[r.index])
         task = machine.current_task
-        path: tuple = ()
+        path: tuple[tuple[float, float], ...] = ()
         if nav.path is not None and nav.mode is not NavMode.HOLD:
             path = ((x, y), *tuple(map(tuple, nav.remaining_path(x, y).tolist())))
         ranges = angles = None

@@ -70,7 +70,7 @@ class ClaimGrid:
     def body_cells(self, footprint: Footprint, x_m: float, y_m: float, yaw_rad: float) -> np.ndarray:
         """Flat cell ids covered by `footprint` at the pose, grown by CLAIM_MARGIN_M."""
         if footprint.is_circle:
-            cells = self.cells_of_points(np.array([[x_m, y_m]]), footprint.radius_m + CLAIM_MARGIN_M)[0]
+            cells: np.ndarray = self.cells_of_points(np.array([[x_m, y_m]]), footprint.radius_m + CLAIM_MARGIN_M)[0]
             return cells[cells >= 0]
         reach = footprint.bounding_radius_m + CLAIM_MARGIN_M
         n = math.ceil(reach / CLAIM_CELL_M) + 1

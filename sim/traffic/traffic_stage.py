@@ -45,6 +45,9 @@ from sim.traffic.wait_for import chain, cycles
 
 log = logging.getLogger(__name__)
 
+Rows = list[list[float]]  # poses by physics row: x [m], y [m], yaw [rad]
+Ranks = dict[str, tuple[float, ...]]  # precedence by robot: the smallest claims first
+
 
 class GiveWayAction(enum.StrEnum):
     """How a robot gives way (the events and the console keep these names)."""
@@ -156,7 +159,7 @@ class TrafficStage:
             return gw.precedence if r.nav.mode is NavMode.SIDESTEP else (*gw.precedence[:2], 1.0, *gw.precedence[3:])
         prio = r.machine.priority
         urgency = -1.0 if prio is None else float(prio)
-        remaining = r.nav.remaining_m(tuple(pose)) if prio is not None else 0.0
+        remaining = r.nav.remaining_m((pose[0], pose[1], pose[2])) if prio is not None else 0.0
         # more urgent first; on equal priority the robot with more path left (paper Sect. 4.2)
         return (-urgency, -remaining, 0.0, float(r.index))
 
@@ -172,7 +175,7 @@ class TrafficStage:
             path = resample_path(np.vstack([[x, y], ahead]))
         fp = nav.footprint
         half = fp.half_width_m if fp.is_circle else \
-            max(fp.half_width_m, fp.extent(nav.motion_yaw(tuple(pose)) - yaw)[0])
+            max(fp.half_width_m, fp.extent(nav.motion_yaw((x, y, yaw)) - yaw)[0])
         return ClaimRequest(r.name, rank, self._claims.body_cells(fp, x, y, yaw), path, half + CLAIM_MARGIN_M,
                             stopping_distance_m(nav.velocity.speed_mps, nav.model.max_decel_mps2))
 
@@ -185,7 +188,7 @@ class TrafficStage:
             self._count(a, GiveWayAction.PASS)
             on_decided(a)
 
-    def _clear_the_way(self, a: str, b: str, now_s: float, rows: list, ranks: dict,
+    def _clear_the_way(self, a: str, b: str, now_s: float, rows: Rows, ranks: Ranks,
                        on_decided: Callable[[str], None]) -> None:
         """`a` waits for the less urgent `b`: `b` gives way if it can move, else `a` goes around."""
         rb = self.robots[b]
@@ -200,7 +203,7 @@ class TrafficStage:
             return
         self._plan_around(a, b, now_s, rows)
 
-    def _give_way(self, b: str, a: str, now_s: float, rows: list, ranks: dict, keepouts: tuple[Keepout, ...],
+    def _give_way(self, b: str, a: str, now_s: float, rows: Rows, ranks: Ranks, keepouts: tuple[Keepout, ...],
                   on_decided: Callable[[str], None], station: str | None = None) -> bool:
         rb = self.robots[b]
         precedence = (*ranks[a][:2], -1.0, ranks[a][3])  # just before `a`
@@ -245,7 +248,7 @@ class TrafficStage:
         self.yield_blocked.discard(name)
         r.nav.start_route(route)
 
-    def _refuge(self, b: str, a: str, rows: list, keepouts: tuple[Keepout, ...]) -> np.ndarray | None:
+    def _refuge(self, b: str, a: str, rows: Rows, keepouts: tuple[Keepout, ...]) -> np.ndarray | None:
         rb, ra = self.robots[b], self.robots[a]
         pa = rows[ra.index]
         others = [(rows[o.index][0], rows[o.index][1], o.nav.footprint.bounding_radius_m)
@@ -258,7 +261,7 @@ class TrafficStage:
         radius = rb.nav.planner.robot_radius_m + 0.5 * rb.nav.planner.margin_m
         return find_refuge(self._grid, rb.nav.planner, (pb[0], pb[1]), radius, keepouts, others, avoid)
 
-    def _keepout(self, a: str, b: str, rows: list) -> Keepout:
+    def _keepout(self, a: str, b: str, rows: Rows) -> Keepout:
         """`a`'s corridor ahead, as far from it as `b`'s centre must stay."""
         ra, rb = self.robots[a], self.robots[b]
         pa = rows[ra.index]
@@ -270,13 +273,13 @@ class TrafficStage:
         clearance = ra.nav.footprint.half_width_m + across_b + 2.0 * CLAIM_MARGIN_M + KEEPOUT_QUANTUM_M
         return Keepout(pts, clearance)
 
-    def _in_corridor(self, a: str, b: str, rows: list) -> bool:
+    def _in_corridor(self, a: str, b: str, rows: Rows) -> bool:
         """Whether `a` stands in `b`'s corridor ahead (it would block it, head-on or from behind)."""
         ko = self._keepout(b, a, rows)
         p = rows[self.robots[a].index]
         return len(ko.path_xy) > 1 and distance_to_polyline(p[0], p[1], ko.path_xy) < ko.clearance_m
 
-    def _plan_around(self, a: str, b: str, now_s: float, rows: list) -> None:
+    def _plan_around(self, a: str, b: str, now_s: float, rows: Rows) -> None:
         """`b` cannot move out of `a`'s way: `a` plans around it (not too often)."""
         key = (a, b)
         if now_s - self._replanned_around.get(key, -math.inf) < REPLAN_AROUND_EVERY_S:
@@ -288,10 +291,10 @@ class TrafficStage:
         pb = rows[rb.index]
         pa = rows[ra.index]
         blocked = [(pb[0], pb[1], rb.nav.footprint.bounding_radius_m + BLOCKED_ROBOT_MARGIN_M)]
-        ra.nav.replan(tuple(pa), now_s, blocked, reset_progress=False)
+        ra.nav.replan((pa[0], pa[1], pa[2]), now_s, blocked, reset_progress=False)
 
     # ---- deadlocks -------------------------------------------------------------------------------
-    def _resolve_deadlocks(self, now_s: float, rows: list, ranks: dict, on_decided: Callable[[str], None]) -> None:
+    def _resolve_deadlocks(self, now_s: float, rows: Rows, ranks: Ranks, on_decided: Callable[[str], None]) -> None:
         for cycle in cycles(self.waits_for):
             if len(cycle) < 2 or any(n in self.giving for n in cycle):
                 continue
@@ -309,12 +312,12 @@ class TrafficStage:
     def _bound_for(self, station: str) -> list[SimRobot]:
         return [r for r in self._order if r.machine.current_goal_id == station and r.machine.state.in_task]
 
-    def _near(self, r: SimRobot, station: str, rows: list) -> bool:
+    def _near(self, r: SimRobot, station: str, rows: Rows) -> bool:
         sx, sy = self._stations[station]
         p = rows[r.index]
         return math.hypot(p[0] - sx, p[1] - sy) <= STATION_QUEUE_RADIUS_M
 
-    def _holder(self, station: str, rows: list, ranks: dict) -> SimRobot | None:
+    def _holder(self, station: str, rows: Rows, ranks: Ranks) -> SimRobot | None:
         """The robot the station is for now: the one working there, else the most urgent near it
         that is not queueing."""
         bound = self._bound_for(station)
@@ -325,7 +328,7 @@ class TrafficStage:
                 (self.giving.get(r.name) is None or self.giving[r.name].action is not GiveWayAction.QUEUE)]
         return min(near, key=lambda r: ranks[r.name]) if near else None
 
-    def _queue_at_stations(self, now_s: float, rows: list, ranks: dict, on_decided: Callable[[str], None]) -> None:
+    def _queue_at_stations(self, now_s: float, rows: Rows, ranks: Ranks, on_decided: Callable[[str], None]) -> None:
         for station in self._stations:
             holder = self._holder(station, rows, ranks)
             if holder is None:
@@ -342,7 +345,7 @@ class TrafficStage:
                                      fp.bounding_radius_m + 2.0 * CLAIM_MARGIN_M + KEEPOUT_QUANTUM_M)
                 self._give_way(r.name, holder.name, now_s, rows, ranks, (own, at_station), on_decided, station)
 
-    def _station_free_for(self, name: str, station: str, rows: list) -> bool:
+    def _station_free_for(self, name: str, station: str, rows: Rows) -> bool:
         """Whether `name`, queueing for `station`, may go: nobody works there or heads in, and no
         more urgent robot queues for it."""
         others = [r for r in self._bound_for(station) if r.name != name]
@@ -373,7 +376,7 @@ class TrafficStage:
         return name if prio is None else f"{name} (p{prio})"
 
     # ---- releases --------------------------------------------------------------------------------
-    def _release(self, now_s: float, rows: list, on_decided: Callable[[str], None]) -> None:
+    def _release(self, now_s: float, rows: Rows, on_decided: Callable[[str], None]) -> None:
         for name, gw in list(self.giving.items()):
             r = self.robots[name]
             state = r.machine.state
@@ -413,7 +416,7 @@ class TrafficStage:
                 r.machine.clear()
                 on_decided(r.name)
 
-    def _may_go_on(self, name: str, gw: GivingWay, now_s: float, rows: list) -> bool:
+    def _may_go_on(self, name: str, gw: GivingWay, now_s: float, rows: Rows) -> bool:
         if gw.station is not None:
             return self._station_free_for(name, gw.station, rows)
         if now_s - gw.since_s >= GIVE_WAY_TIMEOUT_S:
