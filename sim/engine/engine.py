@@ -45,7 +45,8 @@ from sim.motion.navigation import RobotNavigator
 from sim.motion.sim_robot import SimRobot
 from sim.physics.lidar import LidarScanner
 from sim.physics.physics_world import PhysicsWorld
-from sim.traffic.traffic_stage import GiveWayAction, TrafficStage
+from sim.traffic.giving_way import GiveWayAction
+from sim.traffic.traffic_stage import TrafficStage
 from sim.world.scenario import Scenario, load_scenario
 from sim.world.world_info import WorldInfo, resolve_world
 

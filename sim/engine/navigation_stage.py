@@ -45,7 +45,8 @@ class NavigationStage:
         self._sensing = sensing
         self._margin_m = planning_margin_m
         self._seen_state = {r.name: r.machine.state for r in robots}
-        self._last_replan_key: dict[str, tuple[object, ...]] = {}  # where it was and what blocked it at its last re-plan
+        # where each robot was, and what blocked it, at its last re-plan
+        self._last_replan_key: dict[str, tuple[object, ...]] = {}
         self._homes = dict(homes or {})
         self._homing: set[str] = set()
         self._home_retry_s: dict[str, float] = {}

@@ -17,11 +17,9 @@ into the same floor. The waits form a wait-for graph (`sim.traffic.wait_for`):
 
 from __future__ import annotations
 
-import enum
 import logging
 import math
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass
 
 import numpy as np
 
@@ -33,14 +31,14 @@ from sim.motion.sim_robot import SimRobot
 from sim.traffic.claims import (
     CLAIM_MARGIN_M,
     ClaimGrid,
-    ClaimRequest,
     ClaimResult,
     resample_path,
     resolve_claims,
-    stopping_distance_m,
 )
 from sim.traffic.geometry import distance_to_polyline
+from sim.traffic.giving_way import GiveWayAction, GivingWay
 from sim.traffic.refuge import Keepout, find_refuge
+from sim.traffic.robot_claims import claim_request, speed_cap_mps
 from sim.traffic.wait_for import chain, cycles
 
 log = logging.getLogger(__name__)
@@ -49,19 +47,7 @@ Rows = list[list[float]]  # poses by physics row: x [m], y [m], yaw [rad]
 Ranks = dict[str, tuple[float, ...]]  # precedence by robot: the smallest claims first
 
 
-class GiveWayAction(enum.StrEnum):
-    """How a robot gives way (the events and the console keep these names)."""
-
-    YIELD = "yield"  # paper Sect. 4.2: step out of a more urgent robot's way and wait
-    PASS = "pass"  # paper Sect. 4.2: stop and wait for a more urgent robot to go by
-    CLEAR = "clear"  # the other robot has gone by: carry on
-    MAKE_WAY = "make_way"  # an idle robot moves out of a busy robot's way (ours)
-    QUEUE = "queue"  # a robot waits near its station while another works there (ours)
-
-
 WAIT_FREE_M = 0.35  # a robot that may drive less than this along its path is waiting [m]
-STOP_GAP_M = 0.05  # ... and stops this short of the end of its claim [m]
-BRAKING_FRACTION = 0.7  # of the deceleration limit, braking towards the end of a claim
 GIVE_WAY_TIMEOUT_S = 60.0  # a robot gives way at most this long, then tries again
 GIVE_WAY_STUCK_S = 2.0  # a robot whose way out is blocked this long looks for another
 REPLAN_AROUND_EVERY_S = 5.0  # planning around a robot that cannot move, at most this often
@@ -73,20 +59,6 @@ BLOCKING_SEARCH_RADIUS_M = 3.0
 # One robot at a station at a time: another robot bound for it that comes this near waits at a
 # spot off the way (ours).
 STATION_QUEUE_RADIUS_M = 3.0
-
-
-@dataclass
-class GivingWay:
-    """A robot out of another's way, or on its way out."""
-
-    for_robot: str
-    action: GiveWayAction
-    since_s: float
-    keepouts: tuple[Keepout, ...]
-    precedence: tuple[float, ...]  # the rank it borrows while it moves out
-    leave_xy: tuple[float, float]  # where it left its way (paper Sect. 4.2: released once passed)
-    station: str | None = None  # QUEUE: the station it waits for
-    stuck_since_s: float | None = None  # its way out has been blocked since
 
 
 class TrafficStage:
@@ -117,7 +89,7 @@ class TrafficStage:
     def apply(self, poses: np.ndarray, now_s: float, on_decided: Callable[[str], None]) -> None:
         rows = poses.tolist()
         ranks = {r.name: self._rank(r, rows[r.index]) for r in self._order}
-        requests = [self._request(r, rows[r.index], ranks[r.name]) for r in self._order]
+        requests = [claim_request(self._claims, r, rows[r.index], ranks[r.name]) for r in self._order]
         self.results = resolve_claims(self._claims, requests)
         wanting = {q.name for q in requests if len(q.path_xy) > 1}
         blocked = {n: res.blocked_by for n, res in self.results.items()
@@ -126,7 +98,7 @@ class TrafficStage:
                           if self.results[n].free_m < WAIT_FREE_M or self.robots[n].nav.velocity.speed_mps < 0.05}
         for r in self._order:
             res = self.results[r.name]
-            r.nav.traffic_cap_mps = None if res.complete else self._cap(r, res.free_m)
+            r.nav.traffic_cap_mps = None if res.complete else speed_cap_mps(r, res.free_m)
         self._release(now_s, rows, on_decided)
         ranks = {r.name: self._rank(r, rows[r.index]) for r in self._order}  # releases change ranks
         self._resolve_deadlocks(now_s, rows, ranks, on_decided)
@@ -148,11 +120,6 @@ class TrafficStage:
             else:
                 self._clear_the_way(a, b, now_s, rows, ranks, on_decided)
 
-    @staticmethod
-    def _cap(r: SimRobot, free_m: float) -> float:
-        gap = free_m - STOP_GAP_M
-        return 0.0 if gap <= 0.0 else math.sqrt(2.0 * BRAKING_FRACTION * r.nav.model.max_decel_mps2 * gap)
-
     def _rank(self, r: SimRobot, pose: Sequence[float]) -> tuple[float, ...]:
         gw = self.giving.get(r.name)
         if gw is not None:  # just before the robot it gives way to while it moves out, just after it once out
@@ -162,22 +129,6 @@ class TrafficStage:
         remaining = r.nav.remaining_m((pose[0], pose[1], pose[2])) if prio is not None else 0.0
         # more urgent first; on equal priority the robot with more path left (paper Sect. 4.2)
         return (-urgency, -remaining, 0.0, float(r.index))
-
-    def _request(self, r: SimRobot, pose: Sequence[float], rank: tuple[float, ...]) -> ClaimRequest:
-        x, y, yaw = pose[0], pose[1], pose[2]
-        nav = r.nav
-        path = np.zeros((0, 2))
-        state = r.machine.state
-        moving = nav.mode is not NavMode.HOLD
-        wants = moving or (state == RobotState.PASS and nav.path is not None)
-        if wants and nav.path is not None:
-            ahead = nav.remaining_path(x, y)
-            path = resample_path(np.vstack([[x, y], ahead]))
-        fp = nav.footprint
-        half = fp.half_width_m if fp.is_circle else \
-            max(fp.half_width_m, fp.extent(nav.motion_yaw((x, y, yaw)) - yaw)[0])
-        return ClaimRequest(r.name, rank, self._claims.body_cells(fp, x, y, yaw), path, half + CLAIM_MARGIN_M,
-                            stopping_distance_m(nav.velocity.speed_mps, nav.model.max_decel_mps2))
 
     # ---- waiting and giving way -------------------------------------------------------------------
     def _wait_for_more_urgent(self, a: str, b: str, on_decided: Callable[[str], None]) -> None:
