@@ -10,15 +10,21 @@ import time
 from PySide6.QtCore import QEventLoop, QTimer
 from PySide6.QtWidgets import QApplication
 
+from console.xcb_libraries import check_xcb_libraries
+
 log = logging.getLogger(__name__)
 
 
 def ensure_application(offscreen: bool = False) -> QApplication:
-    """The process's QApplication (made on first use; `offscreen` picks the headless platform)."""
+    """The process's QApplication (made on first use; `offscreen` picks the headless platform).
+
+    Before Qt starts on X11, the libraries of its xcb plugin are checked: a missing one raises
+    `MissingSystemLibraries` naming the `apt install` that fixes it (Qt itself would abort)."""
     if offscreen:
         os.environ["QT_QPA_PLATFORM"] = "offscreen"
     app = QApplication.instance()
     if app is None:
+        check_xcb_libraries()
         app = QApplication(sys.argv[:1])
         app.setApplicationName("hospital-fleet")
         app.setApplicationDisplayName("hospital-fleet console")
