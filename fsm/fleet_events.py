@@ -36,9 +36,12 @@ class FleetEventKind(enum.StrEnum):
     PREEMPTED = "preempted"  # an ongoing task went back to pending (front of its priority) for a more urgent one
     REPRIORITISED = "reprioritised"  # operator changed a task's priority (`detail`: "old -> new")
     RESTORED = "restored"  # on startup, a task that was ongoing when the manager stopped is pending again
+    REASSIGNED = "reassigned"  # a pending task moved to another robot (`robot`: the new one; `detail`: why)
     # About one robot (`robot` set, `task` None).
     ROBOT_PAUSED = "robot_paused"
     ROBOT_RESUMED = "robot_resumed"
+    OUT_OF_SERVICE = "out_of_service"  # the robot takes no new task; its queue went to the others
+    BACK_IN_SERVICE = "back_in_service"
     # About the whole fleet (`robot` and `task` None).
     EMERGENCY_STOP = "emergency_stop"
     EMERGENCY_RELEASED = "emergency_released"
@@ -46,8 +49,8 @@ class FleetEventKind(enum.StrEnum):
 
 K = FleetEventKind
 TASK_EVENT_KINDS: frozenset[str] = frozenset({K.ASSIGNED, K.STARTED, K.ARRIVED, K.COMPLETED, K.CANCELLED, K.FAILED,
-                                             K.PREEMPTED, K.REPRIORITISED, K.RESTORED})
-ROBOT_EVENT_KINDS: frozenset[str] = frozenset({K.ROBOT_PAUSED, K.ROBOT_RESUMED})
+                                             K.PREEMPTED, K.REPRIORITISED, K.RESTORED, K.REASSIGNED})
+ROBOT_EVENT_KINDS: frozenset[str] = frozenset({K.ROBOT_PAUSED, K.ROBOT_RESUMED, K.OUT_OF_SERVICE, K.BACK_IN_SERVICE})
 FLEET_EVENT_KINDS: frozenset[str] = frozenset({K.EMERGENCY_STOP, K.EMERGENCY_RELEASED})
 del K
 EVENT_KINDS: frozenset[str] = TASK_EVENT_KINDS | ROBOT_EVENT_KINDS | FLEET_EVENT_KINDS

@@ -31,6 +31,7 @@ from typing import Any
 
 from fsm.config.errors import ConfigError, TaskRejected
 from fsm.config.fleet_config import FleetConfig
+from fsm.dispatch import DispatchChoice, TravelTime, choose_robot
 from fsm.fleet_events import FleetEvent
 from fsm.task import Task, TaskStatus
 from fsm.task_fields import priority_problem, wait_time_problem
@@ -45,6 +46,7 @@ Observer = Callable[[FleetEvent], None]
 
 _STATE_PAUSED = "paused_robots"
 _STATE_ESTOP = "emergency_stopped"
+_STATE_OUT = "out_of_service_robots"
 
 
 def _default_operator() -> str:
@@ -109,6 +111,7 @@ class TaskManager:
         self._queues: dict[str, RobotQueue] = {name: RobotQueue(name) for name in config.robots}
         self._ongoing: dict[str, Task | None] = {name: None for name in config.robots}
         self._paused: set[str] = set()
+        self._out_of_service: set[str] = set()
         self._estop = False
         self._observers: list[Observer] = []
         self._outbox: deque[FleetEvent] = deque()
@@ -168,6 +171,10 @@ class TaskManager:
             raise self._damaged(_STATE_ESTOP, "must be true or false")
         self._paused = set(paused) & set(self._queues)
         self._estop = estop
+        out = self._store.state(_STATE_OUT, [])
+        if not isinstance(out, list) or not all(isinstance(n, str) for n in out):
+            raise self._damaged(_STATE_OUT, "must be a list of robot names")
+        self._out_of_service = set(out) & set(self._queues)
         if self._estop:
             logger.warning("the fleet was emergency-stopped when the manager stopped; still stopped")
         if change.updates:
@@ -309,22 +316,30 @@ class TaskManager:
         return task
 
     # ------------------------------------------------------------------------------ commands
-    def assign(self, robot: str, station: str, priority: int, task_type: str,
-               wait_time: float | None = None) -> Task:
-        """Create a pending task for `robot` to go to `station` (paper Sect. 3); returns a copy."""
+    def assign(self, robot: str | None, station: str, priority: int, task_type: str,
+               wait_time: float | None = None, *, travel_s: TravelTime | None = None) -> Task:
+        """Create a pending task for `robot` to go to `station` (paper Sect. 3); returns a copy.
+
+        `robot=None` is "any robot": the in-service robot that would finish it soonest
+        (`fsm.dispatch`, with trips from `travel_s`); the "assigned" event's detail says why."""
         with self._lock:
-            robot = self._check_robot(robot)
             station = self._check_station(station)
             priority = self._check_priority(priority)
             task_type = self._check_task_type(task_type)
             wait = self._check_wait_time(wait_time)
+            detail = None
+            if robot is None:
+                choice = self.choose_robot(station, priority, wait, travel_s)
+                robot, detail = choice.robot, choice.explanation()
+                logger.info("task for %s: %s", station, detail)
+            robot = self._check_in_service(self._check_robot(robot))
             change = _Change(self._clock(), self.operator)
             task = Task(id=self._next_id, goal_id=station, task_type=task_type, robot_name=robot,
                         priority=priority, wait_time=wait, assigned_at=change.time_s)
             queue = self._queues[robot]
             seq = queue.next_back_seq()
             change.inserts[task.id] = (task, seq)
-            change.event("assigned", robot, task)
+            change.event("assigned", robot, task, detail)
 
             def step() -> None:
                 self._tasks[task.id] = task
@@ -336,6 +351,91 @@ class TaskManager:
             self._plan_preemption(change, robot, top, None, f"preempted by task {task.id}")
             self._commit(change)
             return task.copy()
+
+    def choose_robot(self, station: str, priority: int, wait_time: float | None,
+                     travel_s: TravelTime | None, exclude: frozenset[str] = frozenset()) -> DispatchChoice:
+        """The in-service, unpaused robot (not in `exclude`) that would finish a new task soonest;
+        `TaskRejected` (field robot) when none can."""
+        with self._lock:
+            if travel_s is None:
+                raise TaskRejected("'any robot' needs travel-time estimates, and none were given",
+                                   field="robot")
+            candidates = {name: (self._ongoing[name], self._queues[name].ordered())
+                          for name in self._config.robots
+                          if name not in self._out_of_service and name not in self._paused
+                          and name not in exclude}
+            choice = choose_robot(candidates, station, priority, wait_time, travel_s) if candidates else None
+            if choice is None:
+                why = "can reach it" if candidates else "is in service and not paused"
+                raise TaskRejected(f"no robot {why} (station {station!r})", field="robot")
+            return choice
+
+    def reassign(self, task_id: int, robot: str, detail: str | None = None) -> Task:
+        """Give a pending task to another robot (to the back of its priority there); returns a copy."""
+        with self._lock:
+            task = self._check_task_id(task_id)
+            robot = self._check_in_service(self._check_robot(robot))
+            if task.status is not TaskStatus.PENDING:
+                raise TaskRejected(f"task {task.id} is {task.status.value}; only a pending task can move "
+                                   "to another robot", field="task_id")
+            if robot == task.robot_name:
+                raise TaskRejected(f"task {task.id} is already {robot}'s", field="robot")
+            old_queue = self._queues.get(task.robot_name)
+            queue = self._queues[robot]
+            change = _Change(self._clock(), self.operator)
+            version = dataclasses.replace(task, robot_name=robot)
+            seq = queue.next_back_seq()
+            change.updates[task.id] = (version, seq)
+            change.event("reassigned", robot, version, detail or f"from {task.robot_name}")
+
+            def step() -> None:
+                if old_queue is not None and task.id in old_queue:
+                    old_queue.remove(task.id)
+                _copy_fields(version, task)
+                queue.insert(task, seq)
+            change.apply.append(step)
+            head = queue.peek()
+            top = max(task.priority, head.priority) if head is not None else task.priority
+            self._plan_preemption(change, robot, top, None, f"preempted by task {task.id}")
+            self._commit(change)
+            return task.copy()
+
+    def set_out_of_service(self, robot: str, out: bool, travel_s: TravelTime | None = None) -> list[Task]:
+        """Take a robot out of service (it gets no new task and starts none; its ongoing task
+        goes on) or back. Going out, each of its pending tasks is offered to the other robots
+        through `fsm.dispatch` and moves to the one that would finish it soonest; a task no
+        other robot can take stays queued. Returns copies of the tasks moved."""
+        with self._lock:
+            robot = self._check_robot(robot)
+            if out == (robot in self._out_of_service):
+                return []
+            change = _Change(self._clock(), self.operator)
+            after = (self._out_of_service | {robot}) if out else (self._out_of_service - {robot})
+            change.state = {_STATE_OUT: sorted(after)}
+            change.event("out_of_service" if out else "back_in_service", robot, None)
+            change.apply.append(lambda: setattr(self, "_out_of_service", after))
+            self._commit(change)
+            moved = []
+            for task in (self._queues[robot].ordered() if out and travel_s is not None else []):
+                try:
+                    choice = self.choose_robot(task.goal_id, task.priority, task.wait_time, travel_s,
+                                               exclude=frozenset({robot}))
+                except TaskRejected as exc:
+                    logger.warning("task %d stays with %s (out of service): %s", task.id, robot, exc)
+                    continue
+                detail = f"{robot} out of service; {choice.explanation()}"
+                moved.append(self.reassign(task.id, choice.robot, detail))
+            return moved
+
+    def acknowledge(self, what: str, *, robot: str | None = None, task_id: int | None = None) -> str:
+        """Record in the audit that the operator acknowledged an alert (`what`: its reason);
+        returns the operator's name as recorded."""
+        with self._lock:
+            if not isinstance(what, str) or not what.strip():
+                raise TaskRejected(f"must be a non-empty text, got {what!r}", field="alert")
+            self._store.record("acknowledged", self._clock(), task_id=task_id, robot=robot,
+                               operator=self.operator, detail=what)
+            return self.operator
 
     def cancel(self, task_id: int, reason: str = "cancelled by operator") -> Task:
         """Cancel a pending or ongoing task; returns a copy."""
@@ -445,11 +545,11 @@ class TaskManager:
     # ------------------------------------------------------------------------------ robot side
     def next_task(self, robot: str) -> Task | None:
         """The task `robot` should run now (a copy, still pending), or None: queue empty, robot
-        paused, or the fleet emergency-stopped."""
+        paused or out of service, or the fleet emergency-stopped."""
         with self._lock:
             if robot not in self._queues:
                 raise ValueError(f"unknown robot {robot!r}")
-            if self._estop or robot in self._paused:
+            if self._estop or robot in self._paused or robot in self._out_of_service:
                 return None
             top = self._queues[robot].peek()
             return top.copy() if top is not None else None
@@ -555,6 +655,19 @@ class TaskManager:
             done.sort(key=lambda t: (t.finished_at if t.finished_at is not None else -math.inf,
                                      t.id))
             return [t.copy() for t in done]
+
+    def is_out_of_service(self, name: str) -> bool:
+        with self._lock:
+            return self._check_robot(name) in self._out_of_service
+
+    @property
+    def out_of_service_robots(self) -> frozenset[str]:
+        return frozenset(self._out_of_service)
+
+    def _check_in_service(self, robot: str) -> str:
+        if robot in self._out_of_service:
+            raise TaskRejected(f"{robot} is out of service; put it back in service first", field="robot")
+        return robot
 
     def is_paused(self, name: str) -> bool:
         with self._lock:

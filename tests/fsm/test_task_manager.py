@@ -102,7 +102,8 @@ def test_wait_time_none_and_zero(manager) -> None:
 
 ASSIGN_ERRORS = [
     (dict(robot="r9"), "robot", "unknown robot 'r9' (known: r1, r2)"),
-    (dict(robot=None), "robot", "unknown robot"),
+    (dict(robot=None), "robot", "'any robot' needs travel-time estimates"),  # None: any robot
+    (dict(robot=3), "robot", "unknown robot"),
     (dict(station="morgue"), "station", "unknown station 'morgue'"),
     (dict(station=3), "station", "unknown station"),
     (dict(task_type="pizza"), "task_type", "unknown task type 'pizza'"),
