@@ -7,7 +7,7 @@ from dataclasses import dataclass
 
 @dataclass(frozen=True)
 class AssignTask:
-    robot: str
+    robot: str | None  # None: any robot (the one that would finish it soonest, by the planner's trips)
     station: str
     priority: int
     task_type: str
@@ -36,6 +36,31 @@ class ResumeRobot:
 
 
 @dataclass(frozen=True)
+class ReassignTask:
+    """Give a pending task to another robot."""
+
+    task_id: int
+    robot: str
+
+
+@dataclass(frozen=True)
+class SetOutOfService:
+    """Take a robot out of service (its pending tasks are offered to the others) or back."""
+
+    robot: str
+    out_of_service: bool
+
+
+@dataclass(frozen=True)
+class AcknowledgeAlert:
+    """Record in the audit that the operator acknowledged an alert; the result is the operator's name."""
+
+    reason: str
+    robot: str | None = None
+    task_id: int | None = None
+
+
+@dataclass(frozen=True)
 class EmergencyStop:
     pass
 
@@ -45,4 +70,5 @@ class ReleaseEmergencyStop:
     pass
 
 
-Command = AssignTask | CancelTask | Reprioritise | PauseRobot | ResumeRobot | EmergencyStop | ReleaseEmergencyStop
+Command = (AssignTask | CancelTask | Reprioritise | ReassignTask | PauseRobot | ResumeRobot | SetOutOfService
+           | AcknowledgeAlert | EmergencyStop | ReleaseEmergencyStop)

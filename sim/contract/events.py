@@ -22,6 +22,7 @@ class EventKind(enum.StrEnum):
     MAKE_WAY = "make_way"  # an idle robot moves off a busy robot's path
     YIELD_BLOCKED = "yield_blocked"  # a robot told to YIELD found no room to step aside
     DEADLOCK = "deadlock"  # robots waited for each other in a cycle; one backs out
+    FLEET = "fleet"  # a robot paused/resumed or out of/back in service, the emergency stop engaged/released
 
 
 def _t(t_s: float) -> float:
@@ -47,7 +48,8 @@ class StateEvent:
 
 @dataclass(frozen=True)
 class TaskEvent:
-    """Task `task_id` of `robot` changed (`change`: the fleet event kind) to `status`."""
+    """Task `task_id` of `robot` changed (`change`: the fleet event kind) to `status`; `detail`
+    says why when the fleet says ("preempted by task 7", "5 -> 8", a failure's reason)."""
 
     kind: ClassVar[EventKind] = EventKind.TASK
     t_s: float
@@ -55,10 +57,27 @@ class TaskEvent:
     task_id: int
     status: str
     change: str
+    detail: str | None = None
 
     def to_record(self) -> dict[str, Any]:
-        return {"t": _t(self.t_s), "robot": self.robot, "event": self.kind.value, "task": self.task_id,
-                "status": self.status, "kind": self.change}
+        record: dict[str, Any] = {"t": _t(self.t_s), "robot": self.robot, "event": self.kind.value,
+                                  "task": self.task_id, "status": self.status, "kind": self.change}
+        if self.detail:
+            record["detail"] = self.detail
+        return record
+
+
+@dataclass(frozen=True)
+class FleetChangeEvent:
+    """A change with no task: `change` (the fleet event kind) of `robot` (None: the whole fleet)."""
+
+    kind: ClassVar[EventKind] = EventKind.FLEET
+    t_s: float
+    robot: str | None
+    change: str
+
+    def to_record(self) -> dict[str, Any]:
+        return {"t": _t(self.t_s), "robot": self.robot, "event": self.kind.value, "kind": self.change}
 
 
 @dataclass(frozen=True)
@@ -128,7 +147,8 @@ class DeadlockEvent:
                 "resolution": self.resolution}
 
 
-EngineEvent = DeadlockEvent | StateEvent | TaskEvent | CollisionEvent | MakeWayEvent | YieldBlockedEvent
+EngineEvent = (DeadlockEvent | StateEvent | TaskEvent | CollisionEvent | MakeWayEvent | YieldBlockedEvent
+               | FleetChangeEvent)
 
 
 def write_jsonl(events: Iterable[EngineEvent], fh: TextIO) -> None:

@@ -8,6 +8,7 @@ from concurrent.futures import Future
 from typing import Any
 
 from fsm.config.errors import TaskRejected
+from fsm.dispatch import TravelTime
 from fsm.task import Task
 from fsm.task_manager import TaskManager
 from sim.contract import commands as cmds
@@ -15,16 +16,24 @@ from sim.contract import commands as cmds
 log = logging.getLogger(__name__)
 
 
-def apply_command(manager: TaskManager, command: cmds.Command) -> Task | None:
-    """Carry out one command on the task manager; the Task for assign/cancel/reprioritise."""
+def apply_command(manager: TaskManager, command: cmds.Command,
+                  travel_s: TravelTime | None = None) -> Task | str | None:
+    """Carry out one command on the task manager; the Task for assign/cancel/reprioritise/
+    reassign, the operator's name for an acknowledged alert. `travel_s` serves "any robot"."""
     if isinstance(command, cmds.AssignTask):
         return manager.assign(command.robot, command.station, command.priority, command.task_type,
-                              command.wait_time_s)
+                              command.wait_time_s, travel_s=travel_s)
     if isinstance(command, cmds.CancelTask):
         return manager.cancel(command.task_id)
     if isinstance(command, cmds.Reprioritise):
         return manager.reprioritise(command.task_id, command.priority)
-    if isinstance(command, cmds.PauseRobot):
+    if isinstance(command, cmds.ReassignTask):
+        return manager.reassign(command.task_id, command.robot)
+    if isinstance(command, cmds.AcknowledgeAlert):
+        return manager.acknowledge(command.reason, robot=command.robot, task_id=command.task_id)
+    if isinstance(command, cmds.SetOutOfService):
+        manager.set_out_of_service(command.robot, command.out_of_service, travel_s=travel_s)
+    elif isinstance(command, cmds.PauseRobot):
         manager.pause_robot(command.robot)
     elif isinstance(command, cmds.ResumeRobot):
         manager.resume_robot(command.robot)
@@ -40,8 +49,9 @@ def apply_command(manager: TaskManager, command: cmds.Command) -> Task | None:
 class CommandInbox:
     """A thread-safe queue of (command, Future); the owner thread applies them all at once."""
 
-    def __init__(self, manager: TaskManager) -> None:
+    def __init__(self, manager: TaskManager, travel_s: TravelTime | None = None) -> None:
         self._manager = manager
+        self._travel_s = travel_s
         self._queue: queue.Queue[tuple[cmds.Command, Future[Any]]] = queue.Queue()
 
     def submit(self, command: cmds.Command) -> Future[Any]:
@@ -60,7 +70,7 @@ class CommandInbox:
             if not future.set_running_or_notify_cancel():
                 continue
             try:
-                future.set_result(apply_command(self._manager, command))
+                future.set_result(apply_command(self._manager, command, self._travel_s))
             except TaskRejected as exc:
                 future.set_exception(exc)
             except Exception as exc:  # a bug must not kill the loop; the caller sees it

@@ -17,6 +17,7 @@ what changed.
 from __future__ import annotations
 
 import logging
+import math
 from collections.abc import Callable
 from concurrent.futures import Future
 from pathlib import Path
@@ -81,7 +82,7 @@ class Engine:
                                   "state_graph": graph})
         restored = manager.tasks()
         self._schedule = TaskSchedule(self.scenario, rng, enabled=not restored)
-        self._inbox = CommandInbox(manager)
+        self._inbox = CommandInbox(manager, self.travel_time_s)
 
         self.physics = PhysicsWorld(rectangles_world(world.grid), timestep_s=PHYSICS_DT_S)
         planners, self.planner_warmup_s = build_planners(world, world.robot_models)
@@ -202,7 +203,7 @@ class Engine:
     def _physics_step(self) -> None:
         now = self.sim_time_s
         self._inbox.apply_all()
-        self._schedule.release_due(now, self.fleet.manager)
+        self._schedule.release_due(now, self.fleet.manager, self.travel_time_s)
         self.fleet.tick(now)
         poses = self.physics.pose_array()
         self._navigation.sync_all(poses, now)
@@ -229,6 +230,19 @@ class Engine:
         def listener(change: StateChange) -> None:
             self._events.state_changed(r.name, change, r.machine.giving_way_to)
         return listener
+
+    def travel_time_s(self, robot: str, origin: str | None, goal: str) -> float:
+        """The planner's trip time for `robot` from station `origin` (None: where it is) to station
+        `goal` at its top speed [s]; inf when there is no path (for `fsm.dispatch`)."""
+        r = self.robots[robot]
+        if origin is None:
+            x, y, _ = self.physics.pose_array()[r.index]
+            start = (float(x), float(y))
+        else:
+            start = (self.world.stations[origin].x_m, self.world.stations[origin].y_m)
+        station = self.world.stations[goal]
+        path = r.nav.planner.plan(start, (station.x_m, station.y_m))
+        return math.inf if path is None else path.length_m / r.nav.model.max_speed_mps
 
     def _count_decision(self, robot: str, action: GiveWayAction) -> None:
         (self.metrics.yields if action is GiveWayAction.YIELD else self.metrics.passes)[robot] += 1

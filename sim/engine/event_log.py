@@ -9,7 +9,7 @@ from collections.abc import Callable
 from fsm.fleet_events import FleetEvent, FleetEventKind
 from fsm.robot_fsm import StateChange
 from fsm.task import Task
-from sim.contract.events import CollisionEvent, EngineEvent, StateEvent, TaskEvent
+from sim.contract.events import CollisionEvent, EngineEvent, FleetChangeEvent, StateEvent, TaskEvent
 from sim.contract.snapshot import Changes
 from sim.physics.physics_world import Contact
 
@@ -19,7 +19,7 @@ log = logging.getLogger(__name__)
 _TASK_RECORD_KINDS = frozenset({
     FleetEventKind.ASSIGNED, FleetEventKind.STARTED, FleetEventKind.COMPLETED, FleetEventKind.CANCELLED,
     FleetEventKind.FAILED, FleetEventKind.PREEMPTED, FleetEventKind.RESTORED, FleetEventKind.ARRIVED,
-    FleetEventKind.REPRIORITISED})
+    FleetEventKind.REPRIORITISED, FleetEventKind.REASSIGNED})
 
 
 class EventLog:
@@ -66,7 +66,8 @@ class EventLog:
             self.emergency_stop = True
         elif event.kind == FleetEventKind.EMERGENCY_RELEASED:
             self.emergency_stop = False
-        if event.task is None:
+        if event.task is None:  # robot paused/resumed, out of/back in service, e-stop/release
+            self.emit(FleetChangeEvent(self._clock(), event.robot, event.kind))
             return
         self._changed_task_ids.add(event.task.id)
         if event.task.status.is_final:
@@ -75,7 +76,7 @@ class EventLog:
             self.open_task_ids.add(event.task.id)
         if event.kind in _TASK_RECORD_KINDS:
             self.emit(TaskEvent(self._clock(), event.task.robot_name, event.task.id, event.task.status.value,
-                                event.kind))
+                                event.kind, event.detail))
 
     def contact(self, contact: Contact) -> None:
         """A new contact episode from the physics: between two robots, or a robot and a wall."""

@@ -2,10 +2,16 @@
 
 from __future__ import annotations
 
+import logging
+
 import numpy as np
 
+from fsm.config.errors import TaskRejected
+from fsm.dispatch import TravelTime
 from fsm.task_manager import TaskManager
 from sim.world.scenario import Scenario, ScheduledTask
+
+log = logging.getLogger(__name__)
 
 # Seeded variation (ours, for repeated experiments): any seed but 0 delays each scheduled task's
 # release by up to this much.
@@ -30,8 +36,11 @@ class TaskSchedule:
     def empty(self) -> bool:
         return not self._due
 
-    def release_due(self, now_s: float, manager: TaskManager) -> None:
-        """Assign every task whose release time has come."""
+    def release_due(self, now_s: float, manager: TaskManager, travel_s: TravelTime | None = None) -> None:
+        """Assign every task whose release time has come (`robot: any` through `travel_s`)."""
         while self._due and self._due[0][0] <= now_s + 1e-9:
             _, _, t = self._due.pop(0)
-            manager.assign(t.robot, t.goal, t.priority, t.task_type, t.wait_time_s)
+            try:
+                manager.assign(t.robot, t.goal, t.priority, t.task_type, t.wait_time_s, travel_s=travel_s)
+            except TaskRejected as exc:  # `robot: any` and no robot can take it now
+                log.warning("scheduled task to %s (line %s) not assigned: %s", t.goal, t.line, exc)

@@ -9,6 +9,7 @@ The contract shared by the console, the headless CLI and the tests::
       - {name: tiago_1, model: tiago_base, start: {x: 2.0, y: 1.5, yaw: 0.0}}   # or start: <station id>
     tasks:                           # optional
       - {robot: tiago_1, goal: ward_a, priority: 5, task_type: delivery, wait_time: 3.0, at: 0.0}
+      - {robot: any, goal: lab, priority: 7, task_type: delivery}   # the robot that would finish soonest
     options: {traffic_rules: true, preempt: true, seed: 0, max_sim_time: 900, lidar_rays: coarse}
 
 Unknown keys are errors, and so is null for a flag (`preempt: null`). Counts and times are bounded
@@ -53,13 +54,15 @@ OPTION_KEYS = ("traffic_rules", "preempt", "seed", "max_sim_time", "lidar_rays")
 DEFAULT_MAX_SIM_TIME_S = 900.0
 LIDAR_RAY_MODES = ("coarse", "full")
 MAX_SEED = 2**63 - 1  # numpy's generators take any int; a CLI seed is an int64 elsewhere too
+ANY_ROBOT = "any"
+"""A task's `robot: any`: the fleet gives it to the robot that would finish it soonest."""
 
 
 @dataclass(frozen=True)
 class ScheduledTask:
     """A task the scenario assigns by itself at sim time `at_s`."""
 
-    robot: str
+    robot: str | None  # None: `robot: any`, chosen when the task is released
     goal: str
     priority: int
     task_type: str
@@ -184,10 +187,12 @@ def _parse_tasks(items: Sequence[Any], file: str, robot_names: set[str],
         entry = expect_mapping(item, file=file, field=ctx,
                                line=items.item_line(i) if hasattr(items, "item_line") else None)
         reject_unknown_keys(entry, TASK_KEYS, file, ctx)
-        robot = require_str(entry, "robot", file, ctx)
-        if robot not in robot_names:
-            raise _error(f"unknown robot {robot!r} (robots: {', '.join(sorted(robot_names))})", file,
-                         field_path(ctx, "robot"), entry, "robot")
+        robot: str | None = require_str(entry, "robot", file, ctx)
+        if robot == ANY_ROBOT:
+            robot = None  # the robot that would finish it soonest when it is released (fsm.dispatch)
+        elif robot not in robot_names:
+            raise _error(f"unknown robot {robot!r} (robots: {', '.join(sorted(robot_names))}, "
+                         f"or {ANY_ROBOT})", file, field_path(ctx, "robot"), entry, "robot")
         goal = require_str(entry, "goal", file, ctx)
         priority = require_int(entry, "priority", file, ctx, minimum=PRIORITY_MIN, maximum=PRIORITY_MAX)
         task_type = require_str(entry, "task_type", file, ctx)
