@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from PySide6.QtCore import QSize, Signal
-from PySide6.QtWidgets import QComboBox, QLabel, QPushButton, QSizePolicy, QStyle, QToolBar, QWidget
+from PySide6.QtWidgets import QComboBox, QLabel, QPushButton, QSizePolicy, QStyle, QToolBar, QToolButton, QWidget
 
 from console.sim_worker import SPEED_FACTORS
 
@@ -15,6 +15,9 @@ QPushButton#emergencyStopButton {
 QPushButton#emergencyStopButton:hover { background: #e53935; }
 QPushButton#emergencyStopButton:checked { background: #ffb300; color: #212121; border-color: #7f4f00; }
 """
+_ALERTS_STYLE = {True: "QToolButton { background: #c62828; color: white; font-weight: bold; border-radius: 4px;"
+                       " padding: 4px 10px; }",
+                 False: "QToolButton { padding: 4px 10px; }"}
 
 
 def speed_label(factor: float) -> str:
@@ -40,7 +43,7 @@ class FleetToolbar(QToolBar):
         self.play_pause = QPushButton(self)
         self.play_pause.setObjectName("playPauseButton")
         self.play_pause.setCheckable(True)  # checked = paused
-        self.play_pause.setMinimumWidth(96)
+        self.play_pause.setMinimumWidth(150)
         self.speed_combo = QComboBox(self)
         self.speed_combo.setObjectName("speedCombo")
         self.speed_combo.setToolTip("Simulation speed (sim time per wall time)")
@@ -53,9 +56,15 @@ class FleetToolbar(QToolBar):
         self.emergency_stop.setStyleSheet(_ESTOP_STYLE)
         self.emergency_stop.setMinimumHeight(36)
 
+        self.alerts_button = QToolButton(self)
+        self.alerts_button.setObjectName("alertCountButton")
+        self.alerts_button.setToolTip("Unacknowledged alerts: click to show them")
+
         self.addWidget(self.play_pause)
         self.addWidget(QLabel("  Speed: ", self))
         self.addWidget(self.speed_combo)
+        self.addWidget(QLabel("   ", self))
+        self.addWidget(self.alerts_button)
         spacer = QWidget(self)
         spacer.setSizePolicy(QSizePolicy.Policy.Expanding, QSizePolicy.Policy.Preferred)
         self.addWidget(spacer)
@@ -79,6 +88,14 @@ class FleetToolbar(QToolBar):
             self.speed_combo.setCurrentIndex(index)
         return index >= 0
 
+    def set_alert_count(self, count: int) -> None:
+        """Show how many alerts wait for an acknowledgement."""
+        self.alerts_button.setText(f"⚠ {count} alert{'s' if count != 1 else ''}" if count else "No alerts")
+        self.alerts_button.setStyleSheet(_ALERTS_STYLE[count > 0])
+
+    def alert_count_text(self) -> str:
+        return self.alerts_button.text()
+
     def set_emergency_stop_shown(self, engaged: bool) -> None:
         """Show the engine's emergency-stop state without emitting a request."""
         self.emergency_stop.blockSignals(True)
@@ -97,8 +114,10 @@ class FleetToolbar(QToolBar):
     def _show_play_pause(self, paused: bool) -> None:
         icon = QStyle.StandardPixmap.SP_MediaPlay if paused else QStyle.StandardPixmap.SP_MediaPause
         self.play_pause.setIcon(self.style().standardIcon(icon))
-        self.play_pause.setText("Play" if paused else "Pause")
-        self.play_pause.setToolTip("Resume the simulation" if paused else "Pause the simulation")
+        # "simulation", not just "Pause": a robot tab has its own "Pause <robot>"
+        self.play_pause.setText("Run simulation" if paused else "Pause simulation")
+        self.play_pause.setToolTip("Resume the simulation (the whole world)" if paused
+                                   else "Freeze the whole simulation clock (every robot, every timer)")
 
     def _show_estop(self, engaged: bool) -> None:
         self.emergency_stop.setText("Release" if engaged else "EMERGENCY STOP")

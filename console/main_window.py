@@ -7,31 +7,53 @@ the task model, the visible robot tab, the timelines and the map.
 
 from __future__ import annotations
 
+import bisect
 import logging
+import time
+from collections import deque
 from collections.abc import Callable
+from datetime import datetime
 from importlib import resources
 from pathlib import Path
 from typing import Any
 
-from PySide6.QtCore import QEventLoop, Qt, QTimer, Signal
-from PySide6.QtWidgets import QDockWidget, QHBoxLayout, QLabel, QMainWindow, QSplitter, QTabWidget, QVBoxLayout, QWidget
+from PySide6.QtCore import QByteArray, QEventLoop, QSettings, Qt, QTimer, Signal
+from PySide6.QtGui import QGuiApplication, QKeySequence, QShortcut
+from PySide6.QtWidgets import QHBoxLayout, QLabel, QMainWindow, QSplitter, QTabWidget, QVBoxLayout, QWidget
 
 from console import world_info
+from console.alerts import AlertsPanel, waiting_alerts
+from console.destinations import DestinationCheck
+from console.event_feed import EventFeed, out_of_service_robots
 from console.fleet_toolbar import FleetToolbar
 from console.map_view import MapPanel
-from console.notifications import NotificationLog, task_change_message
+from console.notifications import NotificationLog
 from console.robot_tab import RobotTab
 from console.sim_worker import SimController
+from console.task_actions import attach_task_menu
 from console.task_form import TaskForm
 from console.task_table_model import TaskTableModel, format_time_s
 from console.tasks_view import TasksView
-from sim.contract.events import StateEvent
-from sim.contract.commands import AssignTask, EmergencyStop, ReleaseEmergencyStop
+from sim.contract.commands import AcknowledgeAlert, AssignTask, EmergencyStop, ReleaseEmergencyStop
 
 log = logging.getLogger(__name__)
 
 STARTUP_TIMEOUT_MS = 60_000
 SHUTDOWN_TIMEOUT_MS = 2000
+PREFERRED_SIZE_PX = (1600, 1000)
+"""The window's size on a screen with room for it; smaller screens get their available area."""
+EMERGENCY_STOP_SHORTCUT = "Ctrl+Shift+E"
+"""Engages the emergency stop (three keys at once: not hit by accident; release is the button)."""
+SETTINGS_GROUP = "mainWindow"
+CLOCK_ANCHORS = 256
+"""Snapshots remembered (sim time, time of day) to date events between them."""
+MIN_SIDE_PANEL_PX = 150
+"""The alerts/notifications pane under the map keeps at least this height when the map is fitted."""
+
+
+def console_settings() -> QSettings:
+    """Where the window keeps its geometry and splitter positions (per user)."""
+    return QSettings(QSettings.Format.IniFormat, QSettings.Scope.UserScope, "hospital-fleet", "console")
 
 
 def default_scenario_path() -> Path:
@@ -70,23 +92,32 @@ class MainWindow(QMainWindow):
         self.robot_tabs: dict[str, RobotTab] = {}
         self._origins: dict[int, tuple[Any, Any]] = {}  # id(command) -> (command, widget that sent it)
         self._estop_requests = 0
+        self._ack_keys: dict[int, tuple[str, Any]] = {}  # id(AcknowledgeAlert) -> (alert key, command)
         self._closed = False
 
         self.model = TaskTableModel(parent=self)
         self.toolbar = FleetToolbar(self)
         self.addToolBar(self.toolbar)
 
+        self.feed = EventFeed()
+        self.destinations = DestinationCheck()
+        self._clock_anchors: deque[tuple[float, float]] = deque(maxlen=CLOCK_ANCHORS)  # (sim, wall) per snapshot
         self.form = TaskForm(self)
         self.form.setMaximumWidth(330)
+        self.form.set_destination_check(self._destination_warning)
         self.tasks_view = TasksView(self.model, self)
         main_tab = QWidget(self)
         main_tab.setObjectName("mainTab")
         main_layout = QHBoxLayout(main_tab)
+        main_layout.setContentsMargins(4, 4, 4, 4)
         main_layout.addWidget(self.form)
         main_layout.addWidget(self.tasks_view, 1)
 
         self.tabs = QTabWidget(self)
         self.tabs.setObjectName("robotTabs")
+        self.tabs.setDocumentMode(True)
+        # an unselected tab sits 2 px lower in most styles, which cut off an underscore ("tiago 1")
+        self.tabs.tabBar().setStyleSheet("QTabBar::tab { padding: 3px 12px 6px 12px; }")
         self.tabs.addTab(main_tab, "Main")
         self.map_panel = MapPanel(self)
         self.map = self.map_panel.view
@@ -95,39 +126,54 @@ class MainWindow(QMainWindow):
         self.banner.setStyleSheet("QLabel { background: #ffebee; color: #b71c1c; padding: 6px; font-weight: bold; }")
         self.banner.setWordWrap(True)
         self.banner.hide()
+        self.emergency_banner = QLabel(self)
+        self.emergency_banner.setObjectName("emergencyBanner")
+        self.emergency_banner.setStyleSheet("QLabel { background: #c62828; color: white; padding: 8px;"
+                                            " font-weight: bold; font-size: 15px; }")
+        self.emergency_banner.setWordWrap(True)
+        self.emergency_banner.hide()
         self.loading = QLabel("Starting the simulation…", self)
         self.loading.setObjectName("loadingLabel")
+
+        self.notifications = NotificationLog(self)
+        self.alerts = AlertsPanel(self.wall_time_of, self)
+        self.side_tabs = QTabWidget(self)
+        self.side_tabs.setObjectName("sideTabs")
+        self.side_tabs.setDocumentMode(True)
+        self.side_tabs.addTab(self.alerts, "Alerts")
+        self.side_tabs.addTab(self.notifications, "Notifications")
+        self.side_tabs.setCurrentWidget(self.notifications)
+        right = QSplitter(Qt.Orientation.Vertical, self)
+        right.setObjectName("mapSplitter")
+        right.addWidget(self.map_panel)
+        right.addWidget(self.side_tabs)
+        right.setStretchFactor(0, 3)
+        right.setStretchFactor(1, 1)
+        right.setChildrenCollapsible(False)
+        self.map_splitter = right
 
         splitter = QSplitter(Qt.Orientation.Horizontal, self)
         splitter.setObjectName("mainSplitter")
         splitter.addWidget(self.tabs)
-        splitter.addWidget(self.map_panel)
+        splitter.addWidget(right)
         splitter.setStretchFactor(0, 3)
         splitter.setStretchFactor(1, 2)
         splitter.setChildrenCollapsible(False)
-        splitter.setSizes([1060, 540])
         self.splitter = splitter
         central = QWidget(self)
         layout = QVBoxLayout(central)
         layout.setContentsMargins(4, 4, 4, 4)
+        layout.addWidget(self.emergency_banner)
         layout.addWidget(self.banner)
         layout.addWidget(self.loading)
         layout.addWidget(splitter, 1)
         self.setCentralWidget(central)
 
-        self.notifications = NotificationLog(self)
-        dock = QDockWidget("Notifications", self)
-        dock.setObjectName("notificationDock")
-        dock.setWidget(self.notifications)
-        dock.setFeatures(QDockWidget.DockWidgetFeature.DockWidgetMovable | QDockWidget.DockWidgetFeature.DockWidgetFloatable)
-        self.addDockWidget(Qt.DockWidgetArea.BottomDockWidgetArea, dock)
-        self.notification_dock = dock
-        self.resizeDocks([dock], [110], Qt.Orientation.Vertical)
-
         status = self.statusBar()
         status.setObjectName("statusBar")
         self.sim_time_label = QLabel("sim 0:00.0", self)
         self.sim_time_label.setObjectName("simTimeLabel")
+        self.sim_time_label.setToolTip("Sim time since this start · time of day")
         self.rtf_label = QLabel("×0.0", self)
         self.rtf_label.setObjectName("realTimeFactorLabel")
         self.fps_label = QLabel("map 0 fps", self)
@@ -152,9 +198,19 @@ class MainWindow(QMainWindow):
         self.toolbar.paused_changed.connect(self.controller.set_paused)
         self.toolbar.speed_changed.connect(self.controller.set_speed)
         self.toolbar.emergency_stop_changed.connect(self._on_estop_toggled)
+        self.toolbar.alerts_button.clicked.connect(lambda: self.side_tabs.setCurrentWidget(self.alerts))
+        self.alerts.count_changed.connect(self._on_alert_count)
+        self.alerts.acknowledge_requested.connect(self._acknowledge)
         self.map.station_clicked.connect(self._on_station_clicked)
         self.map_panel.lidar_robots_changed.connect(self.controller.set_lidar_robots)
         self.tabs.currentChanged.connect(self._on_tab_changed)
+        self.task_menu = attach_task_menu(self.tasks_view.table, self._robot_names,
+                                          lambda cmd: self.submit(cmd, self.tasks_view), self.model.task)
+        self.estop_shortcut = QShortcut(QKeySequence(EMERGENCY_STOP_SHORTCUT), self)
+        self.estop_shortcut.setContext(Qt.ShortcutContext.ApplicationShortcut)
+        self.estop_shortcut.activated.connect(self.engage_emergency_stop)
+        self.toolbar.emergency_stop.setToolTip(f"Halt every robot at the next step ({EMERGENCY_STOP_SHORTCUT})")
+        self._on_alert_count(0)
 
     # --- life cycle ----------------------------------------------------------------------------------
     def start(self) -> None:
@@ -186,8 +242,60 @@ class MainWindow(QMainWindow):
         return self.controller.stop(SHUTDOWN_TIMEOUT_MS)
 
     def closeEvent(self, event) -> None:  # noqa: N802 (Qt override)
+        self.save_layout()
         self.shutdown()
         super().closeEvent(event)
+
+    # --- size and layout -----------------------------------------------------------------------------
+    def _splitters(self) -> list[QSplitter]:
+        return [self.splitter, self.map_splitter] + [s for tab in self.robot_tabs.values() for s in tab.splitters()]
+
+    def fit_to_screen(self, settings: QSettings | None = None) -> None:
+        """Restore the last geometry if it fits the screen, else fill the available screen area up
+        to PREFERRED_SIZE_PX; splitter positions come back too."""
+        settings = settings or console_settings()
+        screen = self.screen() or QGuiApplication.primaryScreen()
+        available = screen.availableGeometry() if screen is not None else None
+        geometry = settings.value(f"{SETTINGS_GROUP}/geometry")
+        restored = isinstance(geometry, QByteArray) and self.restoreGeometry(geometry)
+        if available is not None and (not restored or not available.contains(self.frameGeometry())):
+            frame_w = max(0, self.frameGeometry().width() - self.width())
+            frame_h = max(0, self.frameGeometry().height() - self.height())
+            width = min(PREFERRED_SIZE_PX[0], available.width() - frame_w)
+            height = min(PREFERRED_SIZE_PX[1], available.height() - frame_h)
+            self.resize(width, height)
+            self.move(available.x() + (available.width() - width - frame_w) // 2,
+                      available.y() + (available.height() - height - frame_h) // 2)
+        self.splitter.setSizes([int(self.width() * 0.62), int(self.width() * 0.38)])
+        self.map_splitter.setSizes([int(self.height() * 0.7), int(self.height() * 0.3)])
+        self._restore_splitters(settings)
+
+    def fit_map_height(self) -> None:
+        """Give the map as much height as its shape needs at the panel's width (no empty axis
+        area above and below), and the rest to the alerts and notifications."""
+        total = sum(self.map_splitter.sizes())
+        plot = self.map.getPlotItem()
+        axes_w = plot.getAxis("left").width() + 12
+        axes_h = plot.getAxis("bottom").height() + 12
+        overhead = self.map_panel.height() - self.map.height()
+        wanted = int((self.map.width() - axes_w) * self.map.map_aspect()) + axes_h + overhead
+        wanted = max(int(total * 0.35), min(wanted, total - MIN_SIDE_PANEL_PX))
+        self.map_splitter.setSizes([wanted, total - wanted])
+        self.map.fit()
+
+    def _restore_splitters(self, settings: QSettings) -> None:
+        for splitter in self._splitters():
+            state = settings.value(f"{SETTINGS_GROUP}/splitters/{splitter.objectName()}")
+            if isinstance(state, QByteArray):
+                splitter.restoreState(state)
+
+    def save_layout(self, settings: QSettings | None = None) -> None:
+        """Remember the geometry and every splitter's position for the next start."""
+        settings = settings or console_settings()
+        settings.setValue(f"{SETTINGS_GROUP}/geometry", self.saveGeometry())
+        for splitter in self._splitters():
+            settings.setValue(f"{SETTINGS_GROUP}/splitters/{splitter.objectName()}", splitter.saveState())
+        settings.sync()
 
     # --- commands ------------------------------------------------------------------------------------
     def submit(self, command: Any, origin: Any = None) -> None:
@@ -197,6 +305,31 @@ class MainWindow(QMainWindow):
 
     def robot_tab(self, name: str) -> RobotTab:
         return self.robot_tabs[name]
+
+    def engage_emergency_stop(self) -> None:
+        """Engage the stop (the shortcut's action; a no-op when already engaged)."""
+        if not self.toolbar.emergency_stop.isChecked():
+            self.toolbar.emergency_stop.setChecked(True)
+
+    def wall_time_of(self, sim_time_s: float) -> datetime:
+        """The time of day when the simulation was at `sim_time_s` of this run: interpolated
+        between the arrivals of the two snapshots around it (an event happens between the
+        snapshot before and the one that brings it)."""
+        anchors = self._clock_anchors
+        if not anchors:
+            return datetime.now()
+        i = bisect.bisect_left(anchors, (sim_time_s, -1.0))
+        if i == 0:
+            sim_s, wall_s = anchors[0]
+            return datetime.fromtimestamp(wall_s - (sim_s - sim_time_s) / max(self.toolbar.speed(), 1e-6))
+        if i == len(anchors):
+            return datetime.fromtimestamp(anchors[-1][1])
+        (s0, w0), (s1, w1) = anchors[i - 1], anchors[i]
+        share = 1.0 if s1 <= s0 else (sim_time_s - s0) / (s1 - s0)
+        return datetime.fromtimestamp(w0 + share * (w1 - w0))
+
+    def _robot_names(self) -> list[str]:
+        return list(self.robot_tabs)
 
     # --- worker signals ------------------------------------------------------------------------------
     def _on_world_ready(self, world: Any) -> None:
@@ -210,9 +343,16 @@ class MainWindow(QMainWindow):
         for name in robots:
             tab = RobotTab(name, self.model, graph, self)
             tab.command_requested.connect(lambda cmd, t=tab: self.submit(cmd, t))
+            for view in tab.task_views():
+                attach_task_menu(view, self._robot_names, lambda cmd, t=tab: self.submit(cmd, t), self.model.task)
             self.robot_tabs[name] = tab
-            self.tabs.addTab(tab, name)
+            self.tabs.addTab(tab, name.replace("&", "&&"))  # a name is not a mnemonic
         self.map.set_world(world.grid, world_info.rooms(world), stations)
+        self.destinations.set_world(world)
+        settings = console_settings()
+        if settings.value(f"{SETTINGS_GROUP}/splitters/{self.map_splitter.objectName()}") is None:
+            self.fit_map_height()
+        self._restore_splitters(settings)
         self.map_panel.set_robots(robots)
         name = getattr(world, "name", "") or ""
         if name:
@@ -220,29 +360,42 @@ class MainWindow(QMainWindow):
         self.loading.hide()
 
     def _on_tasks_loaded(self, tasks: list) -> None:
-        self.model.set_tasks(tasks)
+        self.model.set_tasks(tasks, earlier_run=True)
         for tab in self.robot_tabs.values():
             tab.track_tasks(tasks)
         if tasks:
-            self.notifications.add("info", f"Restored {len(tasks)} tasks from the database")
+            n = len(tasks)
+            self.notifications.add("info", f"Restored {n} task{'s' if n != 1 else ''} from the database; "
+                                           "times marked ↶ are from an earlier run (the sim clock restarts at 0:00)",
+                                   0.0, datetime.now())
 
     def _on_snapshot(self, snap: Any) -> None:
         first = self.latest_snapshot is None
         self.latest_snapshot = snap
-        for task, previous in self.model.upsert(snap.task_updates):
-            message = task_change_message(task, previous)
-            if message is not None:
-                kind, text = message
-                self.notifications.add(kind, text, snap.sim_time_s)
-                self.statusBar().showMessage(text, 8000)
+        if not self._clock_anchors or snap.sim_time_s > self._clock_anchors[-1][0]:
+            self._clock_anchors.append((snap.sim_time_s, time.time()))
+        elif self.toolbar.is_paused():  # sim time stands still: what happens now, happens now
+            self._clock_anchors[-1] = (snap.sim_time_s, time.time())
+        self.model.upsert(snap.task_updates)
         if snap.task_updates:
             for tab in self.robot_tabs.values():
                 tab.track_tasks(snap.task_updates)
-        for event in snap.events:
-            if isinstance(event, StateEvent):
-                tab = self.robot_tabs.get(event.robot)
-                if tab is not None:
-                    tab.add_state_event(event.t_s, event.dest)
+        batch = self.feed.read(snap.events, self.model.task, snap.sim_time_s)
+        for notice in batch.notices:
+            self.notifications.add(notice.kind, notice.text, notice.time_s, self.wall_time_of(notice.time_s))
+            if notice.kind in ("failed", "estop"):
+                self.statusBar().showMessage(notice.text, 8000)
+        if batch.reasons:
+            self.model.set_reasons(batch.reasons)
+        for change in batch.states:
+            tab = self.robot_tabs.get(change.robot)
+            if tab is not None:
+                tab.add_state_event(change.time_s, change.state)
+        self.alerts.add(batch.alerts + waiting_alerts(snap.robots, snap.sim_time_s))
+        out = out_of_service_robots(snap)
+        for name, tab in self.robot_tabs.items():
+            tab.set_out_of_service(name in out)
+        self.form.set_unavailable_robots(out)
         current = self.tabs.currentWidget()
         for robot in snap.robots:
             tab = self.robot_tabs.get(robot.name)
@@ -253,9 +406,11 @@ class MainWindow(QMainWindow):
             else:
                 tab.timeline.set_now(snap.sim_time_s)
         self.map.set_snapshot(snap)
-        if self._estop_requests == 0 and snap.emergency_stop != self.toolbar.emergency_stop.isChecked():
-            self.toolbar.set_emergency_stop_shown(snap.emergency_stop)
-        self.sim_time_label.setText(f"sim {format_time_s(snap.sim_time_s)}")
+        if self._estop_requests == 0:  # the engine's state, unless the operator's request is on its way
+            self._show_emergency_stop(bool(snap.emergency_stop))
+            if snap.emergency_stop != self.toolbar.emergency_stop.isChecked():
+                self.toolbar.set_emergency_stop_shown(snap.emergency_stop)
+        self.sim_time_label.setText(f"sim {format_time_s(snap.sim_time_s)} · {datetime.now():%H:%M:%S}")
         if first:
             self._on_tab_changed(self.tabs.currentIndex())
             self.ready.emit()
@@ -268,24 +423,31 @@ class MainWindow(QMainWindow):
             self.model.upsert([result])
             if origin is self.form:
                 self.form.show_accepted(result)
+        if isinstance(command, AcknowledgeAlert):
+            key, _ = self._ack_keys.pop(id(command), (None, None))
+            if key is not None:
+                self.alerts.mark_acknowledged(key, str(result))
 
     def _on_command_failed(self, command: Any, message: str) -> None:
         _, origin = self._origins.pop(id(command), (None, None))
         if isinstance(command, (EmergencyStop, ReleaseEmergencyStop)):
             self._estop_requests = max(0, self._estop_requests - 1)
+        if isinstance(command, AcknowledgeAlert):
+            key, _ = self._ack_keys.pop(id(command), (None, None))
+            self.alerts.mark_failed(key)
         if origin is self.form:
             self.form.show_rejection(message)
         elif isinstance(origin, RobotTab):
             origin.show_command_error(message)
         self.statusBar().showMessage(f"Refused: {message}", 8000)
-        self.notifications.add("error", f"Refused: {message}")
+        self.notifications.add("error", f"Refused: {message}", self._now_s(), datetime.now())
 
     def _on_failed(self, message: str) -> None:
         self.failure = message
         self.loading.hide()
         self.banner.setText(message)
         self.banner.show()
-        self.notifications.add("error", message)
+        self.notifications.add("error", message, self._now_s(), datetime.now())
         self.statusBar().showMessage(message)
         self.failed.emit(message)
 
@@ -293,7 +455,34 @@ class MainWindow(QMainWindow):
     def _on_estop_toggled(self, engaged: bool) -> None:
         self._estop_requests += 1
         self.submit(EmergencyStop() if engaged else ReleaseEmergencyStop(), self.toolbar)
-        self.statusBar().showMessage("EMERGENCY STOP engaged" if engaged else "Emergency stop released", 5000)
+        self._show_emergency_stop(engaged)
+
+    def _show_emergency_stop(self, engaged: bool) -> None:
+        """The red banner stays while the fleet is stopped; the table and the form say so too."""
+        if engaged == self.emergency_banner.isVisibleTo(self):
+            return
+        self.emergency_banner.setText(
+            "EMERGENCY STOP — every robot is halted. New tasks are queued but nothing moves until "
+            "you press Release.")
+        self.emergency_banner.setVisible(engaged)
+        self.model.set_fleet_stopped(engaged)
+        self.form.set_fleet_stopped(engaged)
+
+    def _on_alert_count(self, count: int) -> None:
+        self.toolbar.set_alert_count(count)
+        self.side_tabs.setTabText(self.side_tabs.indexOf(self.alerts), f"Alerts ({count})" if count else "Alerts")
+
+    def _acknowledge(self, alert: Any) -> None:
+        command = AcknowledgeAlert(alert.reason, alert.robot, alert.task_id)
+        self._ack_keys[id(command)] = (alert.key, command)
+        self.submit(command, self.alerts)
+
+    def _destination_warning(self, command: AssignTask) -> str | None:
+        snap = self.latest_snapshot
+        return None if snap is None else self.destinations.warning(command.robot, command.station, snap.robots)
+
+    def _now_s(self) -> float:
+        return self.latest_snapshot.sim_time_s if self.latest_snapshot is not None else 0.0
 
     def _on_station_clicked(self, station_id: str) -> None:
         if self.form.set_station(station_id):
@@ -322,7 +511,7 @@ def create_main_window(scenario_path: str | Path | None = None, db_path: str | P
     the start failed: see `window.failure`); the caller owns closing it."""
     factory = engine_factory or engine_factory_for(scenario_path, db_path)
     window = MainWindow(factory, worker_options=worker_options)
-    window.resize(1600, 1000)
+    window.fit_to_screen()
     window.show()
     window.start()
     window.wait_until_ready()

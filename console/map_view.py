@@ -21,6 +21,7 @@ from PySide6.QtCore import QPointF, QRectF, Qt, QTimer, Signal
 from PySide6.QtGui import QBrush, QColor, QFont, QFontMetricsF, QPainter, QPen, QPolygonF
 from PySide6.QtWidgets import QCheckBox, QGraphicsItem, QComboBox, QHBoxLayout, QLabel, QPushButton, QVBoxLayout, QWidget
 
+from console.label_layout import place_labels
 from console.state_colors import STATE_COLORS, state_qcolor
 from console.world_info import RoomInfo, StationInfo
 
@@ -31,6 +32,11 @@ NOBODY = "Nobody"
 
 # Snapshots farther apart than this (paused, a stall) are not interpolated between [s].
 INTERPOLATION_MAX_INTERVAL_S = 0.25
+MIN_ROBOT_PX = 12.0
+"""A robot is drawn at least this wide on screen, whatever the zoom, so its state colour shows."""
+STATION_SYMBOL_PX = 13
+LABEL_GAP_PX = 9.0
+"""Between a label and its anchor: beyond half a station square or a small robot [px]."""
 
 
 def occupancy_rgba(occupied: np.ndarray) -> np.ndarray:
@@ -81,21 +87,65 @@ class LabelsItem(pg.GraphicsObject):
         self._offset = offset_px
         self._labels: list[tuple[float, float, str]] = []
         self._bounds = QRectF()
+        self._spots: list[QRectF | None] | None = None  # per label, its rectangle relative to its anchor [px]
 
     def set_labels(self, labels: list[tuple], bounds: QRectF) -> None:
         self.prepareGeometryChange()
         self._labels = list(labels)
         self._bounds = QRectF(bounds)
+        self._spots = None
         self.update()
 
     def labels(self) -> list[tuple]:
         return list(self._labels)
 
+    def font(self) -> QFont:
+        return QFont(self._font)
+
+    def set_spots(self, spots: list[QRectF | None] | None) -> None:
+        """Where each label goes relative to its anchor [px] (None: hidden); None: the default spot."""
+        self._spots = spots
+        self.update()
+
+    def shown_labels(self) -> list[str]:
+        """Texts of the labels drawn (tests)."""
+        if self._spots is None:
+            return [label[2] for label in self._labels]
+        return [label[2] for label, spot in zip(self._labels, self._spots) if spot is not None]
+
     def boundingRect(self) -> QRectF:  # noqa: N802 (Qt override)
         return self._bounds
 
     def paint(self, painter: QPainter, option: Any, widget: Any = None) -> None:
-        _draw_labels(painter, self._labels, self._font, self._color, self._fill, self._anchor, self._offset)
+        if self._spots is None:
+            _draw_labels(painter, self._labels, self._font, self._color, self._fill, self._anchor, self._offset)
+        else:
+            _draw_placed(painter, [(x, y, text) for x, y, text, *_ in self._labels], self._spots, self._font,
+                         self._color, self._fill)
+
+
+def _draw_placed(painter: QPainter, labels, spots, font: QFont, color: QColor, fill: QColor | None) -> None:
+    """Labels at pixel rectangles relative to their map anchors (from `place_labels`)."""
+    to_device = painter.transform()
+    painter.save()
+    painter.resetTransform()
+    painter.setFont(font)
+    painter.setPen(QPen(color))
+    metrics = QFontMetricsF(font)
+    for (x, y, text), spot in zip(labels, spots):
+        if spot is None:
+            continue
+        rect = spot.translated(to_device.map(QPointF(x, y)))
+        if fill is not None:
+            painter.fillRect(rect, fill)
+        if metrics.horizontalAdvance(text) + 4 > rect.width() + 0.5:  # a room's name, elided to its room
+            text = metrics.elidedText(text, Qt.TextElideMode.ElideRight, rect.width() - 4)
+        painter.drawText(rect, Qt.AlignmentFlag.AlignCenter, text)
+    painter.restore()
+
+
+def label_size_px(metrics: QFontMetricsF, text: str) -> tuple[float, float]:
+    return metrics.horizontalAdvance(text) + 4, metrics.height()
 
 
 class FleetItem(pg.GraphicsObject):
@@ -109,6 +159,7 @@ class FleetItem(pg.GraphicsObject):
         self._font = QFont(font) if font is not None else QFont()
         self._font.setBold(True)
         self.show_names = True
+        self.placed_names: list[str] = []  # robot names drawn in the last frame (tests)
         self.setZValue(20)
 
     def set_robots(self, robots: tuple, highlight: str | None = None) -> None:
@@ -130,11 +181,16 @@ class FleetItem(pg.GraphicsObject):
         bold.setCosmetic(True)
         nose_pen = QPen(QColor("#ffffff"), 2.0)
         nose_pen.setCosmetic(True)
+        t = painter.transform()
+        px_per_m = math.hypot(t.m11(), t.m12()) or 1.0
         for r in self._robots:
             kind, a, b = r.footprint
             painter.save()
             painter.translate(r.x_m, r.y_m)
             painter.rotate(math.degrees(r.yaw_rad))
+            across_px = (2 * a if kind == "circle" else min(a, b)) * px_per_m
+            if across_px < MIN_ROBOT_PX:  # zoomed out: keep the footprint's shape, not its size
+                painter.scale(MIN_ROBOT_PX / across_px, MIN_ROBOT_PX / across_px)
             painter.setPen(bold if r.name == self._highlight else outline)
             painter.setBrush(QBrush(state_qcolor(r.state, 230)))
             if kind == "circle":
@@ -151,9 +207,23 @@ class FleetItem(pg.GraphicsObject):
             painter.drawPolygon(QPolygonF([QPointF(front, 0), QPointF(front - size, size * 0.6),
                                            QPointF(front - size, -size * 0.6)]))
             painter.restore()
-        if self.show_names:
-            _draw_labels(painter, [(r.x_m, r.y_m, r.name) for r in self._robots], self._font, QColor("#102027"),
-                         QColor(255, 255, 255, 200), anchor=(0.5, 1.0), offset_px=(0.0, -9.0))
+        if self.show_names and self._robots:
+            self._draw_names(painter, widget)
+
+    def _draw_names(self, painter: QPainter, widget: Any) -> None:
+        """Robot names: the followed robot's first, then in fleet order; one that would cover
+        another is moved around its robot, or hidden."""
+        metrics = QFontMetricsF(self._font)
+        robots = sorted(self._robots, key=lambda r: r.name != self._highlight)
+        t = painter.transform()
+        anchors = [t.map(QPointF(r.x_m, r.y_m)) for r in robots]
+        view = QRectF(widget.rect()) if widget is not None else QRectF(-1e6, -1e6, 2e6, 2e6)
+        sizes = [label_size_px(metrics, r.name) for r in robots]
+        spots = place_labels([(p, w, h) for p, (w, h) in zip(anchors, sizes)], view, gap=LABEL_GAP_PX)
+        self.placed_names = [r.name for r, spot in zip(robots, spots) if spot is not None]
+        _draw_placed(painter, [(r.x_m, r.y_m, r.name) for r in robots],
+                     [None if spot is None else spot.translated(-p) for spot, p in zip(spots, anchors)],
+                     self._font, QColor("#102027"), QColor(255, 255, 255, 225))
 
 
 class FleetMapView(pg.PlotWidget):
@@ -231,6 +301,11 @@ class FleetMapView(pg.PlotWidget):
         self._timer.setInterval(max(1, int(1000 / max_fps)))
         self._timer.timeout.connect(self.render_latest)
         self._timer.start()
+        self._layout_timer = QTimer(self)  # labels are placed again after a zoom, pan or resize
+        self._layout_timer.setSingleShot(True)
+        self._layout_timer.setInterval(30)
+        self._layout_timer.timeout.connect(self.layout_labels)
+        self._vb.sigRangeChanged.connect(lambda *_: self._layout_timer.start())
 
     # --- static world ----------------------------------------------------------------------------
     def set_world(self, grid: Any, rooms: list[RoomInfo], stations: list[StationInfo]) -> None:
@@ -254,6 +329,46 @@ class FleetMapView(pg.PlotWidget):
     def fit(self) -> None:
         """Show the whole map."""
         self._vb.setRange(self._bounds, padding=0.02)
+
+    def map_aspect(self) -> float:
+        """Height over width of the map."""
+        return self._bounds.height() / max(1e-9, self._bounds.width())
+
+    def resizeEvent(self, event) -> None:  # noqa: N802 (Qt override)
+        super().resizeEvent(event)
+        timer = self.__dict__.get("_layout_timer")  # None while pyqtgraph builds the widget
+        if timer is not None:
+            timer.start()
+
+    def layout_labels(self) -> None:
+        """Place station labels (then room names) where they cover no station, no other label
+        and do not run off the view; those with no such spot are hidden. Robot names are placed
+        every frame, over these."""
+        view_rect = QRectF(self.viewport().rect())
+        to_device = self._vb.mapViewToDevice
+        stations = self._station_labels.labels()
+        if not stations and not self._room_labels.labels():
+            return
+        anchors = [QPointF(to_device(QPointF(x, y))) for x, y, *_ in stations]  # viewport pixels
+        half = STATION_SYMBOL_PX / 2
+        taken = [QRectF(p.x() - half, p.y() - half, 2 * half, 2 * half) for p in anchors]
+        metrics = QFontMetricsF(self._station_labels.font())
+        sizes = [label_size_px(metrics, text) for _, _, text, *_ in stations]
+        spots = place_labels([(p, w, h) for p, (w, h) in zip(anchors, sizes)], view_rect, taken, LABEL_GAP_PX)
+        self._station_labels.set_spots([None if s is None else s.translated(-p) for s, p in zip(spots, anchors)])
+        placed = taken + [s for s in spots if s is not None]
+        # room names keep their corner: shown, elided to the room's width, where they cover nothing
+        room_metrics = QFontMetricsF(self._room_labels.font())
+        room_spots: list[QRectF | None] = []
+        for x, y, text, width_m in self._room_labels.labels():
+            p = QPointF(to_device(QPointF(x, y)))
+            right = QPointF(to_device(QPointF(x + width_m, y)))
+            text = room_metrics.elidedText(text, Qt.TextElideMode.ElideRight, abs(right.x() - p.x()) - 8)
+            w, h = label_size_px(room_metrics, text)
+            rect = QRectF(p.x() + 2, p.y() + 2, w, h)
+            ok = len(text) >= 2 and view_rect.contains(rect) and not any(rect.intersects(o) for o in placed)
+            room_spots.append(rect.translated(-p) if ok else None)
+        self._room_labels.set_spots(room_spots)
 
     # --- live data -------------------------------------------------------------------------------
     def set_snapshot(self, snapshot: Any) -> None:

@@ -1,35 +1,33 @@
-"""Operator notifications: what the console tells about task outcomes, and the log that lists them."""
+"""The Notifications log: every event the console tells the operator about, newest first, each
+stamped with the event's own sim time and the time of day (see console.event_feed)."""
 
 from __future__ import annotations
 
+from datetime import datetime
+
+from PySide6.QtCore import Qt
 from PySide6.QtGui import QBrush, QColor
 from PySide6.QtWidgets import QListWidget, QListWidgetItem, QWidget
 
 from console.task_table_model import format_time_s
-from fsm.task import Task, TaskStatus
 
 _KIND_COLORS = {"completed": "#1b5e20", "failed": "#b71c1c", "cancelled": "#455a64", "error": "#b71c1c",
-                "info": "#263238"}
+                "warning": "#e65100", "estop": "#b71c1c", "info": "#263238"}
 MAX_ENTRIES = 2000
+KIND_ROLE = Qt.ItemDataRole.UserRole
+TIME_ROLE = Qt.ItemDataRole.UserRole + 1
 
 
-def task_change_message(task: Task, previous: TaskStatus | None) -> tuple[str, str] | None:
-    """``(kind, text)`` worth telling the operator about this status change, or None."""
-    if task.status is previous:
-        return None
-    if task.status is TaskStatus.COMPLETED:
-        return "completed", f"Task {task.id} completed: {task.robot_name} at {task.goal_id}"
-    if task.status is TaskStatus.FAILED:
-        reason = task.reason or "no reason given"
-        return "failed", f"Task {task.id} FAILED ({task.robot_name} → {task.goal_id}): {reason}"
-    if task.status is TaskStatus.CANCELLED and previous is not None:
-        why = f": {task.reason}" if task.reason else ""
-        return "cancelled", f"Task {task.id} cancelled ({task.robot_name} → {task.goal_id}){why}"
-    return None
+def stamp(sim_time_s: float | None, wall: datetime | None) -> str:
+    """``[0:34.8 · 14:21:07] `` (either part left out when unknown)."""
+    parts = ([format_time_s(sim_time_s)] if sim_time_s is not None else []) + \
+        ([f"{wall:%H:%M:%S}"] if wall is not None else [])
+    return f"[{' · '.join(parts)}] " if parts else ""
 
 
 class NotificationLog(QListWidget):
-    """Newest-first list of notifications, coloured by kind."""
+    """Newest-first list of notifications, coloured by kind; an older event that arrives late is
+    put in its place by sim time."""
 
     def __init__(self, parent: QWidget | None = None) -> None:
         super().__init__(parent)
@@ -37,15 +35,27 @@ class NotificationLog(QListWidget):
         self.setAlternatingRowColors(True)
         self.setWordWrap(True)
 
-    def add(self, kind: str, text: str, sim_time_s: float | None = None) -> None:
-        stamp = f"[{format_time_s(sim_time_s)}] " if sim_time_s is not None else ""
-        item = QListWidgetItem(f"{stamp}{text}")
-        item.setData(256, kind)
+    def add(self, kind: str, text: str, sim_time_s: float | None = None, wall: datetime | None = None) -> None:
+        item = QListWidgetItem(f"{stamp(sim_time_s, wall)}{text}")
+        item.setData(KIND_ROLE, kind)
+        item.setData(TIME_ROLE, sim_time_s)
         item.setForeground(QBrush(QColor(_KIND_COLORS.get(kind, _KIND_COLORS["info"]))))
-        self.insertItem(0, item)
+        if kind == "estop":
+            font = item.font()
+            font.setBold(True)
+            item.setFont(font)
+        row = 0
+        if sim_time_s is not None:  # keep newest first by sim time (a batch holds events in order)
+            while row < self.count():
+                t = self.item(row).data(TIME_ROLE)
+                if t is None or t <= sim_time_s:
+                    break
+                row += 1
+        self.insertItem(row, item)
         while self.count() > MAX_ENTRIES:
             self.takeItem(self.count() - 1)
 
     def messages(self, kind: str | None = None) -> list[str]:
         """Texts, newest first (tests)."""
-        return [self.item(i).text() for i in range(self.count()) if kind is None or self.item(i).data(256) == kind]
+        return [self.item(i).text() for i in range(self.count())
+                if kind is None or self.item(i).data(KIND_ROLE) == kind]

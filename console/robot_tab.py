@@ -19,7 +19,7 @@ from console.task_table_model import TaskFilterProxy, TaskTableModel, format_tim
 from console.tasks_view import make_task_table
 from fsm.constants import PRIORITY_MAX, PRIORITY_MIN
 from fsm.task import Task, TaskStatus
-from sim.contract.commands import CancelTask, PauseRobot, Reprioritise, ResumeRobot
+from sim.contract.commands import CancelTask, PauseRobot, Reprioritise, ResumeRobot, SetOutOfService
 from sim.contract.snapshot import RobotSnapshot
 
 QUEUE_COLUMNS = ("#", "ID", "Station", "Type", "Priority", "Wait (s)", "Assigned")
@@ -64,8 +64,13 @@ class RobotTab(QWidget):
         self.feedback_label = self._named(QLabel(self), "robotFeedbackLabel")
         self.feedback_label.setStyleSheet("color: #b71c1c;")
         self.feedback_label.setWordWrap(True)
-        self.pause_button = self._named(QPushButton("Pause robot", self), "robotPauseButton")
+        self.pause_button = self._named(QPushButton("Pause this robot", self), "robotPauseButton")
+        self.pause_button.setToolTip(f"Hold {name} where it is (the simulation and the other robots go on)")
         self.cancel_ongoing_button = self._named(QPushButton("Cancel ongoing task", self), "robotCancelOngoingButton")
+        self.service_button = self._named(QPushButton("Take out of service", self), "robotOutOfServiceButton")
+        self.service_button.setCheckable(True)
+        self.service_button.setToolTip(f"{name} takes no new task; its queued tasks are offered to the other robots")
+        self._out_of_service = False
 
         status_box = QGroupBox("State", self)
         grid = QGridLayout(status_box)
@@ -82,6 +87,7 @@ class RobotTab(QWidget):
         buttons.addWidget(self.cancel_ongoing_button)
         buttons.addStretch(1)
         ongoing_layout.addLayout(buttons)
+        ongoing_layout.addWidget(self.service_button)
         ongoing_layout.addWidget(self.feedback_label)
 
         # --- queue --------------------------------------------------------------------------------
@@ -93,6 +99,8 @@ class RobotTab(QWidget):
         self.queue_view.setEditTriggers(QAbstractItemView.EditTrigger.NoEditTriggers)
         self.queue_view.horizontalHeader().setStretchLastSection(True)
         self.queue_view.horizontalHeader().setSectionResizeMode(QHeaderView.ResizeMode.ResizeToContents)
+        self.queue_view.verticalHeader().setSectionResizeMode(QHeaderView.ResizeMode.Fixed)
+        self.queue_view.verticalHeader().setDefaultSectionSize(self.queue_view.fontMetrics().height() + 6)
         self.priority_combo = self._named(QComboBox(self), "robotPriorityCombo")
         for p in range(PRIORITY_MIN, PRIORITY_MAX + 1):
             self.priority_combo.addItem(str(p), p)
@@ -102,7 +110,9 @@ class RobotTab(QWidget):
         queue_layout = QVBoxLayout(queue_box)
         queue_layout.addWidget(self.queue_view)
         queue_buttons = QHBoxLayout()
-        queue_buttons.addWidget(QLabel("Selected task:", self))
+        new_priority = QLabel("New priority:", self)
+        new_priority.setBuddy(self.priority_combo)
+        queue_buttons.addWidget(new_priority)
         queue_buttons.addWidget(self.priority_combo)
         queue_buttons.addWidget(self.reprioritise_button)
         queue_buttons.addWidget(self.cancel_queued_button)
@@ -116,7 +126,7 @@ class RobotTab(QWidget):
         self.finished_proxy.setSourceModel(self.finished_model)
         self.finished_view = make_task_table(self.finished_proxy, f"robotFinishedView_{name}", self)
         self.finished_view.sortByColumn(9, Qt.SortOrder.DescendingOrder)  # latest finished first
-        for col in (1, 5, 7, 8):  # robot (obvious here), wait, assigned and started: keep it narrow
+        for col in (1, 3, 5, 7, 8):  # robot (obvious here), type, wait, assigned, started: keep it narrow
             self.finished_view.hideColumn(col)
         finished_box = QGroupBox("Finished tasks", self)
         QVBoxLayout(finished_box).addWidget(self.finished_view)
@@ -136,7 +146,7 @@ class RobotTab(QWidget):
         top_left_layout.addWidget(ongoing_box)
         top_left_layout.addStretch(1)
         top_left.setMinimumWidth(300)
-        top_left.setMaximumWidth(420)
+        top_left.setMaximumWidth(340)  # the diagram beside it needs the width more
         top = QWidget(self)
         top_layout = QHBoxLayout(top)
         top_layout.setContentsMargins(0, 0, 0, 0)
@@ -151,19 +161,27 @@ class RobotTab(QWidget):
         splitter.setObjectName(f"robotSplitter_{name}")
         splitter.addWidget(top)
         splitter.addWidget(bottom)
-        splitter.setStretchFactor(0, 3)
-        splitter.setStretchFactor(1, 2)
+        splitter.setStretchFactor(0, 1)
+        splitter.setStretchFactor(1, 1)
         splitter.setChildrenCollapsible(False)
+        splitter.addWidget(timeline_box)
+        splitter.setStretchFactor(2, 0)
+        self._splitters = [splitter, bottom]
         layout = QVBoxLayout(self)
+        layout.setContentsMargins(4, 4, 4, 4)
         layout.addWidget(splitter, 1)
-        layout.addWidget(timeline_box)
 
         self.pause_button.clicked.connect(self._toggle_pause)
+        self.service_button.clicked.connect(self._toggle_service)
         self.cancel_ongoing_button.clicked.connect(self._cancel_ongoing)
         self.cancel_queued_button.clicked.connect(self._cancel_selected)
         self.reprioritise_button.clicked.connect(self._reprioritise_selected)
         self.queue_view.itemSelectionChanged.connect(self._selection_changed)
         model.dataChanged.connect(self._tasks_changed)
+        initial = next((st["name"] for st in state_graph.get("states", ())
+                        if st.get("initial") and st.get("parent") is None), None)
+        if initial:  # every run starts there at 0:00: the lane is never blank before the first event
+            self.timeline.add_transition(0.0, initial)
         self.track_tasks(model.tasks())
         self._selection_changed()
         self._show_state(None)
@@ -213,6 +231,27 @@ class RobotTab(QWidget):
     def show_command_error(self, message: str) -> None:
         self.feedback_label.setText(message)
 
+    def set_out_of_service(self, out: bool) -> None:
+        """Show whether the robot is out of service (from the snapshots)."""
+        if out == self._out_of_service:
+            return
+        self._out_of_service = out
+        self.service_button.setChecked(out)
+        self.service_button.setText("Put back in service" if out else "Take out of service")
+        self.service_button.setStyleSheet("QPushButton { background: #ffe0b2; font-weight: bold; }" if out else "")
+        self._show_state(self._robot.state if self._robot is not None else None)
+
+    def is_out_of_service(self) -> bool:
+        return self._out_of_service
+
+    def splitters(self) -> list[QSplitter]:
+        """The tab's splitters (their positions are saved with the window's)."""
+        return list(self._splitters)
+
+    def task_views(self) -> list:
+        """The tables that show tasks (each gets the task context menu)."""
+        return [self.queue_view, self.finished_view]
+
     # --- reading (tests) -----------------------------------------------------------------------------
     def queue_task_ids(self) -> list[int]:
         return list(self._queue_ids)
@@ -220,12 +259,14 @@ class RobotTab(QWidget):
     # --- internals -----------------------------------------------------------------------------------
     def _show_state(self, state: str | None) -> None:
         text = state or "—"
+        if self._out_of_service:
+            text += "\nout of service"
         self.state_label.setText(text)
         self.state_label.setStyleSheet(
             f"QLabel {{ background: {state_color(state)}; color: {state_text_color(state)}; font-weight: bold;"
             " padding: 6px 10px; border-radius: 4px; }")
         paused = state == "PAUSED"
-        self.pause_button.setText("Resume robot" if paused else "Pause robot")
+        self.pause_button.setText("Resume this robot" if paused else "Pause this robot")
 
     def _show_ongoing(self) -> None:
         robot = self._robot
@@ -300,13 +341,22 @@ class RobotTab(QWidget):
         self.reprioritise_button.setEnabled(task_id is not None)
         self.cancel_queued_button.setEnabled(task_id is not None)
         task: Task | None = self._model.task(task_id) if task_id is not None else None
+        self.priority_combo.setEnabled(task is not None)
         if task is not None:
             self.priority_combo.setCurrentIndex(self.priority_combo.findData(task.priority))
+        else:  # nothing to re-prioritise: no stale value that looks like a task
+            self.priority_combo.setCurrentIndex(-1)
 
     def _toggle_pause(self) -> None:
         self.feedback_label.clear()
         paused = self._robot is not None and self._robot.state == "PAUSED"
         self.command_requested.emit(ResumeRobot(self.name) if paused else PauseRobot(self.name))
+
+    def _toggle_service(self) -> None:
+        self.feedback_label.clear()
+        want_out = not self._out_of_service
+        self.service_button.setChecked(self._out_of_service)  # the snapshot confirms the change
+        self.command_requested.emit(SetOutOfService(self.name, want_out))
 
     def _cancel_ongoing(self) -> None:
         self.feedback_label.clear()

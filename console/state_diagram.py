@@ -13,10 +13,11 @@ import math
 from collections import defaultdict
 
 from PySide6.QtCore import QPointF, QRectF, Qt
-from PySide6.QtGui import QBrush, QColor, QFont, QPainter, QPainterPath, QPen, QPolygonF
-from PySide6.QtWidgets import (QGraphicsEllipseItem, QGraphicsPathItem, QGraphicsRectItem, QGraphicsScene,
+from PySide6.QtGui import QBrush, QColor, QFont, QPainter, QPainterPath, QPen, QPolygonF, QTransform
+from PySide6.QtWidgets import (QGraphicsEllipseItem, QGraphicsItem, QGraphicsPathItem, QGraphicsRectItem, QGraphicsScene,
                                QGraphicsSimpleTextItem, QGraphicsView, QSizePolicy, QWidget)
 
+from console.label_layout import place_labels
 from console.state_colors import TASK_CONTAINER_COLOR, state_qcolor, state_text_color
 
 # Positions (x, y, width, height) for the paper's states; anything else is laid out in a row below.
@@ -34,6 +35,8 @@ _CONTAINER_MARGIN = 26.0
 _INACTIVE_BRUSH = QBrush(QColor("#ffffff"))
 _TEXT_DARK = QColor("#212121")
 _EDGE_COLOR = QColor("#546e7a")
+ARROW_LABEL_MIN_PT = 8.0
+"""Arrow labels are at least this big, whatever the diagram's scale."""
 
 
 def _border_point(rect: QRectF, toward: QPointF) -> QPointF:
@@ -67,7 +70,7 @@ class StateDiagram(QGraphicsView):
         self.setHorizontalScrollBarPolicy(Qt.ScrollBarPolicy.ScrollBarAlwaysOff)
         self.setVerticalScrollBarPolicy(Qt.ScrollBarPolicy.ScrollBarAlwaysOff)
         self.setSizePolicy(QSizePolicy.Policy.Expanding, QSizePolicy.Policy.Expanding)
-        self.setMinimumHeight(180)
+        self.setMinimumHeight(140)
         self.setBackgroundBrush(QBrush(QColor("#fafafa")))
         self._scene = QGraphicsScene(self)
         self.setScene(self._scene)
@@ -77,6 +80,7 @@ class StateDiagram(QGraphicsView):
         self._parent_of: dict[str, str | None] = {}
         self._alias: dict[str, str] = {}
         self._active: str | None = None
+        self._edge_labels: list[tuple[QGraphicsSimpleTextItem, QGraphicsRectItem]] = []
         self._build(graph)
         self.set_active_state(None)
 
@@ -101,6 +105,30 @@ class StateDiagram(QGraphicsView):
 
     def transition_count(self) -> int:
         return self._edge_count
+
+    def edge_label_height_px(self) -> float:
+        """How tall an arrow label is on screen [px] (they do not shrink with the diagram)."""
+        return min((t.boundingRect().height() for t, _ in self._edge_labels), default=0.0)
+
+    def shown_edge_labels(self) -> list[str]:
+        return [t.text() for t, _ in self._edge_labels if t.isVisible()]
+
+    def _layout_edge_labels(self) -> None:
+        """Hide the arrow labels that would cover a state or another label at this scale (their
+        arrows keep the tooltip); every label shows when there is room."""
+        taken = [QRectF(self.mapFromScene(item.sceneBoundingRect()).boundingRect())
+                 for item in list(self._leaves.values())]
+        spots = []
+        for text, _ in self._edge_labels:
+            br = text.boundingRect()
+            centre = QPointF(self.mapFromScene(text.pos()))
+            spots.append((QPointF(centre.x() - br.width() / 2, centre.y() - br.height() / 2), br.width(), br.height()))
+        # one spot only (gap 0, right-above of the bottom-left corner): the label stays on its arrow
+        placed = place_labels([(QPointF(p.x(), p.y() + h), w, h) for p, w, h in spots],
+                              QRectF(self.viewport().rect()), taken, gap=0.0, spots=1)
+        for (text, bg), spot in zip(self._edge_labels, placed):
+            text.setVisible(spot is not None)
+            bg.setVisible(spot is not None)
 
     # --- updating ------------------------------------------------------------------------------------
     def set_active_state(self, state: str | None) -> None:
@@ -232,7 +260,7 @@ class StateDiagram(QGraphicsView):
         self._edge_count = len(triggers)
         pen = QPen(_EDGE_COLOR, 1.4)
         font = QFont(self.font())
-        font.setPointSizeF(max(6.5, font.pointSizeF() * 0.75))
+        font.setPointSizeF(max(ARROW_LABEL_MIN_PT, font.pointSizeF() * 0.85))
         for (source, dest), names in triggers.items():
             a, b = rects[source], rects[dest]
             start = _border_point(a, b.center())
@@ -241,15 +269,23 @@ class StateDiagram(QGraphicsView):
                 continue
             offset = 7.0 if (dest, source) in triggers else 0.0
             label_pos = self._add_arrow(start, end, pen, offset)
+            # the label keeps its size in pixels when the diagram is scaled down to fit a small
+            # screen (scaled with it, it was ~7 px high at 1280x720)
             text = self._scene.addSimpleText(", ".join(names), font)
             text.setBrush(QBrush(_EDGE_COLOR))
             text.setZValue(3)
             br = text.boundingRect()
-            text.setPos(label_pos.x() - br.width() / 2, label_pos.y() - br.height() / 2)
+            centre = QTransform.fromTranslate(-br.width() / 2, -br.height() / 2)
+            text.setTransform(centre)
+            text.setFlag(QGraphicsItem.GraphicsItemFlag.ItemIgnoresTransformations)
+            text.setPos(label_pos)
             text.setToolTip(f"{source} → {dest}: {', '.join(names)}")
-            bg = self._scene.addRect(text.sceneBoundingRect().adjusted(-2, 0, 2, 0), QPen(Qt.PenStyle.NoPen),
-                                     QBrush(QColor(250, 250, 250, 220)))
+            bg = self._scene.addRect(br.adjusted(-2, 0, 2, 0), QPen(Qt.PenStyle.NoPen), QBrush(QColor(250, 250, 250, 220)))
+            bg.setTransform(centre)
+            bg.setFlag(QGraphicsItem.GraphicsItemFlag.ItemIgnoresTransformations)
+            bg.setPos(label_pos)
             bg.setZValue(2.5)
+            self._edge_labels.append((text, bg))
         if wildcard:
             note = "; ".join(f"any state —{', '.join(tr)}→ {dest}" for dest, tr in wildcard.items())
             item = self._scene.addSimpleText(note, font)
@@ -315,7 +351,9 @@ class StateDiagram(QGraphicsView):
     def resizeEvent(self, event) -> None:  # noqa: N802 (Qt override)
         super().resizeEvent(event)
         self.fitInView(self._scene.sceneRect(), Qt.AspectRatioMode.KeepAspectRatio)
+        self._layout_edge_labels()
 
     def showEvent(self, event) -> None:  # noqa: N802 (Qt override)
         super().showEvent(event)
         self.fitInView(self._scene.sceneRect(), Qt.AspectRatioMode.KeepAspectRatio)
+        self._layout_edge_labels()

@@ -9,10 +9,13 @@ from __future__ import annotations
 
 import math
 import re
+import time
+from collections.abc import Callable, Iterable
 
 from PySide6.QtCore import Qt, Signal
-from PySide6.QtGui import QKeySequence, QShortcut
-from PySide6.QtWidgets import QComboBox, QFormLayout, QLabel, QLineEdit, QPushButton, QVBoxLayout, QWidget
+from PySide6.QtGui import QKeySequence, QShortcut, QStandardItemModel
+from PySide6.QtWidgets import (QComboBox, QFormLayout, QHBoxLayout, QLabel, QLineEdit, QPushButton, QSizePolicy,
+                               QVBoxLayout, QWidget)
 
 from console.world_info import StationInfo
 from fsm.config.errors import clip
@@ -22,6 +25,12 @@ from sim.contract.commands import AssignTask
 
 _ERROR_STYLE = "color: #b71c1c;"
 _OK_STYLE = "color: #1b5e20;"
+_WARN_STYLE = "color: #e65100;"
+ANY_ROBOT = "*any*"
+"""The robot combo's data for "Any robot" (sent as `AssignTask(robot=None)`)."""
+ANY_ROBOT_LABEL = "Any robot (soonest to finish)"
+DUPLICATE_WINDOW_S = 1.0
+"""An identical task sent again within this many seconds asks for confirmation (a double click)."""
 
 
 _SECONDS = re.compile(r"\+?(\d+(\.\d*)?|\.\d+)([eE][+-]?\d+)?")  # plain decimal, no "1_000"
@@ -86,10 +95,42 @@ class TaskForm(QWidget):
         self.feedback.setObjectName("taskFormFeedback")
         self.feedback.setWordWrap(True)
         self.feedback.setTextInteractionFlags(Qt.TextInteractionFlag.TextSelectableByMouse)
+        self.stopped_note = QLabel("Emergency stop: a task sent now waits until the stop is released.", self)
+        self.stopped_note.setObjectName("taskFormStoppedNote")
+        self.stopped_note.setStyleSheet("color: #b71c1c; font-weight: bold;")
+        self.stopped_note.setWordWrap(True)
+        self.stopped_note.hide()
+        # "send anyway?" for a duplicate or a doubtful destination: inline, so no dialog steals focus
+        self.confirm_box = QWidget(self)
+        self.confirm_box.setObjectName("taskConfirmBox")
+        self.confirm_label = QLabel(self.confirm_box)
+        self.confirm_label.setObjectName("taskConfirmLabel")
+        self.confirm_label.setStyleSheet(_WARN_STYLE)
+        self.confirm_label.setWordWrap(True)
+        self.confirm_button = QPushButton("Send &anyway", self.confirm_box)
+        self.confirm_button.setObjectName("taskConfirmButton")
+        self.confirm_cancel = QPushButton("&Don't send", self.confirm_box)
+        self.confirm_cancel.setObjectName("taskConfirmCancelButton")
+        confirm_layout = QVBoxLayout(self.confirm_box)
+        confirm_layout.setContentsMargins(0, 0, 0, 0)
+        confirm_layout.addWidget(self.confirm_label)
+        confirm_buttons = QHBoxLayout()
+        confirm_buttons.addWidget(self.confirm_button)
+        confirm_buttons.addWidget(self.confirm_cancel)
+        confirm_layout.addLayout(confirm_buttons)
+        self.confirm_box.hide()
+        self._pending: AssignTask | None = None
+        self._last_sent: tuple[AssignTask, float] | None = None
+        self._destination_check: Callable[[AssignTask], str | None] | None = None
+        self.clock: Callable[[], float] = time.monotonic
+        # the inline wait-time error must not widen the form (and shift the table beside it)
+        self.wait_error.setSizePolicy(QSizePolicy.Policy.Ignored, QSizePolicy.Policy.Preferred)
+        self.feedback.setSizePolicy(QSizePolicy.Policy.Ignored, QSizePolicy.Policy.Preferred)
 
         for combo in (self.robot_combo, self.station_combo, self.type_combo):
             combo.setSizeAdjustPolicy(QComboBox.SizeAdjustPolicy.AdjustToMinimumContentsLengthWithIcon)
             combo.setMinimumContentsLength(14)
+        self.station_combo.view().setTextElideMode(Qt.TextElideMode.ElideNone)  # the list shows whole names
 
         form = QFormLayout()
         form.setFieldGrowthPolicy(QFormLayout.FieldGrowthPolicy.AllNonFixedFieldsGrow)
@@ -105,10 +146,14 @@ class TaskForm(QWidget):
         layout.addWidget(title)
         layout.addLayout(form)
         layout.addWidget(self.send_button)
+        layout.addWidget(self.stopped_note)
+        layout.addWidget(self.confirm_box)
         layout.addWidget(self.feedback)
         layout.addStretch(1)
 
         self.send_button.clicked.connect(self.send)
+        self.confirm_button.clicked.connect(self._send_pending)
+        self.confirm_cancel.clicked.connect(self._drop_pending)
         self.wait_edit.textEdited.connect(self._clear_wait_error)
         for key in (Qt.Key.Key_Return, Qt.Key.Key_Enter):  # Enter anywhere in the form sends
             shortcut = QShortcut(QKeySequence(key), self)
@@ -119,11 +164,15 @@ class TaskForm(QWidget):
     def set_choices(self, robots: list[str], stations: list[StationInfo], task_types: list[str]) -> None:
         """Fill the drop-down lists from the scenario."""
         self.robot_combo.clear()
+        self.robot_combo.addItem(ANY_ROBOT_LABEL, ANY_ROBOT)
         for name in robots:
             self.robot_combo.addItem(name, name)
         self.station_combo.clear()
         for st in stations:
             self.station_combo.addItem(st.label, st.id)
+            self.station_combo.setItemData(self.station_combo.count() - 1, st.label, Qt.ItemDataRole.ToolTipRole)
+        widest = max((self.station_combo.fontMetrics().horizontalAdvance(st.label) for st in stations), default=0)
+        self.station_combo.view().setMinimumWidth(widest + 40)  # the popup is as wide as the longest name
         self.type_combo.clear()
         for t in task_types:
             self.type_combo.addItem(t, t)
@@ -142,6 +191,32 @@ class TaskForm(QWidget):
             self.robot_combo.setCurrentIndex(index)
         return index >= 0
 
+    def set_destination_check(self, check: Callable[[AssignTask], str | None]) -> None:
+        """`check(command)` -> a warning about the task's destination, or None (asked before sending)."""
+        self._destination_check = check
+
+    def set_unavailable_robots(self, names: Iterable[str]) -> None:
+        """Mark robots out of service in the robot list (they cannot take a task)."""
+        out = set(names)
+        model = self.robot_combo.model()
+        for i in range(self.robot_combo.count()):
+            name = self.robot_combo.itemData(i)
+            if name == ANY_ROBOT:
+                continue
+            label = f"{name} (out of service)" if name in out else name
+            if self.robot_combo.itemText(i) != label:
+                self.robot_combo.setItemText(i, label)
+                if isinstance(model, QStandardItemModel):
+                    model.item(i).setEnabled(name not in out)
+
+    def set_fleet_stopped(self, stopped: bool) -> None:
+        """Say, under Send, that a task sent now will wait for the emergency stop to be released."""
+        self.stopped_note.setVisible(stopped)
+
+    def confirmation_text(self) -> str:
+        """The pending "send anyway?" question ('' when none)."""
+        return self.confirm_label.text() if self.confirm_box.isVisibleTo(self) else ""
+
     # --- sending -------------------------------------------------------------------------------
     def send(self) -> None:
         """Validate the form and emit `task_requested`, or show why not (no task is made)."""
@@ -155,12 +230,40 @@ class TaskForm(QWidget):
         if missing:
             self.show_rejection(f"choose a {', '.join(missing)}")
             return
-        command = AssignTask(robot=self.robot_combo.currentData(), station=self.station_combo.currentData(),
+        robot = self.robot_combo.currentData()
+        command = AssignTask(robot=None if robot == ANY_ROBOT else robot, station=self.station_combo.currentData(),
                              priority=int(self.priority_combo.currentData()), task_type=self.type_combo.currentData(),
                              wait_time_s=wait)
+        doubts = []
+        last = self._last_sent
+        if last is not None and last[0] == command and self.clock() - last[1] < DUPLICATE_WINDOW_S:
+            doubts.append(f"the same task was sent {self.clock() - last[1]:.1f} s ago")
+        warning = self._destination_check(command) if self._destination_check is not None else None
+        if warning:
+            doubts.append(warning)
+        if doubts:
+            self._pending = command
+            self.confirm_label.setText(f"Check: {'; '.join(doubts)}. Send it anyway?")
+            self.confirm_box.show()
+            self.confirm_button.setFocus()
+            self.feedback.clear()
+            return
+        self._emit(command)
+
+    def _emit(self, command: AssignTask) -> None:
+        self._drop_pending()
+        self._last_sent = (command, self.clock())
         self.feedback.setStyleSheet("")
         self.feedback.setText("Sending…")
         self.task_requested.emit(command)
+
+    def _send_pending(self) -> None:
+        if self._pending is not None:
+            self._emit(self._pending)
+
+    def _drop_pending(self) -> None:
+        self._pending = None
+        self.confirm_box.hide()
 
     def show_wait_error(self, reason: str) -> None:
         self.wait_error.setText(f"Wait time {reason}.")

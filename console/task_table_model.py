@@ -17,9 +17,14 @@ from PySide6.QtGui import QBrush, QColor
 from fsm.task import Task, TaskStatus
 
 COLUMNS: tuple[str, ...] = ("ID", "Robot", "Station", "Type", "Priority", "Wait (s)", "Status",
-                            "Assigned", "Started", "Finished")
+                            "Assigned", "Started", "Finished", "Reason")
 (COL_ID, COL_ROBOT, COL_STATION, COL_TYPE, COL_PRIORITY, COL_WAIT, COL_STATUS,
- COL_ASSIGNED, COL_STARTED, COL_FINISHED) = range(len(COLUMNS))
+ COL_ASSIGNED, COL_STARTED, COL_FINISHED, COL_REASON) = range(len(COLUMNS))
+EARLIER_RUN_MARK = "↶"
+"""Prefix of a time from an earlier run: the sim clock restarts at 0:00 on every start."""
+EARLIER_RUN_OFFSET_S = -1e9
+"""Times of an earlier run sort before every time of this one."""
+_TIME_FIELDS = ("assigned_at", "started_at", "finished_at")
 
 STATUS_COLORS: dict[TaskStatus, str] = {
     TaskStatus.PENDING: "#fff1c2",  # light amber
@@ -58,7 +63,7 @@ def format_wait_s(wait: float | None) -> str:
     return f"{wait:g}"
 
 
-def _key(t: Task, col: int) -> Any:
+def _key(t: Task, col: int, earlier: frozenset[str] = frozenset()) -> Any:
     """Column `col`'s comparable value for a task (numbers as numbers; missing times sort last)."""
     if col == COL_ID:
         return t.id
@@ -74,8 +79,13 @@ def _key(t: Task, col: int) -> Any:
         return -1.0 if t.wait_time is None else float(t.wait_time)
     if col == COL_STATUS:
         return _STATUS_ORDER.get(t.status, 99)
-    value = (t.assigned_at, t.started_at, t.finished_at)[col - COL_ASSIGNED]
-    return float("inf") if value is None else float(value)
+    if col == COL_REASON:
+        return t.reason or ""
+    name = _TIME_FIELDS[col - COL_ASSIGNED]
+    value = getattr(t, name)
+    if value is None:
+        return float("inf")
+    return float(value) + (EARLIER_RUN_OFFSET_S if name in earlier else 0.0)
 
 
 def _insert_position(keys: list, key: Any, descending: bool) -> int:
@@ -100,6 +110,9 @@ class TaskTableModel(QAbstractTableModel):
         self._display_cache: dict[int, tuple[str, ...]] = {}  # task id -> display strings
         self._sort: tuple[int, Qt.SortOrder] | None = None
         self._station_names = dict(station_names or {})
+        self._earlier: dict[int, frozenset[str]] = {}  # task id -> time fields set in an earlier run
+        self._reasons: dict[int, str] = {}  # task id -> why it was preempted/restored (not in the Task)
+        self._fleet_stopped = False
 
     # --- reading -------------------------------------------------------------------------------
     def task(self, task_id: int) -> Task | None:
@@ -120,14 +133,55 @@ class TaskTableModel(QAbstractTableModel):
         if self._tasks:
             self.dataChanged.emit(self.index(0, COL_STATION), self.index(len(self._tasks) - 1, COL_STATION))
 
+    def reason(self, task_id: int) -> str:
+        """The Reason column of a task: why it failed, was cancelled, preempted or restored."""
+        task = self.task(task_id)
+        own = task.reason if task is not None else None
+        note = self._reasons.get(task_id)
+        if own and note and own not in note:
+            return f"{own} (earlier: {note})"
+        return own or note or ""
+
+    def is_earlier_run(self, task_id: int, field: str) -> bool:
+        return field in self._earlier.get(task_id, ())
+
     # --- writing -------------------------------------------------------------------------------
-    def set_tasks(self, tasks: Iterable[Task]) -> None:
-        """Replace everything (start-up only: this is the one model reset)."""
+    def set_reasons(self, reasons: dict[int, str]) -> None:
+        """Why tasks were preempted, restored, failed or cancelled (from their events)."""
+        for task_id, text in reasons.items():
+            self._reasons[task_id] = text
+            self._refresh_row(task_id)
+
+    def set_fleet_stopped(self, stopped: bool) -> None:
+        """Show ongoing tasks as halted while the emergency stop holds the fleet."""
+        if stopped == self._fleet_stopped:
+            return
+        self._fleet_stopped = stopped
+        for t in self._tasks:
+            if t.status is TaskStatus.ONGOING:
+                self._refresh_row(t.id)
+
+    def _refresh_row(self, task_id: int) -> None:
+        row = self._row_of.get(task_id)
+        if row is not None:
+            self._display_cache.pop(task_id, None)
+            self.dataChanged.emit(self.index(row, 0), self.index(row, len(COLUMNS) - 1))
+
+    def _sort_key_of(self, col: int):
+        earlier = self._earlier
+        empty: frozenset[str] = frozenset()
+        return lambda t: (_key(t, col, earlier.get(t.id, empty)), t.id)
+
+    def set_tasks(self, tasks: Iterable[Task], earlier_run: bool = False) -> None:
+        """Replace everything (start-up only: this is the one model reset). `earlier_run`: these
+        tasks come from the database, so the times they already have belong to an earlier run."""
         self.beginResetModel()
         self._tasks = [t.copy() for t in tasks]
+        self._earlier = {t.id: frozenset(f for f in _TIME_FIELDS if getattr(t, f) is not None)
+                         for t in self._tasks} if earlier_run else {}
         if self._sort is not None:
             col, order = self._sort
-            self._tasks.sort(key=lambda t: (_key(t, col), t.id), reverse=order == Qt.SortOrder.DescendingOrder)
+            self._tasks.sort(key=self._sort_key_of(col), reverse=order == Qt.SortOrder.DescendingOrder)
         self._row_of = {t.id: i for i, t in enumerate(self._tasks)}
         self._display_cache.clear()
         self.endResetModel()
@@ -155,6 +209,9 @@ class TaskTableModel(QAbstractTableModel):
                 changed_rows.append(row)
                 if self._sort is not None and _key(old, self._sort[0]) != _key(task, self._sort[0]):
                     resort = True
+                if task.id in self._earlier:  # a time set again in this run is this run's
+                    self._earlier[task.id] = frozenset(f for f in self._earlier[task.id]
+                                                       if getattr(task, f) == getattr(old, f))
         if changed_rows:
             last = len(COLUMNS) - 1
             # one signal per contiguous run of rows keeps the views' work proportional to the change
@@ -178,9 +235,10 @@ class TaskTableModel(QAbstractTableModel):
         elif new:  # a few new rows into a sorted table: each goes straight to its place
             col, order = self._sort
             descending = order == Qt.SortOrder.DescendingOrder
-            keys = [(_key(t, col), t.id) for t in self._tasks]
+            key_of = self._sort_key_of(col)
+            keys = [key_of(t) for t in self._tasks]
             for task in new.values():
-                k = (_key(task, col), task.id)
+                k = key_of(task)
                 pos = _insert_position(keys, k, descending)
                 self.beginInsertRows(QModelIndex(), pos, pos)
                 self._tasks.insert(pos, task)
@@ -201,7 +259,7 @@ class TaskTableModel(QAbstractTableModel):
         self.layoutAboutToBeChanged.emit()
         persistent = self.persistentIndexList()
         ids = [self._tasks[i.row()].id if i.isValid() else None for i in persistent]
-        self._tasks.sort(key=lambda t: (_key(t, column), t.id), reverse=order == Qt.SortOrder.DescendingOrder)
+        self._tasks.sort(key=self._sort_key_of(column), reverse=order == Qt.SortOrder.DescendingOrder)
         self._row_of = {t.id: i for i, t in enumerate(self._tasks)}
         self.changePersistentIndexList(
             persistent, [self.index(self._row_of[i], p.column()) if i is not None else QModelIndex()
@@ -267,26 +325,34 @@ class TaskTableModel(QAbstractTableModel):
         if role == self._TOOLTIP:
             task = self._tasks[row]
             col = index.column()
-            if col == COL_STATUS and task.reason:
-                return f"{task.status.value}: {task.reason}"
+            if col in (COL_STATUS, COL_REASON) and self.reason(task.id):
+                return f"{task.status.value}: {self.reason(task.id)}"
             if col == COL_STATION:
                 return self._station_names.get(task.goal_id) or None
+            if COL_ASSIGNED <= col <= COL_FINISHED and self.is_earlier_run(task.id, _TIME_FIELDS[col - COL_ASSIGNED]):
+                return "sim time of an earlier run (the sim clock restarts at 0:00 on every start)"
         return None
 
     def display_row(self, row: int) -> tuple[str, ...]:
-        """The row's ten display strings (cached until the task changes)."""
+        """The row's display strings (cached until the task changes)."""
         t = self._tasks[row]
         cached = self._display_cache.get(t.id)
         if cached is None:
+            earlier = self._earlier.get(t.id, ())
+            times = tuple(("" if f not in earlier or getattr(t, f) is None else EARLIER_RUN_MARK)
+                          + format_time_s(getattr(t, f)) for f in _TIME_FIELDS)
+            status = t.status.value
+            if self._fleet_stopped and t.status is TaskStatus.ONGOING:
+                status = "ongoing · halted"
             cached = (str(t.id), t.robot_name, t.goal_id, t.task_type, str(t.priority), format_wait_s(t.wait_time),
-                      t.status.value, format_time_s(t.assigned_at), format_time_s(t.started_at),
-                      format_time_s(t.finished_at))
+                      status) + times + (self.reason(t.id),)
             self._display_cache[t.id] = cached
         return cached
 
     def sort_key(self, row: int, col: int) -> Any:
         """A column's raw, comparable value (numbers as numbers; missing times sort last)."""
-        return _key(self._tasks[row], col)
+        t = self._tasks[row]
+        return _key(t, col, self._earlier.get(t.id, frozenset()))
 
 
 class TaskFilterProxy(QSortFilterProxyModel):

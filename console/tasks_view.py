@@ -12,7 +12,7 @@ from fsm.task import TaskStatus
 
 ALL = "All"
 _COLUMN_WIDTHS = {"ID": 48, "Robot": 92, "Station": 96, "Type": 84, "Priority": 54, "Wait (s)": 58,
-                  "Status": 74, "Assigned": 62, "Started": 62, "Finished": 62}
+                  "Status": 100, "Assigned": 66, "Started": 66, "Finished": 66, "Reason": 200}
 
 
 class TaskCellDelegate(QStyledItemDelegate):
@@ -141,4 +141,5 @@ class TasksView(QWidget):
     def _update_count(self) -> None:
         shown = self.proxy.rowCount()
         total = self.proxy.sourceModel().rowCount() if self.proxy.sourceModel() else 0
-        self.count_label.setText(f"{shown} of {total} tasks" if shown != total else f"{total} tasks")
+        noun = "task" if total == 1 else "tasks"
+        self.count_label.setText(f"{shown} of {total} {noun}" if shown != total else f"{total} {noun}")

@@ -189,7 +189,8 @@ class Engine:
                                  self.sensing, self.metrics,
                                  self.traffic.reason if self.traffic.enabled else lambda _name: None)
         return build_snapshot(sim_time_s=self.sim_time_s, step_index=self.step_index, robots=robots,
-                              emergency_stop=self.emergency_stop, metrics=self.metrics, finished=self.finished)
+                              emergency_stop=self.emergency_stop, metrics=self.metrics, finished=self.finished,
+                              out_of_service=self.fleet.manager.out_of_service_robots)
 
     def drain_changes(self) -> Changes:
         """Task updates and events since the previous drain, each handed out once."""

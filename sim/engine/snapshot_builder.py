@@ -45,7 +45,8 @@ def robot_snapshots(robots: Sequence[SimRobot], poses: np.ndarray, manager: Task
 
 
 def build_snapshot(*, sim_time_s: float, step_index: int, robots: tuple[RobotSnapshot, ...], emergency_stop: bool,
-                   metrics: RunMetrics, finished: bool) -> Snapshot:
+                   metrics: RunMetrics, finished: bool, out_of_service: frozenset[str] = frozenset()) -> Snapshot:
     return Snapshot(sim_time_s=sim_time_s, step_index=step_index, robots=robots, emergency_stop=emergency_stop,
                     robot_robot_collisions=metrics.robot_robot_collisions,
-                    robot_wall_collisions=metrics.robot_wall_collisions, finished=finished)
+                    robot_wall_collisions=metrics.robot_wall_collisions, finished=finished,
+                    extra={"out_of_service": tuple(sorted(out_of_service))})

@@ -26,6 +26,15 @@ def pytest_collection_modifyitems(config, items) -> None:
 
 
 @pytest.fixture(autouse=True)
+def private_settings(tmp_path):
+    """Each test keeps the console's QSettings (geometry, splitters) in its own folder."""
+    from PySide6.QtCore import QSettings
+
+    QSettings.setPath(QSettings.Format.IniFormat, QSettings.Scope.UserScope, str(tmp_path / "settings"))
+    yield tmp_path / "settings"
+
+
+@pytest.fixture(autouse=True)
 def no_dangling_qthreads(monkeypatch):
     """Fail the test if a QThread it started is still running at its end."""
     started: list[QThread] = []

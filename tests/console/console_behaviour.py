@@ -214,7 +214,7 @@ class ConsoleBehaviour:
         qtbot.waitUntil(lambda: window.latest_snapshot.sim_time_s > t0 + 4.0, timeout=self.timeout_ms)
         assert time.perf_counter() - wall0 < 2.0  # 4 sim seconds at 20x: about 0.2 wall seconds
         qtbot.mouseClick(window.toolbar.play_pause, Qt.MouseButton.LeftButton)
-        assert window.toolbar.is_paused() and window.toolbar.play_pause.text() == "Play"
+        assert window.toolbar.is_paused() and window.toolbar.play_pause.text() == "Run simulation"
         qtbot.wait(200)
         frozen = window.latest_snapshot.sim_time_s
         qtbot.wait(300)

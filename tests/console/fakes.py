@@ -19,9 +19,9 @@ import numpy as np
 
 from fsm.config.errors import TaskRejected
 from fsm.task import Task, TaskStatus
-from sim.contract.commands import (AssignTask, CancelTask, EmergencyStop, PauseRobot, ReleaseEmergencyStop, Reprioritise,
-                          ResumeRobot)
-from sim.contract.events import EngineEvent, StateEvent, TaskEvent
+from sim.contract.commands import (AcknowledgeAlert, AssignTask, CancelTask, EmergencyStop, PauseRobot, ReassignTask,
+                                   ReleaseEmergencyStop, Reprioritise, ResumeRobot, SetOutOfService)
+from sim.contract.events import EngineEvent, FleetChangeEvent, StateEvent, TaskEvent
 from sim.contract.snapshot import Changes, RobotSnapshot, Snapshot
 
 STATE_GRAPH = {
@@ -104,6 +104,8 @@ class FakeStore:
 
     tasks: dict[int, Task] = field(default_factory=dict)
     next_id: int = 1
+    out_of_service: set[str] = field(default_factory=set)
+    audit: list[tuple] = field(default_factory=list)  # (action, robot, task id, operator, detail)
 
 
 def make_world(robot_names: tuple[str, ...] = ("tiago_1", "tiago_2", "ridgeback"), *, width_m: float = 40.0,
@@ -207,7 +209,8 @@ class FakeEngine:
         finished = all(t.status.is_final for t in self.store.tasks.values())
         return Snapshot(sim_time_s=self.time, step_index=self.step_index, robots=robots,
                         emergency_stop=self.emergency_stop, robot_robot_collisions=0,
-                        robot_wall_collisions=0, finished=finished)
+                        robot_wall_collisions=0, finished=finished,
+                        extra={"out_of_service": tuple(sorted(self.store.out_of_service))})
 
     def drain_changes(self) -> Changes:
         self._check_thread()
@@ -244,8 +247,18 @@ class FakeEngine:
 
     def _apply(self, c: Any) -> Any:
         if isinstance(c, AssignTask):
+            detail = None
+            if c.robot is None:  # any robot: the one with the shortest queue (ties: the first)
+                free = [r for r in self._robots.values() if r.name not in self.store.out_of_service]
+                if not free:
+                    raise TaskRejected("no robot is in service", field="robot")
+                chosen = min(free, key=lambda r: len(r.queue) + (r.task is not None))
+                detail = f"any robot: {chosen.name} finishes soonest"
+                c = AssignTask(chosen.name, c.station, c.priority, c.task_type, c.wait_time_s)
             if c.robot not in self._robots:
                 raise TaskRejected(f"unknown robot {c.robot!r}", field="robot")
+            if c.robot in self.store.out_of_service:
+                raise TaskRejected(f"{c.robot} is out of service", field="robot")
             if c.station not in self.world.stations:
                 raise TaskRejected(f"unknown station {c.station!r}", field="station")
             if c.task_type not in self.world.task_types:
@@ -260,7 +273,40 @@ class FakeEngine:
             self.store.tasks[task.id] = task
             self._enqueue(task)
             self._touch(task)
+            self._task_event(task, "assigned", detail)
             return task.copy()
+        if isinstance(c, ReassignTask):
+            task = self._known(c.task_id)
+            if task.status is not TaskStatus.PENDING:
+                raise TaskRejected(f"task {task.id} is {task.status.value}, not pending", field="task_id")
+            self._robot(c.robot)
+            self._robots[task.robot_name].queue.remove(task.id)
+            before = task.robot_name
+            task.robot_name = c.robot
+            self._enqueue(task)
+            self._touch(task)
+            self._task_event(task, "reassigned", f"from {before}")
+            return task.copy()
+        if isinstance(c, SetOutOfService):
+            robot = self._robot(c.robot)
+            if c.out_of_service and robot.name not in self.store.out_of_service:
+                self.store.out_of_service.add(robot.name)
+                self._events.append(FleetChangeEvent(self.time, robot.name, "out_of_service"))
+                others = [r for r in self._robots.values() if r.name not in self.store.out_of_service]
+                for task_id in list(robot.queue) if others else []:
+                    task = self.store.tasks[task_id]
+                    robot.queue.remove(task_id)
+                    task.robot_name = min(others, key=lambda r: len(r.queue)).name
+                    self._enqueue(task)
+                    self._touch(task)
+                    self._task_event(task, "reassigned", f"{robot.name} out of service")
+            elif not c.out_of_service and robot.name in self.store.out_of_service:
+                self.store.out_of_service.discard(robot.name)
+                self._events.append(FleetChangeEvent(self.time, robot.name, "back_in_service"))
+            return None
+        if isinstance(c, AcknowledgeAlert):
+            self.store.audit.append(("acknowledged", c.robot, c.task_id, "operator", c.reason))
+            return "operator"
         if isinstance(c, CancelTask):
             task = self._known(c.task_id)
             if task.status.is_final:
@@ -281,23 +327,29 @@ class FakeEngine:
                 raise TaskRejected(f"task {task.id} is {task.status.value}, not pending", field="task_id")
             if not 0 <= c.priority <= 9:
                 raise TaskRejected("must be 0..9", field="priority")
+            before = task.priority
             task.priority = c.priority
             robot = self._robots[task.robot_name]
             self._sort_queue(robot)
             self._touch(task)
+            self._task_event(task, "reprioritised", f"{before} -> {c.priority}")
             return task.copy()
         if isinstance(c, PauseRobot):
             robot = self._robot(c.robot)
+            self._events.append(FleetChangeEvent(self.time, robot.name, "robot_paused"))
             if robot.state != "PAUSED":
                 robot.before_pause = robot.state
                 self._set_state(robot, "PAUSED")
             return None
         if isinstance(c, ResumeRobot):
             robot = self._robot(c.robot)
+            self._events.append(FleetChangeEvent(self.time, robot.name, "robot_resumed"))
             if robot.state == "PAUSED":
                 self._set_state(robot, robot.before_pause if robot.task is not None else "WAIT_FOR_GOAL")
             return None
         if isinstance(c, EmergencyStop):
+            if not self.emergency_stop:
+                self._events.append(FleetChangeEvent(self.time, None, "emergency_stop"))
             self.emergency_stop = True
             for robot in self._robots.values():
                 if robot.state != "EMERGENCY_STOP":
@@ -305,6 +357,8 @@ class FakeEngine:
                     self._set_state(robot, "EMERGENCY_STOP")
             return None
         if isinstance(c, ReleaseEmergencyStop):
+            if self.emergency_stop:
+                self._events.append(FleetChangeEvent(self.time, None, "emergency_released"))
             self.emergency_stop = False
             for robot in self._robots.values():
                 if robot.state == "EMERGENCY_STOP":
@@ -345,12 +399,16 @@ class FakeEngine:
         self._updates.pop(task.id, None)
         self._updates[task.id] = task.copy()
 
+    def _task_event(self, task: Task, kind: str, detail: str | None = None) -> None:
+        self._events.append(TaskEvent(self.time, task.robot_name, task.id, task.status.value, kind, detail))
+
     def _finish(self, task: Task, status: TaskStatus, reason: str | None = None) -> None:
         task.status = status
         task.reason = reason
         task.finished_at = self.time
         self._touch(task)
-        self._events.append(TaskEvent(self.time, task.robot_name, task.id, status.value, status.value))
+        # the change is the status (the engine says "completed" etc. the same way)
+        self._events.append(TaskEvent(self.time, task.robot_name, task.id, status.value, status.value, reason))
 
     def _set_state(self, robot: _Robot, state: str, other: str | None = None) -> None:
         if state == robot.state:
@@ -364,12 +422,15 @@ class FakeEngine:
 
     def _start_idle_robots(self) -> None:
         for robot in self._robots.values():
+            if robot.name in self.store.out_of_service or self.emergency_stop:
+                continue
             if robot.state == "WAIT_FOR_GOAL" and robot.task is None and robot.queue:
                 task = self.store.tasks[robot.queue.pop(0)]
                 robot.task = task.id
                 task.status = TaskStatus.ONGOING
                 task.started_at = self.time
                 self._touch(task)
+                self._task_event(task, "started")
                 self._set_state(robot, "NAVIGATE_TO_GOAL")
 
     def _physics_step(self, dt: float) -> None:

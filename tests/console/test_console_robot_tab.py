@@ -112,7 +112,7 @@ def test_pause_resume_and_cancel_ongoing(qtbot, tab):
         tab.pause_button.click()
     assert blocker.args == [PauseRobot("tiago_1")]
     tab.update_robot(robot_snapshot(state="PAUSED", task_id=1), 1.1)
-    assert tab.pause_button.text() == "Resume robot"
+    assert tab.pause_button.text() == "Resume this robot"
     with qtbot.waitSignal(tab.command_requested) as blocker:
         tab.pause_button.click()
     assert blocker.args == [ResumeRobot("tiago_1")]

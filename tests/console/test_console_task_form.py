@@ -5,7 +5,7 @@ from __future__ import annotations
 import pytest
 from PySide6.QtCore import Qt
 
-from console.task_form import TaskForm, parse_wait_time
+from console.task_form import ANY_ROBOT, TaskForm, parse_wait_time
 from console.world_info import stations
 from fakes import make_world
 from sim.contract.commands import AssignTask
@@ -38,7 +38,9 @@ def form(qtbot):
 
 def test_combos_are_filled_and_named(form):
     assert form.robot_combo.objectName() == "taskRobotCombo"
-    assert [form.robot_combo.itemData(i) for i in range(form.robot_combo.count())] == ["tiago_1", "tiago_2", "ridgeback"]
+    assert [form.robot_combo.itemData(i) for i in range(form.robot_combo.count())] == [
+        ANY_ROBOT, "tiago_1", "tiago_2", "ridgeback"]
+    assert form.robot_combo.itemText(0).startswith("Any robot")
     assert form.station_combo.itemText(0) == "S1 — Reception"
     assert form.station_combo.itemData(0) == "S1"
     assert [form.priority_combo.itemData(i) for i in range(form.priority_combo.count())] == list(range(10))

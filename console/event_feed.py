@@ -1,0 +1,179 @@
+"""The one place that reads engine events (`Snapshot.events`, typed frozen dataclasses of
+`sim.contract.events`) and turns each into what the operator sees: a notification, an alert, a
+timeline transition, or a note for the Reason column.
+
+Every entry carries the event's own sim time (`t_s`), never the time of the snapshot that brought
+it. When the contract grows an event kind, only this module changes.
+"""
+
+from __future__ import annotations
+
+import logging
+from collections.abc import Callable, Iterable
+from dataclasses import dataclass, field
+from typing import Any
+
+from console.task_table_model import format_time_s
+from fsm.task import Task
+from sim.contract.events import (CollisionEvent, EngineEvent, FleetChangeEvent, MakeWayEvent, StateEvent, TaskEvent,
+                                 YieldBlockedEvent)
+
+log = logging.getLogger(__name__)
+
+TaskLookup = Callable[[int], Task | None]
+
+
+@dataclass(frozen=True)
+class Notice:
+    """One line of the Notifications log."""
+
+    time_s: float  # sim time of the event [s]
+    kind: str  # colour class: completed, failed, cancelled, warning, estop, info
+    text: str
+    robot: str | None = None
+    task_id: int | None = None
+
+
+@dataclass(frozen=True)
+class Alert:
+    """Something the operator must acknowledge (see console.alerts)."""
+
+    time_s: float  # sim time of the event [s]
+    robot: str | None
+    task_id: int | None
+    reason: str
+    key: str  # identifies the problem, so the same one is not raised twice
+
+
+@dataclass(frozen=True)
+class StateChange:
+    """A robot entered `state` at `time_s` (for its timeline)."""
+
+    robot: str
+    time_s: float
+    state: str
+
+
+@dataclass
+class FeedBatch:
+    """What one batch of events means for the console."""
+
+    notices: list[Notice] = field(default_factory=list)
+    alerts: list[Alert] = field(default_factory=list)
+    states: list[StateChange] = field(default_factory=list)
+    reasons: dict[int, str] = field(default_factory=dict)  # task id -> why it was preempted/failed/...
+    emergency_stop: bool | None = None  # the last stop/release in the batch, None: neither
+
+
+def out_of_service_robots(snapshot: Any) -> frozenset[str]:
+    """The robots a snapshot says are out of service (`extra["out_of_service"]`)."""
+    return frozenset((getattr(snapshot, "extra", None) or {}).get("out_of_service", ()))
+
+
+class EventFeed:
+    """Reads engine events in order (stateless today; a class so that a kind that needs memory
+    across batches has a place to keep it)."""
+
+    def read(self, events: Iterable[EngineEvent], tasks: TaskLookup, now_s: float) -> FeedBatch:
+        """Turn `events` into a `FeedBatch`; `tasks(id)` gives the latest record of a task;
+        `now_s` is the snapshot's time (for what has no time of its own)."""
+        batch = FeedBatch()
+        for event in events:
+            if isinstance(event, StateEvent):
+                self._state(event, batch)
+            elif isinstance(event, TaskEvent):
+                self._task(event, tasks, batch)
+            elif isinstance(event, FleetChangeEvent):
+                self._fleet(event, batch)
+            elif isinstance(event, CollisionEvent):
+                who = " and ".join(event.robots) or "a robot"
+                what = f"{who} touched a wall" if event.wall else f"collision between {who}"
+                batch.notices.append(Notice(event.t_s, "failed", what.capitalize()))
+            elif isinstance(event, MakeWayEvent):
+                batch.notices.append(Notice(event.t_s, "info", f"{event.robot} moves out of {event.other}'s way",
+                                            event.robot))
+            elif isinstance(event, YieldBlockedEvent):
+                batch.notices.append(Notice(event.t_s, "warning", f"{event.robot} cannot step aside for {event.other}",
+                                            event.robot))
+            elif str(getattr(event, "kind", "")) == "deadlock":  # the engine's DeadlockEvent (robots, resolved_by)
+                self._deadlock(event, batch)
+            else:
+                log.debug("event not shown: %r", event)
+        return batch
+
+    # --- per kind ------------------------------------------------------------------------------
+    def _state(self, event: StateEvent, batch: FeedBatch) -> None:
+        batch.states.append(StateChange(event.robot, event.t_s, str(event.dest)))
+
+    def _deadlock(self, event: Any, batch: FeedBatch) -> None:
+        robots = ", ".join(getattr(event, "robots", ()) or ())
+        by = getattr(event, "resolved_by", None) or getattr(event, "robot", None)
+        how = getattr(event, "resolution", "") or "backs out"
+        batch.alerts.append(Alert(event.t_s, by, None, f"deadlock resolved: {robots} waited for each other; "
+                                                       f"{by} {how}", key=f"deadlock:{by}:{event.t_s:.3f}"))
+        batch.notices.append(Notice(event.t_s, "warning", f"Deadlock between {robots}: {by} {how}", by))
+
+    def _task(self, event: TaskEvent, tasks: TaskLookup, batch: FeedBatch) -> None:
+        task_id, t = event.task_id, event.t_s
+        task = tasks(task_id)
+        kind, detail = str(event.change), event.detail
+        robot = event.robot or (task.robot_name if task else None)
+        where = f"{robot} → {task.goal_id}" if task is not None else str(robot)
+        at = format_time_s(t)
+        text: str | None
+        colour = "info"
+        if kind == "assigned":
+            prio = f", priority {task.priority}" if task is not None else ""
+            text = f"Task {task_id} assigned: {where}{prio}"
+            if detail:
+                text += f" ({detail})"
+        elif kind == "started":
+            text = f"Task {task_id} started: {where}"
+        elif kind == "arrived":
+            text = f"Task {task_id}: {robot} arrived at {task.goal_id if task else 'its station'}"
+        elif kind == "completed":
+            colour, text = "completed", f"Task {task_id} completed: {where}"
+        elif kind == "failed":
+            reason = detail or (task.reason if task else None) or "no reason given"
+            colour, text = "failed", f"Task {task_id} FAILED ({where}): {reason}"
+            batch.reasons[task_id] = reason
+            batch.alerts.append(Alert(t, robot, task_id, f"task failed: {reason}", key=f"failed:{task_id}"))
+        elif kind == "cancelled":
+            reason = detail or (task.reason if task else None) or "cancelled"
+            colour, text = "cancelled", f"Task {task_id} cancelled ({where}): {reason}"
+            batch.reasons[task_id] = reason
+        elif kind == "preempted":
+            cause = detail or "preempted"
+            colour, text = "warning", f"Task {task_id} back to pending ({where}): {cause}"
+            batch.reasons[task_id] = f"{cause} at {at}"
+        elif kind == "reprioritised":
+            text = f"Task {task_id} priority {detail or 'changed'} ({where})"
+        elif kind == "restored":
+            colour, text = "warning", f"Task {task_id} pending again after a restart ({where})"
+            batch.reasons[task_id] = detail or "was ongoing when the console stopped"
+        elif kind == "reassigned":
+            colour, text = "warning", f"Task {task_id} moved to {robot}" + (f": {detail}" if detail else "")
+        else:
+            text = None
+        if text is not None:
+            batch.notices.append(Notice(t, colour, text, robot, task_id))
+
+    def _fleet(self, event: FleetChangeEvent, batch: FeedBatch) -> None:
+        kind, robot, t = str(event.change), event.robot, event.t_s
+        if kind == "emergency_stop":
+            batch.emergency_stop = True
+            batch.notices.append(Notice(t, "estop", "EMERGENCY STOP engaged: every robot halted, "
+                                                    "no task starts until it is released"))
+        elif kind == "emergency_released":
+            batch.emergency_stop = False
+            batch.notices.append(Notice(t, "estop", "Emergency stop released: robots carry on"))
+        elif kind == "robot_paused":
+            batch.notices.append(Notice(t, "warning", f"{robot} paused by the operator", robot))
+        elif kind == "robot_resumed":
+            batch.notices.append(Notice(t, "info", f"{robot} resumed", robot))
+        elif kind == "out_of_service":
+            batch.notices.append(Notice(t, "warning", f"{robot} out of service: it takes no new tasks", robot))
+        elif kind == "back_in_service":
+            batch.notices.append(Notice(t, "info", f"{robot} back in service", robot))
+        else:
+            log.debug("fleet event not shown: %r", event)
