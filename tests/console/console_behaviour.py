@@ -49,6 +49,8 @@ class ConsoleBehaviour:
         form.wait_edit.setText(wait)
         before = {t.id for t in window.model.tasks()}
         qtbot.mouseClick(form.send_button, Qt.MouseButton.LeftButton)
+        if form.confirmation_text():  # a robot parked there, or the same task a moment ago
+            qtbot.mouseClick(form.confirm_button, Qt.MouseButton.LeftButton)
         qtbot.waitUntil(lambda: len(window.model.tasks()) > len(before), timeout=self.timeout_ms)
         (new,) = {t.id for t in window.model.tasks()} - before
         return new
@@ -78,7 +80,8 @@ class ConsoleBehaviour:
         tabs = window.tabs
         assert tabs.objectName() == "robotTabs"
         assert [tabs.tabText(i) for i in range(tabs.count())] == ["Main"] + self.robots(window)
-        assert window.form.robot_combo.count() == len(self.robots(window))
+        assert window.form.robot_combo.count() == len(self.robots(window)) + 1  # "Any robot" first
+        assert window.form.robot_combo.itemText(0).startswith("Any robot")
         assert window.form.station_combo.count() == len(window.world.stations)
         speeds = [window.toolbar.speed_combo.itemText(i) for i in range(window.toolbar.speed_combo.count())]
         assert {"0.5x", "1x", "20x", "50x"} <= set(speeds)

@@ -40,19 +40,27 @@ class TestConsoleWithFakeEngine(ConsoleBehaviour):
         qtbot.waitUntil(lambda: any(s[2] == state for s in tab.timeline.segments()), timeout=self.timeout_ms)
 
     def test_failed_task_is_notified_with_its_reason(self, qtbot, open_console):
+        from console.task_table_model import format_time_s
         from fakes import task
         from fsm.task import TaskStatus
+        from sim.contract.events import TaskEvent
 
         window = open_console()
         window.model.upsert([task(99, status=TaskStatus.ONGOING)])
         # what the window does with a snapshot carrying a failed task
         from fakes import snapshot
 
-        window._on_snapshot(snapshot(window.latest_snapshot.robots, t=window.latest_snapshot.sim_time_s,
-                                     tasks=(task(99, status=TaskStatus.FAILED, reason="no path to station 'S1'"),)))
+        now = window.latest_snapshot.sim_time_s
+        failed = task(99, status=TaskStatus.FAILED, reason="no path to station 'S1'")
+        event = TaskEvent(now - 1.5, "tiago_1", 99, "failed", "failed", "no path to station 'S1'")
+        window._on_snapshot(snapshot(window.latest_snapshot.robots, t=now, tasks=(failed,), events=(event,)))
         messages = window.notifications.messages("failed")
         assert messages and "no path to station 'S1'" in messages[0] and "Task 99 FAILED" in messages[0]
+        assert messages[0].startswith(f"[{format_time_s(now - 1.5)} · ")  # the event's own time
         assert "no path" in window.statusBar().currentMessage()
+        assert window.model.reason(99) == "no path to station 'S1'"
+        alert = window.alerts.alerts()[0]
+        assert (alert.robot, alert.task_id) == ("tiago_1", 99) and "no path" in alert.reason
 
 
 def test_a_scenario_that_cannot_load_shows_the_error(make_console):
