@@ -17,7 +17,7 @@ from importlib import resources
 from pathlib import Path
 from typing import Any
 
-from PySide6.QtCore import QByteArray, QEventLoop, QSettings, Qt, QTimer, Signal
+from PySide6.QtCore import QByteArray, QEventLoop, QRect, QSettings, Qt, QTimer, Signal
 from PySide6.QtGui import QGuiApplication, QKeySequence, QShortcut
 from PySide6.QtWidgets import QHBoxLayout, QLabel, QMainWindow, QSplitter, QTabWidget, QVBoxLayout, QWidget
 
@@ -250,12 +250,13 @@ class MainWindow(QMainWindow):
     def _splitters(self) -> list[QSplitter]:
         return [self.splitter, self.map_splitter] + [s for tab in self.robot_tabs.values() for s in tab.splitters()]
 
-    def fit_to_screen(self, settings: QSettings | None = None) -> None:
-        """Restore the last geometry if it fits the screen, else fill the available screen area up
-        to PREFERRED_SIZE_PX; splitter positions come back too."""
+    def fit_to_screen(self, settings: QSettings | None = None, available: QRect | None = None) -> None:
+        """Restore the last geometry if it fits the screen (or `available`), else fill the
+        available area up to PREFERRED_SIZE_PX; splitter positions come back too."""
         settings = settings or console_settings()
-        screen = self.screen() or QGuiApplication.primaryScreen()
-        available = screen.availableGeometry() if screen is not None else None
+        if available is None:
+            screen = self.screen() or QGuiApplication.primaryScreen()
+            available = screen.availableGeometry() if screen is not None else None
         geometry = settings.value(f"{SETTINGS_GROUP}/geometry")
         restored = isinstance(geometry, QByteArray) and self.restoreGeometry(geometry)
         if available is not None and (not restored or not available.contains(self.frameGeometry())):

@@ -107,6 +107,12 @@ class LabelsItem(pg.GraphicsObject):
         self._spots = spots
         self.update()
 
+    def placed_rects(self, to_device) -> list[QRectF]:
+        """Where the shown labels are, in the pixels `to_device(QPointF)` maps to (tests)."""
+        spots = self._spots or []
+        return [spot.translated(QPointF(to_device(QPointF(x, y)))) for (x, y, *_), spot in zip(self._labels, spots)
+                if spot is not None]
+
     def shown_labels(self) -> list[str]:
         """Texts of the labels drawn (tests)."""
         if self._spots is None:
@@ -142,6 +148,14 @@ def _draw_placed(painter: QPainter, labels, spots, font: QFont, color: QColor, f
             text = metrics.elidedText(text, Qt.TextElideMode.ElideRight, rect.width() - 4)
         painter.drawText(rect, Qt.AlignmentFlag.AlignCenter, text)
     painter.restore()
+
+
+def footprint_scale(footprint: tuple[str, float, float], px_per_m: float) -> float:
+    """How much a footprint is enlarged on screen so that its narrowest side is at least
+    MIN_ROBOT_PX (1: drawn to scale)."""
+    kind, a, b = footprint
+    across_px = (2 * a if kind == "circle" else min(a, b)) * px_per_m
+    return max(1.0, MIN_ROBOT_PX / across_px) if across_px > 0 else 1.0
 
 
 def label_size_px(metrics: QFontMetricsF, text: str) -> tuple[float, float]:
@@ -188,9 +202,9 @@ class FleetItem(pg.GraphicsObject):
             painter.save()
             painter.translate(r.x_m, r.y_m)
             painter.rotate(math.degrees(r.yaw_rad))
-            across_px = (2 * a if kind == "circle" else min(a, b)) * px_per_m
-            if across_px < MIN_ROBOT_PX:  # zoomed out: keep the footprint's shape, not its size
-                painter.scale(MIN_ROBOT_PX / across_px, MIN_ROBOT_PX / across_px)
+            grow = footprint_scale(r.footprint, px_per_m)
+            if grow > 1.0:  # zoomed out: keep the footprint's shape, not its size
+                painter.scale(grow, grow)
             painter.setPen(bold if r.name == self._highlight else outline)
             painter.setBrush(QBrush(state_qcolor(r.state, 230)))
             if kind == "circle":
@@ -511,6 +525,17 @@ class FleetMapView(pg.PlotWidget):
     # --- reading (tests) -------------------------------------------------------------------------
     def fleet_item(self) -> FleetItem:
         return self._fleet
+
+    def station_label_rects(self) -> list[QRectF]:
+        """The shown station labels' rectangles in viewport pixels (tests)."""
+        return self._station_labels.placed_rects(self._vb.mapViewToDevice)
+
+    def shown_station_labels(self) -> list[str]:
+        return self._station_labels.shown_labels()
+
+    def pixels_per_metre(self) -> float:
+        a, b = self._vb.mapViewToDevice(QPointF(0, 0)), self._vb.mapViewToDevice(QPointF(1, 0))
+        return math.hypot(b.x() - a.x(), b.y() - a.y())
 
     def give_way_segments(self) -> int:
         x, _ = self._give_way.getData()

@@ -11,7 +11,7 @@ from console.task_table_model import CELL_ROLE, COLUMNS, TaskFilterProxy, TaskTa
 from fsm.task import TaskStatus
 
 ALL = "All"
-_COLUMN_WIDTHS = {"ID": 48, "Robot": 92, "Station": 96, "Type": 84, "Priority": 54, "Wait (s)": 58,
+_COLUMN_WIDTHS = {"ID": 40, "Robot": 90, "Station": 92, "Type": 72, "Priority": 52, "Wait (s)": 56,
                   "Status": 100, "Assigned": 66, "Started": 66, "Finished": 66, "Reason": 200}
 
 
