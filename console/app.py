@@ -53,6 +53,8 @@ def run_smoke_test(window, sim_seconds: float = 3.0, timeout_s: float = 90.0) ->
     window.toolbar.set_speed(10.0)
     start_rows = window.model.rowCount()
     window.form.send_button.click()
+    if window.form.confirmation_text():  # e.g. a robot parked at the first station: send anyway
+        window.form.confirm_button.click()
     made = _spin_until(lambda: window.model.rowCount() > start_rows or window.failure, timeout_s)
     start_time = window.latest_snapshot.sim_time_s if window.latest_snapshot else 0.0
     ran = made and _spin_until(

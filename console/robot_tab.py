@@ -74,8 +74,8 @@ class RobotTab(QWidget):
 
         status_box = QGroupBox("State", self)
         grid = QGridLayout(status_box)
-        grid.addWidget(self.state_label, 0, 0, 2, 1)
-        grid.addWidget(self.state_time_label, 0, 1)
+        grid.addWidget(self.state_label, 0, 0, 1, 2)  # its own row: the longest state name fits
+        grid.addWidget(self.state_time_label, 1, 0)
         grid.addWidget(self.motion_label, 1, 1)
         grid.addWidget(self.giving_way_label, 2, 0, 1, 2)
         grid.setColumnStretch(1, 1)
