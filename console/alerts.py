@@ -68,6 +68,7 @@ class AlertsPanel(QWidget):
         self.view.setSelectionMode(QAbstractItemView.SelectionMode.ExtendedSelection)
         self.view.setEditTriggers(QAbstractItemView.EditTrigger.NoEditTriggers)
         self.view.setWordWrap(False)
+        self.view.setMinimumHeight(60)  # a short pane under the map must still show its buttons
         header = self.view.horizontalHeader()
         for col in (COL_TIME, COL_ROBOT, COL_TASK):
             header.setSectionResizeMode(col, QHeaderView.ResizeMode.ResizeToContents)

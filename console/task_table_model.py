@@ -25,6 +25,8 @@ EARLIER_RUN_MARK = "↶"
 EARLIER_RUN_OFFSET_S = -1e9
 """Times of an earlier run sort before every time of this one."""
 _TIME_FIELDS = ("assigned_at", "started_at", "finished_at")
+HALTED_STATUS = "halted"
+"""The Status cell of an ongoing task while the emergency stop holds the fleet."""
 
 STATUS_COLORS: dict[TaskStatus, str] = {
     TaskStatus.PENDING: "#fff1c2",  # light amber
@@ -325,6 +327,8 @@ class TaskTableModel(QAbstractTableModel):
         if role == self._TOOLTIP:
             task = self._tasks[row]
             col = index.column()
+            if col == COL_STATUS and self._fleet_stopped and task.status is TaskStatus.ONGOING:
+                return "ongoing, halted by the emergency stop"
             if col in (COL_STATUS, COL_REASON) and self.reason(task.id):
                 return f"{task.status.value}: {self.reason(task.id)}"
             if col == COL_STATION:
@@ -343,7 +347,7 @@ class TaskTableModel(QAbstractTableModel):
                           + format_time_s(getattr(t, f)) for f in _TIME_FIELDS)
             status = t.status.value
             if self._fleet_stopped and t.status is TaskStatus.ONGOING:
-                status = "ongoing · halted"
+                status = HALTED_STATUS
             cached = (str(t.id), t.robot_name, t.goal_id, t.task_type, str(t.priority), format_wait_s(t.wait_time),
                       status) + times + (self.reason(t.id),)
             self._display_cache[t.id] = cached

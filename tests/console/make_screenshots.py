@@ -1,4 +1,5 @@
-"""Regenerate docs/screenshots/*.png: the console on the paper's scenario, caught during a YIELD.
+"""Regenerate docs/screenshots/*.png: the console on the paper's scenario, caught during a YIELD,
+at 1600x1000 and at 1280x720 (the smallest screen it is laid out for).
 
     xvfb-run -s "-screen 0 1600x1000x24" python tests/console/make_screenshots.py [OUT_DIR]
 
@@ -25,9 +26,13 @@ def main(out_dir: Path) -> int:
     from console.app import ensure_application
     from console.main_window import create_main_window
 
+    from PySide6.QtCore import QSettings
+
     app = ensure_application()
     out_dir.mkdir(parents=True, exist_ok=True)
     with tempfile.TemporaryDirectory() as tmp:
+        # the operator's saved geometry and splitters must not shape the pictures
+        QSettings.setPath(QSettings.Format.IniFormat, QSettings.Scope.UserScope, str(Path(tmp) / "settings"))
         window = create_main_window(ROOT / "resources" / "scenarios" / "paper.yaml", Path(tmp) / "tasks.sqlite3")
         window.resize(1600, 1000)
         if window.failure:
@@ -43,6 +48,8 @@ def main(out_dir: Path) -> int:
             form.priority_combo.setCurrentIndex(form.priority_combo.findData(prio))
             form.wait_edit.setText(wait)
             form.send()
+            if form.confirmation_text():  # a robot parked at the station: send anyway
+                form.confirm_button.click()
         form.wait_edit.setText("soon")
         form.send()  # shows the inline refusal in the main-tab screenshot
 
@@ -71,6 +78,17 @@ def main(out_dir: Path) -> int:
         window.tabs.setCurrentWidget(window.robot_tab(yielder.name))
         spin(lambda: False, 0.3)
         window.grab().save(str(out_dir / "robot_tab.png"))
+        window.resize(1280, 720)
+        window.fit_map_height()
+        window.side_tabs.setCurrentWidget(window.alerts)
+        spin(lambda: False, 0.5)
+        window.grab().save(str(out_dir / "robot_tab_1280x720.png"))
+        window.tabs.setCurrentIndex(0)
+        window.side_tabs.setCurrentWidget(window.notifications)
+        window.toolbar.emergency_stop.setChecked(True)
+        spin(lambda: window.emergency_banner.isVisible(), 5)
+        spin(lambda: False, 0.5)
+        window.grab().save(str(out_dir / "main_tab_1280x720_emergency_stop.png"))
         window.close()
         print(f"screenshots in {out_dir} ({yielder.name} yielding to {yielder.giving_way_to})")
     app.quit()

@@ -14,7 +14,7 @@ from console.alerts import waiting_alerts
 from console.label_layout import place_labels
 from console.map_view import MIN_ROBOT_PX, footprint_scale
 from console.task_actions import action_texts
-from console.task_table_model import COL_STATUS, EARLIER_RUN_MARK, format_time_s
+from console.task_table_model import COL_STATUS, EARLIER_RUN_MARK, HALTED_STATUS, format_time_s
 from fakes import ForceGiveWay, robot_snapshot, snapshot, task
 from fsm.task import TaskStatus
 
@@ -100,14 +100,14 @@ def test_emergency_stop_banner_notifications_table_and_form(qtbot, window):
     QTest.qWait(200)  # several snapshots later the banner is still there
     assert banner.isVisibleTo(window) and "EMERGENCY STOP" in banner.text()
     row = window.model.row_of(task_id)
-    assert window.model.display_row(row)[COL_STATUS] == "ongoing · halted"
+    assert window.model.display_row(row)[COL_STATUS] == HALTED_STATUS
     assert window.form.stopped_note.isVisibleTo(window.form)
     message = next(m for m in window.notifications.messages("estop") if "engaged" in m)
     assert message.startswith("[0:") and " · " in message.split("]")[0]  # sim time · time of day
     qtbot.mouseClick(window.toolbar.emergency_stop, Qt.MouseButton.LeftButton)
     wait_for(qtbot, lambda: any("released" in m for m in window.notifications.messages("estop")))
     wait_for(qtbot, lambda: not banner.isVisibleTo(window))
-    assert window.model.display_row(window.model.row_of(task_id))[COL_STATUS] != "ongoing · halted"
+    assert window.model.display_row(window.model.row_of(task_id))[COL_STATUS] != HALTED_STATUS
 
 
 def test_the_stop_shortcut_needs_three_keys(qtbot, window):
