@@ -12,8 +12,17 @@ from datetime import datetime
 
 from PySide6.QtCore import Qt, Signal
 from PySide6.QtGui import QBrush, QColor
-from PySide6.QtWidgets import (QAbstractItemView, QHBoxLayout, QHeaderView, QLabel, QPushButton, QTableWidget,
-                               QTableWidgetItem, QVBoxLayout, QWidget)
+from PySide6.QtWidgets import (
+    QAbstractItemView,
+    QHBoxLayout,
+    QHeaderView,
+    QLabel,
+    QPushButton,
+    QTableWidget,
+    QTableWidgetItem,
+    QVBoxLayout,
+    QWidget,
+)
 
 from console.event_feed import Alert
 from console.task_table_model import format_time_s
@@ -132,9 +141,9 @@ class AlertsPanel(QWidget):
         self._acknowledged[key] = who
         row = self._row_of(key)
         if row is not None:
-            self.view.item(row, COL_ACK).setText(f"by {who}")
+            self._item(row, COL_ACK).setText(f"by {who}")
             for col in range(len(COLUMNS)):
-                self.view.item(row, col).setBackground(_DONE)
+                self._item(row, col).setBackground(_DONE)
         self._changed()
 
     def mark_failed(self, key: str | None) -> None:
@@ -153,12 +162,20 @@ class AlertsPanel(QWidget):
         return key in self._acknowledged
 
     def row_texts(self, row: int) -> list[str]:
-        return [self.view.item(row, col).text() for col in range(len(COLUMNS))]
+        return [self._item(row, col).text() for col in range(len(COLUMNS))]
 
     # --- internals -----------------------------------------------------------------------------
+    def _item(self, row: int, col: int) -> QTableWidgetItem:
+        item = self.view.item(row, col)
+        assert item is not None  # every cell of a row is filled when the row is made
+        return item
+
+    def _key_at(self, row: int) -> str:
+        return str(self._item(row, 0).data(Qt.ItemDataRole.UserRole))
+
     def _row_of(self, key: str) -> int | None:
         for row in range(self.view.rowCount()):
-            if self.view.item(row, 0).data(Qt.ItemDataRole.UserRole) == key:
+            if self._key_at(row) == key:
                 return row
         return None
 
@@ -175,7 +192,7 @@ class AlertsPanel(QWidget):
 
     def _acknowledge_selected(self) -> None:
         rows = {i.row() for i in self.view.selectionModel().selectedRows()}
-        self._request(self.view.item(r, 0).data(Qt.ItemDataRole.UserRole) for r in sorted(rows))
+        self._request(self._key_at(r) for r in sorted(rows))
 
     def _acknowledge_all(self) -> None:
         self._request(a.key for a in self._alerts)

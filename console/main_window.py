@@ -19,7 +19,15 @@ from typing import Any
 
 from PySide6.QtCore import QByteArray, QEventLoop, QRect, QSettings, Qt, QTimer, Signal
 from PySide6.QtGui import QGuiApplication, QKeySequence, QShortcut
-from PySide6.QtWidgets import QHBoxLayout, QLabel, QMainWindow, QSplitter, QTabWidget, QVBoxLayout, QWidget
+from PySide6.QtWidgets import (
+    QHBoxLayout,
+    QLabel,
+    QMainWindow,
+    QSplitter,
+    QTabWidget,
+    QVBoxLayout,
+    QWidget,
+)
 
 from console import world_info
 from console.alerts import AlertsPanel, waiting_alerts
@@ -66,7 +74,9 @@ def engine_factory_for(scenario_path: str | Path | None, db_path: str | Path | N
     path = Path(scenario_path) if scenario_path else default_scenario_path()
 
     def build() -> Any:
-        from sim.engine.engine import Engine  # pybullet is loaded, and its client made, in the worker thread
+        from sim.engine.engine import (
+            Engine,  # pybullet is loaded, and its client made, in the worker thread
+        )
 
         return Engine.from_file(path, db_path=None if db_path is None else Path(db_path))
 
@@ -93,6 +103,7 @@ class MainWindow(QMainWindow):
         self._origins: dict[int, tuple[Any, Any]] = {}  # id(command) -> (command, widget that sent it)
         self._estop_requests = 0
         self._ack_keys: dict[int, tuple[str, Any]] = {}  # id(AcknowledgeAlert) -> (alert key, command)
+        self._out_of_service: frozenset[str] = frozenset()
         self._closed = False
 
         self.model = TaskTableModel(parent=self)
@@ -205,7 +216,7 @@ class MainWindow(QMainWindow):
         self.map_panel.lidar_robots_changed.connect(self.controller.set_lidar_robots)
         self.tabs.currentChanged.connect(self._on_tab_changed)
         self.task_menu = attach_task_menu(self.tasks_view.table, self._robot_names,
-                                          lambda cmd: self.submit(cmd, self.tasks_view), self.model.task)
+                                          self._sender_for(self.tasks_view), self.model.task)
         self.estop_shortcut = QShortcut(QKeySequence(EMERGENCY_STOP_SHORTCUT), self)
         self.estop_shortcut.setContext(Qt.ShortcutContext.ApplicationShortcut)
         self.estop_shortcut.activated.connect(self.engage_emergency_stop)
@@ -329,6 +340,12 @@ class MainWindow(QMainWindow):
         share = 1.0 if s1 <= s0 else (sim_time_s - s0) / (s1 - s0)
         return datetime.fromtimestamp(w0 + share * (w1 - w0))
 
+    def _sender_for(self, origin: Any) -> Callable[[Any], None]:
+        """Submit commands whose outcome goes back to `origin`."""
+        def send(command: Any) -> None:
+            self.submit(command, origin)
+        return send
+
     def _robot_names(self) -> list[str]:
         return list(self.robot_tabs)
 
@@ -343,9 +360,10 @@ class MainWindow(QMainWindow):
         graph = world_info.state_graph(world)
         for name in robots:
             tab = RobotTab(name, self.model, graph, self)
-            tab.command_requested.connect(lambda cmd, t=tab: self.submit(cmd, t))
+            send = self._sender_for(tab)
+            tab.command_requested.connect(send)
             for view in tab.task_views():
-                attach_task_menu(view, self._robot_names, lambda cmd, t=tab: self.submit(cmd, t), self.model.task)
+                attach_task_menu(view, self._robot_names, send, self.model.task)
             self.robot_tabs[name] = tab
             self.tabs.addTab(tab, name.replace("&", "&&"))  # a name is not a mnemonic
         self.map.set_world(world.grid, world_info.rooms(world), stations)
@@ -394,9 +412,11 @@ class MainWindow(QMainWindow):
                 tab.add_state_event(change.time_s, change.state)
         self.alerts.add(batch.alerts + waiting_alerts(snap.robots, snap.sim_time_s))
         out = out_of_service_robots(snap)
-        for name, tab in self.robot_tabs.items():
-            tab.set_out_of_service(name in out)
-        self.form.set_unavailable_robots(out)
+        if out != self._out_of_service:
+            self._out_of_service = out
+            for name, tab in self.robot_tabs.items():
+                tab.set_out_of_service(name in out)
+            self.form.set_unavailable_robots(out)
         current = self.tabs.currentWidget()
         for robot in snap.robots:
             tab = self.robot_tabs.get(robot.name)

@@ -18,8 +18,25 @@ from typing import Any
 import numpy as np
 import pyqtgraph as pg
 from PySide6.QtCore import QPointF, QRectF, Qt, QTimer, Signal
-from PySide6.QtGui import QBrush, QColor, QFont, QFontMetricsF, QPainter, QPen, QPolygonF
-from PySide6.QtWidgets import QCheckBox, QGraphicsItem, QComboBox, QHBoxLayout, QLabel, QPushButton, QVBoxLayout, QWidget
+from PySide6.QtGui import (
+    QBrush,
+    QColor,
+    QFont,
+    QFontMetricsF,
+    QPainter,
+    QPen,
+    QPolygonF,
+)
+from PySide6.QtWidgets import (
+    QCheckBox,
+    QComboBox,
+    QGraphicsItem,
+    QHBoxLayout,
+    QLabel,
+    QPushButton,
+    QVBoxLayout,
+    QWidget,
+)
 
 from console.label_layout import place_labels
 from console.state_colors import STATE_COLORS, state_qcolor
@@ -35,6 +52,8 @@ INTERPOLATION_MAX_INTERVAL_S = 0.25
 MIN_ROBOT_PX = 12.0
 """A robot is drawn at least this wide on screen, whatever the zoom, so its state colour shows."""
 STATION_SYMBOL_PX = 13
+NAME_LAYOUT_INTERVAL_S = 0.2
+"""How often robot names are placed again (between placements each moves with its robot) [s]."""
 LABEL_GAP_PX = 9.0
 """Between a label and its anchor: beyond half a station square or a small robot [px]."""
 
@@ -174,6 +193,8 @@ class FleetItem(pg.GraphicsObject):
         self._font.setBold(True)
         self.show_names = True
         self.placed_names: list[str] = []  # robot names drawn in the last frame (tests)
+        self._name_spots: dict[str, QRectF | None] = {}  # robot -> its label relative to it [px]
+        self._placed_at = -1.0
         self.setZValue(20)
 
     def set_robots(self, robots: tuple, highlight: str | None = None) -> None:
@@ -227,17 +248,26 @@ class FleetItem(pg.GraphicsObject):
     def _draw_names(self, painter: QPainter, widget: Any) -> None:
         """Robot names: the followed robot's first, then in fleet order; one that would cover
         another is moved around its robot, or hidden."""
-        metrics = QFontMetricsF(self._font)
         robots = sorted(self._robots, key=lambda r: r.name != self._highlight)
-        t = painter.transform()
-        anchors = [t.map(QPointF(r.x_m, r.y_m)) for r in robots]
-        view = QRectF(widget.rect()) if widget is not None else QRectF(-1e6, -1e6, 2e6, 2e6)
-        sizes = [label_size_px(metrics, r.name) for r in robots]
-        spots = place_labels([(p, w, h) for p, (w, h) in zip(anchors, sizes)], view, gap=LABEL_GAP_PX)
-        self.placed_names = [r.name for r, spot in zip(robots, spots) if spot is not None]
-        _draw_placed(painter, [(r.x_m, r.y_m, r.name) for r in robots],
-                     [None if spot is None else spot.translated(-p) for spot, p in zip(spots, anchors)],
+        now = time.perf_counter()
+        if now - self._placed_at >= NAME_LAYOUT_INTERVAL_S or any(r.name not in self._name_spots for r in robots):
+            # placed again a few times a second; in between each name moves with its robot
+            self._placed_at = now
+            metrics = QFontMetricsF(self._font)
+            t = painter.transform()
+            anchors = [t.map(QPointF(r.x_m, r.y_m)) for r in robots]
+            view = QRectF(widget.rect()) if widget is not None else QRectF(-1e6, -1e6, 2e6, 2e6)
+            sizes = [label_size_px(metrics, r.name) for r in robots]
+            spots = place_labels([(p, w, h) for p, (w, h) in zip(anchors, sizes)], view, gap=LABEL_GAP_PX)
+            self._name_spots = {r.name: None if spot is None else spot.translated(-p)
+                                for r, spot, p in zip(robots, spots, anchors)}
+            self.placed_names = [r.name for r, spot in zip(robots, spots) if spot is not None]
+        _draw_placed(painter, [(r.x_m, r.y_m, r.name) for r in robots], [self._name_spots.get(r.name) for r in robots],
                      self._font, QColor("#102027"), QColor(255, 255, 255, 225))
+
+    def relayout_names(self) -> None:
+        """Place the names again at the next paint (after a zoom or pan)."""
+        self._placed_at = -1.0
 
 
 class FleetMapView(pg.PlotWidget):
@@ -348,7 +378,7 @@ class FleetMapView(pg.PlotWidget):
         """Height over width of the map."""
         return self._bounds.height() / max(1e-9, self._bounds.width())
 
-    def resizeEvent(self, event) -> None:  # noqa: N802 (Qt override)
+    def resizeEvent(self, event) -> None:  # a Qt override
         super().resizeEvent(event)
         timer = self.__dict__.get("_layout_timer")  # None while pyqtgraph builds the widget
         if timer is not None:
@@ -357,7 +387,8 @@ class FleetMapView(pg.PlotWidget):
     def layout_labels(self) -> None:
         """Place station labels (then room names) where they cover no station, no other label
         and do not run off the view; those with no such spot are hidden. Robot names are placed
-        every frame, over these."""
+        a few times a second, over these."""
+        self._fleet.relayout_names()
         view_rect = QRectF(self.viewport().rect())
         to_device = self._vb.mapViewToDevice
         stations = self._station_labels.labels()

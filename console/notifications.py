@@ -33,10 +33,15 @@ class NotificationLog(QListWidget):
         super().__init__(parent)
         self.setObjectName("notificationLog")
         self.setAlternatingRowColors(True)
-        self.setWordWrap(True)
+        # one line per entry (the whole text in its tooltip): uniform rows keep inserting cheap
+        # while 50 robots report, where wrapped rows are laid out again on every insert
+        self.setWordWrap(False)
+        self.setUniformItemSizes(True)
+        self.setTextElideMode(Qt.TextElideMode.ElideRight)
 
     def add(self, kind: str, text: str, sim_time_s: float | None = None, wall: datetime | None = None) -> None:
         item = QListWidgetItem(f"{stamp(sim_time_s, wall)}{text}")
+        item.setToolTip(item.text())
         item.setData(KIND_ROLE, kind)
         item.setData(TIME_ROLE, sim_time_s)
         item.setForeground(QBrush(QColor(_KIND_COLORS.get(kind, _KIND_COLORS["info"]))))

@@ -9,13 +9,31 @@ controls (pause/resume, cancel the ongoing task, cancel or re-prioritise a queue
 from __future__ import annotations
 
 from PySide6.QtCore import Qt, Signal
-from PySide6.QtWidgets import (QAbstractItemView, QComboBox, QGridLayout, QGroupBox, QHBoxLayout, QHeaderView, QLabel,
-                               QPushButton, QSplitter, QTableWidget, QTableWidgetItem, QVBoxLayout, QWidget)
+from PySide6.QtWidgets import (
+    QAbstractItemView,
+    QComboBox,
+    QGridLayout,
+    QGroupBox,
+    QHBoxLayout,
+    QHeaderView,
+    QLabel,
+    QPushButton,
+    QSplitter,
+    QTableWidget,
+    QTableWidgetItem,
+    QVBoxLayout,
+    QWidget,
+)
 
 from console.state_colors import state_color, state_text_color
 from console.state_diagram import StateDiagram
 from console.state_timeline import StateTimeline
-from console.task_table_model import TaskFilterProxy, TaskTableModel, format_time_s, format_wait_s
+from console.task_table_model import (
+    TaskFilterProxy,
+    TaskTableModel,
+    format_time_s,
+    format_wait_s,
+)
 from console.tasks_view import make_task_table
 from fsm.constants import PRIORITY_MAX, PRIORITY_MIN
 from fsm.task import Task, TaskStatus

@@ -56,8 +56,9 @@ def action_texts(menu: QMenu) -> dict[str, QAction]:
     out: dict[str, QAction] = {}
     for action in menu.actions():
         out[action.text().replace("&", "")] = action
-        if action.menu() is not None:
-            for sub in action.menu().actions():
+        sub_menu = action.menu()
+        if isinstance(sub_menu, QMenu):
+            for sub in sub_menu.actions():
                 out[f"{action.text().replace('&', '')}/{sub.text().replace('&', '')}"] = sub
     return out
 

@@ -16,7 +16,7 @@ from dataclasses import dataclass
 
 from fsm.task import Task
 
-__all__ = ["TravelTime", "DispatchChoice", "estimate_finish_s", "choose_robot"]
+__all__ = ["DispatchChoice", "TravelTime", "choose_robot", "estimate_finish_s"]
 
 TravelTime = Callable[[str, str | None, str], float]
 """(robot, from station or None for its current position, to station) -> seconds (inf: no path)."""

@@ -9,9 +9,8 @@ import pytest
 
 pytest.register_assert_rewrite("console_behaviour")  # the shared suite's asserts explain themselves
 
-from PySide6.QtCore import QThread  # noqa: E402
-
 from fakes import FakeEngine, FakeStore  # noqa: E402
+from PySide6.QtCore import QThread  # noqa: E402
 
 HERE = Path(__file__).parent
 # The offscreen platform plugin warns on every top-level window with size constraints; it is the

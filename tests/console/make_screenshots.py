@@ -12,7 +12,6 @@ import sys
 import tempfile
 from pathlib import Path
 
-
 ROOT = Path(__file__).resolve().parents[2]
 
 
@@ -23,10 +22,10 @@ def spin(predicate, timeout_s: float) -> bool:
 
 
 def main(out_dir: Path) -> int:
+    from PySide6.QtCore import QSettings
+
     from console.app import ensure_application
     from console.main_window import create_main_window
-
-    from PySide6.QtCore import QSettings
 
     app = ensure_application()
     out_dir.mkdir(parents=True, exist_ok=True)

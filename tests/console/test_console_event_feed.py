@@ -2,8 +2,9 @@
 
 from __future__ import annotations
 
-from console.event_feed import EventFeed, out_of_service_robots
 from fakes import snapshot, task
+
+from console.event_feed import EventFeed, out_of_service_robots
 from fsm.task import TaskStatus
 
 TASKS = {1: task(1, goal_id="lab"), 2: task(2, status=TaskStatus.CANCELLED, reason="cancelled by operator")}

@@ -5,11 +5,11 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from fakes import make_world, robot_snapshot, snapshot
 from PySide6.QtCore import QPointF
 
 from console.map_view import FREE_RGBA, OCCUPIED_RGBA, MapPanel, occupancy_rgba
 from console.world_info import rooms, stations
-from fakes import make_world, robot_snapshot, snapshot
 
 
 @pytest.fixture

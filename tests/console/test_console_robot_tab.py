@@ -3,11 +3,11 @@
 from __future__ import annotations
 
 import pytest
+from fakes import STATE_GRAPH, robot_snapshot, task
 from PySide6.QtCore import Qt
 
 from console.robot_tab import RobotTab
 from console.task_table_model import TaskTableModel
-from fakes import STATE_GRAPH, robot_snapshot, task
 from fsm.task import TaskStatus
 from sim.contract.commands import CancelTask, PauseRobot, Reprioritise, ResumeRobot
 

@@ -7,6 +7,7 @@ from __future__ import annotations
 import math
 
 import pytest
+from fakes import ForceGiveWay, robot_snapshot, snapshot, task
 from PySide6.QtCore import QPointF, QRect, QRectF, Qt
 from PySide6.QtTest import QTest
 
@@ -14,8 +15,12 @@ from console.alerts import waiting_alerts
 from console.label_layout import place_labels
 from console.map_view import MIN_ROBOT_PX, footprint_scale
 from console.task_actions import action_texts
-from console.task_table_model import COL_STATUS, EARLIER_RUN_MARK, HALTED_STATUS, format_time_s
-from fakes import ForceGiveWay, robot_snapshot, snapshot, task
+from console.task_table_model import (
+    COL_STATUS,
+    EARLIER_RUN_MARK,
+    HALTED_STATUS,
+    format_time_s,
+)
 from fsm.task import TaskStatus
 
 TIMEOUT_MS = 10_000
@@ -197,10 +202,8 @@ def test_restored_tasks_mark_the_times_of_the_earlier_run(make_console, fake_fac
     done = window.model.display_row(window.model.row_of(1))
     assert done[7:10] == (f"{EARLIER_RUN_MARK}0:24.0", f"{EARLIER_RUN_MARK}0:25.0", f"{EARLIER_RUN_MARK}0:40.0")
     window.toolbar.set_speed(20.0)
-    window.qtbot = None
-    deadline_rows = lambda: window.model.task(2).started_at is not None  # noqa: E731
     QTest.qWait(300)
-    assert deadline_rows()
+    assert window.model.task(2).started_at is not None  # started again in this run
     again = window.model.display_row(window.model.row_of(2))
     assert again[7] == f"{EARLIER_RUN_MARK}0:30.0" and not again[8].startswith(EARLIER_RUN_MARK)
     assert any("Restored 2 tasks" in m for m in window.notifications.messages())
@@ -235,9 +238,9 @@ def test_a_station_where_another_robot_is_parked_is_questioned(qtbot, window):
 
 def test_an_unreachable_station_is_questioned():
     import numpy as np
+    from fakes import make_world
 
     from console.destinations import DestinationCheck
-    from fakes import make_world
 
     world = make_world()
     occupied = world.grid.occupied.copy()

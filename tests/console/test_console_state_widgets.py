@@ -3,12 +3,12 @@
 from __future__ import annotations
 
 import pytest
+from fakes import STATE_GRAPH
 from PySide6.QtGui import QColor
 
 from console.state_colors import STATE_COLORS, state_color, state_qcolor
 from console.state_diagram import StateDiagram
 from console.state_timeline import StateTimeline
-from fakes import STATE_GRAPH
 
 LEAVES = ["WAIT_FOR_GOAL", "NAVIGATE_TO_GOAL", "YIELD", "PASS", "EXECUTING_GOAL", "PAUSED", "EMERGENCY_STOP"]
 

@@ -3,10 +3,16 @@
 from __future__ import annotations
 
 import pytest
+from fakes import task
 from PySide6.QtCore import Qt
 
-from console.task_table_model import COLUMNS, SORT_ROLE, STATUS_COLORS, TaskFilterProxy, TaskTableModel
-from fakes import task
+from console.task_table_model import (
+    COLUMNS,
+    SORT_ROLE,
+    STATUS_COLORS,
+    TaskFilterProxy,
+    TaskTableModel,
+)
 from fsm.task import TaskStatus
 
 

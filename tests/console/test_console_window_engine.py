@@ -8,9 +8,9 @@ import sys
 from pathlib import Path
 
 import pytest
+from console_behaviour import ConsoleBehaviour
 
 from console.main_window import default_scenario_path, engine_factory_for
-from console_behaviour import ConsoleBehaviour
 
 pytest.importorskip("pybullet")
 ROOT = Path(__file__).resolve().parents[2]

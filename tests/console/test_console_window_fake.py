@@ -4,7 +4,6 @@ stage on demand: a YIELD/PASS, and a failing task."""
 from __future__ import annotations
 
 import pytest
-
 from console_behaviour import ConsoleBehaviour
 from fakes import FakeEngine, ForceGiveWay
 
@@ -40,8 +39,9 @@ class TestConsoleWithFakeEngine(ConsoleBehaviour):
         qtbot.waitUntil(lambda: any(s[2] == state for s in tab.timeline.segments()), timeout=self.timeout_ms)
 
     def test_failed_task_is_notified_with_its_reason(self, qtbot, open_console):
-        from console.task_table_model import format_time_s
         from fakes import task
+
+        from console.task_table_model import format_time_s
         from fsm.task import TaskStatus
         from sim.contract.events import TaskEvent
 

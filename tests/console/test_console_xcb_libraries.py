@@ -6,7 +6,12 @@ from pathlib import Path
 
 import pytest
 
-from console.xcb_libraries import XCB_LIBRARIES, MissingSystemLibraries, check_xcb_libraries, uses_xcb
+from console.xcb_libraries import (
+    XCB_LIBRARIES,
+    MissingSystemLibraries,
+    check_xcb_libraries,
+    uses_xcb,
+)
 
 ROOT = Path(__file__).resolve().parents[2]
 X11 = {"DISPLAY": ":0"}
