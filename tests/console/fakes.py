@@ -280,12 +280,7 @@ class FakeEngine:
             if task.status is not TaskStatus.PENDING:
                 raise TaskRejected(f"task {task.id} is {task.status.value}, not pending", field="task_id")
             self._robot(c.robot)
-            self._robots[task.robot_name].queue.remove(task.id)
-            before = task.robot_name
-            task.robot_name = c.robot
-            self._enqueue(task)
-            self._touch(task)
-            self._task_event(task, "reassigned", f"from {before}")
+            self._move(task, c.robot, f"from {task.robot_name}")
             return task.copy()
         if isinstance(c, SetOutOfService):
             robot = self._robot(c.robot)
@@ -294,12 +289,8 @@ class FakeEngine:
                 self._events.append(FleetChangeEvent(self.time, robot.name, "out_of_service"))
                 others = [r for r in self._robots.values() if r.name not in self.store.out_of_service]
                 for task_id in list(robot.queue) if others else []:
-                    task = self.store.tasks[task_id]
-                    robot.queue.remove(task_id)
-                    task.robot_name = min(others, key=lambda r: len(r.queue)).name
-                    self._enqueue(task)
-                    self._touch(task)
-                    self._task_event(task, "reassigned", f"{robot.name} out of service")
+                    self._move(self.store.tasks[task_id], min(others, key=lambda r: len(r.queue)).name,
+                               f"{robot.name} out of service")
             elif not c.out_of_service and robot.name in self.store.out_of_service:
                 self.store.out_of_service.discard(robot.name)
                 self._events.append(FleetChangeEvent(self.time, robot.name, "back_in_service"))
@@ -398,6 +389,14 @@ class FakeEngine:
     def _touch(self, task: Task) -> None:
         self._updates.pop(task.id, None)
         self._updates[task.id] = task.copy()
+
+    def _move(self, task: Task, robot: str, detail: str) -> None:
+        """A pending task goes to the back of its priority in another robot's queue."""
+        self._robots[task.robot_name].queue.remove(task.id)
+        task.robot_name = robot
+        self._enqueue(task)
+        self._touch(task)
+        self._task_event(task, "reassigned", detail)
 
     def _task_event(self, task: Task, kind: str, detail: str | None = None) -> None:
         self._events.append(TaskEvent(self.time, task.robot_name, task.id, task.status.value, kind, detail))
