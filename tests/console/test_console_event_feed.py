@@ -1,40 +1,52 @@
-"""console.event_feed: engine event records -> notices, alerts, timeline entries and reasons."""
+"""console.event_feed: engine events -> notices, alerts, timeline entries and reasons."""
 
 from __future__ import annotations
 
-from fakes import snapshot, task
+from dataclasses import dataclass
+from typing import ClassVar
 
 from console.event_feed import EventFeed, out_of_service_robots
+from fakes import snapshot, task
 from fsm.task import TaskStatus
+from sim.contract.events import CollisionEvent, FleetChangeEvent, StateEvent, TaskEvent
 
 TASKS = {1: task(1, goal_id="lab"), 2: task(2, status=TaskStatus.CANCELLED, reason="cancelled by operator")}
+
+
+@dataclass(frozen=True)
+class Deadlock:
+    """Shaped like the engine's coming DeadlockEvent (robots waited in a cycle; one backs out)."""
+
+    kind: ClassVar[str] = "deadlock"
+    t_s: float
+    robots: tuple[str, ...]
+    resolved_by: str
+    resolution: str
 
 
 def read(*events, now=50.0):
     return EventFeed().read(events, TASKS.get, now)
 
 
-def test_each_notice_keeps_its_event_time_and_a_record_without_one_gets_now():
-    batch = read({"event": "task", "t": 12.5, "robot": "tiago_1", "task": 1, "status": "ongoing", "kind": "started"},
-                 {"event": "task", "robot": "tiago_1", "task": 1, "status": "ongoing", "kind": "arrived"})
+def test_each_notice_keeps_its_event_time():
+    batch = read(TaskEvent(12.5, "tiago_1", 1, "ongoing", "started"), TaskEvent(14.0, "tiago_1", 1, "ongoing", "arrived"))
     assert [(n.time_s, n.text) for n in batch.notices] == [
-        (12.5, "Task 1 started: tiago_1 → lab"), (50.0, "Task 1: tiago_1 arrived at lab")]
+        (12.5, "Task 1 started: tiago_1 → lab"), (14.0, "Task 1: tiago_1 arrived at lab")]
 
 
-def test_a_final_status_without_a_kind_is_read_from_the_status():
-    batch = read({"event": "task", "t": 3.0, "task": 2, "status": "cancelled"})
+def test_a_cancelled_task_notes_its_reason():
+    batch = read(TaskEvent(3.0, "tiago_1", 2, "cancelled", "cancelled", "cancelled by operator"))
     (notice,) = batch.notices
     assert notice.kind == "cancelled" and "cancelled by operator" in notice.text
     assert batch.reasons == {2: "cancelled by operator"}
 
 
 def test_any_robot_detail_fleet_events_collisions_and_the_stop():
-    batch = read({"event": "task", "t": 1.0, "robot": "tiago_1", "task": 1, "status": "pending", "kind": "assigned",
-                  "detail": "any robot: tiago_1 finishes soonest (12 s; tiago_2 30 s)"},
-                 {"event": "fleet", "t": 2.0, "robot": None, "kind": "emergency_stop"},
-                 {"event": "collision", "t": 2.5, "robots": ["tiago_1", "tiago_2"]},
-                 {"event": "fleet", "t": 3.0, "robot": None, "kind": "emergency_released"},
-                 {"event": "fleet", "t": 4.0, "robot": "tiago_2", "kind": "out_of_service"})
+    batch = read(TaskEvent(1.0, "tiago_1", 1, "pending", "assigned", "any robot: tiago_1 finishes soonest (12 s; tiago_2 30 s)"),
+                 FleetChangeEvent(2.0, None, "emergency_stop"),
+                 CollisionEvent(2.5, ("tiago_1", "tiago_2")),
+                 FleetChangeEvent(3.0, None, "emergency_released"),
+                 FleetChangeEvent(4.0, "tiago_2", "out_of_service"))
     texts = [n.text for n in batch.notices]
     assert "(any robot: tiago_1 finishes soonest (12 s; tiago_2 30 s))" in texts[0]
     assert texts[1].startswith("EMERGENCY STOP engaged") and texts[3].startswith("Emergency stop released")
@@ -42,15 +54,13 @@ def test_any_robot_detail_fleet_events_collisions_and_the_stop():
     assert batch.emergency_stop is False  # the last of the two
 
 
-def test_state_events_feed_the_timeline_and_a_yield_that_ends_is_a_resolved_deadlock():
-    feed = EventFeed()
-    first = feed.read([{"event": "state", "t": 5.0, "robot": "tiago_2", "from": "NAVIGATE_TO_GOAL", "to": "YIELD",
-                        "other": "tiago_1"}], TASKS.get, 5.0)
-    assert [(s.robot, s.time_s, s.state) for s in first.states] == [("tiago_2", 5.0, "YIELD")] and not first.alerts
-    later = feed.read([{"event": "state", "t": 9.5, "robot": "tiago_2", "from": "YIELD", "to": "NAVIGATE_TO_GOAL"}],
-                      TASKS.get, 10.0)
-    (alert,) = later.alerts
-    assert alert.time_s == 9.5 and alert.reason == "deadlock with tiago_1 resolved: tiago_2 yielded for 4.5 s, then went on"
+def test_state_events_feed_the_timeline_and_a_deadlock_is_an_alert():
+    batch = read(StateEvent(5.0, "tiago_2", "NAVIGATE_TO_GOAL", "YIELD", "tiago_1", "yield_to"),
+                 Deadlock(9.5, ("tiago_1", "tiago_2"), "tiago_2", "backs out"))
+    assert [(s.robot, s.time_s, s.state) for s in batch.states] == [("tiago_2", 5.0, "YIELD")]
+    (alert,) = batch.alerts
+    assert alert.time_s == 9.5 and alert.robot == "tiago_2"
+    assert alert.reason == "deadlock resolved: tiago_1, tiago_2 waited for each other; tiago_2 backs out"
 
 
 def test_out_of_service_robots_come_from_the_snapshot():

@@ -22,6 +22,7 @@ from console.task_table_model import (
     format_time_s,
 )
 from fsm.task import TaskStatus
+from sim.contract.events import FleetChangeEvent, TaskEvent
 
 TIMEOUT_MS = 10_000
 
@@ -131,8 +132,7 @@ def test_the_stop_shortcut_needs_three_keys(qtbot, window):
 def failed_snapshot(window, task_id=99, t_back_s=2.0):
     now = window.latest_snapshot.sim_time_s
     failed = task(task_id, status=TaskStatus.FAILED, reason="stuck: no progress for 30 s")
-    event = {"event": "task", "t": now - t_back_s, "robot": "tiago_1", "task": task_id, "status": "failed",
-             "kind": "failed", "detail": "stuck: no progress for 30 s"}
+    event = TaskEvent(now - t_back_s, "tiago_1", task_id, "failed", "failed", "stuck: no progress for 30 s")
     return snapshot(window.latest_snapshot.robots, t=now, tasks=(failed,), events=(event,)), now - t_back_s
 
 
@@ -159,27 +159,29 @@ def test_a_failed_task_is_an_alert_with_time_robot_task_reason_and_an_audited_ac
 
 
 def test_a_robot_waiting_too_long_and_a_resolved_deadlock_are_alerts(qtbot, window):
+    from test_console_event_feed import Deadlock
+
     yielding = robot_snapshot("tiago_2", state="YIELD", state_since_s=10.0, giving_way_to="tiago_1")
     assert waiting_alerts([yielding], now_s=69.0) == []
     (alert,) = waiting_alerts([yielding], now_s=71.0)
     assert alert.robot == "tiago_2" and "waiting (YIELD for tiago_1) for more than 60 s" in alert.reason
-    send(qtbot, window, "tiago_2", "S2")
-    wait_for(qtbot, lambda: window.latest_snapshot.robot("tiago_2").state == "NAVIGATE_TO_GOAL")
-    window.submit(ForceGiveWay("tiago_2", "tiago_1", "YIELD", duration_s=1.0))
-    wait_for(qtbot, lambda: any("deadlock with tiago_1 resolved" in a.reason for a in window.alerts.alerts()))
+    now = window.latest_snapshot.sim_time_s
+    window._on_snapshot(snapshot(window.latest_snapshot.robots, t=now,
+                                 events=(Deadlock(now - 0.5, ("tiago_1", "tiago_2"), "tiago_2", "backs out"),)))
+    (alert,) = window.alerts.alerts()
+    assert alert.robot == "tiago_2" and "tiago_2 backs out" in alert.reason
+    assert window.alerts.row_texts(0)[0].startswith(format_time_s(now - 0.5))
 
 
 # --- every event, with its own time ---------------------------------------------------------------
 def test_every_event_is_logged_at_its_own_time(qtbot, window):
     now = window.latest_snapshot.sim_time_s + 5.0
     events = (
-        {"event": "task", "t": now - 2.2, "robot": "tiago_1", "task": 1, "status": "completed", "kind": "completed"},
-        {"event": "task", "t": now - 1.0, "robot": "tiago_1", "task": 2, "status": "pending", "kind": "preempted",
-         "detail": "preempted by task 7"},
-        {"event": "task", "t": now - 0.5, "robot": "tiago_1", "task": 3, "status": "pending", "kind": "reprioritised",
-         "detail": "5 -> 8"},
-        {"event": "fleet", "t": now - 0.4, "robot": "tiago_2", "kind": "robot_paused"},
-        {"event": "fleet", "t": now - 0.3, "robot": "tiago_2", "kind": "robot_resumed"},
+        TaskEvent(now - 2.2, "tiago_1", 1, "completed", "completed"),
+        TaskEvent(now - 1.0, "tiago_1", 2, "pending", "preempted", "preempted by task 7"),
+        TaskEvent(now - 0.5, "tiago_1", 3, "pending", "reprioritised", "5 -> 8"),
+        FleetChangeEvent(now - 0.4, "tiago_2", "robot_paused"),
+        FleetChangeEvent(now - 0.3, "tiago_2", "robot_resumed"),
     )
     tasks = (task(1, status=TaskStatus.COMPLETED), task(2), task(3, priority=8))
     window._on_snapshot(snapshot(window.latest_snapshot.robots, t=now, tasks=tasks, events=events))
