@@ -193,6 +193,7 @@ class FleetItem(pg.GraphicsObject):
         self._font.setBold(True)
         self.show_names = True
         self.placed_names: list[str] = []  # robot names drawn in the last frame (tests)
+        self.plot_area_px: Any = None  # () -> QRectF: the data area in viewport pixels (names stay inside)
         self._name_spots: dict[str, QRectF | None] = {}  # robot -> its label relative to it [px]
         self._placed_at = -1.0
         self.setZValue(20)
@@ -256,7 +257,8 @@ class FleetItem(pg.GraphicsObject):
             metrics = QFontMetricsF(self._font)
             t = painter.transform()
             anchors = [t.map(QPointF(r.x_m, r.y_m)) for r in robots]
-            view = QRectF(widget.rect()) if widget is not None else QRectF(-1e6, -1e6, 2e6, 2e6)
+            view = self.plot_area_px() if self.plot_area_px is not None else (
+                QRectF(widget.rect()) if widget is not None else QRectF(-1e6, -1e6, 2e6, 2e6))
             sizes = [label_size_px(metrics, r.name) for r in robots]
             spots = place_labels([(p, w, h) for p, (w, h) in zip(anchors, sizes)], view, gap=LABEL_GAP_PX)
             self._name_spots = {r.name: None if spot is None else spot.translated(-p)
@@ -325,6 +327,7 @@ class FleetMapView(pg.PlotWidget):
         self._lidar.setZValue(12)
         plot.addItem(self._lidar)
         self._fleet = FleetItem(self._bounds, self.font())
+        self._fleet.plot_area_px = self.plot_area_px
         plot.addItem(self._fleet)
         # the robots repaint the whole map every frame: the static layers above the image are kept
         # as pixmaps too, instead of calling into Python (which must win the GIL from the engine
@@ -374,6 +377,11 @@ class FleetMapView(pg.PlotWidget):
         """Show the whole map."""
         self._vb.setRange(self._bounds, padding=0.02)
 
+    def plot_area_px(self) -> QRectF:
+        """The data area (inside the axes) in viewport pixels: labels are placed within it."""
+        return QRectF(self.mapFromScene(self._vb.sceneBoundingRect()).boundingRect()).intersected(
+            QRectF(self.viewport().rect()))
+
     def map_aspect(self) -> float:
         """Height over width of the map."""
         return self._bounds.height() / max(1e-9, self._bounds.width())
@@ -389,7 +397,7 @@ class FleetMapView(pg.PlotWidget):
         and do not run off the view; those with no such spot are hidden. Robot names are placed
         a few times a second, over these."""
         self._fleet.relayout_names()
-        view_rect = QRectF(self.viewport().rect())
+        view_rect = self.plot_area_px()
         to_device = self._vb.mapViewToDevice
         stations = self._station_labels.labels()
         if not stations and not self._room_labels.labels():

@@ -38,6 +38,8 @@ _WARN_STYLE = "color: #e65100;"
 ANY_ROBOT = "*any*"
 """The robot combo's data for "Any robot" (sent as `AssignTask(robot=None)`)."""
 ANY_ROBOT_LABEL = "Any robot (soonest to finish)"
+STATION_COMBO_MAX_PX = 300
+"""The station drop-down grows to its longest "id — name", up to this width."""
 DUPLICATE_WINDOW_S = 1.0
 """An identical task sent again within this many seconds asks for confirmation (a double click)."""
 
@@ -143,6 +145,9 @@ class TaskForm(QWidget):
 
         form = QFormLayout()
         form.setFieldGrowthPolicy(QFormLayout.FieldGrowthPolicy.AllNonFixedFieldsGrow)
+        # labels above their fields: each drop-down gets the form's whole width, so a station's
+        # "id — name" shows in full ("admissions — Admissi" was cut off beside its label)
+        form.setRowWrapPolicy(QFormLayout.RowWrapPolicy.WrapAllRows)
         for text, widget in (("&Robot", self.robot_combo), ("S&tation", self.station_combo),
                              ("&Priority", self.priority_combo), ("Task t&ype", self.type_combo),
                              ("&Wait time (s)", self.wait_edit)):
@@ -182,6 +187,7 @@ class TaskForm(QWidget):
             self.station_combo.setItemData(self.station_combo.count() - 1, st.label, Qt.ItemDataRole.ToolTipRole)
         widest = max((self.station_combo.fontMetrics().horizontalAdvance(st.label) for st in stations), default=0)
         self.station_combo.view().setMinimumWidth(widest + 40)  # the popup is as wide as the longest name
+        self.station_combo.setMinimumWidth(min(widest + 44, STATION_COMBO_MAX_PX))
         self.type_combo.clear()
         for t in task_types:
             self.type_combo.addItem(t, t)

@@ -395,6 +395,7 @@ def test_cosmetics(qtbot, window):
     QTest.qWait(20)
     assert form.wait_error_text() and form.width() == width
     combo = form.station_combo
-    longest = max(combo.itemText(i) for i in range(combo.count()))
-    assert combo.view().minimumWidth() >= combo.fontMetrics().horizontalAdvance(longest)
+    widest = max(combo.fontMetrics().horizontalAdvance(combo.itemText(i)) for i in range(combo.count()))
+    assert combo.view().minimumWidth() >= widest  # the list shows every name whole
+    assert combo.width() >= widest + 20  # and so does the closed box (labels sit above the fields)
     assert math.isfinite(float(window.map.pixels_per_metre()))
