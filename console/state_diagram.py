@@ -17,6 +17,7 @@ from PySide6.QtGui import (
     QBrush,
     QColor,
     QFont,
+    QFontMetricsF,
     QPainter,
     QPainterPath,
     QPen,
@@ -215,8 +216,11 @@ class StateDiagram(QGraphicsView):
             title.setBrush(QBrush(QColor("#1565c0")))
             title.setPos(r.left() + 8, r.top() + 4)
         leaf_font = QFont(self.font())
-        leaf_font.setPointSizeF(max(7.0, leaf_font.pointSizeF() * 0.9))
         leaf_font.setBold(True)
+        # as big as the longest state name allows in its box: the diagram is scaled down to fit
+        # small screens, and a name that fills its box stays readable longest
+        widest = max((QFontMetricsF(leaf_font).horizontalAdvance(n) for n in rects), default=1.0)
+        leaf_font.setPointSizeF(max(7.0, leaf_font.pointSizeF() * (_LEAF_W - 16) / max(widest, 1.0)))
         for name, r in rects.items():
             item = _StateBox(r)
             item.setToolTip(name)
