@@ -15,8 +15,15 @@ from typing import Any
 
 from console.task_table_model import format_time_s
 from fsm.task import Task
-from sim.contract.events import (CollisionEvent, EngineEvent, FleetChangeEvent, MakeWayEvent, StateEvent, TaskEvent,
-                                 YieldBlockedEvent)
+from sim.contract.events import (
+    CollisionEvent,
+    EngineEvent,
+    FleetChangeEvent,
+    MakeWayEvent,
+    StateEvent,
+    TaskEvent,
+    YieldBlockedEvent,
+)
 
 log = logging.getLogger(__name__)
 

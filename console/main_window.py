@@ -8,6 +8,7 @@ the task model, the visible robot tab, the timelines and the map.
 from __future__ import annotations
 
 import bisect
+import contextlib
 import logging
 import time
 from collections import deque
@@ -252,7 +253,7 @@ class MainWindow(QMainWindow):
         self._status_timer.stop()
         return self.controller.stop(SHUTDOWN_TIMEOUT_MS)
 
-    def closeEvent(self, event) -> None:  # noqa: N802 (Qt override)
+    def closeEvent(self, event) -> None:
         self.save_layout()
         self.shutdown()
         super().closeEvent(event)
@@ -512,10 +513,8 @@ class MainWindow(QMainWindow):
     def _on_tab_changed(self, _index: int) -> None:
         tab = self.tabs.currentWidget()
         if isinstance(tab, RobotTab) and self.latest_snapshot is not None:
-            try:
+            with contextlib.suppress(KeyError):
                 tab.update_robot(self.latest_snapshot.robot(tab.name), self.latest_snapshot.sim_time_s)
-            except KeyError:
-                pass
 
     def _refresh_status(self) -> None:
         snap = self.latest_snapshot

@@ -61,7 +61,7 @@ LABEL_GAP_PX = 9.0
 def occupancy_rgba(occupied: np.ndarray) -> np.ndarray:
     """RGBA uint8 image ``[iy, ix, 4]`` of a bool occupancy array (row 0 at the bottom)."""
     occ = np.asarray(occupied, dtype=bool)
-    out = np.empty(occ.shape + (4,), dtype=np.uint8)
+    out = np.empty((*occ.shape, 4), dtype=np.uint8)
     out[...] = FREE_RGBA
     out[occ] = OCCUPIED_RGBA
     return out
@@ -129,16 +129,17 @@ class LabelsItem(pg.GraphicsObject):
     def placed_rects(self, to_device) -> list[QRectF]:
         """Where the shown labels are, in the pixels `to_device(QPointF)` maps to (tests)."""
         spots = self._spots or []
-        return [spot.translated(QPointF(to_device(QPointF(x, y)))) for (x, y, *_), spot in zip(self._labels, spots)
+        return [spot.translated(QPointF(to_device(QPointF(x, y))))
+                for (x, y, *_), spot in zip(self._labels, spots, strict=False)
                 if spot is not None]
 
     def shown_labels(self) -> list[str]:
         """Texts of the labels drawn (tests)."""
         if self._spots is None:
             return [label[2] for label in self._labels]
-        return [label[2] for label, spot in zip(self._labels, self._spots) if spot is not None]
+        return [label[2] for label, spot in zip(self._labels, self._spots, strict=False) if spot is not None]
 
-    def boundingRect(self) -> QRectF:  # noqa: N802 (Qt override)
+    def boundingRect(self) -> QRectF:
         return self._bounds
 
     def paint(self, painter: QPainter, option: Any, widget: Any = None) -> None:
@@ -157,7 +158,7 @@ def _draw_placed(painter: QPainter, labels, spots, font: QFont, color: QColor, f
     painter.setFont(font)
     painter.setPen(QPen(color))
     metrics = QFontMetricsF(font)
-    for (x, y, text), spot in zip(labels, spots):
+    for (x, y, text), spot in zip(labels, spots, strict=False):
         if spot is None:
             continue
         rect = spot.translated(to_device.map(QPointF(x, y)))
@@ -206,7 +207,7 @@ class FleetItem(pg.GraphicsObject):
     def robots(self) -> tuple:
         return self._robots
 
-    def boundingRect(self) -> QRectF:  # noqa: N802 (Qt override)
+    def boundingRect(self) -> QRectF:
         return self._bounds
 
     def paint(self, painter: QPainter, option: Any, widget: Any = None) -> None:
@@ -260,10 +261,10 @@ class FleetItem(pg.GraphicsObject):
             view = self.plot_area_px() if self.plot_area_px is not None else (
                 QRectF(widget.rect()) if widget is not None else QRectF(-1e6, -1e6, 2e6, 2e6))
             sizes = [label_size_px(metrics, r.name) for r in robots]
-            spots = place_labels([(p, w, h) for p, (w, h) in zip(anchors, sizes)], view, gap=LABEL_GAP_PX)
+            spots = place_labels([(p, w, h) for p, (w, h) in zip(anchors, sizes, strict=False)], view, gap=LABEL_GAP_PX)
             self._name_spots = {r.name: None if spot is None else spot.translated(-p)
-                                for r, spot, p in zip(robots, spots, anchors)}
-            self.placed_names = [r.name for r, spot in zip(robots, spots) if spot is not None]
+                                for r, spot, p in zip(robots, spots, anchors, strict=False)}
+            self.placed_names = [r.name for r, spot in zip(robots, spots, strict=False) if spot is not None]
         _draw_placed(painter, [(r.x_m, r.y_m, r.name) for r in robots], [self._name_spots.get(r.name) for r in robots],
                      self._font, QColor("#102027"), QColor(255, 255, 255, 225))
 
@@ -407,8 +408,10 @@ class FleetMapView(pg.PlotWidget):
         taken = [QRectF(p.x() - half, p.y() - half, 2 * half, 2 * half) for p in anchors]
         metrics = QFontMetricsF(self._station_labels.font())
         sizes = [label_size_px(metrics, text) for _, _, text, *_ in stations]
-        spots = place_labels([(p, w, h) for p, (w, h) in zip(anchors, sizes)], view_rect, taken, LABEL_GAP_PX)
-        self._station_labels.set_spots([None if s is None else s.translated(-p) for s, p in zip(spots, anchors)])
+        spots = place_labels([(p, w, h) for p, (w, h) in zip(anchors, sizes, strict=True)], view_rect, taken,
+                             LABEL_GAP_PX)
+        self._station_labels.set_spots([None if s is None else s.translated(-p)
+                                        for s, p in zip(spots, anchors, strict=True)])
         placed = taken + [s for s in spots if s is not None]
         # room names keep their corner: shown, elided to the room's width, where they cover nothing
         room_metrics = QFontMetricsF(self._room_labels.font())
@@ -517,7 +520,7 @@ class FleetMapView(pg.PlotWidget):
         for r in robots:
             if not r.path_xy:
                 continue
-            pts = np.asarray(((r.x_m, r.y_m),) + tuple(r.path_xy), dtype=float)
+            pts = np.asarray(((r.x_m, r.y_m), *tuple(r.path_xy)), dtype=float)
             chunks_x += [pts[:, 0], [np.nan]]
             chunks_y += [pts[:, 1], [np.nan]]
         if chunks_x:
@@ -590,7 +593,7 @@ class FleetMapView(pg.PlotWidget):
 
     def station_positions(self) -> dict[str, tuple[float, float]]:
         xs, ys = self._stations.getData()
-        return {sid: (float(x), float(y)) for sid, x, y in zip(self._station_ids, xs, ys)}
+        return {sid: (float(x), float(y)) for sid, x, y in zip(self._station_ids, xs, ys, strict=False)}
 
     def click_station(self, station_id: str) -> None:
         """Act as if the operator clicked this station (tests, keyboard users)."""
@@ -617,7 +620,8 @@ class MapPanel(QWidget):
         legend = QLabel(self)
         legend.setObjectName("mapLegend")
         legend.setText(" ".join(
-            f"<span style='background:{c}; color:{c};'>&nbsp;&nbsp;&nbsp;</span>&nbsp;{s.replace('_', ' ').lower()}&nbsp;&nbsp;"
+            f"<span style='background:{c}; color:{c};'>&nbsp;&nbsp;&nbsp;</span>"
+            f"&nbsp;{s.replace('_', ' ').lower()}&nbsp;&nbsp;"
             for s, c in STATE_COLORS.items()) + "<span style='color:#d84315'><b>━</b></span>&nbsp;gives way to")
         legend.setWordWrap(True)
         self.legend = legend

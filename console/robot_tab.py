@@ -217,10 +217,9 @@ class RobotTab(QWidget):
         self._sim_time_s = sim_time_s
         if first:
             self.timeline.add_transition(robot.state_since_s, robot.state)
-        elif previous.state != robot.state:
+        elif previous.state != robot.state and self.timeline.current_state() != robot.state:
             # the event stream is the source of the timeline; this covers a missed event
-            if self.timeline.current_state() != robot.state:
-                self.timeline.add_transition(robot.state_since_s, robot.state)
+            self.timeline.add_transition(robot.state_since_s, robot.state)
         self.timeline.set_now(sim_time_s)
         if first or previous.state != robot.state:
             self._show_state(robot.state)
@@ -308,7 +307,7 @@ class RobotTab(QWidget):
         ids = list(self._robot.queue_ids) if self._robot else []
         tasks = [self._model.task(i) for i in ids]
         key = tuple((i, None if t is None else (t.priority, t.goal_id, t.task_type, t.wait_time, t.assigned_at))
-                    for i, t in zip(ids, tasks))
+                    for i, t in zip(ids, tasks, strict=False))
         if key == self._queue_key and not force:
             return
         self._queue_key = key
@@ -317,7 +316,7 @@ class RobotTab(QWidget):
         view = self.queue_view
         view.setUpdatesEnabled(False)
         view.setRowCount(len(ids))
-        for row, (task_id, task) in enumerate(zip(ids, tasks)):
+        for row, (task_id, task) in enumerate(zip(ids, tasks, strict=False)):
             values = [str(row + 1), str(task_id)]
             if task is None:
                 values += ["", "", "", "", ""]

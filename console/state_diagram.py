@@ -145,7 +145,7 @@ class StateDiagram(QGraphicsView):
         # one spot only (gap 0, right-above of the bottom-left corner): the label stays on its arrow
         placed = place_labels([(QPointF(p.x(), p.y() + h), w, h) for p, w, h in spots],
                               QRectF(self.viewport().rect()), taken, gap=0.0, spots=1)
-        for (text, bg), spot in zip(self._edge_labels, placed):
+        for (text, bg), spot in zip(self._edge_labels, placed, strict=False):
             text.setVisible(spot is not None)
             bg.setVisible(spot is not None)
 
@@ -302,7 +302,8 @@ class StateDiagram(QGraphicsView):
             text.setFlag(QGraphicsItem.GraphicsItemFlag.ItemIgnoresTransformations)
             text.setPos(label_pos)
             text.setToolTip(f"{source} → {dest}: {', '.join(names)}")
-            bg = self._scene.addRect(br.adjusted(-2, 0, 2, 0), QPen(Qt.PenStyle.NoPen), QBrush(QColor(250, 250, 250, 220)))
+            bg = self._scene.addRect(br.adjusted(-2, 0, 2, 0), QPen(Qt.PenStyle.NoPen),
+                                     QBrush(QColor(250, 250, 250, 220)))
             bg.setTransform(centre)
             bg.setFlag(QGraphicsItem.GraphicsItemFlag.ItemIgnoresTransformations)
             bg.setPos(label_pos)
@@ -370,12 +371,12 @@ class StateDiagram(QGraphicsView):
         return QPointF(s.x() + dx * at + nx * 1.8, s.y() + dy * at + ny * 1.8)
 
     # --- Qt overrides --------------------------------------------------------------------------------
-    def resizeEvent(self, event) -> None:  # noqa: N802 (Qt override)
+    def resizeEvent(self, event) -> None:
         super().resizeEvent(event)
         self.fitInView(self._scene.sceneRect(), Qt.AspectRatioMode.KeepAspectRatio)
         self._layout_edge_labels()
 
-    def showEvent(self, event) -> None:  # noqa: N802 (Qt override)
+    def showEvent(self, event) -> None:
         super().showEvent(event)
         self.fitInView(self._scene.sceneRect(), Qt.AspectRatioMode.KeepAspectRatio)
         self._layout_edge_labels()

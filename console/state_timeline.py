@@ -9,7 +9,7 @@ from __future__ import annotations
 import bisect
 from collections import deque
 
-from PySide6.QtCore import QRectF, Qt
+from PySide6.QtCore import QRectF
 from PySide6.QtGui import QColor, QPainter, QPen
 from PySide6.QtWidgets import QSizePolicy, QWidget
 
@@ -23,7 +23,7 @@ MIN_SPAN_S = 60.0
 
 
 def _format_tick(t: float) -> str:
-    m, s = divmod(int(round(t)), 60)
+    m, s = divmod(round(t), 60)
     return f"{m}:{s:02d}" if m else f"{s}s"
 
 
@@ -68,11 +68,11 @@ class StateTimeline(QWidget):
     def segments(self) -> list[tuple[float, float, str]]:
         """``(start_s, end_s, state)`` for every remembered stretch; the last ends now."""
         starts = list(self._starts)
-        ends = starts[1:] + [max(self._now_s, starts[-1])] if starts else []
-        return [(s, e, st) for s, e, st in zip(starts, ends, self._states)]
+        ends = [*starts[1:], max(self._now_s, starts[-1])] if starts else []
+        return [(s, e, st) for s, e, st in zip(starts, ends, self._states, strict=False)]
 
     # --- painting ------------------------------------------------------------------------------------
-    def sizeHint(self):  # noqa: N802 (Qt override)
+    def sizeHint(self):
         hint = super().sizeHint()
         hint.setHeight(self._lane_top() + 24 + 2 * self.fontMetrics().height() + 10)
         return hint
@@ -80,7 +80,7 @@ class StateTimeline(QWidget):
     def _lane_top(self) -> int:
         return 4
 
-    def paintEvent(self, event) -> None:  # noqa: N802 (Qt override)
+    def paintEvent(self, event) -> None:
         painter = QPainter(self)
         fm = self.fontMetrics()
         left, right = 8, self.width() - 8

@@ -86,7 +86,8 @@ class TaskForm(QWidget):
         self.priority_combo = QComboBox(self)
         self.priority_combo.setObjectName("taskPriorityCombo")
         for p in range(PRIORITY_MIN, PRIORITY_MAX + 1):
-            label = f"{p}  (most urgent)" if p == PRIORITY_MAX else f"{p}  (least urgent)" if p == PRIORITY_MIN else str(p)
+            label = (f"{p}  (most urgent)" if p == PRIORITY_MAX else f"{p}  (least urgent)" if p == PRIORITY_MIN
+                     else str(p))
             self.priority_combo.addItem(label, p)
         self.type_combo = QComboBox(self)
         self.type_combo.setObjectName("taskTypeCombo")

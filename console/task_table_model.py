@@ -225,7 +225,7 @@ class TaskTableModel(QAbstractTableModel):
             # one signal per contiguous run of rows keeps the views' work proportional to the change
             changed_rows = sorted(set(changed_rows))
             start = prev = changed_rows[0]
-            for row in changed_rows[1:] + [None]:  # type: ignore[list-item]
+            for row in [*changed_rows[1:], None]:  # type: ignore[list-item]
                 if row is not None and row == prev + 1:
                     prev = row
                     continue
@@ -271,7 +271,7 @@ class TaskTableModel(QAbstractTableModel):
         self._row_of = {t.id: i for i, t in enumerate(self._tasks)}
         self.changePersistentIndexList(
             persistent, [self.index(self._row_of[i], p.column()) if i is not None else QModelIndex()
-                         for i, p in zip(ids, persistent)])
+                         for i, p in zip(ids, persistent, strict=False)])
         self.layoutChanged.emit()
 
     def sort_order(self) -> tuple[int, Qt.SortOrder] | None:
@@ -355,7 +355,7 @@ class TaskTableModel(QAbstractTableModel):
             if self._fleet_stopped and t.status is TaskStatus.ONGOING:
                 status = HALTED_STATUS
             cached = (str(t.id), t.robot_name, t.goal_id, t.task_type, str(t.priority), format_wait_s(t.wait_time),
-                      status) + times + (self.reason(t.id),)
+                      status, *times, self.reason(t.id))
             self._display_cache[t.id] = cached
         return cached
 
@@ -407,7 +407,7 @@ class TaskFilterProxy(QSortFilterProxyModel):
             self._statuses = frozenset(TaskStatus(s) for s in statuses)
         self.endFilterChange(QSortFilterProxyModel.Direction.Rows)
 
-    def lessThan(self, left: QModelIndex, right: QModelIndex) -> bool:  # noqa: N802 (Qt override)
+    def lessThan(self, left: QModelIndex, right: QModelIndex) -> bool:
         # one Python call per comparison instead of two data() round trips through QVariant
         model = self.sourceModel()
         col = left.column()

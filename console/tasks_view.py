@@ -36,7 +36,7 @@ class TaskCellDelegate(QStyledItemDelegate):
     _TEXT = QColor("#212121")
     _MARGIN_PX = 3
 
-    def paint(self, painter, option, index) -> None:  # noqa: D102 (Qt override)
+    def paint(self, painter, option, index) -> None:
         cell = index.data(CELL_ROLE)
         if cell is None:  # not a task model: the stock look
             super().paint(painter, option, index)

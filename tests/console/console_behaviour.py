@@ -79,7 +79,7 @@ class ConsoleBehaviour:
             assert window.findChild(object, name) is not None, name
         tabs = window.tabs
         assert tabs.objectName() == "robotTabs"
-        assert [tabs.tabText(i) for i in range(tabs.count())] == ["Main"] + self.robots(window)
+        assert [tabs.tabText(i) for i in range(tabs.count())] == ["Main", *self.robots(window)]
         assert window.form.robot_combo.count() == len(self.robots(window)) + 1  # "Any robot" first
         assert window.form.robot_combo.itemText(0).startswith("Any robot")
         assert window.form.station_combo.count() == len(window.world.stations)

@@ -19,8 +19,18 @@ import numpy as np
 
 from fsm.config.errors import TaskRejected
 from fsm.task import Task, TaskStatus
-from sim.contract.commands import (AcknowledgeAlert, AssignTask, CancelTask, EmergencyStop, PauseRobot, ReassignTask,
-                                   ReleaseEmergencyStop, Reprioritise, ResumeRobot, SetOutOfService)
+from sim.contract.commands import (
+    AcknowledgeAlert,
+    AssignTask,
+    CancelTask,
+    EmergencyStop,
+    PauseRobot,
+    ReassignTask,
+    ReleaseEmergencyStop,
+    Reprioritise,
+    ResumeRobot,
+    SetOutOfService,
+)
 from sim.contract.events import EngineEvent, FleetChangeEvent, StateEvent, TaskEvent
 from sim.contract.snapshot import Changes, RobotSnapshot, Snapshot
 
@@ -125,7 +135,7 @@ def make_world(robot_names: tuple[str, ...] = ("tiago_1", "tiago_2", "ridgeback"
         "S4": FakeStation("S4", "Lab", width_m - 5.0, height_m - 3.0),
     }
     robots = {}
-    for i, name in enumerate(robot_names):
+    for _i, name in enumerate(robot_names):
         fp = ("rect", 0.96, 0.79) if "ridgeback" in name else ("circle", 0.27, 0.27)
         robots[name] = FakeRobotModel(name, fp)
     rooms = [("Ward A", 0.0, 0.0, width_m / 2, height_m), ("Pharmacy", width_m / 2, 0.0, width_m, height_m)]
@@ -197,7 +207,7 @@ class FakeEngine:
         self.step_calls.append(dt_s)
         self._apply_commands()
         dt = self.world.physics_dt_s
-        n = int(math.floor((dt_s + 1e-9) / dt))
+        n = math.floor((dt_s + 1e-9) / dt)
         for _ in range(n):
             self._physics_step(dt)
         self._start_idle_robots()
@@ -492,7 +502,8 @@ def robot_snapshot(name: str = "tiago_1", **overrides: Any) -> RobotSnapshot:
     return RobotSnapshot(**values)
 
 
-def snapshot(robots: tuple = (), *, t: float = 0.0, tasks: tuple = (), events: tuple = (), **overrides: Any) -> Snapshot:
+def snapshot(robots: tuple = (), *, t: float = 0.0, tasks: tuple = (), events: tuple = (),
+             **overrides: Any) -> Snapshot:
     values: dict[str, Any] = dict(sim_time_s=t, step_index=int(t * 20), robots=tuple(robots), task_updates=tuple(tasks),
                                   events=tuple(events), emergency_stop=False, robot_robot_collisions=0,
                                   robot_wall_collisions=0, finished=False)

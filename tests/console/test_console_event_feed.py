@@ -5,8 +5,9 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import ClassVar
 
-from console.event_feed import EventFeed, out_of_service_robots
 from fakes import snapshot, task
+
+from console.event_feed import EventFeed, out_of_service_robots
 from fsm.task import TaskStatus
 from sim.contract.events import CollisionEvent, FleetChangeEvent, StateEvent, TaskEvent
 
@@ -29,7 +30,8 @@ def read(*events, now=50.0):
 
 
 def test_each_notice_keeps_its_event_time():
-    batch = read(TaskEvent(12.5, "tiago_1", 1, "ongoing", "started"), TaskEvent(14.0, "tiago_1", 1, "ongoing", "arrived"))
+    batch = read(TaskEvent(12.5, "tiago_1", 1, "ongoing", "started"),
+                 TaskEvent(14.0, "tiago_1", 1, "ongoing", "arrived"))
     assert [(n.time_s, n.text) for n in batch.notices] == [
         (12.5, "Task 1 started: tiago_1 → lab"), (14.0, "Task 1: tiago_1 arrived at lab")]
 
@@ -42,7 +44,8 @@ def test_a_cancelled_task_notes_its_reason():
 
 
 def test_any_robot_detail_fleet_events_collisions_and_the_stop():
-    batch = read(TaskEvent(1.0, "tiago_1", 1, "pending", "assigned", "any robot: tiago_1 finishes soonest (12 s; tiago_2 30 s)"),
+    why = "any robot: tiago_1 finishes soonest (12 s; tiago_2 30 s)"
+    batch = read(TaskEvent(1.0, "tiago_1", 1, "pending", "assigned", why),
                  FleetChangeEvent(2.0, None, "emergency_stop"),
                  CollisionEvent(2.5, ("tiago_1", "tiago_2")),
                  FleetChangeEvent(3.0, None, "emergency_released"),

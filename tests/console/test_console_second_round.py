@@ -252,7 +252,8 @@ def test_an_unreachable_station_is_questioned():
     check.set_world(closed)
     west = robot_snapshot("tiago_1", x_m=5.0, y_m=10.0)
     assert check.warning("tiago_1", "S3", [west]) is None  # same side
-    assert check.warning("tiago_1", "S2", [west]) == "tiago_1 cannot reach S2: no way through the map wide enough for it"
+    assert check.warning("tiago_1", "S2", [west]) == (
+        "tiago_1 cannot reach S2: no way through the map wide enough for it")
     assert np.any(occupied)
 
 

@@ -7,9 +7,9 @@ import threading
 import time
 
 import pytest
+from fakes import FakeEngine
 
 from console.sim_worker import SimController, SimWorker
-from fakes import FakeEngine
 from sim.contract.commands import AssignTask, CancelTask
 
 

@@ -3,11 +3,11 @@
 from __future__ import annotations
 
 import pytest
+from fakes import make_world
 from PySide6.QtCore import Qt
 
 from console.task_form import ANY_ROBOT, TaskForm, parse_wait_time
 from console.world_info import stations
-from fakes import make_world
 from sim.contract.commands import AssignTask
 
 

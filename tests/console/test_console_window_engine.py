@@ -66,4 +66,5 @@ def test_missing_scenario_is_a_one_line_error(tmp_path):
     out = subprocess.run([sys.executable, "-m", "hospital_fleet", "console", str(tmp_path / "nope.yaml"),
                           "--smoke-test"], capture_output=True, text=True, timeout=60, cwd=ROOT)
     assert out.returncode == 2
-    assert "nope.yaml: no such scenario file (bundled scenarios: hospital, paper)" in out.stderr.strip().splitlines()[-1]
+    last_line = out.stderr.strip().splitlines()[-1]
+    assert "nope.yaml: no such scenario file (bundled scenarios: hospital, paper)" in last_line

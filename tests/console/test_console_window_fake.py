@@ -18,7 +18,7 @@ class TestConsoleWithFakeEngine(ConsoleBehaviour):
     timeout_ms = 10_000
 
     def test_gui_never_touches_the_engine(self, open_console, fake_factory):
-        window = open_console()
+        open_console()
         engine = fake_factory.engines[0]
         assert isinstance(engine, FakeEngine)
         import threading
