@@ -183,6 +183,28 @@ class ConsoleBehaviour:
                         timeout=self.timeout_ms)
         assert all(self.robot(window, n).state in TASK_STATES for n in robots)
 
+    def test_any_robot_and_out_of_service_through_the_engine(self, qtbot, open_console):
+        window = open_console()
+        first, second = self.robots(window)[:2]
+        tab = self.pause_robot(qtbot, window, first)  # keeps its queued task pending
+        queued = self.send(qtbot, window, first, self.nearby_station(window, first), 5)
+        qtbot.mouseClick(tab.service_button, Qt.MouseButton.LeftButton)
+        qtbot.waitUntil(lambda: tab.is_out_of_service(), timeout=self.timeout_ms)
+        qtbot.waitUntil(lambda: window.model.task(queued).robot_name != first, timeout=self.timeout_ms)
+        assert any(f"{first} out of service" in m for m in window.notifications.messages())
+        form = window.form
+        form.robot_combo.setCurrentIndex(0)  # "Any robot"
+        form.set_station(self.nearby_station(window, second))
+        before = {t.id for t in window.model.tasks()}
+        qtbot.mouseClick(form.send_button, Qt.MouseButton.LeftButton)
+        if form.confirmation_text():
+            qtbot.mouseClick(form.confirm_button, Qt.MouseButton.LeftButton)
+        qtbot.waitUntil(lambda: len(window.model.tasks()) > len(before), timeout=self.timeout_ms)
+        (made,) = [t for t in window.model.tasks() if t.id not in before]
+        assert made.robot_name != first  # never to the robot out of service
+        qtbot.waitUntil(lambda: any("any robot:" in m for m in window.notifications.messages()),
+                        timeout=self.timeout_ms)
+
     def test_bad_wait_time_is_refused_and_no_task_is_made(self, qtbot, open_console):
         window = open_console()
         robot = self.robots(window)[0]
