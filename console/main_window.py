@@ -50,7 +50,9 @@ log = logging.getLogger(__name__)
 STARTUP_TIMEOUT_MS = 60_000
 SHUTDOWN_TIMEOUT_MS = 2000
 PREFERRED_SIZE_PX = (1600, 1000)
-"""The window's size on a screen with room for it; smaller screens get their available area."""
+"""The window's smallest size on a screen with room for it; smaller screens get their available area."""
+BIG_SCREEN_SHARE = 0.9
+"""On a screen bigger than that, the window takes this share of it."""
 EMERGENCY_STOP_SHORTCUT = "Ctrl+Shift+E"
 """Engages the emergency stop (three keys at once: not hit by accident; release is the button)."""
 SETTINGS_GROUP = "mainWindow"
@@ -274,8 +276,11 @@ class MainWindow(QMainWindow):
         if available is not None and (not restored or not available.contains(self.frameGeometry())):
             frame_w = max(0, self.frameGeometry().width() - self.width())
             frame_h = max(0, self.frameGeometry().height() - self.height())
-            width = min(PREFERRED_SIZE_PX[0], available.width() - frame_w)
-            height = min(PREFERRED_SIZE_PX[1], available.height() - frame_h)
+            # at least the preferred size (or the whole screen when smaller), 90 % of a big one
+            width = min(max(PREFERRED_SIZE_PX[0], int(available.width() * BIG_SCREEN_SHARE)),
+                        available.width() - frame_w)
+            height = min(max(PREFERRED_SIZE_PX[1], int(available.height() * BIG_SCREEN_SHARE)),
+                         available.height() - frame_h)
             self.resize(width, height)
             self.move(available.x() + (available.width() - width - frame_w) // 2,
                       available.y() + (available.height() - height - frame_h) // 2)

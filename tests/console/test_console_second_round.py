@@ -87,12 +87,12 @@ def test_geometry_and_splitters_come_back_on_the_next_start(make_console, fake_f
     assert again.splitter.sizes() == sizes
 
 
-@pytest.mark.parametrize(("screen", "size"), [((1366, 768), (1366, 768)), ((1920, 1080), (1600, 1000)),
-                                              ((1280, 720), (1280, 720))])
-def test_the_window_fills_a_small_screen_and_keeps_its_size_on_a_big_one(window, screen, size):
+@pytest.mark.parametrize(("screen", "size"), [((1366, 768), (1366, 768)), ((1280, 720), (1280, 720)),
+                                              ((1920, 1080), (1728, 1000)), ((2560, 1440), (2304, 1296))])
+def test_the_window_fills_a_small_screen_and_most_of_a_big_one(window, screen, size):
     window.fit_to_screen(available=QRect(0, 0, *screen))
     frame = window.frameGeometry().size().toTuple()
-    assert frame == size or (window.width(), window.height()) == size == (1600, 1000)
+    assert frame == size or (window.width(), window.height()) == size
 
 
 # --- the emergency stop ---------------------------------------------------------------------------
