@@ -17,6 +17,7 @@ from console.task_table_model import format_time_s
 from fsm.task import Task
 from sim.contract.events import (
     CollisionEvent,
+    DeadlockEvent,
     EngineEvent,
     FleetChangeEvent,
     MakeWayEvent,
@@ -102,7 +103,7 @@ class EventFeed:
             elif isinstance(event, YieldBlockedEvent):
                 batch.notices.append(Notice(event.t_s, "warning", f"{event.robot} cannot step aside for {event.other}",
                                             event.robot))
-            elif str(getattr(event, "kind", "")) == "deadlock":  # the engine's DeadlockEvent (robots, resolved_by)
+            elif isinstance(event, DeadlockEvent):
                 self._deadlock(event, batch)
             else:
                 log.debug("event not shown: %r", event)
@@ -112,10 +113,8 @@ class EventFeed:
     def _state(self, event: StateEvent, batch: FeedBatch) -> None:
         batch.states.append(StateChange(event.robot, event.t_s, str(event.dest)))
 
-    def _deadlock(self, event: Any, batch: FeedBatch) -> None:
-        robots = ", ".join(getattr(event, "robots", ()) or ())
-        by = getattr(event, "resolved_by", None) or getattr(event, "robot", None)
-        how = getattr(event, "resolution", "") or "backs out"
+    def _deadlock(self, event: DeadlockEvent, batch: FeedBatch) -> None:
+        robots, by, how = ", ".join(event.robots), event.resolved_by, event.resolution or "backs out"
         batch.alerts.append(Alert(event.t_s, by, None, f"deadlock resolved: {robots} waited for each other; "
                                                        f"{by} {how}", key=f"deadlock:{by}:{event.t_s:.3f}"))
         batch.notices.append(Notice(event.t_s, "warning", f"Deadlock between {robots}: {by} {how}", by))

@@ -2,27 +2,13 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-from typing import ClassVar
-
 from fakes import snapshot, task
 
 from console.event_feed import EventFeed, out_of_service_robots
 from fsm.task import TaskStatus
-from sim.contract.events import CollisionEvent, FleetChangeEvent, StateEvent, TaskEvent
+from sim.contract.events import CollisionEvent, DeadlockEvent, FleetChangeEvent, StateEvent, TaskEvent
 
 TASKS = {1: task(1, goal_id="lab"), 2: task(2, status=TaskStatus.CANCELLED, reason="cancelled by operator")}
-
-
-@dataclass(frozen=True)
-class Deadlock:
-    """Shaped like the engine's coming DeadlockEvent (robots waited in a cycle; one backs out)."""
-
-    kind: ClassVar[str] = "deadlock"
-    t_s: float
-    robots: tuple[str, ...]
-    resolved_by: str
-    resolution: str
 
 
 def read(*events, now=50.0):
@@ -59,7 +45,7 @@ def test_any_robot_detail_fleet_events_collisions_and_the_stop():
 
 def test_state_events_feed_the_timeline_and_a_deadlock_is_an_alert():
     batch = read(StateEvent(5.0, "tiago_2", "NAVIGATE_TO_GOAL", "YIELD", "tiago_1", "yield_to"),
-                 Deadlock(9.5, ("tiago_1", "tiago_2"), "tiago_2", "backs out"))
+                 DeadlockEvent(9.5, ("tiago_1", "tiago_2"), "tiago_2", "backs out"))
     assert [(s.robot, s.time_s, s.state) for s in batch.states] == [("tiago_2", 5.0, "YIELD")]
     (alert,) = batch.alerts
     assert alert.time_s == 9.5 and alert.robot == "tiago_2"

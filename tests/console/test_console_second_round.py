@@ -159,7 +159,7 @@ def test_a_failed_task_is_an_alert_with_time_robot_task_reason_and_an_audited_ac
 
 
 def test_a_robot_waiting_too_long_and_a_resolved_deadlock_are_alerts(qtbot, window):
-    from test_console_event_feed import Deadlock
+    from sim.contract.events import DeadlockEvent
 
     yielding = robot_snapshot("tiago_2", state="YIELD", state_since_s=10.0, giving_way_to="tiago_1")
     assert waiting_alerts([yielding], now_s=69.0) == []
@@ -167,7 +167,7 @@ def test_a_robot_waiting_too_long_and_a_resolved_deadlock_are_alerts(qtbot, wind
     assert alert.robot == "tiago_2" and "waiting (YIELD for tiago_1) for more than 60 s" in alert.reason
     now = window.latest_snapshot.sim_time_s
     window._on_snapshot(snapshot(window.latest_snapshot.robots, t=now,
-                                 events=(Deadlock(now - 0.5, ("tiago_1", "tiago_2"), "tiago_2", "backs out"),)))
+                                 events=(DeadlockEvent(now - 0.5, ("tiago_1", "tiago_2"), "tiago_2", "backs out"),)))
     (alert,) = window.alerts.alerts()
     assert alert.robot == "tiago_2" and "tiago_2 backs out" in alert.reason
     assert window.alerts.row_texts(0)[0].startswith(format_time_s(now - 0.5))
