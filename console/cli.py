@@ -18,7 +18,8 @@ def default_db_path() -> Path:
 
 def configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("scenario", nargs="?", type=Path, metavar="SCENARIO.yaml",
-                        help="scenario file or bundled name (default: the bundled hospital with the paper's three robots)")
+                        help="scenario file or bundled name "
+                             "(default: the bundled hospital with the paper's three robots)")
     parser.add_argument("--db", type=Path, metavar="PATH",
                         help=f"task database; reopening it restores every task (default: {default_db_path()})")
     parser.add_argument("--smoke-test", action="store_true",
