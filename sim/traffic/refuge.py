@@ -24,6 +24,7 @@ REFUGE_RING_STEP_M = 0.3
 REFUGE_NEAR_M = 3.0  # spots this near are tried in a straight line ...
 REFUGE_FAR_M = 8.0  # ... those up to this far through the planner
 REFUGE_PLANNED_TRIES = 16
+REFUGE_FAILED_M = 0.6  # a spot this near one the robot just failed to reach is not tried again [m]
 REFUGE_DETOUR_FACTOR = 3.0  # a planned route to a spot may be this much longer than the straight line
 
 
@@ -37,10 +38,15 @@ class Keepout:
 
 def find_refuge(grid: OccupancyGrid, planner: GridPlanner, start_xy: tuple[float, float], radius_m: float,
                 keepouts: Sequence[Keepout], robots: Sequence[tuple[float, float, float]],
-                avoid: tuple[float, float, float] | None) -> np.ndarray | None:
+                avoid: tuple[float, float, float] | None,
+                failed: Sequence[tuple[float, float]] = (), spot_radius_m: float | None = None) -> np.ndarray | None:
     """A route (N, 2) from `start_xy` to the nearest spot where a disc of `radius_m` is free on the
     map, clear of every keep-out corridor and of the discs `robots` (x, y, r); the route keeps off
-    `avoid` (the robot it makes way for). None when there is no such spot within REFUGE_FAR_M."""
+    `avoid` (the robot it makes way for) and leads to none of the `failed` spots (ones this robot
+    could not reach a moment ago). The spot itself keeps `spot_radius_m` (default `radius_m`) off
+    walls: a rectangular robot must be able to turn there. None when there is no such spot within
+    REFUGE_FAR_M."""
+    spot_r = radius_m if spot_radius_m is None else spot_radius_m
     sx, sy = start_xy
     ring_angles = [j * math.pi / 12.0 for j in range(24)]
     candidates: list[tuple[float, float, float]] = []
@@ -49,7 +55,8 @@ def find_refuge(grid: OccupancyGrid, planner: GridPlanner, start_xy: tuple[float
         r = k * REFUGE_RING_STEP_M
         for a in ring_angles:
             x, y = sx + r * math.cos(a), sy + r * math.sin(a)
-            if _acceptable(grid, x, y, radius_m, keepouts, robots):
+            if _acceptable(grid, x, y, spot_r, keepouts, robots) and \
+                    all(math.hypot(x - fx, y - fy) > REFUGE_FAILED_M for fx, fy in failed):
                 candidates.append((r, x, y))
         k += 1
     planned = 0

@@ -50,6 +50,10 @@ Ranks = dict[str, tuple[float, ...]]  # precedence by robot: the smallest claims
 WAIT_FREE_M = 0.35  # a robot that may drive less than this along its path is waiting [m]
 GIVE_WAY_TIMEOUT_S = 60.0  # a robot gives way at most this long, then tries again
 GIVE_WAY_STUCK_S = 2.0  # a robot whose way out is blocked this long looks for another
+FAILED_REFUGE_MEMORY_S = 30.0  # ... and does not try that one again for this long
+YIELD_RETRY_S = 2.0  # a robot that found no refuge looks again this often
+MAKE_ROOM_RADIUS_M = 2.0  # ... and the waiting robots this near it move away to make it room
+MAKE_ROOM_GAP_M = 0.8  # ... this much farther than touching
 REPLAN_AROUND_EVERY_S = 5.0  # planning around a robot that cannot move, at most this often
 KEEPOUT_AHEAD_M = 10.0  # a refuge keeps out of this much of the other robot's path [m]
 KEEPOUT_QUANTUM_M = 0.1  # claim cells are this coarse: refuges keep this much more away [m]
@@ -84,9 +88,22 @@ class TrafficStage:
         self.yield_blocked: set[str] = set()
         self._replanned_around: dict[tuple[str, str], float] = {}
         self._deadlocks_seen: set[tuple[str, ...]] = set()
+        self._failed_refuges: dict[str, list[tuple[tuple[float, float], float]]] = {}  # spot, until when
+        self._now_s = 0.0
+        self._retry_yield_s: dict[str, float] = {}
+        self._on_decided: Callable[[str], None] = lambda _name: None
 
     # ---- the rules tick ------------------------------------------------------------------------
     def apply(self, poses: np.ndarray, now_s: float, on_decided: Callable[[str], None]) -> None:
+        self._now_s = now_s
+        self._on_decided = on_decided
+        for name in sorted(self.yield_blocked):  # robots that found no refuge look again
+            r = self.robots[name]
+            if now_s >= self._retry_yield_s.get(name, 0.0) and r.machine.state == RobotState.YIELD:
+                x, y, yaw = poses[r.index].tolist()
+                self.start_yield(name, (x, y, yaw), now_s)
+        for name in list(self._failed_refuges):  # forget old failures
+            self._failed_refuges[name] = [f for f in self._failed_refuges[name] if f[1] > now_s]
         rows = poses.tolist()
         ranks = {r.name: self._rank(r, rows[r.index]) for r in self._order}
         requests = [claim_request(self._claims, r, rows[r.index], ranks[r.name]) for r in self._order]
@@ -191,13 +208,34 @@ class TrafficStage:
         keepouts = gw.keepouts if gw is not None else (self._keepout(other, name, rows),)
         route = self._refuge(name, other, rows, keepouts)
         if route is None:
+            if name not in self.yield_blocked:
+                self._emit(YieldBlockedEvent(now_s, name, other))
             self.yield_blocked.add(name)
-            self._emit(YieldBlockedEvent(now_s, name, other))
+            self._retry_yield_s[name] = now_s + YIELD_RETRY_S
             r.nav.hold()
             self._plan_around(other, name, now_s, rows)
+            self._make_room_around(name, other, now_s, rows, on_decided=self._on_decided)
             return
         self.yield_blocked.discard(name)
         r.nav.start_route(route)
+
+    def _make_room_around(self, b: str, a: str, now_s: float, rows: Rows, on_decided: Callable[[str], None]) -> None:
+        """`b` has nowhere to go out of `a`'s way: the less urgent robots around `b` that wait make
+        room for it (priority inheritance, after PIBT: they move for `a`'s sake), so that `b` finds
+        a way out on its next try."""
+        ranks = {r.name: self._rank(r, rows[r.index]) for r in self._order}
+        pb = rows[self.robots[b].index]
+        for c in self._order:
+            if c.name in (a, b) or c.name in self.giving or ranks[c.name] <= ranks[a]:
+                continue
+            if c.machine.state not in (RobotState.WAIT_FOR_GOAL, RobotState.NAVIGATE_TO_GOAL, RobotState.PASS):
+                continue
+            pc = rows[c.index]
+            if math.hypot(pc[0] - pb[0], pc[1] - pb[1]) > MAKE_ROOM_RADIUS_M:
+                continue
+            room = Keepout(np.array([[pb[0], pb[1]]]), self.robots[b].nav.footprint.bounding_radius_m +
+                           c.nav.footprint.bounding_radius_m + MAKE_ROOM_GAP_M)
+            self._give_way(c.name, a, now_s, rows, ranks, (self._keepout(a, c.name, rows), room), on_decided)
 
     def _refuge(self, b: str, a: str, rows: Rows, keepouts: tuple[Keepout, ...]) -> np.ndarray | None:
         rb, ra = self.robots[b], self.robots[a]
@@ -210,7 +248,11 @@ class TrafficStage:
         # the refuge keeps the planner's margin off walls too: a robot parked against a corner
         # could not leave it again without its lidar stopping it
         radius = rb.nav.planner.robot_radius_m + 0.5 * rb.nav.planner.margin_m
-        return find_refuge(self._grid, rb.nav.planner, (pb[0], pb[1]), radius, keepouts, others, avoid)
+        failed = [xy for xy, until in self._failed_refuges.get(b, []) if until > self._now_s]
+        fp = rb.nav.footprint
+        spot = radius if fp.is_circle else max(radius, fp.bounding_radius_m + 0.05)
+        return find_refuge(self._grid, rb.nav.planner, (pb[0], pb[1]), radius, keepouts, others, avoid, failed,
+                           spot_radius_m=spot)
 
     def _keepout(self, a: str, b: str, rows: Rows) -> Keepout:
         """`a`'s corridor ahead, as far from it as `b`'s centre must stay."""
@@ -341,7 +383,13 @@ class TrafficStage:
                 if gw.stuck_since_s is None:
                     gw.stuck_since_s = now_s
                 elif now_s - gw.stuck_since_s >= GIVE_WAY_STUCK_S:
-                    # its way out is blocked: stop here; the next tick looks for another way out
+                    # its way out is blocked: stop here; the next tick looks for another way out,
+                    # not that one again; after a few, the robot it gives way to goes round it
+                    if r.nav.path is not None and len(r.nav.path):
+                        end = (float(r.nav.path[-1][0]), float(r.nav.path[-1][1]))
+                        self._failed_refuges.setdefault(name, []).append((end, now_s + FAILED_REFUGE_MEMORY_S))
+                    if len(self._failed_refuges.get(name, [])) >= 2:
+                        self._plan_around(gw.for_robot, name, now_s, rows)
                     del self.giving[name]
                     r.nav.hold()
                     if state == RobotState.YIELD:
