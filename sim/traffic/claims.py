@@ -56,6 +56,7 @@ class ClaimGrid:
 
     def __init__(self, x0_m: float, y0_m: float, width_m: float, height_m: float) -> None:
         self.x0_m, self.y0_m = x0_m, y0_m
+        self._body_cache: dict[tuple[int, float, float, float], np.ndarray] = {}
         self.nx = math.ceil(width_m / CLAIM_CELL_M) + 1
         self.ny = math.ceil(height_m / CLAIM_CELL_M) + 1
 
@@ -68,7 +69,17 @@ class ClaimGrid:
         return np.where(ok, iy * self.nx + ix, -1)
 
     def body_cells(self, footprint: Footprint, x_m: float, y_m: float, yaw_rad: float) -> np.ndarray:
-        """Flat cell ids covered by `footprint` at the pose, grown by CLAIM_MARGIN_M."""
+        """Flat cell ids covered by `footprint` at the pose, grown by CLAIM_MARGIN_M (robots standing
+        still ask for the same cells tick after tick: the last ones per footprint are kept)."""
+        key = (id(footprint), x_m, y_m, yaw_rad)
+        cached = self._body_cache.get(key)
+        if cached is None:
+            if len(self._body_cache) > 512:
+                self._body_cache.clear()
+            cached = self._body_cache[key] = self._body_cells(footprint, x_m, y_m, yaw_rad)
+        return cached
+
+    def _body_cells(self, footprint: Footprint, x_m: float, y_m: float, yaw_rad: float) -> np.ndarray:
         if footprint.is_circle:
             cells: np.ndarray = self.cells_of_points(np.array([[x_m, y_m]]), footprint.radius_m + CLAIM_MARGIN_M)[0]
             return cells[cells >= 0]

@@ -29,6 +29,7 @@ from sim.maps.occupancy_grid import OccupancyGrid
 from sim.motion.navigation import NavMode
 from sim.motion.sim_robot import SimRobot
 from sim.traffic.claims import (
+    CLAIM_HORIZON_M,
     CLAIM_MARGIN_M,
     ClaimGrid,
     ClaimResult,
@@ -91,7 +92,18 @@ class TrafficStage:
         self._failed_refuges: dict[str, list[tuple[tuple[float, float], float]]] = {}  # spot, until when
         self._now_s = 0.0
         self._retry_yield_s: dict[str, float] = {}
+        widest = max((r.nav.footprint.bounding_radius_m for r in robots), default=0.0)
+        # two claims of CLAIM_HORIZON_M ahead, each as wide as the widest footprint (+ margin, cells)
+        self._reach_m = 2.0 * (CLAIM_HORIZON_M + widest + CLAIM_MARGIN_M) + 0.5
         self._on_decided: Callable[[str], None] = lambda _name: None
+
+    def _with_neighbours(self, poses: np.ndarray) -> set[int]:
+        """Physics rows of the robots that have another robot within claim reach."""
+        if len(poses) < 2:
+            return set()
+        d = np.hypot(poses[:, None, 0] - poses[None, :, 0], poses[:, None, 1] - poses[None, :, 1])
+        np.fill_diagonal(d, np.inf)
+        return set(np.flatnonzero((d < self._reach_m).any(axis=1)).tolist())
 
     # ---- the rules tick ------------------------------------------------------------------------
     def apply(self, poses: np.ndarray, now_s: float, on_decided: Callable[[str], None]) -> None:
@@ -106,8 +118,13 @@ class TrafficStage:
             self._failed_refuges[name] = [f for f in self._failed_refuges[name] if f[1] > now_s]
         rows = poses.tolist()
         ranks = {r.name: self._rank(r, rows[r.index]) for r in self._order}
-        requests = [claim_request(self._claims, r, rows[r.index], ranks[r.name]) for r in self._order]
-        self.results = resolve_claims(self._claims, requests)
+        # Claims can meet only between robots within two horizons of each other: the others are
+        # granted everything without building their claims (most of a run in a large hospital).
+        near = self._with_neighbours(poses)
+        requests = [claim_request(self._claims, r, rows[r.index], ranks[r.name]) for r in self._order
+                    if r.index in near]
+        self.results = {r.name: ClaimResult(CLAIM_HORIZON_M, None, True) for r in self._order if r.index not in near}
+        self.results.update(resolve_claims(self._claims, requests))
         wanting = {q.name for q in requests if len(q.path_xy) > 1}
         blocked = {n: res.blocked_by for n, res in self.results.items()
                    if n in wanting and res.blocked_by is not None}
@@ -322,7 +339,12 @@ class TrafficStage:
         return min(near, key=lambda r: ranks[r.name]) if near else None
 
     def _queue_at_stations(self, now_s: float, rows: Rows, ranks: Ranks, on_decided: Callable[[str], None]) -> None:
-        for station in self._stations:
+        bound: dict[str, int] = {}
+        for r in self._order:
+            goal = r.machine.current_goal_id
+            if goal is not None and r.machine.state.in_task:
+                bound[goal] = bound.get(goal, 0) + 1
+        for station in (s for s, n in bound.items() if n > 1 and s in self._stations):
             holder = self._holder(station, rows, ranks)
             if holder is None:
                 continue
