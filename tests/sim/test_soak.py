@@ -1,0 +1,74 @@
+"""A tiny soak (benchmarks/soak.py): the JSON's shape and that its numbers add up, not targets."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+
+from benchmarks import soak
+
+
+@pytest.fixture(scope="module")
+def tiny(tmp_path_factory) -> tuple[dict, list[dict]]:
+    out = tmp_path_factory.mktemp("soak")
+    result = soak.run_soak(scenarios=2, seed=3, map_name="hospital", jobs=1, out=out, robots=(2, 2),
+                           tasks_per_robot=(1, 1), progress=False)
+    runs = [json.loads(line) for line in (out / "runs.jsonl").read_text().splitlines()]
+    return result, runs
+
+
+def test_tiny_soak_json_adds_up(tiny) -> None:
+    result, runs = tiny
+    assert set(result) >= {"tasks", "contacts", "runs_out_of_sim_time", "top_priority", "real_time_factor"}
+    tasks = result["tasks"]
+    assert tasks["total"] == 4 == sum(r["tasks"] for r in runs)
+    assert tasks["completed"] + tasks["failed"] + tasks["other"] == tasks["total"]
+    assert sum(tasks["failed_by_reason"].values()) == tasks["failed"]
+    assert result["scenarios"] == len(runs) == 2 and result["robots"] == 4
+    top = result["top_priority"]
+    assert top["tasks"] == 2 and top["completed"] + top["failed"] <= 2
+    assert top["time_over_free_flow"]["n"] == sum(r["top_task"]["ratio"] is not None for r in runs)
+    assert result["contacts"]["robot_robot_episodes"] == sum(r["robot_contacts"] for r in runs)
+    assert result["real_time_factor"] > 0
+
+
+def test_scenarios_are_reproducible_and_as_specified() -> None:
+    maker = soak.ScenarioMaker("hospital", (2, 8), (1, 4))
+    a, b = maker.make(7, 4, True), maker.make(7, 4, True)
+    assert a == b and a != maker.make(7, 5, True)
+    for k in range(6):
+        s = maker.make(1, k, False)
+        assert 2 <= len(s["robots"]) <= 8
+        assert {r["model"] for r in s["robots"]} == {"tiago_base", "ridgeback"}
+        assert s["options"]["traffic_rules"] is False
+        for t in s["tasks"]:
+            assert 0 <= t["priority"] <= 9 and 0 <= t["at"] <= 60 and 0 <= t["wait_time"] <= 5
+        per_robot = [sum(t["robot"] == r["name"] for t in s["tasks"]) for r in s["robots"]]
+        assert all(1 <= n <= 4 for n in per_robot)
+
+
+def test_free_flow_scenario_is_the_top_robot_alone_with_the_top_task() -> None:
+    scenario = {"name": "s", "robots": [{"name": "a"}, {"name": "b"}],
+                "tasks": [{"robot": "a", "priority": 5, "at": 1.0}, {"robot": "b", "priority": 9, "at": 30.0},
+                          {"robot": "a", "priority": 9, "at": 10.0}]}
+    assert soak.top_task_index(scenario) == 2
+    alone = soak.free_flow_scenario(scenario, 2)
+    assert alone["robots"] == [{"name": "a"}] and alone["tasks"] == [scenario["tasks"][2]]
+
+
+def test_reasons_are_grouped() -> None:
+    assert soak.reason_class("no path to station 'lab' from (1.00, -2.5)") == \
+        soak.reason_class("no path to station 'ward_a' from (3.25, 4.0)")
+
+
+def test_cli_prints_json(tmp_path: Path, capsys) -> None:
+    assert soak.main(["-n", "1", "--robots", "2-2", "--tasks-per-robot", "1-1", "--map", "hospital"]) == 0
+    assert json.loads(capsys.readouterr().out)["scenarios"] == 1
+
+
+def test_cli_bad_map_is_one_line(capsys) -> None:
+    assert soak.main(["-n", "1", "--map", "nowhere"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert "nowhere" in err and "\n" not in err
