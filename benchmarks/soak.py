@@ -52,12 +52,12 @@ import yaml
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
-from fsm.config.fleet_config import bundled_task_types  # noqa: E402
-from sim.engine.engine import PLANNING_MARGIN_M, planning_radius_m  # noqa: E402
-from sim.experiment.runner import RUN_CRASHED, RUN_TIMEOUT, Job, ProgressBar, run_jobs  # noqa: E402
-from sim.maps.map_loader import LoadedMap, load_map  # noqa: E402
-from sim.motion.path_planner import GridPlanner  # noqa: E402
-from sim.robots.robot_model import RobotModel, load_robot_model  # noqa: E402
+from fsm.config.fleet_config import bundled_task_types
+from sim.engine.engine import PLANNING_MARGIN_M, planning_radius_m
+from sim.experiment.runner import RUN_CRASHED, RUN_TIMEOUT, Job, ProgressBar, run_jobs
+from sim.maps.map_loader import LoadedMap, load_map
+from sim.motion.path_planner import GridPlanner
+from sim.robots.robot_model import RobotModel, load_robot_model
 
 MODELS = ("tiago_base", "ridgeback")
 PRIORITIES = (0, 9)
@@ -263,8 +263,7 @@ def run_soak(*, scenarios: int, seed: int, map_name: str, traffic_rules: bool = 
     runs = [summarise_run(s, records[2 * k], records[2 * k + 1]) for k, s in enumerate(made)]
     if keep:
         with open(Path(out) / "runs.jsonl", "w", encoding="utf-8") as fh:
-            for line in runs:
-                fh.write(json.dumps(line) + "\n")
+            fh.writelines(json.dumps(line) + "\n" for line in runs)
     else:
         for path in directory.iterdir():
             path.unlink()

@@ -3,12 +3,15 @@
 A scan is turned into four distances, all in the frame of the robot's direction of motion:
 
 - `ahead_m`: the gap in front of the footprint to the nearest return inside its swept corridor
-  (footprint half width + LOCAL_MARGIN_M); another robot counts ROBOT_STANDOFF_M nearer than a
-  wall, so two robots that meet keep room to turn away;
+  (footprint half width + LOCAL_MARGIN_M for robots, + WALL_MARGIN_M for walls, so a doorway with
+  `sim.motion.clearance.MIN_SIDE_GAP_M` to spare on each side is not an obstacle ahead); another
+  robot counts ROBOT_STANDOFF_M nearer than a wall, so two robots that meet keep room to turn away;
 - `near_m`: the same for other robots in a wider corridor (+ NEAR_MARGIN_M), to slow down when
   one closes in from the side;
 - `clearance_m`: the smallest gap between the footprint and any return on the side it moves to
-  (the contact guard);
+  (the contact guard: CONTACT_GUARD_M for robots, WALL_CONTACT_GUARD_M for walls; below
+  TIGHT_GAP_M the robot drives at TIGHT_SPEED_MPS at most, slowly through a tight door);
+- `wall_clearance_m`, `robot_clearance_m`: the same for walls alone, for robots alone;
 - `swing_room_m`: for a rectangular footprint, the gap between the circle its corners sweep when
   turning and the returns on that side.
 
@@ -31,6 +34,9 @@ from sim.robots.robot_model import RobotModel
 # All ours (the paper delegates local behaviour to move_base/TEB).
 STOP_GAP_M = 0.15  # stop this far before an obstacle ahead, counted from the footprint's front
 LOCAL_MARGIN_M = 0.08  # the swept corridor is this much wider than the footprint on each side
+# ... for walls only this much: less than the 5 cm a doorway leaves on each side of a footprint
+# that fits it (sim.motion.clearance.MIN_SIDE_GAP_M); the global path runs down the door's middle
+WALL_MARGIN_M = 0.03
 ROBOT_STANDOFF_M = 0.35  # extra distance kept from another robot ahead
 NEAR_MARGIN_M = 0.35  # the wider look for robots closing in from the side ...
 NEAR_ZONE_M = 1.0  # ... closer than this ahead ...
@@ -39,6 +45,15 @@ NEAR_SPEED_MPS = 0.5  # ... caps the speed at this
 # translation; a rectangular robot also stops turning when one lies this close to the circle its
 # corners sweep. The global planner keeps walls farther away than this.
 CONTACT_GUARD_M = 0.06
+WALL_CONTACT_GUARD_M = 0.02  # the same for walls: below the 5 cm a fitting doorway leaves
+# Slow where tight (ours): a wall or robot this close beside the footprint caps the speed, so a
+# door with a few centimetres to spare is crossed at a walking pace a tracking error cannot turn
+# into a contact.
+TIGHT_GAP_M = 0.15
+TIGHT_SPEED_MPS = 0.25
+# A limit below this is a stop: creeping ever slower towards the stop gap would never end, and a
+# stopped differential robot turns towards its path (`RobotNavigator.command`), which frees it.
+MIN_MOVING_SPEED_MPS = 0.03
 BRAKING_FRACTION = 0.5  # of the decel limit, for braking towards an obstacle ...
 APPROACH_TIME_S = 0.6  # ... and at most one metre of gap per this long
 
@@ -55,6 +70,8 @@ class ObstacleView:
     near_m: float | None = None
     clearance_m: float | None = None
     swing_room_m: float | None = None
+    wall_clearance_m: float | None = None
+    robot_clearance_m: float | None = None
 
     def driven(self, distance_m: float) -> ObstacleView:
         """The view after driving `distance_m` since the scan (gaps shrink by as much)."""
@@ -62,12 +79,59 @@ class ObstacleView:
             return self
         def less(v: float | None) -> float | None:
             return None if v is None else v - distance_m
-        return ObstacleView(less(self.ahead_m), less(self.near_m), less(self.clearance_m), self.swing_room_m)
+        return ObstacleView(less(self.ahead_m), less(self.near_m), less(self.clearance_m), self.swing_room_m,
+                            less(self.wall_clearance_m), less(self.robot_clearance_m))
 
 
 def footprint_extent(model: RobotModel, direction_rad: float) -> tuple[float, float]:
     """(half width across, extent ahead) of the footprint for motion at `direction_rad` (robot frame)."""
-    return model.footprint.extent(direction_rad)
+    if model.footprint_kind == "circle":
+        return model.radius_m, model.radius_m
+    c, s = abs(math.cos(direction_rad)), abs(math.sin(direction_rad))
+    hl, hw = model.length_m / 2.0, model.width_m / 2.0
+    return s * hl + c * hw, c * hl + s * hw
+
+
+def _min_or_none(values: np.ndarray) -> float | None:
+    return float(values.min()) if values.size else None
+
+
+def assess_scan(model: RobotModel, ranges: np.ndarray, angles: np.ndarray, hit_kinds: np.ndarray,
+                direction_rad: float, max_range_m: float) -> ObstacleView:
+    """The ObstacleView of one scan: `ranges` [m] at `angles` [rad] from the sensor, `hit_kinds`
+    (HIT_*) per ray, for motion at `direction_rad` in the robot frame. NaN ranges: not cast."""
+    valid = np.isfinite(ranges) & (ranges < max_range_m - 1e-6)
+    if not valid.any():
+        return ObstacleView()
+    r, a, kind = ranges[valid], angles[valid], hit_kinds[valid]
+    px = model.lidar_offset_x_m + r * np.cos(a)
+    py = r * np.sin(a)
+    c, s = math.cos(direction_rad), math.sin(direction_rad)
+    along = px * c + py * s
+    lateral = np.abs(py * c - px * s)
+    half, front = footprint_extent(model, direction_rad)
+    forward = along > 0.0
+    in_corridor = forward & (lateral <= half + LOCAL_MARGIN_M)
+    is_wall = kind == HIT_NOTHING_OR_WALL
+    walls = _min_or_none(along[forward & (lateral <= half + WALL_MARGIN_M) & is_wall])
+    robots = _min_or_none(along[in_corridor & (kind == HIT_ROBOT)])
+    candidates = [v for v in (walls, None if robots is None else robots - ROBOT_STANDOFF_M) if v is not None]
+    ahead = min(candidates) - front if candidates else None
+    near = _min_or_none(along[forward & (kind == HIT_ROBOT) & (lateral <= half + NEAR_MARGIN_M)])
+    fx, fy = px[forward], py[forward]
+    clearance = swing = wall_clearance = robot_clearance = None
+    if fx.size:
+        if model.footprint_kind == "circle":
+            gap = np.hypot(fx, fy) - model.radius_m
+        else:
+            gap = np.hypot(np.maximum(np.abs(fx) - model.length_m / 2.0, 0.0),
+                           np.maximum(np.abs(fy) - model.width_m / 2.0, 0.0))
+            swing = float((np.hypot(fx, fy) - model.bounding_radius_m).min())
+        clearance = float(gap.min())
+        wall_clearance = _min_or_none(gap[is_wall[forward]])
+        robot_clearance = _min_or_none(gap[~is_wall[forward]])
+    return ObstacleView(ahead, None if near is None else near - front, clearance, swing, wall_clearance,
+                        robot_clearance)
 
 
 def speed_limit_mps(view: ObstacleView, model: RobotModel) -> float:
@@ -79,9 +143,15 @@ def speed_limit_mps(view: ObstacleView, model: RobotModel) -> float:
                                            gap / APPROACH_TIME_S)
     if view.near_m is not None and view.near_m < NEAR_ZONE_M:
         limit = min(limit, NEAR_SPEED_MPS)
-    if view.clearance_m is not None and view.clearance_m < CONTACT_GUARD_M:
+    if view.clearance_m is not None and view.clearance_m < TIGHT_GAP_M:
+        limit = min(limit, TIGHT_SPEED_MPS)
+    if _below(view.robot_clearance_m, CONTACT_GUARD_M) or _below(view.wall_clearance_m, WALL_CONTACT_GUARD_M):
         limit = 0.0
-    return limit
+    return 0.0 if limit < MIN_MOVING_SPEED_MPS else limit
+
+
+def _below(value: float | None, threshold: float) -> bool:
+    return value is not None and value < threshold
 
 
 def may_turn(view: ObstacleView, model: RobotModel) -> bool:
@@ -102,8 +172,8 @@ def assess_scans(models: list[RobotModel], directions_rad: list[float], ranges: 
     if n == 0:
         return []
     counts_arr = np.asarray(counts, dtype=np.int64)
-    # per-robot constants (Python floats)
-    ox, c, s, corridor, near_w, front, thr = ([0.0] * n for _ in range(7))
+    # per-robot constants (Python floats, as `assess_scan` computes them)
+    ox, c, s, corridor, wall_corridor, near_w, front, thr = ([0.0] * n for _ in range(8))
     circle = np.zeros(n, dtype=bool)
     radius, hl, hw, bound = ([0.0] * n for _ in range(4))
     for i, (model, d) in enumerate(zip(models, directions_rad, strict=True)):
@@ -111,6 +181,7 @@ def assess_scans(models: list[RobotModel], directions_rad: list[float], ranges: 
         c[i], s[i] = math.cos(d), math.sin(d)
         half, front[i] = footprint_extent(model, d)
         corridor[i] = half + LOCAL_MARGIN_M
+        wall_corridor[i] = half + WALL_MARGIN_M
         near_w[i] = half + NEAR_MARGIN_M
         thr[i] = max_range_m[i] - 1e-6
         if model.footprint.is_circle:
@@ -131,6 +202,7 @@ def assess_scans(models: list[RobotModel], directions_rad: list[float], ranges: 
     lateral = np.abs(py * cr - px * sr)
     forward = valid & (along > 0.0)
     in_corridor = forward & (lateral <= rep(corridor))
+    in_wall_corridor = forward & (lateral <= rep(wall_corridor))
     is_wall = hit_kinds == HIT_NOTHING_OR_WALL
     is_robot = hit_kinds == HIT_ROBOT
     dist = np.hypot(px, py)
@@ -140,20 +212,23 @@ def assess_scans(models: list[RobotModel], directions_rad: list[float], ranges: 
     swing = dist - rep(bound)
     inf = np.inf
     columns = np.stack([
-        np.where(in_corridor & is_wall, along, inf),
+        np.where(in_wall_corridor & is_wall, along, inf),
         np.where(in_corridor & is_robot, along, inf),
         np.where(forward & is_robot & (lateral <= rep(near_w)), along, inf),
         np.where(forward, clear, inf),
         np.where(forward, swing, inf),
         np.where(valid, 0.0, inf),
+        np.where(forward & is_wall, clear, inf),
+        np.where(forward & ~is_wall, clear, inf),
     ])
     nonempty = counts_arr > 0
     starts = (np.cumsum(counts_arr) - counts_arr)[nonempty]
-    mins = np.full((6, n), inf)
+    mins = np.full((8, n), inf)
     if starts.size:
         mins[:, nonempty] = np.minimum.reduceat(columns, starts, axis=1)
     out = []
-    for i, (walls, robots, near, clearance, swing_i, any_valid) in enumerate(mins.T.tolist()):
+    for i, (walls, robots, near, clearance, swing_i, any_valid, wall_clear, robot_clear) in enumerate(
+            mins.T.tolist()):
         if any_valid == inf:
             out.append(ObstacleView())
             continue
@@ -162,5 +237,7 @@ def assess_scans(models: list[RobotModel], directions_rad: list[float], ranges: 
         ahead = min(candidates) - front[i] if candidates else None
         clearance_v = None if clearance == inf else clearance
         swing_v = None if circle[i] or clearance_v is None else swing_i
-        out.append(ObstacleView(ahead, None if near == inf else near - front[i], clearance_v, swing_v))
+        out.append(ObstacleView(ahead, None if near == inf else near - front[i], clearance_v, swing_v,
+                                None if wall_clear == inf else wall_clear,
+                                None if robot_clear == inf else robot_clear))
     return out

@@ -12,7 +12,12 @@ commanded the command series itself respects the limits).
   (yaw-rate and lateral-acceleration caps) and approaching the goal (a stopping profile at 80 % of
   the decel limit). Never drives backwards.
 * ``HolonomicFollower`` (omnidirectional): a velocity vector towards the lookahead point, slowed for
-  direction changes and approaching the goal; the yaw turns gradually to the direction of motion
+  direction changes and approaching the goal, steering back onto the path in proportion to its
+  offset (``CROSS_TRACK_GAIN``); a rectangular footprint fits a door only in line
+  with it, so such a robot keeps its yaw to the path's heading at the lookahead point, and stops
+  and turns into line first when its yaw is more than ``ALIGN_ENTER_RAD`` off it (until within ``ALIGN_EXIT_RAD``), and drives
+  slower the more it is off; if it cannot turn (nothing happens for ``ALIGN_GIVE_UP_S``, e.g. a
+  wall at a corner) it drives on misaligned rather than stand for ever; the yaw turns gradually to the direction of motion
   (``align_yaw_to_motion=True``, the default for paths) or to ``final_yaw`` / the current yaw while
   strafing (``align_yaw_to_motion=False``, what ``goto_pose`` uses).
 
@@ -60,6 +65,21 @@ _PROJECTION_WINDOW_M = 3.0
 _STOPPED = 1e-9
 #: Speed fraction kept through a corner of 90 degrees or more (cos(turn) above that) [-].
 CORNER_MIN_FRACTION = 0.35
+#: A rectangular omnidirectional robot's speed fraction while its yaw is 90 degrees or more off
+#: its direction of motion (cos(yaw error) above that) [-].
+MISALIGNED_SPEED_FRACTION = 0.15
+#: ... it stops to turn into line when more than this off [rad], until within ALIGN_EXIT_RAD ...
+ALIGN_ENTER_RAD = 0.3
+ALIGN_EXIT_RAD = 0.08
+#: ... unless turning gets nowhere (yaw rate below ALIGN_STALL_RADPS) for this long [s].
+ALIGN_GIVE_UP_S = 1.0
+#: The omnidirectional follower steers at the lookahead point plus this times its offset from the
+#: path, so it is back on the path within a few tens of centimetres (a door it fits with 5 cm to
+#: spare on each side needs it there) [-].
+CROSS_TRACK_GAIN = 2.0
+#: While it turns into line it edges back onto the path at up to this speed [m/s].
+ALIGN_CREEP_MPS = 0.15
+ALIGN_STALL_RADPS = 0.05
 
 
 @dataclass(frozen=True)
@@ -347,28 +367,71 @@ class HolonomicFollower(PathFollower):
             nx, ny = nx * m.max_speed_mps / sp, ny * m.max_speed_mps / sp
         return nx, ny
 
-    def _brake_linear(self, yaw: float, vx: float, vy: float, dt: float) -> tuple[float, float]:
+    def _reset_state(self) -> None:
+        self.aligning = False
+        self._align_stalled_s = 0.0
+        self._align_given_up = False
+
+    def _brake_linear(self, yaw, vx, vy, dt):
         return self._limit_vector(0.0, 0.0, vx, vy, dt)
 
-    def _track(self, x: float, y: float, yaw: float, vx: float, vy: float, wz: float, dt: float,
-               remaining: float, cap: float) -> VelocityCommand:
+    def _path_heading(self, s: float, default: float) -> float:
+        """Heading of the path around arc length `s` [rad] (`default` at a single point)."""
+        ax, ay = self._point_at(max(0.0, s - 0.1))
+        bx, by = self._point_at(s)
+        if math.hypot(bx - ax, by - ay) < 1e-6:
+            return default
+        return math.atan2(by - ay, bx - ax)
+
+    def _alignment_fraction(self, yaw_error: float, wz: float, dt: float) -> float:
+        """Speed fraction for a rectangular footprint `yaw_error` [rad] off its direction of motion."""
+        off = abs(yaw_error)
+        if not self._align_given_up:
+            if self.aligning and off < ALIGN_EXIT_RAD:
+                self.aligning = False
+            elif not self.aligning and off > ALIGN_ENTER_RAD:
+                self.aligning, self._align_stalled_s = True, 0.0
+            if self.aligning:
+                self._align_stalled_s = self._align_stalled_s + dt if abs(wz) < ALIGN_STALL_RADPS else 0.0
+                if self._align_stalled_s < ALIGN_GIVE_UP_S:
+                    return 0.0
+                self._align_given_up, self.aligning = True, False
+        return max(MISALIGNED_SPEED_FRACTION, math.cos(min(off, math.pi / 2)))
+
+    def _track(self, x, y, yaw, vx, vy, wz, dt, remaining, cap):
         speed = math.hypot(vx, vy)
         lookahead = self._lookahead(speed)
         lx, ly = self._point_at(self.progress_m + lookahead)
         dx, dy = lx - x, ly - y
+        if self.align_yaw_to_motion:  # steer back onto the path harder than the carrot alone does
+            px, py = self._point_at(self.progress_m)
+            dx, dy = dx + CROSS_TRACK_GAIN * (px - x), dy + CROSS_TRACK_GAIN * (py - y)
         d = math.hypot(dx, dy)
         ux, uy = (dx / d, dy / d) if d > 1e-9 else (0.0, 0.0)
         s_t = min(self._corner_speed(cap, lookahead), self._stop_speed(remaining))
         if speed > 1e-6:
             turn = math.acos(_clamp((vx * ux + vy * uy) / speed, -1.0, 1.0))
             s_t = min(s_t, cap * max(0.3, math.cos(turn)))
+        if self.align_yaw_to_motion:
+            yaw_t = math.atan2(uy, ux) if d > 1e-9 else None
+            if yaw_t is not None and self.model.footprint_kind == "rect":
+                yaw_t = self._path_heading(self.progress_m + lookahead, yaw_t)
+                fraction = self._alignment_fraction(_wrap(yaw_t - yaw), wz, dt)
+                if fraction == 0.0:  # turn into line first, meanwhile edging back onto the path
+                    px, py = self._point_at(self.progress_m)
+                    ex, ey = px - x, py - y
+                    err = math.hypot(ex, ey)
+                    creep = min(ALIGN_CREEP_MPS, cap, err / max(dt, 1e-9)) if err > 1e-3 else 0.0
+                    tx, ty = (ex / err * creep, ey / err * creep) if creep > 0.0 else (0.0, 0.0)
+                    nvx, nvy = self._limit_vector(tx, ty, vx, vy, dt)
+                    w = self._limit_yaw_rate(self._yaw_rate_towards(_wrap(yaw_t - yaw)), wz, dt)
+                    return VelocityCommand(nvx, nvy, w, False)
+                s_t = min(s_t, cap * fraction)
+        else:
+            yaw_t = self.final_yaw
         if cap > 0:
             s_t = max(s_t, min(CREEP_SPEED_MPS, cap))
         nvx, nvy = self._limit_vector(ux * s_t, uy * s_t, vx, vy, dt)
-        if self.align_yaw_to_motion:
-            yaw_t = math.atan2(uy, ux) if d > 1e-9 else None
-        else:
-            yaw_t = self.final_yaw
         w_t = self._yaw_rate_towards(_wrap(yaw_t - yaw)) if yaw_t is not None else 0.0
         w = self._limit_yaw_rate(w_t, wz, dt)
         return VelocityCommand(nvx, nvy, w, False)

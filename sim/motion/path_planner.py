@@ -5,6 +5,12 @@ coarse planning grid, then line-of-sight shortcutting.
   blocked cell of the map, `OccupancyGrid.distance_to_obstacle_m`) is at least ``robot_radius_m``
   (the same test as `OccupancyGrid.inflated`). Isolated SLAM speckles simply inflate to small
   discs, so speckled maps plan fine without cleaning.
+* Narrow passages: a planning cell is free when all its map cells pass the hard test, its node
+  then at the cell's centre. A cell only some of whose map cells pass (a door barely wider than
+  the robot needs, whose middle a coarse cell's centre can miss by half a cell) is free too, its
+  node at its widest map cell, and its edges are kept only where the straight line between the
+  nodes passes the hard test on the map (`NARROW_EDGE_SAMPLES` points): so a robot fits through
+  every door the map's own cells let it through, at the coarse grid's cost.
 * Soft cost: each step costs its length times ``1 + wall_cost * exp(-(clearance - radius) /
   wall_decay_m)``, so paths run down the middle of corridors rather than along walls.
 * Search: one ``scipy.sparse.csgraph.dijkstra`` from the GOAL gives a cost-to-go field; following
@@ -16,6 +22,11 @@ coarse planning grid, then line-of-sight shortcutting.
   ``radius + margin`` or at least as much as the grid path it replaces had (through a door the grid
   path itself may be closer than ``radius + margin``), so smoothed paths are not staircase-shaped
   and still stay off walls.
+* Tight passages (doors, narrow gaps: clearance below the hard threshold + `ALIGN_ZONE_M`): the
+  path crosses them straight along the passage's axis (perpendicular to the nearest wall at its
+  narrowest point), on a line reaching up to `ALIGN_APPROACH_M` either side where that is free,
+  and no shortcut skips the line's ends or its middle: a robot enters a door square to it, not
+  diagonally off a corner, and a rectangular one is in line with the door before it gets there.
 * A start inside the inflation (a robot brushed a wall) escapes to the nearest free cell; a goal
   inside it snaps to the nearest free cell within ``goal_snap_m``.
 * ``blocked`` circles (other robots) are extra hard obstacles for one request (not cached). A
@@ -40,6 +51,10 @@ from sim.maps.occupancy_grid import OccupancyGrid
 log = logging.getLogger(__name__)
 
 _BLOCKED_WEIGHT = 1e7
+NARROW_EDGE_SAMPLES = 5  # points checked on the fine map along an edge to a narrow-passage node
+ALIGN_ZONE_M = 0.30  # a path node closer than hard threshold + this to a wall is in a tight passage
+ALIGN_APPROACH_M = 1.2  # the straight line through a tight passage reaches this far either side
+ALIGN_MIN_APPROACH_M = 0.25  # ... shortened (halved) until free, not below this
 _STEPS = ((0, 1), (1, 0), (1, 1), (1, -1))  # (dy, dx); each edge stored in both directions
 
 
@@ -102,10 +117,20 @@ class GridPlanner:
         ny, nx = -(-grid.ny // k), -(-grid.nx // k)
         padded = np.zeros((ny * k, nx * k))
         padded[:grid.ny, :grid.nx] = self._fine_clear
-        self.clearance = padded.reshape(ny, k, nx, k).min(axis=(1, 3))
-        self.free = self.clearance >= self._hard_m
+        blocks = padded.reshape(ny, k, nx, k).transpose(0, 2, 1, 3).reshape(ny, nx, k * k)
+        self.clearance = blocks.min(axis=2)
         self.shape = (ny, nx)
+        # node positions [m]: block centres, or the widest fine cell of a narrow-passage block
+        iy, ix = np.mgrid[0:ny, 0:nx]
+        self._cell_x = grid.origin_x_m + (ix + 0.5) * self.resolution_m
+        self._cell_y = grid.origin_y_m + (iy + 0.5) * self.resolution_m
+        best = blocks.argmax(axis=2)
+        self.narrow = (self.clearance < self._hard_m) & (blocks.max(axis=2) >= self._hard_m)
+        self._cell_x[self.narrow] = grid.origin_x_m + (ix * k + best % k + 0.5)[self.narrow] * grid.resolution_m
+        self._cell_y[self.narrow] = grid.origin_y_m + (iy * k + best // k + 0.5)[self.narrow] * grid.resolution_m
+        self.free = (self.clearance >= self._hard_m) | self.narrow
         self._build_graph()
+        self._nearest_wall: np.ndarray | None = None  # fine map: nearest blocked cell, made when needed
         self._node_cx: np.ndarray | None = None  # node centres [m], made on the first blocked request
         self._node_cy: np.ndarray | None = None
         # nearest free coarse cell of every coarse cell, for escaping / snapping
@@ -136,6 +161,8 @@ class GridPlanner:
                 side1 = node_of[0:ny - dy, max(0, dx):nx + min(0, dx)]
                 side2 = node_of[dy:ny, max(0, -dx):nx - max(0, dx)]
                 ok &= (side1 >= 0) & (side2 >= 0)
+            if self.narrow.any():
+                ok &= self._narrow_edges_clear(a, b, ok)
             ca = cost[0:ny - dy, max(0, -dx):nx - max(0, dx)][ok]
             cb = cost[dy:ny, max(0, dx):nx + min(0, dx)][ok]
             w = math.hypot(dy, dx) * self.resolution_m * 0.5 * (ca + cb)
@@ -154,6 +181,32 @@ class GridPlanner:
         else:
             self._component = np.zeros(0, dtype=np.int32)
 
+    def _narrow_edges_clear(self, a: np.ndarray, b: np.ndarray, ok: np.ndarray) -> np.ndarray:
+        """Of the candidate edges a-b (node ids, `ok` where both exist), those touching a
+        narrow-passage node whose straight line fails the fine hard test are dropped."""
+        keep = ok.copy()
+        na, nb = a[ok], b[ok]
+        ia, ib = self._node_iy[na], self._node_iy[nb]
+        ja, jb = self._node_ix[na], self._node_ix[nb]
+        check = self.narrow[ia, ja] | self.narrow[ib, jb]
+        if not check.any():
+            return keep
+        xa, ya = self._cell_x[ia, ja][check], self._cell_y[ia, ja][check]
+        xb, yb = self._cell_x[ib, jb][check], self._cell_y[ib, jb][check]
+        g = self.grid
+        good = np.ones(xa.shape, dtype=bool)
+        for t in np.linspace(0.0, 1.0, NARROW_EDGE_SAMPLES):
+            fx = np.floor((xa + t * (xb - xa) - g.origin_x_m) / g.resolution_m).astype(np.int64)
+            fy = np.floor((ya + t * (yb - ya) - g.origin_y_m) / g.resolution_m).astype(np.int64)
+            inside = (fx >= 0) & (fy >= 0) & (fx < g.nx) & (fy < g.ny)
+            clear = np.zeros(fx.shape)
+            clear[inside] = self._fine_clear[fy[inside], fx[inside]]
+            good &= clear >= self._hard_m
+        sub = np.ones(na.shape, dtype=bool)
+        sub[np.nonzero(check)[0]] = good
+        keep[ok] = sub
+        return keep
+
     def _node_at(self, x: float, y: float) -> tuple[int, float]:
         """(node, escape distance [m]) of the free coarse cell nearest to (x, y); (-1, inf) off-map."""
         ix = math.floor((x - self.grid.origin_x_m) / self.resolution_m)
@@ -165,9 +218,10 @@ class GridPlanner:
         return int(self._escape_node[iy, ix]), float(self._escape_dist_m[iy, ix])
 
     def node_center(self, node: int) -> tuple[float, float]:
-        """World centre [m] of a planning-grid node."""
-        return (self.grid.origin_x_m + (self._node_ix[node] + 0.5) * self.resolution_m,
-                self.grid.origin_y_m + (self._node_iy[node] + 0.5) * self.resolution_m)
+        """World position [m] of a planning-grid node (its cell's centre, or for a narrow-passage
+        cell its widest map cell's centre)."""
+        iy, ix = self._node_iy[node], self._node_ix[node]
+        return float(self._cell_x[iy, ix]), float(self._cell_y[iy, ix])
 
     # --- fields ---------------------------------------------------------------------------------
     def _field(self, goal: int, start: int, graph: csr_matrix | None = None
@@ -232,9 +286,9 @@ class GridPlanner:
     def _blocked_graph(self, blocked: list[tuple[float, float, float]], start_xy: tuple[float, float],
                        goal_xy: tuple[float, float]) -> csr_matrix | None:
         """A copy of the graph whose edges into cells covered by ``blocked`` are prohibitive."""
-        if self._node_cx is None or self._node_cy is None:
-            self._node_cx = self.grid.origin_x_m + (self._node_ix + 0.5) * self.resolution_m
-            self._node_cy = self.grid.origin_y_m + (self._node_iy + 0.5) * self.resolution_m
+        if self._node_cx is None:
+            self._node_cx = self._cell_x[self._node_iy, self._node_ix]
+            self._node_cy = self._cell_y[self._node_iy, self._node_ix]
             # entries of the graph's data per column (edges INTO a node), for the weight change
             order = np.argsort(self._graph.indices, kind="stable")
             self._into = order
@@ -306,8 +360,8 @@ class GridPlanner:
             nodes.append(node)
             limit -= 1
         nodes_arr = np.array(nodes)
-        xs = self.grid.origin_x_m + (self._node_ix[nodes_arr] + 0.5) * self.resolution_m
-        ys = self.grid.origin_y_m + (self._node_iy[nodes_arr] + 0.5) * self.resolution_m
+        xs = self._cell_x[self._node_iy[nodes_arr], self._node_ix[nodes_arr]]
+        ys = self._cell_y[self._node_iy[nodes_arr], self._node_ix[nodes_arr]]
         raw = np.column_stack([xs, ys])
         raw_clear = self.clearance[self._node_iy[nodes_arr], self._node_ix[nodes_arr]]
         # the exact start and goal replace their cells' centres (start keeps its centre when it
@@ -318,8 +372,9 @@ class GridPlanner:
             raw = np.vstack([[sx, sy], raw])
             raw_clear = np.concatenate([[0.0], raw_clear])
         raw[-1] = goal_point
+        raw, anchors = self._straighten_tight(raw, raw_clear)
         pts = self._shortcut(raw, raw_clear, escape=_escape > 0.0, blocked_graph=graph is not None,
-                             blocked=blocked)
+                             blocked=blocked, anchors=anchors)
         return Path.from_points(pts)
 
     def _segment_clearance(self, a: np.ndarray, b: np.ndarray) -> float:
@@ -355,13 +410,104 @@ class GridPlanner:
                 return False
         return True
 
+    def _nearest_wall_xy(self, x: float, y: float) -> tuple[float, float] | None:
+        """Centre [m] of the blocked map cell nearest to (x, y)."""
+        if self._nearest_wall is None:
+            occupied = self.grid.occupied
+            if not occupied.any():
+                return None
+            _d, self._nearest_wall = ndimage.distance_transform_edt(~occupied, return_indices=True)
+        ix, iy = self.grid.world_to_cell(x, y)
+        if not self.grid.in_bounds(ix, iy):
+            return None
+        wy, wx = self._nearest_wall[0][iy, ix], self._nearest_wall[1][iy, ix]
+        res = self.grid.resolution_m
+        return self.grid.origin_x_m + (wx + 0.5) * res, self.grid.origin_y_m + (wy + 0.5) * res
+
+    def _passage_middle(self, wall: tuple[float, float], across: tuple[float, float],
+                        point: tuple[float, float]) -> tuple[float, float]:
+        """The middle [m] between `wall` (a blocked cell's centre) and the first blocked cell
+        beyond `point` along `across` (a unit vector away from `wall`); `point` if none is near."""
+        g = self.grid
+        step = 0.5 * g.resolution_m
+        occupied = g.occupied
+        for i in range(1, int(2.0 * self._hard_m / step) + 8):
+            x, y = point[0] + across[0] * i * step, point[1] + across[1] * i * step
+            ix, iy = g.world_to_cell(x, y)
+            if not g.in_bounds(ix, iy):
+                break
+            if occupied[iy, ix]:
+                ox = g.origin_x_m + (ix + 0.5) * g.resolution_m
+                oy = g.origin_y_m + (iy + 0.5) * g.resolution_m
+                # the far wall's cell centre projected on the across line, then the middle
+                t = (ox - wall[0]) * across[0] + (oy - wall[1]) * across[1]
+                mx, my = wall[0] + across[0] * t / 2.0, wall[1] + across[1] * t / 2.0
+                # keep the along-axis position of `point`
+                along = (point[0] - mx) * -across[1] + (point[1] - my) * across[0]
+                cx, cy = mx - across[1] * along, my + across[0] * along
+                return (cx, cy) if self._fine_clearance_at(cx, cy) >= self._hard_m else point
+        return point
+
+    def _fine_clearance_at(self, x: float, y: float) -> float:
+        ix, iy = self.grid.world_to_cell(x, y)
+        return float(self._fine_clear[iy, ix]) if self.grid.in_bounds(ix, iy) else 0.0
+
+    def _straighten_tight(self, raw: np.ndarray, raw_clear: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The grid path with each tight passage crossed on a straight line along its axis (see
+        the module docstring), and the indices no shortcut may skip (the lines' ends and middles)."""
+        n = len(raw)
+        tight = raw_clear < self._hard_m + ALIGN_ZONE_M
+        tight[0] = tight[-1] = False  # the exact start and goal stay where they are
+        anchors: list[int] = []
+        if n < 3 or not tight.any():
+            return raw, np.zeros(0, dtype=np.int64)
+        out = raw.copy()
+        cum = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(raw, axis=0).T))])
+        edges = np.diff(np.concatenate([[0], tight.astype(np.int8), [0]]))
+        for s, e in zip(np.nonzero(edges == 1)[0], np.nonzero(edges == -1)[0] - 1):
+            k = int(s + np.argmin(raw_clear[s:e + 1]))
+            px, py = float(raw[k][0]), float(raw[k][1])
+            wall = self._nearest_wall_xy(px, py)
+            if wall is None or (wall[0] == px and wall[1] == py):
+                continue
+            vx, vy = px - wall[0], py - wall[1]
+            norm = math.hypot(vx, vy)
+            ax, ay = -vy / norm, vx / norm
+            px, py = self._passage_middle(wall, (vx / norm, vy / norm), (px, py))
+            tx, ty = raw[min(k + 1, n - 1)] - raw[max(k - 1, 0)]
+            if ax * tx + ay * ty < 0:
+                ax, ay = -ax, -ay
+            reach = ALIGN_APPROACH_M
+            while reach >= ALIGN_MIN_APPROACH_M:
+                idx = np.nonzero((np.abs(cum - cum[k]) <= reach) & (np.arange(n) > 0) & (np.arange(n) < n - 1))[0]
+                if anchors:
+                    idx = idx[idx > anchors[-1]]  # never rewrite an earlier passage's line
+                if idx.size and k in idx:
+                    trial = out.copy()
+                    trial[idx, 0] = px + ax * (cum[idx] - cum[k])
+                    trial[idx, 1] = py + ay * (cum[idx] - cum[k])
+                    lo, hi = int(idx[0]), int(idx[-1])
+                    if all(self._segment_clearance(trial[j], trial[j + 1]) >= self._hard_m
+                           for j in range(lo - 1, hi + 1)):
+                        out = trial
+                        anchors += [lo, k, hi]
+                        break
+                reach /= 2.0
+        return out, np.array(sorted(set(anchors)), dtype=np.int64)
+
     def _shortcut(self, raw: np.ndarray, raw_clear: np.ndarray, *, escape: bool,
-                  blocked_graph: bool, blocked: list[tuple[float, float, float]] | None) -> np.ndarray:
+                  blocked_graph: bool, blocked, anchors: np.ndarray | None = None) -> np.ndarray:
         """Greedy line-of-sight shortcuts along the grid path ``raw`` (galloping search for the
-        farthest visible point from each anchor; every accepted segment is verified)."""
+        farthest visible point from each anchor; every accepted segment is verified); no shortcut
+        skips one of ``anchors`` (indices into ``raw``)."""
         n = len(raw)
         if n <= 2:
             return raw
+        kept = np.zeros(n + 1, dtype=np.int64)
+        if anchors is not None and anchors.size:
+            marks = np.zeros(n, dtype=np.int64)
+            marks[anchors] = 1
+            kept[1:] = np.cumsum(marks)
         want = self.robot_radius_m + self.margin_m
         out = [raw[0]]
         i = 0
@@ -371,6 +517,8 @@ class GridPlanner:
         circles = blocked if blocked_graph else None
 
         def visible(a: int, b: int) -> bool:
+            if kept[b] - kept[a + 1] > 0:  # an anchor strictly between a and b
+                return False
             need = max(min(want, float(raw_clear[a:b + 1].min())), self._hard_m)
             if self._segment_clearance(raw[a], raw[b]) < need:
                 return False
