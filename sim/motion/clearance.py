@@ -6,9 +6,11 @@ The rule (issue 10): a robot passes any opening its footprint fits with at least
 radius, a rectangle's half width: a rectangular robot crosses a door aligned with its path), so
 the planner keeps the robot's centre `half width + MIN_SIDE_GAP_M` from the walls.
 
-The map's clearance (`OccupancyGrid.distance_to_obstacle_m`) is measured between cell centres, half
-a cell more than the gap to the blocked cell's edge; the planner adds that half cell to its radius
-(`GridPlanner`'s hard test), so `planning_radius_m` takes it off again.
+The map's clearance (`OccupancyGrid.distance_to_obstacle_m`) is measured between cell centres, and
+the planner adds half a cell to its radius (`GridPlanner`'s hard test); `planning_radius_m` takes
+that half cell off again, so an opening of exactly `required_opening_m` (a whole number of cells)
+passes. The grid cannot tell an opening of n cells from one of n - 1 (their middle cells have the
+same clearance), so one a cell narrower passes too (then with half a cell less to spare a side).
 
 `reach` answers, for the pure part of refusing a task that cannot fit: given the grid, a robot
 model and start/goal, is the goal reachable, and if not, where on the widest path (the one an

@@ -77,8 +77,10 @@ ALIGN_GIVE_UP_S = 1.0
 #: path, so it is back on the path within a few tens of centimetres (a door it fits with 5 cm to
 #: spare on each side needs it there) [-].
 CROSS_TRACK_GAIN = 2.0
-#: While it turns into line it edges back onto the path at up to this speed [m/s].
+#: While it turns into line it edges sideways onto the path's line at up to this speed [m/s]
+#: when it is more than OFF_PATH_M [m] off it.
 ALIGN_CREEP_MPS = 0.15
+OFF_PATH_M = 0.02
 ALIGN_STALL_RADPS = 0.05
 
 
@@ -376,12 +378,14 @@ class HolonomicFollower(PathFollower):
         return self._limit_vector(0.0, 0.0, vx, vy, dt)
 
     def _path_heading(self, s: float, default: float) -> float:
-        """Heading of the path around arc length `s` [rad] (`default` at a single point)."""
-        ax, ay = self._point_at(max(0.0, s - 0.1))
-        bx, by = self._point_at(s)
-        if math.hypot(bx - ax, by - ay) < 1e-6:
+        """Heading [rad] of the path segment at arc length `s` (the later one at a vertex; the
+        last one past the end; `default` for a single point)."""
+        cum, pts = self._cum_list, self._pts_list
+        if len(pts) < 2:
             return default
-        return math.atan2(by - ay, bx - ax)
+        i = min(max(0, bisect.bisect_right(cum, s) - 1), len(pts) - 2)
+        (ax, ay), (bx, by) = pts[i], pts[i + 1]
+        return math.atan2(by - ay, bx - ax) if math.hypot(bx - ax, by - ay) > 1e-9 else default
 
     def _alignment_fraction(self, yaw_error: float, wz: float, dt: float) -> float:
         """Speed fraction for a rectangular footprint `yaw_error` [rad] off its direction of motion."""
@@ -417,12 +421,14 @@ class HolonomicFollower(PathFollower):
             if yaw_t is not None and self.model.footprint_kind == "rect":
                 yaw_t = self._path_heading(self.progress_m + lookahead, yaw_t)
                 fraction = self._alignment_fraction(_wrap(yaw_t - yaw), wz, dt)
-                if fraction == 0.0:  # turn into line first, meanwhile edging back onto the path
-                    px, py = self._point_at(self.progress_m)
-                    ex, ey = px - x, py - y
-                    err = math.hypot(ex, ey)
-                    creep = min(ALIGN_CREEP_MPS, cap, err / max(dt, 1e-9)) if err > 1e-3 else 0.0
-                    tx, ty = (ex / err * creep, ey / err * creep) if creep > 0.0 else (0.0, 0.0)
+                # turn into line first, meanwhile edging sideways onto the path's line (slowly:
+                # the robot stopped to turn where it had room to)
+                if fraction == 0.0:
+                    # sideways onto the line the path takes at the lookahead point
+                    nx_, ny_ = -math.sin(yaw_t), math.cos(yaw_t)
+                    e_lat = (lx - x) * nx_ + (ly - y) * ny_
+                    creep = min(ALIGN_CREEP_MPS, abs(e_lat) / max(dt, 1e-9)) if abs(e_lat) > OFF_PATH_M else 0.0
+                    tx, ty = math.copysign(creep, e_lat) * nx_, math.copysign(creep, e_lat) * ny_
                     nvx, nvy = self._limit_vector(tx, ty, vx, vy, dt)
                     w = self._limit_yaw_rate(self._yaw_rate_towards(_wrap(yaw_t - yaw)), wz, dt)
                     return VelocityCommand(nvx, nvy, w, False)
