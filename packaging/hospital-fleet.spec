@@ -17,6 +17,7 @@ ROOT = Path(SPECPATH).resolve().parent  # noqa: F821  (SPECPATH is set by PyInst
 # The package data `resources/` must carry into the bundle (pyproject's package-data globs).
 RESOURCE_DIRS = [
     "resources/maps/hospital",  # floor_plan.yaml, stations.yaml, the ROS export map.pgm + map.yaml
+    "resources/maps/aws_hospital",  # the paper's world: map.yaml + aws_hospital.pgm, stations.yaml, LICENSE, NOTICE
     "resources/robots",         # robot models *.yaml
     "resources/scenarios",      # scenarios *.yaml (paper.yaml, hospital.yaml)
     "resources/fleet",          # task_types.yaml
@@ -34,7 +35,7 @@ REQUIRED_FILES = [
     "resources/fleet/task_types.yaml",
     "resources/icons/hospital-fleet.png",
 ]
-DATA_PATTERNS = ["*.yaml", "*.yml", "*.pgm", "*.png", "*.svg", "*.desktop"]
+DATA_PATTERNS = ["*.yaml", "*.yml", "*.pgm", "*.png", "*.svg", "*.desktop", "LICENSE", "NOTICE"]
 
 # hospital_fleet/cli.py imports its subcommands by name (importlib), which PyInstaller cannot see.
 SUBCOMMAND_MODULES = ["console.cli", "sim.engine.simulate_cli", "sim.experiment.cli"]
