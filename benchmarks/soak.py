@@ -53,8 +53,10 @@ ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
 from fsm.config.fleet_config import bundled_task_types
-from sim.engine.engine import PLANNING_MARGIN_M, planning_radius_m
-from sim.experiment.runner import RUN_CRASHED, RUN_TIMEOUT, Job, ProgressBar, run_jobs
+from sim.engine.world_setup import PLANNING_MARGIN_M, planning_radius_m
+from sim.experiment.progress_bar import ProgressBar
+from sim.experiment.records import RunRecord, RunStatus
+from sim.experiment.runner import Job, run_jobs
 from sim.maps.map_loader import LoadedMap, load_map
 from sim.motion.path_planner import GridPlanner
 from sim.robots.robot_model import RobotModel, load_robot_model
@@ -166,32 +168,32 @@ def _ratio_stats(values: list[float]) -> dict[str, Any]:
             "max": round(max(values), 4) if values else None}
 
 
-def summarise_run(scenario: dict[str, Any], record: dict[str, Any], free: dict[str, Any]) -> dict[str, Any]:
+def summarise_run(scenario: dict[str, Any], record: RunRecord, free: RunRecord) -> dict[str, Any]:
     """One scenario's line of runs.jsonl: its counts, the top task's times and ratio."""
     top = top_task_index(scenario)
     top_spec = scenario["tasks"][top]
-    tasks = record["tasks"]
-    completed = sum(t["status"] == "completed" for t in tasks)
-    failed = [t for t in tasks if t["status"] == "failed"]
-    mine = next((t for t in tasks if t["task_index"] == top), None)
-    alone = next((t for t in free["tasks"] if t["task_index"] == 0), None)
+    tasks = record.tasks
+    completed = sum(t.status == "completed" for t in tasks)
+    failed = [t for t in tasks if t.status == "failed"]
+    mine = next((t for t in tasks if t.task_index == top), None)
+    alone = next((t for t in free.tasks if t.task_index == 0), None)
     ratio = None
-    if mine and alone and mine["task_time_s"] is not None and alone["task_time_s"]:
-        ratio = mine["task_time_s"] / alone["task_time_s"]
+    if mine and alone and mine.task_time_s is not None and alone.task_time_s:
+        ratio = mine.task_time_s / alone.task_time_s
     first = min((i for i, t in enumerate(scenario["tasks"]) if t["robot"] == top_spec["robot"]),
                 key=lambda i: (scenario["tasks"][i]["at"], i)) == top
     return {
         "name": scenario["name"], "robots": len(scenario["robots"]), "tasks": len(scenario["tasks"]),
-        "status": record["status"], "reason": record["reason"], "sim_time_s": record["sim_time_s"],
-        "wall_time_s": record["wall_time_s"], "completed": completed, "failed": len(failed),
-        "failed_reasons": [t["reason"] for t in failed],
-        "robot_contacts": record["robot_collisions"], "wall_contacts": record["wall_collisions"],
+        "status": str(record.status), "reason": record.reason, "sim_time_s": record.sim_time_s,
+        "wall_time_s": record.wall_time_s, "completed": completed, "failed": len(failed),
+        "failed_reasons": [t.reason for t in failed],
+        "robot_contacts": record.robot_collisions, "wall_contacts": record.wall_collisions,
         "top_task": {"robot": top_spec["robot"], "goal": top_spec["goal"], "priority": top_spec["priority"],
-                     "first_of_its_robot": first, "status": mine["status"] if mine else "not_run",
-                     "reason": mine["reason"] if mine else None,
-                     "task_time_s": mine["task_time_s"] if mine else None,
-                     "free_flow_status": alone["status"] if alone else free["status"],
-                     "free_flow_time_s": alone["task_time_s"] if alone else None,
+                     "first_of_its_robot": first, "status": mine.status if mine else "not_run",
+                     "reason": mine.reason if mine else None,
+                     "task_time_s": mine.task_time_s if mine else None,
+                     "free_flow_status": alone.status if alone else str(free.status),
+                     "free_flow_time_s": alone.task_time_s if alone else None,
                      "ratio": None if ratio is None else round(ratio, 4)},
     }
 
@@ -210,8 +212,8 @@ def aggregate(runs: list[dict[str, Any]], *, map_name: str, seed: int, traffic_r
     ratios = [r["top_task"]["ratio"] for r in runs if r["top_task"]["ratio"] is not None]
     first = [r["top_task"]["ratio"] for r in runs
              if r["top_task"]["ratio"] is not None and r["top_task"]["first_of_its_robot"]]
-    sim_s = sum(r["sim_time_s"] or 0.0 for r in runs if r["status"] != RUN_CRASHED)
-    wall_s = sum(r["wall_time_s"] or 0.0 for r in runs if r["status"] != RUN_CRASHED)
+    sim_s = sum(r["sim_time_s"] or 0.0 for r in runs if r["status"] != RunStatus.CRASHED)
+    wall_s = sum(r["wall_time_s"] or 0.0 for r in runs if r["status"] != RunStatus.CRASHED)
     return {
         "map": map_name, "seed": seed, "scenarios": len(runs), "traffic_rules": traffic_rules, "jobs": jobs,
         "robots": sum(r["robots"] for r in runs),
@@ -222,8 +224,8 @@ def aggregate(runs: list[dict[str, Any]], *, map_name: str, seed: int, traffic_r
                      "robot_wall_episodes": sum(r["wall_contacts"] for r in runs),
                      "runs_with_robot_robot": sum(r["robot_contacts"] > 0 for r in runs),
                      "runs_with_robot_wall": sum(r["wall_contacts"] > 0 for r in runs)},
-        "runs_out_of_sim_time": sum(r["status"] == RUN_TIMEOUT for r in runs),
-        "runs_crashed": sum(r["status"] == RUN_CRASHED for r in runs),
+        "runs_out_of_sim_time": sum(r["status"] == RunStatus.TIMEOUT for r in runs),
+        "runs_crashed": sum(r["status"] == RunStatus.CRASHED for r in runs),
         "top_priority": {"tasks": len(runs),
                          "completed": sum(r["top_task"]["status"] == "completed" for r in runs),
                          "failed": sum(r["top_task"]["status"] == "failed" for r in runs),

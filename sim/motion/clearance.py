@@ -36,7 +36,7 @@ RECT_TURNING_ALLOWANCE_M = 0.10
 
 def half_width_m(model: RobotModel) -> float:
     """Half the footprint's width across its direction of travel [m]."""
-    return model.radius_m if model.footprint_kind == "circle" else model.width_m / 2.0
+    return model.footprint.half_width_m
 
 
 def required_opening_m(model: RobotModel) -> float:

@@ -85,53 +85,7 @@ class ObstacleView:
 
 def footprint_extent(model: RobotModel, direction_rad: float) -> tuple[float, float]:
     """(half width across, extent ahead) of the footprint for motion at `direction_rad` (robot frame)."""
-    if model.footprint_kind == "circle":
-        return model.radius_m, model.radius_m
-    c, s = abs(math.cos(direction_rad)), abs(math.sin(direction_rad))
-    hl, hw = model.length_m / 2.0, model.width_m / 2.0
-    return s * hl + c * hw, c * hl + s * hw
-
-
-def _min_or_none(values: np.ndarray) -> float | None:
-    return float(values.min()) if values.size else None
-
-
-def assess_scan(model: RobotModel, ranges: np.ndarray, angles: np.ndarray, hit_kinds: np.ndarray,
-                direction_rad: float, max_range_m: float) -> ObstacleView:
-    """The ObstacleView of one scan: `ranges` [m] at `angles` [rad] from the sensor, `hit_kinds`
-    (HIT_*) per ray, for motion at `direction_rad` in the robot frame. NaN ranges: not cast."""
-    valid = np.isfinite(ranges) & (ranges < max_range_m - 1e-6)
-    if not valid.any():
-        return ObstacleView()
-    r, a, kind = ranges[valid], angles[valid], hit_kinds[valid]
-    px = model.lidar_offset_x_m + r * np.cos(a)
-    py = r * np.sin(a)
-    c, s = math.cos(direction_rad), math.sin(direction_rad)
-    along = px * c + py * s
-    lateral = np.abs(py * c - px * s)
-    half, front = footprint_extent(model, direction_rad)
-    forward = along > 0.0
-    in_corridor = forward & (lateral <= half + LOCAL_MARGIN_M)
-    is_wall = kind == HIT_NOTHING_OR_WALL
-    walls = _min_or_none(along[forward & (lateral <= half + WALL_MARGIN_M) & is_wall])
-    robots = _min_or_none(along[in_corridor & (kind == HIT_ROBOT)])
-    candidates = [v for v in (walls, None if robots is None else robots - ROBOT_STANDOFF_M) if v is not None]
-    ahead = min(candidates) - front if candidates else None
-    near = _min_or_none(along[forward & (kind == HIT_ROBOT) & (lateral <= half + NEAR_MARGIN_M)])
-    fx, fy = px[forward], py[forward]
-    clearance = swing = wall_clearance = robot_clearance = None
-    if fx.size:
-        if model.footprint_kind == "circle":
-            gap = np.hypot(fx, fy) - model.radius_m
-        else:
-            gap = np.hypot(np.maximum(np.abs(fx) - model.length_m / 2.0, 0.0),
-                           np.maximum(np.abs(fy) - model.width_m / 2.0, 0.0))
-            swing = float((np.hypot(fx, fy) - model.bounding_radius_m).min())
-        clearance = float(gap.min())
-        wall_clearance = _min_or_none(gap[is_wall[forward]])
-        robot_clearance = _min_or_none(gap[~is_wall[forward]])
-    return ObstacleView(ahead, None if near is None else near - front, clearance, swing, wall_clearance,
-                        robot_clearance)
+    return model.footprint.extent(direction_rad)
 
 
 def speed_limit_mps(view: ObstacleView, model: RobotModel) -> float:
@@ -172,7 +126,7 @@ def assess_scans(models: list[RobotModel], directions_rad: list[float], ranges: 
     if n == 0:
         return []
     counts_arr = np.asarray(counts, dtype=np.int64)
-    # per-robot constants (Python floats, as `assess_scan` computes them)
+    # per-robot constants (Python floats)
     ox, c, s, corridor, wall_corridor, near_w, front, thr = ([0.0] * n for _ in range(8))
     circle = np.zeros(n, dtype=bool)
     radius, hl, hw, bound = ([0.0] * n for _ in range(4))

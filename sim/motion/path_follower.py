@@ -73,6 +73,7 @@ ALIGN_ENTER_RAD = 0.3
 ALIGN_EXIT_RAD = 0.08
 #: ... unless turning gets nowhere (yaw rate below ALIGN_STALL_RADPS) for this long [s].
 ALIGN_GIVE_UP_S = 1.0
+ALIGN_STALL_RADPS = 0.05
 #: The omnidirectional follower steers at the lookahead point plus this times its offset from the
 #: path, so it is back on the path within a few tens of centimetres (a door it fits with 5 cm to
 #: spare on each side needs it there) [-].
@@ -81,7 +82,6 @@ CROSS_TRACK_GAIN = 2.0
 #: when it is more than OFF_PATH_M [m] off it.
 ALIGN_CREEP_MPS = 0.15
 OFF_PATH_M = 0.02
-ALIGN_STALL_RADPS = 0.05
 
 
 @dataclass(frozen=True)
@@ -374,7 +374,7 @@ class HolonomicFollower(PathFollower):
         self._align_stalled_s = 0.0
         self._align_given_up = False
 
-    def _brake_linear(self, yaw, vx, vy, dt):
+    def _brake_linear(self, yaw: float, vx: float, vy: float, dt: float) -> tuple[float, float]:
         return self._limit_vector(0.0, 0.0, vx, vy, dt)
 
     def _path_heading(self, s: float, default: float) -> float:
@@ -402,7 +402,8 @@ class HolonomicFollower(PathFollower):
                 self._align_given_up, self.aligning = True, False
         return max(MISALIGNED_SPEED_FRACTION, math.cos(min(off, math.pi / 2)))
 
-    def _track(self, x, y, yaw, vx, vy, wz, dt, remaining, cap):
+    def _track(self, x: float, y: float, yaw: float, vx: float, vy: float, wz: float, dt: float,
+               remaining: float, cap: float) -> VelocityCommand:
         speed = math.hypot(vx, vy)
         lookahead = self._lookahead(speed)
         lx, ly = self._point_at(self.progress_m + lookahead)
@@ -418,7 +419,7 @@ class HolonomicFollower(PathFollower):
             s_t = min(s_t, cap * max(0.3, math.cos(turn)))
         if self.align_yaw_to_motion:
             yaw_t = math.atan2(uy, ux) if d > 1e-9 else None
-            if yaw_t is not None and self.model.footprint_kind == "rect":
+            if yaw_t is not None and not self.model.footprint.is_circle:
                 yaw_t = self._path_heading(self.progress_m + lookahead, yaw_t)
                 fraction = self._alignment_fraction(_wrap(yaw_t - yaw), wz, dt)
                 # turn into line first, meanwhile edging sideways onto the path's line (slowly:

@@ -286,7 +286,7 @@ class GridPlanner:
     def _blocked_graph(self, blocked: list[tuple[float, float, float]], start_xy: tuple[float, float],
                        goal_xy: tuple[float, float]) -> csr_matrix | None:
         """A copy of the graph whose edges into cells covered by ``blocked`` are prohibitive."""
-        if self._node_cx is None:
+        if self._node_cx is None or self._node_cy is None:
             self._node_cx = self._cell_x[self._node_iy, self._node_ix]
             self._node_cy = self._cell_y[self._node_iy, self._node_ix]
             # entries of the graph's data per column (edges INTO a node), for the weight change
@@ -496,7 +496,8 @@ class GridPlanner:
         return out, np.array(sorted(set(anchors)), dtype=np.int64)
 
     def _shortcut(self, raw: np.ndarray, raw_clear: np.ndarray, *, escape: bool,
-                  blocked_graph: bool, blocked, anchors: np.ndarray | None = None) -> np.ndarray:
+                  blocked_graph: bool, blocked: list[tuple[float, float, float]] | None,
+                  anchors: np.ndarray | None = None) -> np.ndarray:
         """Greedy line-of-sight shortcuts along the grid path ``raw`` (galloping search for the
         farthest visible point from each anchor; every accepted segment is verified); no shortcut
         skips one of ``anchors`` (indices into ``raw``)."""

@@ -12,6 +12,7 @@ import numpy as np
 import pytest
 
 import sim.engine.engine as engine_module
+import sim.engine.world_setup as world_setup
 from fsm.config.fleet_config import RobotSpec
 from sim.maps.map_loader import load_map
 from sim.maps.occupancy_grid import OccupancyGrid
@@ -26,7 +27,6 @@ from sim.motion.local_obstacles import (
     CONTACT_GUARD_M,
     TIGHT_SPEED_MPS,
     ObstacleView,
-    assess_scan,
     assess_scans,
     speed_limit_mps,
 )
@@ -98,16 +98,18 @@ def _scan_beside_walls(model, gap_m: float):
     return np.hypot(px, py), np.arctan2(py, px), np.zeros(len(pts), dtype=np.int8)
 
 
+def _assess(model, ranges, angles, kinds) -> ObstacleView:
+    return assess_scans([model], [0.0], ranges, angles, kinds, [10.0], [len(ranges)])[0]
+
+
 @pytest.mark.parametrize("model", MODELS)
 def test_walls_5_cm_beside_the_footprint_slow_it_but_do_not_stop_it(models, model) -> None:
     m = models[model]
     ranges, angles, kinds = _scan_beside_walls(m, MIN_SIDE_GAP_M)
-    view = assess_scan(m, ranges, angles, kinds, 0.0, 10.0)
+    view = _assess(m, ranges, angles, kinds)
     assert view.ahead_m is None
     assert speed_limit_mps(view, m) == pytest.approx(TIGHT_SPEED_MPS)
-    batched = assess_scans([m], [0.0], ranges, angles, kinds, [10.0], [len(ranges)])[0]
-    assert batched == view
-    wide = assess_scan(m, *_scan_beside_walls(m, 0.5), 0.0, 10.0)
+    wide = _assess(m, *_scan_beside_walls(m, 0.5))
     assert speed_limit_mps(wide, m) == pytest.approx(m.max_speed_mps)
 
 
@@ -129,8 +131,8 @@ def test_a_vanishing_limit_is_a_stop(models) -> None:
 @pytest.fixture
 def doorway_rule(monkeypatch):
     """The engine planning with `sim.motion.clearance.planning_radius_m` (the one-line change the
-    lead makes in sim/engine/engine.py)."""
-    monkeypatch.setattr(engine_module, "planning_radius_m", clearance.planning_radius_m)
+    lead makes in sim/engine/world_setup.py)."""
+    monkeypatch.setattr(world_setup, "planning_radius_m", clearance.planning_radius_m)
 
 
 def drive_alone(map_name: str, model: str, start: str, goal: str):
@@ -143,7 +145,7 @@ def drive_alone(map_name: str, model: str, start: str, goal: str):
     try:
         engine.run()
         task = engine.all_tasks()[0]
-        return task.status.value, task.reason, engine.robot_wall_collisions
+        return task.status.value, task.reason, engine.metrics.robot_wall_collisions
     finally:
         engine.close()
 
