@@ -52,14 +52,14 @@ import yaml
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
-from fsm.config.fleet_config import bundled_task_types
-from sim.engine.world_setup import PLANNING_MARGIN_M, planning_radius_m
-from sim.experiment.progress_bar import ProgressBar
-from sim.experiment.records import RunRecord, RunStatus
-from sim.experiment.runner import Job, run_jobs
-from sim.maps.map_loader import LoadedMap, load_map
-from sim.motion.path_planner import GridPlanner
-from sim.robots.robot_model import RobotModel, load_robot_model
+from fsm.config.fleet_config import bundled_task_types  # noqa: E402
+from sim.engine.world_setup import PLANNING_MARGIN_M, planning_radius_m  # noqa: E402
+from sim.experiment.progress_bar import ProgressBar  # noqa: E402
+from sim.experiment.records import RunRecord, RunStatus  # noqa: E402
+from sim.experiment.runner import Job, run_jobs  # noqa: E402
+from sim.maps.map_loader import LoadedMap, load_map  # noqa: E402
+from sim.motion.path_planner import GridPlanner  # noqa: E402
+from sim.robots.robot_model import RobotModel, load_robot_model  # noqa: E402
 
 MODELS = ("tiago_base", "ridgeback")
 PRIORITIES = (0, 9)

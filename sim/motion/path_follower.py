@@ -13,11 +13,12 @@ commanded the command series itself respects the limits).
   the decel limit). Never drives backwards.
 * ``HolonomicFollower`` (omnidirectional): a velocity vector towards the lookahead point, slowed for
   direction changes and approaching the goal, steering back onto the path in proportion to its
-  offset (``CROSS_TRACK_GAIN``); a rectangular footprint fits a door only in line
-  with it, so such a robot keeps its yaw to the path's heading at the lookahead point, and stops
-  and turns into line first when its yaw is more than ``ALIGN_ENTER_RAD`` off it (until within ``ALIGN_EXIT_RAD``), and drives
-  slower the more it is off; if it cannot turn (nothing happens for ``ALIGN_GIVE_UP_S``, e.g. a
-  wall at a corner) it drives on misaligned rather than stand for ever; the yaw turns gradually to the direction of motion
+  offset (``CROSS_TRACK_GAIN``); a rectangular footprint fits a door only in line with it, so
+  such a robot keeps its yaw to the path's heading at the lookahead point, stops and turns into
+  line first when its yaw is more than ``ALIGN_ENTER_RAD`` off it (until within
+  ``ALIGN_EXIT_RAD``), edging sideways onto the path's line meanwhile, and drives slower the more
+  it is off; if it cannot turn (nothing happens for ``ALIGN_GIVE_UP_S``, e.g. a wall at a corner)
+  it drives on misaligned rather than stand for ever; the yaw turns gradually to the direction of motion
   (``align_yaw_to_motion=True``, the default for paths) or to ``final_yaw`` / the current yaw while
   strafing (``align_yaw_to_motion=False``, what ``goto_pose`` uses).
 

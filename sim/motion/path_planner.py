@@ -464,7 +464,7 @@ class GridPlanner:
         out = raw.copy()
         cum = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(raw, axis=0).T))])
         edges = np.diff(np.concatenate([[0], tight.astype(np.int8), [0]]))
-        for s, e in zip(np.nonzero(edges == 1)[0], np.nonzero(edges == -1)[0] - 1):
+        for s, e in zip(np.nonzero(edges == 1)[0], np.nonzero(edges == -1)[0] - 1, strict=True):
             k = int(s + np.argmin(raw_clear[s:e + 1]))
             px, py = float(raw[k][0]), float(raw[k][1])
             wall = self._nearest_wall_xy(px, py)

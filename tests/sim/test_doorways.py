@@ -45,11 +45,11 @@ def models():
 
 def wall_with_door(door_m: float, *, offset_cells: int = 0) -> OccupancyGrid:
     """A 6 x 6 m room split by a wall (y 2.9-3.1 m) with one door `door_m` wide."""
-    n = int(round(6.0 / RES))
+    n = round(6.0 / RES)
     occ = np.zeros((n, n), dtype=bool)
     occ[0, :] = occ[-1, :] = occ[:, 0] = occ[:, -1] = True
     occ[58:62, :] = True
-    width = int(round(door_m / RES))
+    width = round(door_m / RES)
     x0 = 40 + offset_cells
     occ[58:62, x0:x0 + width] = False
     return OccupancyGrid(occ, RES, 0.0, 0.0)
@@ -117,7 +117,7 @@ def test_a_robot_as_close_as_a_wall_may_be_still_stops(models) -> None:
     m = models["tiago_base"]
     assert speed_limit_mps(ObstacleView(clearance_m=0.03, wall_clearance_m=0.03), m) > 0.0
     assert speed_limit_mps(ObstacleView(clearance_m=0.03, robot_clearance_m=0.03), m) == 0.0
-    assert 0.03 < CONTACT_GUARD_M
+    assert CONTACT_GUARD_M > 0.03
 
 
 def test_a_vanishing_limit_is_a_stop(models) -> None:
