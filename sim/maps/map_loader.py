@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import os
 from dataclasses import dataclass, field
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
@@ -75,7 +76,7 @@ def bundled_map_dir(name: str) -> Path:
     return BUNDLED_DIR / name
 
 
-def _check_on_free_cells(places: dict[str, Station], items: list, grid: OccupancyGrid, path: Path,
+def _check_on_free_cells(places: dict[str, Station], items: Sequence[Any], grid: OccupancyGrid, path: Path,
                          key: str, what: str) -> None:
     for i, place in enumerate(places.values()):
         if grid.is_free(place.x_m, place.y_m):
@@ -104,7 +105,7 @@ def load_places_file(path: Path, grid: OccupancyGrid | None = None
     """(stations, parking spots) from ``path``; with ``grid``, each must lie on a free cell of it."""
     file = os.fspath(path)
     data = read_yaml_file(path)
-    parking_items: list = []
+    parking_items: Sequence[Any] = []
     if isinstance(data, dict) and PARKING_KEY in data:
         expect_mapping(data, file=file, field="")
         reject_unknown_keys(data, (STATIONS_KEY, PARKING_KEY), file)

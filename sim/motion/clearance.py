@@ -95,7 +95,7 @@ class ClearanceMap:
 
     def _connected(self, a: tuple[int, int], b: tuple[int, int], level: float) -> bool:
         labels, _ = ndimage.label(self.clearance >= level)
-        return labels[a] != 0 and labels[a] == labels[b]
+        return bool(labels[a] != 0 and labels[a] == labels[b])
 
     def bottleneck(self, start_xy: tuple[float, float], goal_xy: tuple[float, float]
                    ) -> tuple[float, tuple[float, float]] | None:
