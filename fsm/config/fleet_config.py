@@ -114,13 +114,18 @@ class FleetConfig:
 # --------------------------------------------------------------------------- parsing
 
 
+# Top-level keys a file may hold beside its list, read by someone else: a map's stations.yaml
+# holds the map's parking spots too (read by sim.maps.map_loader).
+_ALSO_ALLOWED = {"stations": ("parking",)}
+
+
 def _top_list(data: Any, key: str, file: PathLike | None) -> Any:
     """Accept `[...]` or `{key: [...]}` at the top of a file."""
     if data is None:
         raise config_error(f"file is empty; expected a list of {key} or a '{key}:' mapping",
                            file=file)
     if isinstance(data, Mapping):
-        reject_unknown_keys(data, (key,), file)
+        reject_unknown_keys(data, (key, *_ALSO_ALLOWED.get(key, ())), file)
         if key not in data:
             raise config_error("missing required field", file=file, field=key, container=data)
         return expect_list(data[key], file=file, field=key, line=line_of(data, key))

@@ -9,8 +9,8 @@ A scan is turned into four distances, all in the frame of the robot's direction 
 - `near_m`: the same for other robots in a wider corridor (+ NEAR_MARGIN_M), to slow down when
   one closes in from the side;
 - `clearance_m`: the smallest gap between the footprint and any return on the side it moves to
-  (the contact guard: CONTACT_GUARD_M for robots, WALL_CONTACT_GUARD_M for walls; below
-  TIGHT_GAP_M the robot drives at TIGHT_SPEED_MPS at most, slowly through a tight door);
+  (the contact guard: CONTACT_GUARD_M for robots, WALL_CONTACT_GUARD_M for walls; a wall within
+  TIGHT_GAP_M caps the speed at TIGHT_SPEED_MPS, slowly through a tight door);
 - `wall_clearance_m`, `robot_clearance_m`: the same for walls alone, for robots alone;
 - `swing_room_m`: for a rectangular footprint, the gap between the circle its corners sweep when
   turning and the returns on that side.
@@ -46,10 +46,10 @@ NEAR_SPEED_MPS = 0.5  # ... caps the speed at this
 # corners sweep. The global planner keeps walls farther away than this.
 CONTACT_GUARD_M = 0.06
 WALL_CONTACT_GUARD_M = 0.02  # the same for walls: below the 5 cm a fitting doorway leaves
-# Slow where tight (ours): a wall or robot this close beside the footprint caps the speed, so a
-# door with a few centimetres to spare is crossed at a walking pace a tracking error cannot turn
-# into a contact.
-TIGHT_GAP_M = 0.15
+# Slow where tight (ours): a wall this close beside the footprint caps the speed, so a door with
+# a few centimetres to spare is crossed at a walking pace a tracking error cannot turn into a
+# contact (robots close by are NEAR_* and the traffic rules' business).
+TIGHT_GAP_M = 0.10
 TIGHT_SPEED_MPS = 0.25
 # A limit below this is a stop: creeping ever slower towards the stop gap would never end, and a
 # stopped differential robot turns towards its path (`RobotNavigator.command`), which frees it.
@@ -97,7 +97,7 @@ def speed_limit_mps(view: ObstacleView, model: RobotModel) -> float:
                                            gap / APPROACH_TIME_S)
     if view.near_m is not None and view.near_m < NEAR_ZONE_M:
         limit = min(limit, NEAR_SPEED_MPS)
-    if view.clearance_m is not None and view.clearance_m < TIGHT_GAP_M:
+    if _below(view.wall_clearance_m, TIGHT_GAP_M):
         limit = min(limit, TIGHT_SPEED_MPS)
     if _below(view.robot_clearance_m, CONTACT_GUARD_M) or _below(view.wall_clearance_m, WALL_CONTACT_GUARD_M):
         limit = 0.0
