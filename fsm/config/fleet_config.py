@@ -92,6 +92,7 @@ class RobotSpec:
     name: str  # unique robot name (paper `robotName`)
     model: str  # robot model name, e.g. a file stem under resources/robots/
     start: StartPose | str  # a pose, or a station id to start at
+    home: str | None = None  # a parking spot or station id where it waits when idle (None: the map's choice)
 
 
 @dataclass(frozen=True)
@@ -217,14 +218,18 @@ def parse_robots(data: Any, file: PathLike | None = None,
     first_line: dict[str, int | None] = {}
     for field, item, line in _items(data, "robots", file, "robot", MAX_SCENARIO_ROBOTS):
         expect_mapping(item, file=file, field=field, line=line)
-        reject_unknown_keys(item, ("name", "model", "start"), file, field)
+        reject_unknown_keys(item, ("name", "model", "start", "home"), file, field)
         name = _identifier(item, "name", file, field)
         if name in robots:
             raise config_error(f"duplicate robot name {name!r} (first on line {first_line[name]})",
                                file=file, field=field_path(field, "name"), container=item,
                                key="name")
+        home = item.get("home")
+        if home is not None and (not isinstance(home, str) or not home):
+            raise config_error(f"must be a parking spot or station id, got {clip(repr(home))}", file=file,
+                               field=field_path(field, "home"), container=item, key="home")
         robots[name] = RobotSpec(name=name, model=require_str(item, "model", file, field),
-                                 start=_start(item, file, field, stations))
+                                 start=_start(item, file, field, stations), home=home)
         first_line[name] = line_of(item, "name")
     return robots
 

@@ -25,6 +25,7 @@ log = logging.getLogger(__name__)
 
 HOME_TOLERANCE_M = 0.5  # an idle robot this near its home stays where it is
 HOME_RETRY_S = 10.0  # an idle robot that found no way home tries again after this long
+HOME_AFTER_IDLE_S = 10.0  # a robot whose task ended goes home once it has been idle this long
 
 
 def _pose(poses: np.ndarray, row: int) -> tuple[float, float, float]:
@@ -50,6 +51,7 @@ class NavigationStage:
         self._homes = dict(homes or {})
         self._homing: set[str] = set()
         self._home_retry_s: dict[str, float] = {}
+        self._idle_since: dict[str, float | None] = {}  # robots that had a task: idle since (None: busy)
 
     # ---- react to states -------------------------------------------------------------------------
     def sync_all(self, poses: np.ndarray, now_s: float) -> None:
@@ -93,12 +95,20 @@ class NavigationStage:
                 nav.hold()
         if state != RobotState.WAIT_FOR_GOAL:
             self._homing.discard(name)
+            self._idle_since[name] = None
+        elif self._seen_state[name] != RobotState.WAIT_FOR_GOAL and name in self._idle_since:
+            self._idle_since[name] = now_s
         self._seen_state[name] = machine.state
 
     def _go_home(self, r: SimRobot, poses: np.ndarray, now_s: float) -> None:
         """An idle robot away from its home (parking spot) drives there."""
         home = self._homes.get(r.name)
         if home is None or now_s < self._home_retry_s.get(r.name, 0.0):
+            return
+        # Only a robot whose task has ended goes home, and not between tasks that follow each
+        # other: one that starts idle (a scenario's start at a station) stays until it has work.
+        idle_since = self._idle_since.get(r.name)
+        if idle_since is None or now_s - idle_since < HOME_AFTER_IDLE_S:
             return
         x, y = float(poses[r.index][0]), float(poses[r.index][1])
         if math.hypot(home[0] - x, home[1] - y) <= HOME_TOLERANCE_M:

@@ -14,8 +14,8 @@ stations and spots alike, each on a free cell (`LoadedMap.parking`).
 from __future__ import annotations
 
 import os
-from dataclasses import dataclass, field
 from collections.abc import Sequence
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 

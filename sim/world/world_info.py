@@ -37,6 +37,8 @@ class WorldInfo:
     task_types: tuple[str, ...]
     physics_dt_s: float = 0.0
     state_graph: dict[str, Any] = field(default_factory=dict)
+    parking: dict[str, Station] = field(default_factory=dict)  # the map's parking spots
+    homes: dict[str, tuple[float, float]] = field(default_factory=dict)  # robot -> where it waits idle [m]
 
     @property
     def robot_names(self) -> tuple[str, ...]:
@@ -112,8 +114,36 @@ def resolve_world(scenario: Scenario) -> WorldInfo:
     for i, task in enumerate(scenario.tasks):
         if task.goal not in stations:
             raise scenario.error(f"tasks[{i}].goal", f"unknown station {task.goal!r}")
+    homes = _homes(scenario, stations, loaded.parking, starts)
     return WorldInfo(name=scenario.name, grid=grid, rooms=_rooms_of(loaded), stations=stations,
-                     robot_models=models, start_poses=starts, task_types=bundled_task_types())
+                     robot_models=models, start_poses=starts, task_types=bundled_task_types(),
+                     parking=dict(loaded.parking), homes=homes)
+
+
+def _homes(scenario: Scenario, stations: dict[str, Station], parking: dict[str, Station],
+           starts: dict[str, tuple[float, float, float]]) -> dict[str, tuple[float, float]]:
+    """Each robot's home: the parking spot or station its `home` names, else the nearest parking
+    spot no other robot has (in the scenario's order); robots left without one have none."""
+    homes: dict[str, tuple[float, float]] = {}
+    taken: set[str] = set()
+    for i, spec in enumerate(scenario.robots):
+        if spec.home is None:
+            continue
+        place = parking.get(spec.home) or stations.get(spec.home)
+        if place is None:
+            raise scenario.error(f"robots[{i}].home", f"unknown parking spot or station {spec.home!r}")
+        homes[spec.name] = (place.x_m, place.y_m)
+        taken.add(spec.home)
+    for spec in scenario.robots:
+        if spec.name in homes:
+            continue
+        x, y, _ = starts[spec.name]
+        free = [(math.hypot(p.x_m - x, p.y_m - y), pid) for pid, p in parking.items() if pid not in taken]
+        if free:
+            _, pid = min(free)
+            taken.add(pid)
+            homes[spec.name] = (parking[pid].x_m, parking[pid].y_m)
+    return homes
 
 
 def _footprint_on_map(grid: OccupancyGrid, model: RobotModel, start: StartPose) -> bool:

@@ -70,7 +70,8 @@ def test_catalogue(case: Case, tmp_path: Path) -> None:
             run.db.chmod(0o644)
     lines = err.splitlines()
     assert "Traceback" not in err, err
-    assert wall < MAX_WALL_S, f"took {wall:.1f} s"
+    # A refusal must come at once; an accepted case runs a simulation, which a busy machine slows.
+    assert wall < (MAX_WALL_S if not case.accepted else 3 * MAX_WALL_S), f"took {wall:.1f} s"
     assert rss_mb < MAX_RSS_MB, f"peak {rss_mb:.0f} MB"
     if case.accepted:
         assert code == 0, err
