@@ -9,7 +9,7 @@ import pytest
 
 pytest.register_assert_rewrite("console_behaviour")  # the shared suite's asserts explain themselves
 
-from fakes import FakeEngine, FakeStore  # noqa: E402
+from fakes import FakeEngine  # noqa: E402
 from PySide6.QtCore import QThread  # noqa: E402
 
 HERE = Path(__file__).parent
@@ -76,8 +76,9 @@ def make_console(qtbot):
 
 
 @pytest.fixture
-def fake_store() -> FakeStore:
-    return FakeStore()
+def fake_store(tmp_path) -> Path:
+    """The task database the fake engines of one test share (it survives their "restarts")."""
+    return tmp_path / "fake_tasks.sqlite3"
 
 
 @pytest.fixture
@@ -90,7 +91,7 @@ def fake_factory(fake_store):
             self.kwargs: dict = {}
 
         def __call__(self) -> FakeEngine:
-            engine = FakeEngine(store=fake_store, **self.kwargs)
+            engine = FakeEngine(store_path=fake_store, **self.kwargs)
             self.engines.append(engine)
             return engine
 

@@ -1,101 +1,46 @@
-"""Fakes that honour the engine contracts (docs/ARCHITECTURE.md "Engine API"), for console tests.
+"""A fake engine for console tests: the real fleet core with only the motion faked.
 
-`FakeEngine` is a small, deterministic stand-in for `sim.engine.engine.Engine`: robots drive straight to
-their stations, a priority queue per robot (high first, FIFO within a priority), pause/resume,
-emergency stop, cancel/re-prioritise, `TaskRejected` for bad commands, `state` and `task` events,
-and a `FakeStore` that survives "restarts". It also checks that `step`/`snapshot`/`all_tasks` are
-called only from the thread that built it (the worker thread). `ForceGiveWay` scripts a YIELD/PASS.
+`FakeEngine` satisfies `sim.contract.engine_api.EngineAPI` (`_check` at the end: mypy proves it). It
+runs a real `fsm.fleet.Fleet` (the real TaskManager and one real `RobotStateMachine` per robot) on a
+`fsm.task_store.TaskStore` (in memory, or a file that survives "restarts"), drives it with
+`fleet.tick(t)`, applies commands through the engine's own `apply_command`, and collects events with
+the engine's own `EventLog`; so queues, states and events are the real ones. Only the motion is
+faked: a robot in NAVIGATE_TO_GOAL drives straight to its station at `speed_mps` and the machine's
+`arrived()` fires there. `ForceGiveWay` (test only) sends a robot into YIELD or PASS through the
+machine's own triggers, as soon as it is driving to a station. Its `world` is a real `WorldInfo` on
+a small `OccupancyGrid`. It checks that `step`/`snapshot`/`all_tasks`/`drain_changes` are called
+only from the thread that built it.
 """
 
 from __future__ import annotations
 
 import math
 import threading
+from collections.abc import Callable
 from concurrent.futures import Future
-from dataclasses import dataclass, field
+from dataclasses import dataclass, replace
+from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from fsm.config.errors import TaskRejected
+from fsm.config.fleet_config import RobotSpec, StartPose, Station
+from fsm.fleet import Fleet
+from fsm.robot_fsm import RobotState, StateChange
 from fsm.task import Task, TaskStatus
-from sim.contract.commands import (
-    AcknowledgeAlert,
-    AssignTask,
-    CancelTask,
-    EmergencyStop,
-    PauseRobot,
-    ReassignTask,
-    ReleaseEmergencyStop,
-    Reprioritise,
-    ResumeRobot,
-    SetOutOfService,
-)
-from sim.contract.events import EngineEvent, FleetChangeEvent, StateEvent, TaskEvent
+from fsm.task_store import TaskStore
+from sim.contract.commands import Command
+from sim.contract.engine_api import EngineAPI
+from sim.contract.events import EngineEvent
 from sim.contract.snapshot import Changes, RobotSnapshot, Snapshot
+from sim.engine.command_inbox import CommandInbox
+from sim.engine.event_log import EventLog
+from sim.maps.occupancy_grid import OccupancyGrid
+from sim.robots.robot_model import load_robot_model
+from sim.world.world_info import WorldInfo
 
-STATE_GRAPH = {
-    "states": [
-        {"name": "WAIT_FOR_GOAL", "parent": None, "initial": True},
-        {"name": "TASK", "parent": None, "initial": False},
-        {"name": "NAVIGATE_TO_GOAL", "parent": "TASK", "initial": True},
-        {"name": "YIELD", "parent": "TASK", "initial": False},
-        {"name": "PASS", "parent": "TASK", "initial": False},
-        {"name": "EXECUTING_GOAL", "parent": "TASK", "initial": False},
-        {"name": "PAUSED", "parent": None, "initial": False},
-        {"name": "EMERGENCY_STOP", "parent": None, "initial": False},
-    ],
-    "transitions": [
-        {"source": "WAIT_FOR_GOAL", "dest": "NAVIGATE_TO_GOAL", "trigger": "start_task"},
-        {"source": "NAVIGATE_TO_GOAL", "dest": "YIELD", "trigger": "yield_to"},
-        {"source": "YIELD", "dest": "NAVIGATE_TO_GOAL", "trigger": "clear"},
-        {"source": "NAVIGATE_TO_GOAL", "dest": "PASS", "trigger": "pass_for"},
-        {"source": "PASS", "dest": "NAVIGATE_TO_GOAL", "trigger": "clear"},
-        {"source": "NAVIGATE_TO_GOAL", "dest": "EXECUTING_GOAL", "trigger": "arrived"},
-        {"source": "EXECUTING_GOAL", "dest": "WAIT_FOR_GOAL", "trigger": "executed"},
-        {"source": "TASK", "dest": "WAIT_FOR_GOAL", "trigger": "fail"},
-        {"source": "WAIT_FOR_GOAL", "dest": "PAUSED", "trigger": "pause"},
-        {"source": "TASK", "dest": "PAUSED", "trigger": "pause"},
-        {"source": "PAUSED", "dest": "WAIT_FOR_GOAL", "trigger": "resume"},
-        {"source": "*", "dest": "EMERGENCY_STOP", "trigger": "emergency_stop"},
-    ],
-}
-
-
-@dataclass(frozen=True)
-class FakeStation:
-    id: str
-    name: str
-    x_m: float
-    y_m: float
-
-
-@dataclass(frozen=True)
-class FakeGrid:
-    """OccupancyGrid-like: bool ``occupied[iy, ix]``, row 0 at the bottom."""
-
-    occupied: np.ndarray
-    resolution_m: float
-    origin_x_m: float = 0.0
-    origin_y_m: float = 0.0
-
-
-@dataclass(frozen=True)
-class FakeRobotModel:
-    name: str
-    footprint: tuple[str, float, float]
-
-
-@dataclass(frozen=True)
-class FakeWorld:
-    name: str
-    grid: FakeGrid
-    rooms: list
-    stations: dict
-    robots: dict
-    task_types: list
-    state_graph: dict
-    physics_dt_s: float
+PHYSICS_DT_S = 0.05
+TASK_TYPES = ("delivery", "pickup", "sample")
 
 
 @dataclass(frozen=True)
@@ -104,22 +49,13 @@ class ForceGiveWay:
 
     robot: str
     other: str
-    state: str = "YIELD"
+    state: RobotState = RobotState.YIELD
     duration_s: float = 5.0
 
 
-@dataclass
-class FakeStore:
-    """Survives engine "restarts" like a task database."""
-
-    tasks: dict[int, Task] = field(default_factory=dict)
-    next_id: int = 1
-    out_of_service: set[str] = field(default_factory=set)
-    audit: list[tuple] = field(default_factory=list)  # (action, robot, task id, operator, detail)
-
-
 def make_world(robot_names: tuple[str, ...] = ("tiago_1", "tiago_2", "ridgeback"), *, width_m: float = 40.0,
-               height_m: float = 20.0, resolution_m: float = 0.1) -> FakeWorld:
+               height_m: float = 20.0, resolution_m: float = 0.1) -> WorldInfo:
+    """Two rooms joined by a door, four stations, the bundled TIAGo and Ridgeback models."""
     nx, ny = int(width_m / resolution_m), int(height_m / resolution_m)
     occ = np.zeros((ny, nx), dtype=bool)
     occ[0, :] = occ[-1, :] = occ[:, 0] = occ[:, -1] = True
@@ -127,383 +63,207 @@ def make_world(robot_names: tuple[str, ...] = ("tiago_1", "tiago_2", "ridgeback"
     occ[:, mid] = True
     occ[int(ny * 0.4):int(ny * 0.6), mid] = False  # a door
     occ[int(ny * 0.75):, int(nx * 0.25)] = True  # a wall stub, top half only (tests row order)
-    grid = FakeGrid(occ, resolution_m)
-    stations = {
-        "S1": FakeStation("S1", "Reception", 3.0, 3.0),
-        "S2": FakeStation("S2", "Pharmacy", width_m - 4.0, 4.0),
-        "S3": FakeStation("S3", "Ward A", 5.0, height_m - 4.0),
-        "S4": FakeStation("S4", "Lab", width_m - 5.0, height_m - 3.0),
-    }
-    robots = {}
-    for _i, name in enumerate(robot_names):
-        fp = ("rect", 0.96, 0.79) if "ridgeback" in name else ("circle", 0.27, 0.27)
-        robots[name] = FakeRobotModel(name, fp)
-    rooms = [("Ward A", 0.0, 0.0, width_m / 2, height_m), ("Pharmacy", width_m / 2, 0.0, width_m, height_m)]
-    return FakeWorld("fake hospital", grid, rooms, stations, robots, ["delivery", "pickup", "sample"],
-                     STATE_GRAPH, 0.05)
+    stations = {s.id: s for s in (
+        Station("S1", 3.0, 3.0, None, "Reception"),
+        Station("S2", width_m - 4.0, 4.0, None, "Pharmacy"),
+        Station("S3", 5.0, height_m - 4.0, None, "Ward A"),
+        Station("S4", width_m - 5.0, height_m - 3.0, None, "Lab"))}
+    models = {name: load_robot_model("ridgeback" if "ridgeback" in name else "tiago_base") for name in robot_names}
+    starts = {name: (2.0 + 3.0 * i, 10.0, 0.0) for i, name in enumerate(robot_names)}
+    rooms = (("Ward A", 0.0, 0.0, width_m / 2, height_m), ("Pharmacy", width_m / 2, 0.0, width_m, height_m))
+    world = WorldInfo(name="fake hospital", grid=OccupancyGrid(occ, resolution_m), rooms=rooms, stations=stations,
+                      robot_models=models, start_poses=starts, task_types=TASK_TYPES, physics_dt_s=PHYSICS_DT_S)
+    with _fleet(world, None) as fleet:  # the real machine's graph
+        return replace(world, state_graph=fleet.robots[robot_names[0]].graph())
 
 
-class _Robot:
-    def __init__(self, name: str, footprint: tuple, x: float, y: float) -> None:
-        self.name = name
-        self.footprint = footprint
-        self.x, self.y, self.yaw = x, y, 0.0
-        self.speed = 0.0
-        self.state = "WAIT_FOR_GOAL"
-        self.since = 0.0
-        self.task: int | None = None
-        self.queue: list[int] = []
-        self.exec_until = 0.0
-        self.before_pause = "WAIT_FOR_GOAL"
-        self.before_estop = "WAIT_FOR_GOAL"
-        self.other: str | None = None
-        self.other_priority: int | None = None
-        self.give_way_until = 0.0
-        self.driven = 0.0
+def _fleet(world: WorldInfo, store: TaskStore | None) -> Fleet:
+    specs = tuple(RobotSpec(name, world.robot_models[name].name, StartPose(*pose))
+                  for name, pose in world.start_poses.items())
+    return Fleet(world.fleet_config(specs), store)
+
+
+STATE_GRAPH: dict[str, Any] = make_world(("tiago_1",)).state_graph  # the real machine's, for widget tests
+
+
+class _Pose:
+    def __init__(self, x_m: float, y_m: float, yaw_rad: float) -> None:
+        self.x_m, self.y_m, self.yaw_rad = x_m, y_m, yaw_rad
+        self.speed_mps = 0.0
+        self.driven_m = 0.0
+        self.give_way_until_s: float | None = None
 
 
 class FakeEngine:
-    """See the module docstring. `speed_mps` is how fast robots drive (straight lines)."""
+    """See the module docstring. `store_path`: the task database (None: in memory)."""
 
-    def __init__(self, world: FakeWorld | None = None, *, store: FakeStore | None = None, speed_mps: float = 2.0,
+    def __init__(self, world: WorldInfo | None = None, *, store_path: Path | None = None, speed_mps: float = 2.0,
                  lidar_rays: int = 36) -> None:
         self.world = world or make_world()
-        self.store = store if store is not None else FakeStore()
+        self.fleet = _fleet(self.world, TaskStore(store_path) if store_path is not None else None)
         self.speed_mps = speed_mps
         self.lidar_rays = lidar_rays
         self.owner = threading.get_ident()
         self.closed = False
-        self.time = 0.0
+        self.sim_time_s = 0.0
         self.step_index = 0
         self.step_calls: list[float] = []
-        self.lidar_robots: set[str] = set()
+        self.lidar_robots: frozenset[str] = frozenset()
+        self._poses = {name: _Pose(*pose) for name, pose in self.world.start_poses.items()}
+        manager = self.fleet.manager
+        self._inbox = CommandInbox(manager, self._travel_s)
+        self._forced: list[ForceGiveWay] = []
         self._lock = threading.Lock()
-        self._inbox: list[tuple[Any, Future]] = []
-        self._events: list[EngineEvent] = []
-        self._updates: dict[int, Task] = {}
-        self.emergency_stop = False
-        self._robots: dict[str, _Robot] = {}
-        for i, (name, model) in enumerate(self.world.robots.items()):
-            self._robots[name] = _Robot(name, model.footprint, 2.0 + 3.0 * i, 10.0)
-        self._seq = 0
-        self._order: dict[int, int] = {}
-        for task in sorted(self.store.tasks.values(), key=lambda t: t.id):  # restore queues and ongoing tasks
-            if task.status is TaskStatus.PENDING:
-                self._enqueue(task)
-            elif task.status is TaskStatus.ONGOING:
-                task.status = TaskStatus.PENDING
-                task.started_at = None
-                self._enqueue(task, front=True)
+        self._events = EventLog(lambda: self.sim_time_s, manager.task)
+        for name, machine in self.fleet.robots.items():
+            machine.add_listener(self._state_listener(name))
+        manager.subscribe(self._events.fleet_event)
+        self._events.track_tasks(manager.tasks())
 
     # --- the Engine API --------------------------------------------------------------------------
-    def submit(self, command: Any) -> Future:
-        future: Future = Future()
-        with self._lock:
-            self._inbox.append((command, future))
-        return future
+    def submit(self, command: Command | ForceGiveWay) -> Future[Any]:
+        if isinstance(command, ForceGiveWay):
+            with self._lock:
+                self._forced.append(command)
+            future: Future[Any] = Future()
+            future.set_result(None)
+            return future
+        return self._inbox.submit(command)
 
     def step(self, dt_s: float) -> Snapshot:
         self._check_thread()
         self.step_calls.append(dt_s)
-        self._apply_commands()
-        dt = self.world.physics_dt_s
-        n = math.floor((dt_s + 1e-9) / dt)
-        for _ in range(n):
-            self._physics_step(dt)
-        self._start_idle_robots()
+        self._inbox.apply_all()
+        self.fleet.tick(self.sim_time_s)
+        for _ in range(math.floor((dt_s + 1e-9) / PHYSICS_DT_S)):
+            self._physics_step()
         return self.snapshot()
 
     def snapshot(self) -> Snapshot:
         self._check_thread()
-        robots = tuple(self._robot_snapshot(r) for r in self._robots.values())
-        finished = all(t.status.is_final for t in self.store.tasks.values())
-        return Snapshot(sim_time_s=self.time, step_index=self.step_index, robots=robots,
-                        emergency_stop=self.emergency_stop, robot_robot_collisions=0,
-                        robot_wall_collisions=0, finished=finished,
-                        extra={"out_of_service": tuple(sorted(self.store.out_of_service))})
+        robots = tuple(self._robot_snapshot(name) for name in self.fleet.robots)
+        return Snapshot(sim_time_s=self.sim_time_s, step_index=self.step_index, robots=robots,
+                        emergency_stop=self._events.emergency_stop, robot_robot_collisions=0,
+                        robot_wall_collisions=0, finished=not self._events.open_task_ids,
+                        extra={"out_of_service": tuple(sorted(self.fleet.manager.out_of_service_robots))})
 
     def drain_changes(self) -> Changes:
         self._check_thread()
-        changes = Changes(tuple(t.copy() for t in self._updates.values()), tuple(self._events))
-        self._updates.clear()
-        self._events.clear()
-        return changes
+        return self._events.drain()
 
     def all_tasks(self) -> list[Task]:
         self._check_thread()
-        return [t.copy() for t in sorted(self.store.tasks.values(), key=lambda t: t.id)]
+        return self.fleet.manager.tasks()
 
-    def set_lidar_robots(self, names: set[str]) -> None:
-        self.lidar_robots = set(names)
+    def set_lidar_robots(self, names: set[str] | frozenset[str]) -> None:
+        self.lidar_robots = frozenset(names)
 
     def close(self) -> None:
+        self.fleet.close()
         self.closed = True
 
-    # --- internals -------------------------------------------------------------------------------
+    @property
+    def events(self) -> list[EngineEvent]:
+        """Every event so far (drained or not)."""
+        return self._events.events
+
+    # --- the faked motion ------------------------------------------------------------------------
     def _check_thread(self) -> None:
         if threading.get_ident() != self.owner:
             raise AssertionError("FakeEngine used from a thread other than the one that built it")
 
-    def _apply_commands(self) -> None:
+    def _state_listener(self, name: str) -> Callable[[StateChange], None]:
+        machine = self.fleet.robots[name]
+
+        def listener(change: StateChange) -> None:
+            self._events.state_changed(name, change, machine.giving_way_to)
+        return listener
+
+    def _travel_s(self, robot: str, origin: str | None, goal: str) -> float:
+        """Straight-line trip time, for "any robot"."""
+        start = self._poses[robot] if origin is None else self.world.stations[origin]
+        station = self.world.stations[goal]
+        return math.hypot(station.x_m - start.x_m, station.y_m - start.y_m) / self.speed_mps
+
+    def _force_give_ways(self) -> None:
+        """Carry out the forced give-ways of robots that drive; the others wait until they do."""
         with self._lock:
-            inbox, self._inbox = self._inbox, []
-        for command, future in inbox:
-            try:
-                result = self._apply(command)
-            except TaskRejected as exc:
-                future.set_exception(exc)
-            else:
-                future.set_result(result)
-
-    def _apply(self, c: Any) -> Any:
-        if isinstance(c, AssignTask):
-            detail = None
-            if c.robot is None:  # any robot: the one with the shortest queue (ties: the first)
-                free = [r for r in self._robots.values() if r.name not in self.store.out_of_service]
-                if not free:
-                    raise TaskRejected("no robot is in service", field="robot")
-                chosen = min(free, key=lambda r: len(r.queue) + (r.task is not None))
-                detail = f"any robot: {chosen.name} finishes soonest"
-                c = AssignTask(chosen.name, c.station, c.priority, c.task_type, c.wait_time_s)
-            if c.robot not in self._robots:
-                raise TaskRejected(f"unknown robot {c.robot!r}", field="robot")
-            if c.robot in self.store.out_of_service:
-                raise TaskRejected(f"{c.robot} is out of service", field="robot")
-            if c.station not in self.world.stations:
-                raise TaskRejected(f"unknown station {c.station!r}", field="station")
-            if c.task_type not in self.world.task_types:
-                raise TaskRejected(f"unknown task type {c.task_type!r}", field="task_type")
-            if not 0 <= c.priority <= 9:
-                raise TaskRejected("must be 0..9", field="priority")
-            if c.wait_time_s is not None and not c.wait_time_s >= 0:
-                raise TaskRejected("must be >= 0", field="wait_time")
-            task = Task(id=self.store.next_id, goal_id=c.station, task_type=c.task_type, robot_name=c.robot,
-                        priority=c.priority, wait_time=c.wait_time_s, assigned_at=self.time)
-            self.store.next_id += 1
-            self.store.tasks[task.id] = task
-            self._enqueue(task)
-            self._touch(task)
-            self._task_event(task, "assigned", detail)
-            return task.copy()
-        if isinstance(c, ReassignTask):
-            task = self._known(c.task_id)
-            if task.status is not TaskStatus.PENDING:
-                raise TaskRejected(f"task {task.id} is {task.status.value}, not pending", field="task_id")
-            self._robot(c.robot)
-            self._move(task, c.robot, f"from {task.robot_name}")
-            return task.copy()
-        if isinstance(c, SetOutOfService):
-            robot = self._robot(c.robot)
-            if c.out_of_service and robot.name not in self.store.out_of_service:
-                self.store.out_of_service.add(robot.name)
-                self._events.append(FleetChangeEvent(self.time, robot.name, "out_of_service"))
-                others = [r for r in self._robots.values() if r.name not in self.store.out_of_service]
-                for task_id in list(robot.queue) if others else []:
-                    self._move(self.store.tasks[task_id], min(others, key=lambda r: len(r.queue)).name,
-                               f"{robot.name} out of service")
-            elif not c.out_of_service and robot.name in self.store.out_of_service:
-                self.store.out_of_service.discard(robot.name)
-                self._events.append(FleetChangeEvent(self.time, robot.name, "back_in_service"))
-            return None
-        if isinstance(c, AcknowledgeAlert):
-            self.store.audit.append(("acknowledged", c.robot, c.task_id, "operator", c.reason))
-            return "operator"
-        if isinstance(c, CancelTask):
-            task = self._known(c.task_id)
-            if task.status.is_final:
-                raise TaskRejected(f"task {task.id} is already {task.status.value}", field="task_id")
-            robot = self._robots[task.robot_name]
-            if robot.task == task.id:
-                robot.task = None
-                self._set_state(robot, "WAIT_FOR_GOAL" if robot.state in ("NAVIGATE_TO_GOAL", "YIELD", "PASS",
-                                                                            "EXECUTING_GOAL") else robot.state)
-                robot.before_pause = robot.before_estop = "WAIT_FOR_GOAL"
-            if task.id in robot.queue:
-                robot.queue.remove(task.id)
-            self._finish(task, TaskStatus.CANCELLED, "cancelled by the operator")
-            return task.copy()
-        if isinstance(c, Reprioritise):
-            task = self._known(c.task_id)
-            if task.status is not TaskStatus.PENDING:
-                raise TaskRejected(f"task {task.id} is {task.status.value}, not pending", field="task_id")
-            if not 0 <= c.priority <= 9:
-                raise TaskRejected("must be 0..9", field="priority")
-            before = task.priority
-            task.priority = c.priority
-            robot = self._robots[task.robot_name]
-            self._sort_queue(robot)
-            self._touch(task)
-            self._task_event(task, "reprioritised", f"{before} -> {c.priority}")
-            return task.copy()
-        if isinstance(c, PauseRobot):
-            robot = self._robot(c.robot)
-            self._events.append(FleetChangeEvent(self.time, robot.name, "robot_paused"))
-            if robot.state != "PAUSED":
-                robot.before_pause = robot.state
-                self._set_state(robot, "PAUSED")
-            return None
-        if isinstance(c, ResumeRobot):
-            robot = self._robot(c.robot)
-            self._events.append(FleetChangeEvent(self.time, robot.name, "robot_resumed"))
-            if robot.state == "PAUSED":
-                self._set_state(robot, robot.before_pause if robot.task is not None else "WAIT_FOR_GOAL")
-            return None
-        if isinstance(c, EmergencyStop):
-            if not self.emergency_stop:
-                self._events.append(FleetChangeEvent(self.time, None, "emergency_stop"))
-            self.emergency_stop = True
-            for robot in self._robots.values():
-                if robot.state != "EMERGENCY_STOP":
-                    robot.before_estop = robot.state
-                    self._set_state(robot, "EMERGENCY_STOP")
-            return None
-        if isinstance(c, ReleaseEmergencyStop):
-            if self.emergency_stop:
-                self._events.append(FleetChangeEvent(self.time, None, "emergency_released"))
-            self.emergency_stop = False
-            for robot in self._robots.values():
-                if robot.state == "EMERGENCY_STOP":
-                    self._set_state(robot, robot.before_estop)
-            return None
-        if isinstance(c, ForceGiveWay):
-            robot, other = self._robot(c.robot), self._robot(c.other)
-            robot.other = other.name
-            ot = self.store.tasks.get(other.task) if other.task is not None else None
-            robot.other_priority = ot.priority if ot else None
-            robot.give_way_until = self.time + c.duration_s
-            self._set_state(robot, c.state, other=other.name)
-            return None
-        raise TaskRejected(f"unknown command {type(c).__name__}")
-
-    def _known(self, task_id: int) -> Task:
-        task = self.store.tasks.get(task_id)
-        if task is None:
-            raise TaskRejected(f"no task {task_id}", field="task_id")
-        return task
-
-    def _robot(self, name: str) -> _Robot:
-        if name not in self._robots:
-            raise TaskRejected(f"unknown robot {name!r}", field="robot")
-        return self._robots[name]
-
-    def _enqueue(self, task: Task, front: bool = False) -> None:
-        robot = self._robots[task.robot_name]
-        self._seq += 1
-        self._order[task.id] = -self._seq if front else self._seq
-        robot.queue.append(task.id)
-        self._sort_queue(robot)
-
-    def _sort_queue(self, robot: _Robot) -> None:
-        robot.queue.sort(key=lambda i: (-self.store.tasks[i].priority, self._order[i]))
-
-    def _touch(self, task: Task) -> None:
-        self._updates.pop(task.id, None)
-        self._updates[task.id] = task.copy()
-
-    def _move(self, task: Task, robot: str, detail: str) -> None:
-        """A pending task goes to the back of its priority in another robot's queue."""
-        self._robots[task.robot_name].queue.remove(task.id)
-        task.robot_name = robot
-        self._enqueue(task)
-        self._touch(task)
-        self._task_event(task, "reassigned", detail)
-
-    def _task_event(self, task: Task, kind: str, detail: str | None = None) -> None:
-        self._events.append(TaskEvent(self.time, task.robot_name, task.id, task.status.value, kind, detail))
-
-    def _finish(self, task: Task, status: TaskStatus, reason: str | None = None) -> None:
-        task.status = status
-        task.reason = reason
-        task.finished_at = self.time
-        self._touch(task)
-        # the change is the status (the engine says "completed" etc. the same way)
-        self._events.append(TaskEvent(self.time, task.robot_name, task.id, status.value, status.value, reason))
-
-    def _set_state(self, robot: _Robot, state: str, other: str | None = None) -> None:
-        if state == robot.state:
-            return
-        self._events.append(StateEvent(self.time, robot.name, robot.state, state, other, "fake"))
-        robot.state = state
-        robot.since = self.time
-        if state not in ("YIELD", "PASS"):
-            robot.other = None
-            robot.other_priority = None
-
-    def _start_idle_robots(self) -> None:
-        for robot in self._robots.values():
-            if robot.name in self.store.out_of_service or self.emergency_stop:
+            forced, self._forced = self._forced, []
+        waiting = []
+        for c in forced:
+            machine, other = self.fleet.robots[c.robot], self.fleet.robots[c.other]
+            if machine.state is not RobotState.NAVIGATE_TO_GOAL:
+                waiting.append(c)
                 continue
-            if robot.state == "WAIT_FOR_GOAL" and robot.task is None and robot.queue:
-                task = self.store.tasks[robot.queue.pop(0)]
-                robot.task = task.id
-                task.status = TaskStatus.ONGOING
-                task.started_at = self.time
-                self._touch(task)
-                self._task_event(task, "started")
-                self._set_state(robot, "NAVIGATE_TO_GOAL")
+            (machine.yield_to if c.state == RobotState.YIELD else machine.pass_for)(c.other, other.priority)
+            self._poses[c.robot].give_way_until_s = self.sim_time_s + c.duration_s
+        with self._lock:
+            self._forced[:0] = waiting
 
-    def _physics_step(self, dt: float) -> None:
-        self.time = round(self.time + dt, 9)
+    def _physics_step(self) -> None:
+        self._force_give_ways()
         self.step_index += 1
-        self._start_idle_robots()
-        for robot in self._robots.values():
-            robot.speed = 0.0
-            if robot.state in ("YIELD", "PASS") and self.time >= robot.give_way_until:
-                self._set_state(robot, "NAVIGATE_TO_GOAL" if robot.task is not None else "WAIT_FOR_GOAL")
-            if robot.state == "NAVIGATE_TO_GOAL" and robot.task is not None:
-                st = self.world.stations[self.store.tasks[robot.task].goal_id]
-                dx, dy = st.x_m - robot.x, st.y_m - robot.y
-                dist = math.hypot(dx, dy)
-                move = min(dist, self.speed_mps * dt)
-                if dist > 1e-9:
-                    robot.yaw = math.atan2(dy, dx)
-                    robot.x += dx / dist * move
-                    robot.y += dy / dist * move
-                    robot.driven += move
-                    robot.speed = move / dt
-                if dist - move <= 1e-6:
-                    task = self.store.tasks[robot.task]
-                    task.arrived_at = self.time
-                    self._touch(task)
-                    robot.exec_until = self.time + (task.wait_time or 0.0)
-                    self._set_state(robot, "EXECUTING_GOAL")
-            if robot.state == "EXECUTING_GOAL" and robot.task is not None and self.time >= robot.exec_until:
-                task = self.store.tasks[robot.task]
-                robot.task = None
-                self._finish(task, TaskStatus.COMPLETED)
-                self._set_state(robot, "WAIT_FOR_GOAL")
-        self._start_idle_robots()
+        self.sim_time_s = round(self.step_index * PHYSICS_DT_S, 9)
+        self.fleet.tick(self.sim_time_s)
+        for name, machine in self.fleet.robots.items():
+            pose = self._poses[name]
+            pose.speed_mps = 0.0
+            if pose.give_way_until_s is not None and self.sim_time_s >= pose.give_way_until_s:
+                pose.give_way_until_s = None
+                machine.clear()
+            goal = machine.current_goal_id
+            if machine.state is not RobotState.NAVIGATE_TO_GOAL or goal is None:
+                continue
+            st = self.world.stations[goal]
+            dx, dy = st.x_m - pose.x_m, st.y_m - pose.y_m
+            dist = math.hypot(dx, dy)
+            move = min(dist, self.speed_mps * PHYSICS_DT_S)
+            if dist > 1e-9:
+                pose.yaw_rad = math.atan2(dy, dx)
+                pose.x_m += dx / dist * move
+                pose.y_m += dy / dist * move
+                pose.driven_m += move
+                pose.speed_mps = move / PHYSICS_DT_S
+            if dist - move <= 1e-6:
+                machine.arrived()
 
-    def _robot_snapshot(self, r: _Robot) -> RobotSnapshot:
-        task = self.store.tasks.get(r.task) if r.task is not None else None
-        path: tuple = ()
-        if task is not None and r.state in ("NAVIGATE_TO_GOAL", "YIELD", "PASS"):
+    def _robot_snapshot(self, name: str) -> RobotSnapshot:
+        machine, pose, model = self.fleet.robots[name], self._poses[name], self.world.robot_models[name]
+        task = machine.current_task
+        path: tuple[tuple[float, float], ...] = ()
+        if task is not None and machine.state in (RobotState.NAVIGATE_TO_GOAL, RobotState.YIELD, RobotState.PASS):
             st = self.world.stations[task.goal_id]
             path = ((st.x_m, st.y_m),)
         ranges = angles = None
-        if r.name in self.lidar_robots:
+        if name in self.lidar_robots:
             angles = tuple(np.linspace(-math.pi, math.pi, self.lidar_rays, endpoint=False).tolist())
-            ranges = tuple([3.0] * self.lidar_rays)
+            ranges = (3.0,) * self.lidar_rays
         return RobotSnapshot(
-            name=r.name, model=r.name.split("_")[0], x_m=r.x, y_m=r.y, yaw_rad=r.yaw, speed_mps=r.speed,
-            footprint=r.footprint, state=r.state, state_since_s=r.since, task_id=r.task,
-            task_priority=task.priority if task else None, goal_id=task.goal_id if task else None, path_xy=path,
-            giving_way_to=r.other, giving_way_priority=r.other_priority, path_length_m=r.driven,
-            queue_ids=tuple(r.queue), lidar_ranges_m=ranges, lidar_angles_rad=angles)
+            name=name, model=model.name, x_m=pose.x_m, y_m=pose.y_m, yaw_rad=pose.yaw_rad, speed_mps=pose.speed_mps,
+            footprint=model.footprint.as_tuple(), state=machine.state, state_since_s=machine.state_since_s,
+            task_id=task.id if task else None, task_priority=task.priority if task else None,
+            goal_id=task.goal_id if task else None, path_xy=path, giving_way_to=machine.giving_way_to,
+            giving_way_priority=machine.giving_way_priority, path_length_m=pose.driven_m,
+            queue_ids=tuple(t.id for t in self.fleet.manager.queue(name)), lidar_ranges_m=ranges,
+            lidar_angles_rad=angles)
+
+
+def _check(e: FakeEngine) -> EngineAPI:
+    return e  # the type checker proves that FakeEngine satisfies EngineAPI
 
 
 def robot_snapshot(name: str = "tiago_1", **overrides: Any) -> RobotSnapshot:
     """A RobotSnapshot with sensible defaults (for widget tests without an engine)."""
     values: dict[str, Any] = dict(
         name=name, model="tiago", x_m=5.0, y_m=5.0, yaw_rad=0.0, speed_mps=0.0, footprint=("circle", 0.27, 0.27),
-        state="WAIT_FOR_GOAL", state_since_s=0.0, task_id=None, task_priority=None, goal_id=None, path_xy=(),
-        giving_way_to=None, giving_way_priority=None, path_length_m=0.0, queue_ids=())
+        state=RobotState.WAIT_FOR_GOAL, state_since_s=0.0, task_id=None, task_priority=None, goal_id=None,
+        path_xy=(), giving_way_to=None, giving_way_priority=None, path_length_m=0.0, queue_ids=())
     values.update(overrides)
     return RobotSnapshot(**values)
 
 
-def snapshot(robots: tuple = (), *, t: float = 0.0, tasks: tuple = (), events: tuple = (),
-             **overrides: Any) -> Snapshot:
+def snapshot(robots: tuple[RobotSnapshot, ...] = (), *, t: float = 0.0, tasks: tuple[Task, ...] = (),
+             events: tuple[EngineEvent, ...] = (), **overrides: Any) -> Snapshot:
     values: dict[str, Any] = dict(sim_time_s=t, step_index=int(t * 20), robots=tuple(robots), task_updates=tuple(tasks),
                                   events=tuple(events), emergency_stop=False, robot_robot_collisions=0,
                                   robot_wall_collisions=0, finished=False)

@@ -23,7 +23,7 @@ def panel(qtbot, world):
     qtbot.addWidget(p)
     p.resize(700, 500)
     p.view.set_world(world.grid, rooms(world), stations(world))
-    p.set_robots(list(world.robots))
+    p.set_robots(list(world.robot_names))
     p.show()
     return p
 

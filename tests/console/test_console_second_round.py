@@ -7,7 +7,7 @@ from __future__ import annotations
 import math
 
 import pytest
-from fakes import ForceGiveWay, robot_snapshot, snapshot, task
+from fakes import robot_snapshot, snapshot, task
 from PySide6.QtCore import QPointF, QRect, QRectF, Qt
 from PySide6.QtTest import QTest
 
@@ -21,7 +21,10 @@ from console.task_table_model import (
     HALTED_STATUS,
     format_time_s,
 )
+from fsm.robot_fsm import RobotState
 from fsm.task import TaskStatus
+from fsm.task_store import TaskStore
+from sim.contract.commands import PauseRobot
 from sim.contract.events import FleetChangeEvent, TaskEvent
 
 TIMEOUT_MS = 10_000
@@ -137,7 +140,7 @@ def failed_snapshot(window, task_id=99, t_back_s=2.0):
 
 
 def test_a_failed_task_is_an_alert_with_time_robot_task_reason_and_an_audited_acknowledge(
-        qtbot, window, fake_store):
+        qtbot, window, fake_factory):
     snap, t = failed_snapshot(window)
     window._on_snapshot(snap)
     view = window.findChild(object, "alertsView")
@@ -151,8 +154,11 @@ def test_a_failed_task_is_an_alert_with_time_robot_task_reason_and_an_audited_ac
     assert window.side_tabs.currentWidget() is window.alerts
     view.selectRow(0)
     qtbot.mouseClick(window.alerts.ack_button, Qt.MouseButton.LeftButton)
-    wait_for(qtbot, lambda: window.alerts.row_texts(0)[4] == "by operator")
-    assert fake_store.audit == [("acknowledged", "tiago_1", 99, "operator", "task failed: stuck: no progress for 30 s")]
+    manager = fake_factory.engines[0].fleet.manager  # the real task manager, audited in its store
+    wait_for(qtbot, lambda: window.alerts.row_texts(0)[4] == f"by {manager.operator}")
+    assert [(r.action, r.robot, r.task_id, r.operator, r.detail) for r in manager.audit_rows()
+            if r.action == "acknowledged"] == [
+        ("acknowledged", "tiago_1", 99, manager.operator, "task failed: stuck: no progress for 30 s")]
     assert window.toolbar.alert_count_text() == "No alerts"
     window._on_snapshot(snap)  # the same failure again is not a second alert
     assert view.rowCount() == 1
@@ -197,9 +203,10 @@ def test_every_event_is_logged_at_its_own_time(qtbot, window):
 
 
 def test_restored_tasks_mark_the_times_of_the_earlier_run(make_console, fake_factory, fake_store):
-    fake_store.tasks[1] = task(1, status=TaskStatus.COMPLETED, assigned_at=24.0, started_at=25.0, finished_at=40.0)
-    fake_store.tasks[2] = task(2, status=TaskStatus.ONGOING, assigned_at=30.0, started_at=31.0)
-    fake_store.next_id = 3
+    store = TaskStore(fake_store)  # what an earlier run left in the database
+    store.insert_task(task(1, status=TaskStatus.COMPLETED, assigned_at=24.0, started_at=25.0, finished_at=40.0), None)
+    store.insert_task(task(2, status=TaskStatus.ONGOING, assigned_at=30.0, started_at=31.0), None)
+    store.close()
     window = make_console(fake_factory)
     done = window.model.display_row(window.model.row_of(1))
     assert done[7:10] == (f"{EARLIER_RUN_MARK}0:24.0", f"{EARLIER_RUN_MARK}0:25.0", f"{EARLIER_RUN_MARK}0:40.0")
@@ -268,8 +275,8 @@ def test_the_priority_control_is_labelled_and_cleared_with_the_queue(qtbot, wind
 
 # --- task actions ---------------------------------------------------------------------------------
 def test_context_menu_cancel_reprioritise_reassign_and_retry(qtbot, window):
-    window.submit(ForceGiveWay("tiago_2", "tiago_1", "YIELD", duration_s=60.0))  # keep tiago_2's queue waiting
-    wait_for(qtbot, lambda: window.latest_snapshot.robot("tiago_2").state == "YIELD")
+    window.submit(PauseRobot("tiago_2"))  # keep tiago_2's queue waiting
+    wait_for(qtbot, lambda: window.latest_snapshot.robot("tiago_2").state == RobotState.PAUSED)
     busy = send(qtbot, window, "tiago_2", "S2")
     queued = send(qtbot, window, "tiago_2", "S3")
     view = window.tasks_view.table
@@ -325,8 +332,8 @@ def test_any_robot_is_first_and_the_choice_is_shown_and_logged(qtbot, window):
 
 
 def test_out_of_service_takes_no_task_and_hands_its_queue_over(qtbot, window):
-    window.submit(ForceGiveWay("tiago_1", "tiago_2", "YIELD", duration_s=60.0))
-    wait_for(qtbot, lambda: window.latest_snapshot.robot("tiago_1").state == "YIELD")
+    window.submit(PauseRobot("tiago_1"))  # keep its queued task pending
+    wait_for(qtbot, lambda: window.latest_snapshot.robot("tiago_1").state == RobotState.PAUSED)
     waiting = send(qtbot, window, "tiago_1", "S3")
     tab = window.robot_tab("tiago_1")
     window.tabs.setCurrentWidget(tab)

@@ -33,7 +33,7 @@ def test_stop_is_quick_and_hands_the_worker_back(qtbot, fake_factory):
     with qtbot.waitSignal(controller.world_ready, timeout=5000):
         controller.start()
     controller.set_speed(50.0)
-    qtbot.waitUntil(lambda: fake_factory.engines[0].time > 1.0, timeout=5000)
+    qtbot.waitUntil(lambda: fake_factory.engines[0].sim_time_s > 1.0, timeout=5000)
     t0 = time.perf_counter()
     with qtbot.waitSignal(controller.stopped, timeout=2000):
         assert controller.stop()
@@ -101,12 +101,12 @@ def direct(qtbot):
 
 def test_pacing_follows_the_speed_factor(qtbot, direct):
     t0 = time.perf_counter()
-    qtbot.waitUntil(lambda: direct.engine.time >= 0.5, timeout=5000)
+    qtbot.waitUntil(lambda: direct.engine.sim_time_s >= 0.5, timeout=5000)
     wall = time.perf_counter() - t0
     assert wall >= 0.3  # at 1x, half a sim second takes about half a wall second
     direct.worker.set_speed(20.0)
-    start_sim, t0 = direct.engine.time, time.perf_counter()
-    qtbot.waitUntil(lambda: direct.engine.time - start_sim >= 4.0, timeout=5000)
+    start_sim, t0 = direct.engine.sim_time_s, time.perf_counter()
+    qtbot.waitUntil(lambda: direct.engine.sim_time_s - start_sim >= 4.0, timeout=5000)
     assert time.perf_counter() - t0 < 1.5
 
 
@@ -123,7 +123,7 @@ def test_snapshots_are_throttled_and_merged(qtbot):
         d.worker.set_speed(10.0)
         for station in ("S1", "S2", "S3", "S4"):
             d.worker.submit(AssignTask("tiago_1", station, 5, "delivery"))
-        qtbot.waitUntil(lambda: d.engine.time > 2.0, timeout=5000)
+        qtbot.waitUntil(lambda: d.engine.sim_time_s > 2.0, timeout=5000)
         d.worker.submit(CancelTask(4))
         d.snapshots.clear()
         t0 = time.perf_counter()
@@ -141,18 +141,18 @@ def test_snapshots_are_throttled_and_merged(qtbot):
 
 
 def test_pause_stops_time_but_commands_still_apply(qtbot, direct):
-    qtbot.waitUntil(lambda: direct.engine.time > 0.2, timeout=5000)
+    qtbot.waitUntil(lambda: direct.engine.sim_time_s > 0.2, timeout=5000)
     direct.worker.set_paused(True)
-    frozen = direct.engine.time
+    frozen = direct.engine.sim_time_s
     qtbot.wait(200)
-    assert direct.engine.time == frozen
+    assert direct.engine.sim_time_s == frozen
     applied = []
     direct.worker.command_applied.connect(lambda c, r: applied.append(r))
     direct.worker.submit(AssignTask("tiago_2", "S2", 3, "pickup"))
     qtbot.waitUntil(lambda: bool(applied), timeout=2000)
-    assert direct.engine.time <= frozen + direct.engine.world.physics_dt_s + 1e-9
+    assert direct.engine.sim_time_s <= frozen + direct.engine.world.physics_dt_s + 1e-9
     direct.worker.set_paused(False)
-    qtbot.waitUntil(lambda: direct.engine.time > frozen + 0.2, timeout=5000)
+    qtbot.waitUntil(lambda: direct.engine.sim_time_s > frozen + 0.2, timeout=5000)
 
 
 def test_real_time_factor_is_measured(qtbot, direct):

@@ -31,7 +31,7 @@ def form(qtbot):
     world = make_world()
     form = TaskForm()
     qtbot.addWidget(form)
-    form.set_choices(list(world.robots), stations(world), list(world.task_types))
+    form.set_choices(list(world.robot_names), stations(world), list(world.task_types))
     form.show()
     return form
 

@@ -7,6 +7,9 @@ import pytest
 from console_behaviour import ConsoleBehaviour
 from fakes import FakeEngine, ForceGiveWay
 
+from fsm.robot_fsm import RobotState
+from sim.contract.commands import AssignTask
+
 
 @pytest.fixture
 def open_console(make_console, fake_factory):
@@ -30,7 +33,9 @@ class TestConsoleWithFakeEngine(ConsoleBehaviour):
         window = open_console()
         a, b = self.robots(window)[:2]
         tab = self.show_tab(window, a)
-        window.submit(ForceGiveWay(a, b, state, duration_s=30.0))
+        far = self.nearby_station(window, a, min_m=20.0)  # the machine gives way only while it drives
+        window.submit(AssignTask(a, far, 5, window.form.type_combo.currentData()))
+        window.submit(ForceGiveWay(a, b, RobotState(state), duration_s=30.0))
         qtbot.waitUntil(lambda: self.robot(window, a).state == state, timeout=self.timeout_ms)
         qtbot.waitUntil(lambda: b in tab.giving_way_label.text(), timeout=self.timeout_ms)
         assert verb in tab.giving_way_label.text()
