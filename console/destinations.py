@@ -6,13 +6,14 @@ from __future__ import annotations
 
 import math
 from collections.abc import Iterable
-from typing import Any
 
 import numpy as np
 from scipy import ndimage
 
-from console import world_info
+from fsm.config.fleet_config import Station
 from sim.contract.snapshot import RobotSnapshot
+from sim.maps.occupancy_grid import OccupancyGrid
+from sim.world.world_info import WorldInfo
 
 PARKED_STATES = ("WAIT_FOR_GOAL", "PAUSED")
 """States of a robot that stands where it is until told otherwise."""
@@ -32,16 +33,16 @@ class DestinationCheck:
 
     def __init__(self) -> None:
         self._clearance_m: np.ndarray | None = None  # distance to the nearest wall, per cell [m]
-        self._grid: Any = None
+        self._grid: OccupancyGrid | None = None
         self._components: dict[float, np.ndarray] = {}
-        self._stations: dict[str, world_info.StationInfo] = {}
+        self._stations: dict[str, Station] = {}
 
-    def set_world(self, world: Any) -> None:
+    def set_world(self, world: WorldInfo) -> None:
         grid = world.grid
         self._grid = grid
         self._clearance_m = ndimage.distance_transform_edt(~np.asarray(grid.occupied, dtype=bool)) * grid.resolution_m
         self._components.clear()
-        self._stations = {s.id: s for s in world_info.stations(world)}
+        self._stations = dict(world.stations)
 
     def warning(self, robot: str | None, station: str, robots: Iterable[RobotSnapshot]) -> str | None:
         """One sentence for the operator, or None when the destination looks fine."""
@@ -74,6 +75,8 @@ class DestinationCheck:
 
     def _labels_near(self, labels: np.ndarray, x_m: float, y_m: float, within_m: float) -> set[int]:
         g = self._grid
+        if g is None:
+            return set()
         ix = int((x_m - g.origin_x_m) / g.resolution_m)
         iy = int((y_m - g.origin_y_m) / g.resolution_m)
         n = max(1, int(within_m / g.resolution_m))

@@ -18,8 +18,8 @@ from importlib import resources
 from pathlib import Path
 from typing import Any
 
-from PySide6.QtCore import QByteArray, QEventLoop, QRect, QSettings, Qt, QTimer, Signal
-from PySide6.QtGui import QGuiApplication, QKeySequence, QShortcut
+from PySide6.QtCore import QByteArray, QEventLoop, QObject, QRect, QSettings, Qt, QTimer, Signal
+from PySide6.QtGui import QCloseEvent, QGuiApplication, QKeySequence, QShortcut
 from PySide6.QtWidgets import (
     QHBoxLayout,
     QLabel,
@@ -30,10 +30,9 @@ from PySide6.QtWidgets import (
     QWidget,
 )
 
-from console import world_info
 from console.alerts import AlertsPanel, waiting_alerts
 from console.destinations import DestinationCheck
-from console.event_feed import EventFeed, out_of_service_robots
+from console.event_feed import Alert, EventFeed, out_of_service_robots
 from console.fleet_toolbar import FleetToolbar
 from console.map_view import MapPanel
 from console.notifications import NotificationLog
@@ -43,7 +42,11 @@ from console.task_actions import attach_task_menu
 from console.task_form import TaskForm
 from console.task_table_model import TaskTableModel, format_time_s
 from console.tasks_view import TasksView
-from sim.contract.commands import AcknowledgeAlert, AssignTask, EmergencyStop, ReleaseEmergencyStop
+from fsm.task import Task
+from sim.contract.commands import AcknowledgeAlert, AssignTask, Command, EmergencyStop, ReleaseEmergencyStop
+from sim.contract.engine_api import EngineAPI
+from sim.contract.snapshot import Snapshot
+from sim.world.world_info import WorldInfo
 
 log = logging.getLogger(__name__)
 
@@ -72,11 +75,11 @@ def default_scenario_path() -> Path:
     return Path(str(resources.files("resources") / "scenarios" / "hospital.yaml"))
 
 
-def engine_factory_for(scenario_path: str | Path | None, db_path: str | Path | None) -> Callable[[], Any]:
+def engine_factory_for(scenario_path: str | Path | None, db_path: str | Path | None) -> Callable[[], EngineAPI]:
     """A callable that builds the real engine (called inside the worker thread)."""
     path = Path(scenario_path) if scenario_path else default_scenario_path()
 
-    def build() -> Any:
+    def build() -> EngineAPI:
         from sim.engine.engine import (
             Engine,  # pybullet is loaded, and its client made, in the worker thread
         )
@@ -94,18 +97,18 @@ class MainWindow(QMainWindow):
     failed = Signal(str)
     """The simulation could not start or stopped with an error."""
 
-    def __init__(self, engine_factory: Callable[[], Any], *, title: str = "hospital-fleet console",
-                 worker_options: dict | None = None) -> None:
+    def __init__(self, engine_factory: Callable[[], EngineAPI], *, title: str = "hospital-fleet console",
+                 worker_options: dict[str, Any] | None = None) -> None:
         super().__init__()
         self.setObjectName("mainWindow")
         self.setWindowTitle(title)
-        self.world: Any = None
+        self.world: WorldInfo | None = None
         self.failure: str | None = None
-        self.latest_snapshot: Any = None
+        self.latest_snapshot: Snapshot | None = None
         self.robot_tabs: dict[str, RobotTab] = {}
-        self._origins: dict[int, tuple[Any, Any]] = {}  # id(command) -> (command, widget that sent it)
+        self._origins: dict[int, tuple[Command, QObject | None]] = {}  # id(command) -> (command, widget that sent it)
         self._estop_requests = 0
-        self._ack_keys: dict[int, tuple[str, Any]] = {}  # id(AcknowledgeAlert) -> (alert key, command)
+        self._ack_keys: dict[int, tuple[str, AcknowledgeAlert]] = {}  # id(AcknowledgeAlert) -> (alert key, command)
         self._out_of_service: frozenset[str] = frozenset()
         self._closed = False
 
@@ -255,7 +258,7 @@ class MainWindow(QMainWindow):
         self._status_timer.stop()
         return self.controller.stop(SHUTDOWN_TIMEOUT_MS)
 
-    def closeEvent(self, event) -> None:
+    def closeEvent(self, event: QCloseEvent) -> None:
         self.save_layout()
         self.shutdown()
         super().closeEvent(event)
@@ -316,7 +319,7 @@ class MainWindow(QMainWindow):
         settings.sync()
 
     # --- commands ------------------------------------------------------------------------------------
-    def submit(self, command: Any, origin: Any = None) -> None:
+    def submit(self, command: Command, origin: QObject | None = None) -> None:
         """Send an operator command to the engine; its outcome goes back to `origin`."""
         self._origins[id(command)] = (command, origin)
         self.controller.submit(command)
@@ -346,9 +349,9 @@ class MainWindow(QMainWindow):
         share = 1.0 if s1 <= s0 else (sim_time_s - s0) / (s1 - s0)
         return datetime.fromtimestamp(w0 + share * (w1 - w0))
 
-    def _sender_for(self, origin: Any) -> Callable[[Any], None]:
+    def _sender_for(self, origin: QObject) -> Callable[[Command], None]:
         """Submit commands whose outcome goes back to `origin`."""
-        def send(command: Any) -> None:
+        def send(command: Command) -> None:
             self.submit(command, origin)
         return send
 
@@ -356,14 +359,13 @@ class MainWindow(QMainWindow):
         return list(self.robot_tabs)
 
     # --- worker signals ------------------------------------------------------------------------------
-    def _on_world_ready(self, world: Any) -> None:
+    def _on_world_ready(self, world: WorldInfo) -> None:
         self.world = world
-        robots = world_info.robot_names(world)
-        stations = world_info.stations(world)
-        self.model.set_station_names({s.id: s.name for s in stations})
-        self.form.set_choices(robots, stations, world_info.task_types(world))
+        robots = list(world.robot_names)
+        self.model.set_station_names({s.id: s.name for s in world.stations.values()})
+        self.form.set_choices(robots, world.stations.values(), world.task_types)
         self.tasks_view.set_robots(robots)
-        graph = world_info.state_graph(world)
+        graph = world.state_graph
         for name in robots:
             tab = RobotTab(name, self.model, graph, self)
             send = self._sender_for(tab)
@@ -372,7 +374,7 @@ class MainWindow(QMainWindow):
                 attach_task_menu(view, self._robot_names, send, self.model.task)
             self.robot_tabs[name] = tab
             self.tabs.addTab(tab, name.replace("&", "&&"))  # a name is not a mnemonic
-        self.map.set_world(world.grid, world_info.rooms(world), stations)
+        self.map.set_world(world)
         self.destinations.set_world(world)
         settings = console_settings()
         if settings.value(f"{SETTINGS_GROUP}/splitters/{self.map_splitter.objectName()}") is None:
@@ -384,7 +386,7 @@ class MainWindow(QMainWindow):
             self.setWindowTitle(f"hospital-fleet console — {name}")
         self.loading.hide()
 
-    def _on_tasks_loaded(self, tasks: list) -> None:
+    def _on_tasks_loaded(self, tasks: list[Task]) -> None:
         self.model.set_tasks(tasks, earlier_run=True)
         for tab in self.robot_tabs.values():
             tab.track_tasks(tasks)
@@ -394,7 +396,7 @@ class MainWindow(QMainWindow):
                                            "times marked ↶ are from an earlier run (the sim clock restarts at 0:00)",
                                    0.0, datetime.now())
 
-    def _on_snapshot(self, snap: Any) -> None:
+    def _on_snapshot(self, snap: Snapshot) -> None:
         first = self.latest_snapshot is None
         self.latest_snapshot = snap
         if not self._clock_anchors or snap.sim_time_s > self._clock_anchors[-1][0]:
@@ -413,9 +415,8 @@ class MainWindow(QMainWindow):
         if batch.reasons:
             self.model.set_reasons(batch.reasons)
         for change in batch.states:
-            tab = self.robot_tabs.get(change.robot)
-            if tab is not None:
-                tab.add_state_event(change.time_s, change.state)
+            if change.robot in self.robot_tabs:
+                self.robot_tabs[change.robot].add_state_event(change.time_s, change.state)
         self.alerts.add(batch.alerts + waiting_alerts(snap.robots, snap.sim_time_s))
         out = out_of_service_robots(snap)
         if out != self._out_of_service:
@@ -425,9 +426,9 @@ class MainWindow(QMainWindow):
             self.form.set_unavailable_robots(out)
         current = self.tabs.currentWidget()
         for robot in snap.robots:
-            tab = self.robot_tabs.get(robot.name)
-            if tab is None:
+            if robot.name not in self.robot_tabs:
                 continue
+            tab = self.robot_tabs[robot.name]
             if tab is current:
                 tab.update_robot(robot, snap.sim_time_s)
             else:
@@ -442,11 +443,11 @@ class MainWindow(QMainWindow):
             self._on_tab_changed(self.tabs.currentIndex())
             self.ready.emit()
 
-    def _on_command_applied(self, command: Any, result: Any) -> None:
+    def _on_command_applied(self, command: Command, result: object) -> None:
         _, origin = self._origins.pop(id(command), (None, None))
         if isinstance(command, (EmergencyStop, ReleaseEmergencyStop)):
             self._estop_requests = max(0, self._estop_requests - 1)
-        if isinstance(command, AssignTask) and result is not None:
+        if isinstance(command, AssignTask) and isinstance(result, Task):
             self.model.upsert([result])
             if origin is self.form:
                 self.form.show_accepted(result)
@@ -455,7 +456,7 @@ class MainWindow(QMainWindow):
             if key is not None:
                 self.alerts.mark_acknowledged(key, str(result))
 
-    def _on_command_failed(self, command: Any, message: str) -> None:
+    def _on_command_failed(self, command: Command, message: str) -> None:
         _, origin = self._origins.pop(id(command), (None, None))
         if isinstance(command, (EmergencyStop, ReleaseEmergencyStop)):
             self._estop_requests = max(0, self._estop_requests - 1)
@@ -499,7 +500,7 @@ class MainWindow(QMainWindow):
         self.toolbar.set_alert_count(count)
         self.side_tabs.setTabText(self.side_tabs.indexOf(self.alerts), f"Alerts ({count})" if count else "Alerts")
 
-    def _acknowledge(self, alert: Any) -> None:
+    def _acknowledge(self, alert: Alert) -> None:
         command = AcknowledgeAlert(alert.reason, alert.robot, alert.task_id)
         self._ack_keys[id(command)] = (alert.key, command)
         self.submit(command, self.alerts)
@@ -529,8 +530,8 @@ class MainWindow(QMainWindow):
 
 
 def create_main_window(scenario_path: str | Path | None = None, db_path: str | Path | None = None, *,
-                       engine_factory: Callable[[], Any] | None = None,
-                       worker_options: dict | None = None) -> MainWindow:
+                       engine_factory: Callable[[], EngineAPI] | None = None,
+                       worker_options: dict[str, Any] | None = None) -> MainWindow:
     """Build, show and start the console on a scenario (None: the bundled hospital) and a task
     database (None: whatever the engine does without one). Returns once the world is shown (or
     the start failed: see `window.failure`); the caller owns closing it."""

@@ -40,7 +40,7 @@ from PySide6.QtWidgets import (
 
 from console.label_layout import place_labels
 from console.state_colors import STATE_COLORS, state_qcolor
-from console.world_info import RoomInfo, StationInfo
+from sim.world.world_info import WorldInfo
 
 FREE_RGBA = (250, 250, 247, 255)
 OCCUPIED_RGBA = (69, 90, 100, 255)
@@ -356,8 +356,9 @@ class FleetMapView(pg.PlotWidget):
         self._vb.sigRangeChanged.connect(lambda *_: self._layout_timer.start())
 
     # --- static world ----------------------------------------------------------------------------
-    def set_world(self, grid: Any, rooms: list[RoomInfo], stations: list[StationInfo]) -> None:
+    def set_world(self, world: WorldInfo) -> None:
         """Draw the occupancy grid, room names and stations (once per world)."""
+        grid, stations = world.grid, list(world.stations.values())
         self._image.setImage(occupancy_rgba(grid.occupied), autoLevels=False, levels=(0, 255))
         x0, y0 = grid.origin_x_m, grid.origin_y_m
         w, h = grid.occupied.shape[1] * grid.resolution_m, grid.occupied.shape[0] * grid.resolution_m
@@ -367,8 +368,8 @@ class FleetMapView(pg.PlotWidget):
         self._fleet._bounds = self._bounds.adjusted(-5, -5, 5, 5)
         label_bounds = self._bounds.adjusted(-5, -5, 5, 5)
         # room names in the top-left corner of each room: stations usually sit in the middle
-        self._room_labels.set_labels([(min(r.x0_m, r.x1_m), max(r.y0_m, r.y1_m), r.name, abs(r.x1_m - r.x0_m))
-                                      for r in rooms], label_bounds)
+        self._room_labels.set_labels([(min(x0_m, x1_m), max(y0_m, y1_m), name, abs(x1_m - x0_m))
+                                      for name, x0_m, y0_m, x1_m, y1_m in world.rooms], label_bounds)
         self._station_ids = [s.id for s in stations]
         self._stations.setData(x=[s.x_m for s in stations], y=[s.y_m for s in stations], data=self._station_ids)
         self._station_labels.set_labels([(s.x_m, s.y_m, s.id) for s in stations], label_bounds)

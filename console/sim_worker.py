@@ -12,18 +12,23 @@ emit queued signals, so the GUI never calls the engine directly.
 
 from __future__ import annotations
 
+import functools
 import logging
 import math
 import sys
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterable
 from concurrent.futures import Future
 from typing import Any
 
 from PySide6.QtCore import QCoreApplication, QObject, Qt, QThread, QTimer, Signal, Slot
 
 from fsm.config.errors import FleetInputError
-from sim.contract.snapshot import Changes
+from fsm.task import Task
+from sim.contract.commands import Command
+from sim.contract.engine_api import EngineAPI
+from sim.contract.events import EngineEvent
+from sim.contract.snapshot import Changes, Snapshot
 
 log = logging.getLogger(__name__)
 
@@ -56,7 +61,7 @@ class SimWorker(QObject):
     stopped = Signal()
     """The engine is closed and the thread is about to finish."""
 
-    def __init__(self, engine_factory: Callable[[], Any], *, max_rate_hz: float = 30.0,
+    def __init__(self, engine_factory: Callable[[], EngineAPI], *, max_rate_hz: float = 30.0,
                  tick_ms: int = 10, speed: float = 1.0, paused: bool = False) -> None:
         super().__init__()  # no parent: it is moved to its own thread
         self._engine_factory = engine_factory
@@ -64,13 +69,13 @@ class SimWorker(QObject):
         self._tick_ms = tick_ms
         self._speed = float(speed)
         self._paused = bool(paused)
-        self._engine: Any = None
+        self._engine: EngineAPI | None = None
         self._timer: QTimer | None = None
-        self._backlog: list[Any] = []  # commands that arrived before the engine existed
+        self._backlog: list[Command] = []  # commands that arrived before the engine existed
         self._lidar: set[str] | None = None
-        self._pending: Any = None  # the latest snapshot not yet emitted (merged)
-        self._pending_updates: dict[int, Any] = {}
-        self._pending_events: list[dict] = []
+        self._pending: Snapshot | None = None  # the latest snapshot not yet emitted (merged)
+        self._pending_updates: dict[int, Task] = {}
+        self._pending_events: list[EngineEvent] = []
         self._last_tick_s = 0.0
         self._last_emit_s = 0.0
         self._rtf_wall_start_s = 0.0
@@ -92,12 +97,13 @@ class SimWorker(QObject):
             log.exception("could not start the simulation engine")
             self.failed.emit(f"could not start the simulation: {type(exc).__name__}: {exc}")
             return
-        self._physics_dt_s = float(getattr(self._engine.world, "physics_dt_s", 0.0) or 0.0)
-        self.world_ready.emit(self._engine.world)
-        self.tasks_loaded.emit(list(self._engine.all_tasks()))
+        engine = self._engine
+        self._physics_dt_s = engine.world.physics_dt_s
+        self.world_ready.emit(engine.world)
+        self.tasks_loaded.emit(list(engine.all_tasks()))
         if self._lidar is not None:
-            self._engine.set_lidar_robots(self._lidar)
-        first = self._engine.snapshot().with_changes(self._engine.drain_changes())
+            engine.set_lidar_robots(self._lidar)
+        first = engine.snapshot().with_changes(engine.drain_changes())
         self._rtf_sim_start_s = first.sim_time_s
         self.snapshot_ready.emit(first)
         for command in self._backlog:
@@ -127,7 +133,7 @@ class SimWorker(QObject):
         self._restart_rtf_window()
 
     @Slot(object)
-    def submit(self, command: Any) -> None:
+    def submit(self, command: Command) -> None:
         """Queue an operator command to the engine (applied at its next step)."""
         if self._engine is None:
             self._backlog.append(command)
@@ -135,7 +141,7 @@ class SimWorker(QObject):
             self._submit_now(command)
 
     @Slot(object)
-    def set_lidar_robots(self, names: Any) -> None:
+    def set_lidar_robots(self, names: Iterable[str]) -> None:
         """Robots whose lidar rays go into snapshots."""
         self._lidar = set(names)
         if self._engine is not None:
@@ -162,17 +168,19 @@ class SimWorker(QObject):
             thread.quit()
 
     # --- internals -----------------------------------------------------------------------------
-    def _submit_now(self, command: Any) -> None:
+    def _submit_now(self, command: Command) -> None:
+        if self._engine is None:
+            return
         try:
-            future: Future = self._engine.submit(command)
+            future = self._engine.submit(command)
         except FleetInputError as exc:
             self.command_failed.emit(command, str(exc))
             return
-        future.add_done_callback(lambda f, c=command: self._command_done(c, f))
+        future.add_done_callback(functools.partial(self._command_done, command))
         if self._paused:
             self._advance(0.0, emit_now=True)  # step(0): apply the command, sim time stands still
 
-    def _command_done(self, command: Any, future: Future) -> None:
+    def _command_done(self, command: Command, future: Future[Any]) -> None:
         exc = future.exception()
         if exc is None:
             self.command_applied.emit(command, future.result())
@@ -211,6 +219,8 @@ class SimWorker(QObject):
         self._advance(dt, emit_now=emit_now)
 
     def _advance(self, dt_s: float, *, emit_now: bool) -> None:
+        if self._engine is None:
+            return
         try:
             snap = self._engine.step(dt_s)
         except Exception as exc:
@@ -275,7 +285,8 @@ class SimController(QObject):
     _lidar_requested = Signal(object)
     _stop_requested = Signal()
 
-    def __init__(self, engine_factory: Callable[[], Any], parent: QObject | None = None, **worker_options: Any) -> None:
+    def __init__(self, engine_factory: Callable[[], EngineAPI], parent: QObject | None = None,
+                 **worker_options: Any) -> None:
         super().__init__(parent)
         self.worker = SimWorker(engine_factory, **worker_options)
         self._thread = QThread()  # no parent; this controller waits for it before letting go
@@ -310,7 +321,7 @@ class SimController(QObject):
     def set_paused(self, paused: bool) -> None:
         self._paused_requested.emit(bool(paused))
 
-    def submit(self, command: Any) -> None:
+    def submit(self, command: Command) -> None:
         self._command_requested.emit(command)
 
     def set_lidar_robots(self, names: set[str]) -> None:

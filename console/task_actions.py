@@ -13,12 +13,12 @@ from PySide6.QtWidgets import QAbstractItemView, QMenu, QWidget
 from console.task_table_model import TASK_ID_ROLE
 from fsm.constants import PRIORITY_MAX, PRIORITY_MIN
 from fsm.task import Task, TaskStatus
-from sim.contract.commands import AssignTask, CancelTask, ReassignTask, Reprioritise
+from sim.contract.commands import AssignTask, CancelTask, Command, ReassignTask, Reprioritise
 
 TaskLookup = Callable[[int], Task | None]
 
 
-def task_actions(task: Task, robots: list[str], parent: QWidget, emit: Callable[[object], None]) -> QMenu:
+def task_actions(task: Task, robots: list[str], parent: QWidget, emit: Callable[[Command], None]) -> QMenu:
     """The menu of what can be done with `task` now (objectName ``taskContextMenu``)."""
     menu = QMenu(parent)
     menu.setObjectName("taskContextMenu")
@@ -67,7 +67,7 @@ class TaskMenu:
     """Opens `task_actions` for the row under the pointer (or the current row for the key)."""
 
     def __init__(self, view: QAbstractItemView, tasks: TaskLookup, robots: Callable[[], list[str]],
-                 emit: Callable[[object], None]) -> None:
+                 emit: Callable[[Command], None]) -> None:
         self.view = view
         self._tasks = tasks
         self._robots = robots
@@ -98,7 +98,7 @@ class TaskMenu:
             menu.popup(self.view.viewport().mapToGlobal(pos))
 
 
-def attach_task_menu(view: QAbstractItemView, robots: Callable[[], list[str]], emit: Callable[[object], None],
+def attach_task_menu(view: QAbstractItemView, robots: Callable[[], list[str]], emit: Callable[[Command], None],
                      tasks: TaskLookup | None = None) -> TaskMenu:
     """Give a task table its context menu; `tasks` looks a task up by id (default: the view's
     model's `task`, through a proxy if there is one)."""

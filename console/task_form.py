@@ -10,7 +10,7 @@ from __future__ import annotations
 import math
 import re
 import time
-from collections.abc import Callable, Iterable
+from collections.abc import Callable, Iterable, Sequence
 
 from PySide6.QtCore import Qt, Signal
 from PySide6.QtGui import QKeySequence, QShortcut, QStandardItemModel
@@ -26,8 +26,8 @@ from PySide6.QtWidgets import (
     QWidget,
 )
 
-from console.world_info import StationInfo
 from fsm.config.errors import clip
+from fsm.config.fleet_config import Station
 from fsm.config.limits import MAX_WAIT_TIME_S
 from fsm.constants import PRIORITY_MAX, PRIORITY_MIN
 from sim.contract.commands import AssignTask
@@ -45,6 +45,11 @@ DUPLICATE_WINDOW_S = 1.0
 
 
 _SECONDS = re.compile(r"\+?(\d+(\.\d*)?|\.\d+)([eE][+-]?\d+)?")  # plain decimal, no "1_000"
+
+
+def station_label(station: Station) -> str:
+    """``id — name`` (just the id when the station has no name of its own)."""
+    return station.id if not station.name or station.name == station.id else f"{station.id} — {station.name}"
 
 
 def parse_wait_time(text: str) -> tuple[float | None, str | None]:
@@ -176,17 +181,19 @@ class TaskForm(QWidget):
             shortcut.activated.connect(self.send)
 
     # --- filling -------------------------------------------------------------------------------
-    def set_choices(self, robots: list[str], stations: list[StationInfo], task_types: list[str]) -> None:
+    def set_choices(self, robots: Sequence[str], stations: Iterable[Station], task_types: Sequence[str]) -> None:
         """Fill the drop-down lists from the scenario."""
         self.robot_combo.clear()
         self.robot_combo.addItem(ANY_ROBOT_LABEL, ANY_ROBOT)
         for name in robots:
             self.robot_combo.addItem(name, name)
         self.station_combo.clear()
-        for st in stations:
-            self.station_combo.addItem(st.label, st.id)
-            self.station_combo.setItemData(self.station_combo.count() - 1, st.label, Qt.ItemDataRole.ToolTipRole)
-        widest = max((self.station_combo.fontMetrics().horizontalAdvance(st.label) for st in stations), default=0)
+        labels = {st.id: station_label(st) for st in stations}
+        for st_id, label in labels.items():
+            self.station_combo.addItem(label, st_id)
+            self.station_combo.setItemData(self.station_combo.count() - 1, label, Qt.ItemDataRole.ToolTipRole)
+        widest = max((self.station_combo.fontMetrics().horizontalAdvance(label) for label in labels.values()),
+                     default=0)
         self.station_combo.view().setMinimumWidth(widest + 40)  # the popup is as wide as the longest name
         self.station_combo.setMinimumWidth(min(widest + 44, STATION_COMBO_MAX_PX))
         self.type_combo.clear()

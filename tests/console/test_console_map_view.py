@@ -9,7 +9,6 @@ from fakes import make_world, robot_snapshot, snapshot
 from PySide6.QtCore import QPointF
 
 from console.map_view import FREE_RGBA, OCCUPIED_RGBA, MapPanel, occupancy_rgba
-from console.world_info import rooms, stations
 
 
 @pytest.fixture
@@ -22,7 +21,7 @@ def panel(qtbot, world):
     p = MapPanel()
     qtbot.addWidget(p)
     p.resize(700, 500)
-    p.view.set_world(world.grid, rooms(world), stations(world))
+    p.view.set_world(world)
     p.set_robots(list(world.robot_names))
     p.show()
     return p

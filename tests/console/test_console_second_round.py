@@ -21,6 +21,7 @@ from console.task_table_model import (
     HALTED_STATUS,
     format_time_s,
 )
+from fsm.config.fleet_config import Station
 from fsm.robot_fsm import RobotState
 from fsm.task import TaskStatus
 from fsm.task_store import TaskStore
@@ -236,8 +237,7 @@ def test_the_same_task_twice_within_a_second_asks_first(qtbot, window):
 
 def test_a_station_where_another_robot_is_parked_is_questioned(qtbot, window):
     parked = window.latest_snapshot.robot("tiago_2")
-    window.destinations._stations["HERE"] = type(window.destinations._stations["S1"])("HERE", "", parked.x_m,
-                                                                                      parked.y_m)
+    window.destinations._stations["HERE"] = Station("HERE", parked.x_m, parked.y_m, None, "HERE")
     window.form.station_combo.addItem("HERE", "HERE")
     window.form.set_robot("tiago_1")
     window.form.set_station("HERE")

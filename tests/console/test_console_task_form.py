@@ -7,7 +7,6 @@ from fakes import make_world
 from PySide6.QtCore import Qt
 
 from console.task_form import ANY_ROBOT, TaskForm, parse_wait_time
-from console.world_info import stations
 from sim.contract.commands import AssignTask
 
 
@@ -31,7 +30,7 @@ def form(qtbot):
     world = make_world()
     form = TaskForm()
     qtbot.addWidget(form)
-    form.set_choices(list(world.robot_names), stations(world), list(world.task_types))
+    form.set_choices(list(world.robot_names), world.stations.values(), list(world.task_types))
     form.show()
     return form
 
