@@ -30,7 +30,6 @@ from sim.contract.snapshot import RobotSnapshot
 
 ROBOT_WAIT_ALERT_S = 60.0
 """A robot giving way (YIELD or PASS) for longer than this [sim s] raises an alert (ours)."""
-WAITING_STATES = ("YIELD", "PASS")
 COLUMNS = ("Time", "Robot", "Task", "Reason", "Acknowledged")
 (COL_TIME, COL_ROBOT, COL_TASK, COL_REASON, COL_ACK) = range(len(COLUMNS))
 MAX_ALERTS = 1000
@@ -44,7 +43,7 @@ def waiting_alerts(robots: Iterable[RobotSnapshot], now_s: float,
     out = []
     for r in robots:
         waited = now_s - r.state_since_s
-        if r.state in WAITING_STATES and waited > threshold_s:
+        if r.state.gives_way and waited > threshold_s:
             whom = f" for {r.giving_way_to}" if r.giving_way_to else ""
             out.append(Alert(r.state_since_s + threshold_s, r.name, r.task_id,
                              f"waiting ({r.state}{whom}) for more than {threshold_s:.0f} s",

@@ -10,22 +10,19 @@ from collections.abc import Iterable
 import numpy as np
 from scipy import ndimage
 
+from console.robot_footprint import footprint_of
 from fsm.config.fleet_config import Station
+from fsm.robot_fsm import RobotState
 from sim.contract.snapshot import RobotSnapshot
 from sim.maps.occupancy_grid import OccupancyGrid
 from sim.world.world_info import WorldInfo
 
-PARKED_STATES = ("WAIT_FOR_GOAL", "PAUSED")
+PARKED_STATES = frozenset({RobotState.WAIT_FOR_GOAL, RobotState.PAUSED})
 """States of a robot that stands where it is until told otherwise."""
 PARKED_CLEARANCE_M = 0.3
 """A robot this close to a station beyond its own footprint is parked on it [m]."""
 STATION_SNAP_M = 0.5
 """A station this close to free space counts as reachable through it [m]."""
-
-
-def inscribed_radius_m(footprint: tuple[str, float, float]) -> float:
-    kind, a, b = footprint
-    return a if kind == "circle" else min(a, b) / 2.0
 
 
 class DestinationCheck:
@@ -53,7 +50,8 @@ class DestinationCheck:
         for r in robots:
             if r.name == robot or r.state not in PARKED_STATES:
                 continue
-            if math.hypot(r.x_m - st.x_m, r.y_m - st.y_m) <= inscribed_radius_m(r.footprint) + PARKED_CLEARANCE_M:
+            reach_m = footprint_of(r.footprint).inscribed_radius_m + PARKED_CLEARANCE_M
+            if math.hypot(r.x_m - st.x_m, r.y_m - st.y_m) <= reach_m:
                 return f"{r.name} is parked at {station}"
         me = next((r for r in robots if r.name == robot), None)
         if me is not None and not self.reachable(me, st.x_m, st.y_m):
@@ -64,7 +62,7 @@ class DestinationCheck:
         """Whether free space wide enough for the robot's inscribed disc joins it to (x, y)."""
         if self._clearance_m is None:
             return True
-        radius = round(inscribed_radius_m(robot.footprint), 2)
+        radius = round(footprint_of(robot.footprint).inscribed_radius_m, 2)
         labels = self._components.get(radius)
         if labels is None:
             labels, _ = ndimage.label(self._clearance_m > radius)

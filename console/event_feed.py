@@ -11,9 +11,10 @@ from __future__ import annotations
 import logging
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
-from typing import Any
 
 from console.task_table_model import format_time_s
+from fsm.fleet_events import FleetEventKind as K
+from fsm.robot_fsm import RobotState
 from fsm.task import Task
 from sim.contract.events import (
     CollisionEvent,
@@ -25,6 +26,7 @@ from sim.contract.events import (
     TaskEvent,
     YieldBlockedEvent,
 )
+from sim.contract.snapshot import Snapshot
 
 log = logging.getLogger(__name__)
 
@@ -59,7 +61,7 @@ class StateChange:
 
     robot: str
     time_s: float
-    state: str
+    state: RobotState
 
 
 @dataclass
@@ -73,9 +75,9 @@ class FeedBatch:
     emergency_stop: bool | None = None  # the last stop/release in the batch, None: neither
 
 
-def out_of_service_robots(snapshot: Any) -> frozenset[str]:
+def out_of_service_robots(snapshot: Snapshot) -> frozenset[str]:
     """The robots a snapshot says are out of service (`extra["out_of_service"]`)."""
-    return frozenset((getattr(snapshot, "extra", None) or {}).get("out_of_service", ()))
+    return frozenset(snapshot.extra.get("out_of_service", ()))
 
 
 class EventFeed:
@@ -111,7 +113,7 @@ class EventFeed:
 
     # --- per kind ------------------------------------------------------------------------------
     def _state(self, event: StateEvent, batch: FeedBatch) -> None:
-        batch.states.append(StateChange(event.robot, event.t_s, str(event.dest)))
+        batch.states.append(StateChange(event.robot, event.t_s, RobotState(event.dest)))
 
     def _deadlock(self, event: DeadlockEvent, batch: FeedBatch) -> None:
         robots, by, how = ", ".join(event.robots), event.resolved_by, event.resolution or "backs out"
@@ -122,42 +124,42 @@ class EventFeed:
     def _task(self, event: TaskEvent, tasks: TaskLookup, batch: FeedBatch) -> None:
         task_id, t = event.task_id, event.t_s
         task = tasks(task_id)
-        kind, detail = str(event.change), event.detail
+        kind, detail = event.change, event.detail
         robot = event.robot or (task.robot_name if task else None)
         where = f"{robot} → {task.goal_id}" if task is not None else str(robot)
         at = format_time_s(t)
         text: str | None
         colour = "info"
-        if kind == "assigned":
+        if kind == K.ASSIGNED:
             prio = f", priority {task.priority}" if task is not None else ""
             text = f"Task {task_id} assigned: {where}{prio}"
             if detail:
                 text += f" ({detail})"
-        elif kind == "started":
+        elif kind == K.STARTED:
             text = f"Task {task_id} started: {where}"
-        elif kind == "arrived":
+        elif kind == K.ARRIVED:
             text = f"Task {task_id}: {robot} arrived at {task.goal_id if task else 'its station'}"
-        elif kind == "completed":
+        elif kind == K.COMPLETED:
             colour, text = "completed", f"Task {task_id} completed: {where}"
-        elif kind == "failed":
+        elif kind == K.FAILED:
             reason = detail or (task.reason if task else None) or "no reason given"
             colour, text = "failed", f"Task {task_id} FAILED ({where}): {reason}"
             batch.reasons[task_id] = reason
             batch.alerts.append(Alert(t, robot, task_id, f"task failed: {reason}", key=f"failed:{task_id}"))
-        elif kind == "cancelled":
+        elif kind == K.CANCELLED:
             reason = detail or (task.reason if task else None) or "cancelled"
             colour, text = "cancelled", f"Task {task_id} cancelled ({where}): {reason}"
             batch.reasons[task_id] = reason
-        elif kind == "preempted":
+        elif kind == K.PREEMPTED:
             cause = detail or "preempted"
             colour, text = "warning", f"Task {task_id} back to pending ({where}): {cause}"
             batch.reasons[task_id] = f"{cause} at {at}"
-        elif kind == "reprioritised":
+        elif kind == K.REPRIORITISED:
             text = f"Task {task_id} priority {detail or 'changed'} ({where})"
-        elif kind == "restored":
+        elif kind == K.RESTORED:
             colour, text = "warning", f"Task {task_id} pending again after a restart ({where})"
             batch.reasons[task_id] = detail or "was ongoing when the console stopped"
-        elif kind == "reassigned":
+        elif kind == K.REASSIGNED:
             colour, text = "warning", f"Task {task_id} moved to {robot}" + (f": {detail}" if detail else "")
         else:
             text = None
@@ -165,21 +167,21 @@ class EventFeed:
             batch.notices.append(Notice(t, colour, text, robot, task_id))
 
     def _fleet(self, event: FleetChangeEvent, batch: FeedBatch) -> None:
-        kind, robot, t = str(event.change), event.robot, event.t_s
-        if kind == "emergency_stop":
+        kind, robot, t = event.change, event.robot, event.t_s
+        if kind == K.EMERGENCY_STOP:
             batch.emergency_stop = True
             batch.notices.append(Notice(t, "estop", "EMERGENCY STOP engaged: every robot halted, "
                                                     "no task starts until it is released"))
-        elif kind == "emergency_released":
+        elif kind == K.EMERGENCY_RELEASED:
             batch.emergency_stop = False
             batch.notices.append(Notice(t, "estop", "Emergency stop released: robots carry on"))
-        elif kind == "robot_paused":
+        elif kind == K.ROBOT_PAUSED:
             batch.notices.append(Notice(t, "warning", f"{robot} paused by the operator", robot))
-        elif kind == "robot_resumed":
+        elif kind == K.ROBOT_RESUMED:
             batch.notices.append(Notice(t, "info", f"{robot} resumed", robot))
-        elif kind == "out_of_service":
+        elif kind == K.OUT_OF_SERVICE:
             batch.notices.append(Notice(t, "warning", f"{robot} out of service: it takes no new tasks", robot))
-        elif kind == "back_in_service":
+        elif kind == K.BACK_IN_SERVICE:
             batch.notices.append(Notice(t, "info", f"{robot} back in service", robot))
         else:
             log.debug("fleet event not shown: %r", event)

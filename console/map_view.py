@@ -39,7 +39,9 @@ from PySide6.QtWidgets import (
 )
 
 from console.label_layout import place_labels
+from console.robot_footprint import footprint_of
 from console.state_colors import STATE_COLORS, state_qcolor
+from fsm.traffic_rules import wrap_angle
 from sim.world.world_info import WorldInfo
 
 FREE_RGBA = (250, 250, 247, 255)
@@ -173,8 +175,7 @@ def _draw_placed(painter: QPainter, labels, spots, font: QFont, color: QColor, f
 def footprint_scale(footprint: tuple[str, float, float], px_per_m: float) -> float:
     """How much a footprint is enlarged on screen so that its narrowest side is at least
     MIN_ROBOT_PX (1: drawn to scale)."""
-    kind, a, b = footprint
-    across_px = (2 * a if kind == "circle" else min(a, b)) * px_per_m
+    across_px = 2 * footprint_of(footprint).inscribed_radius_m * px_per_m
     return max(1.0, MIN_ROBOT_PX / across_px) if across_px > 0 else 1.0
 
 
@@ -221,7 +222,7 @@ class FleetItem(pg.GraphicsObject):
         t = painter.transform()
         px_per_m = math.hypot(t.m11(), t.m12()) or 1.0
         for r in self._robots:
-            kind, a, b = r.footprint
+            fp = footprint_of(r.footprint)
             painter.save()
             painter.translate(r.x_m, r.y_m)
             painter.rotate(math.degrees(r.yaw_rad))
@@ -230,16 +231,15 @@ class FleetItem(pg.GraphicsObject):
                 painter.scale(grow, grow)
             painter.setPen(bold if r.name == self._highlight else outline)
             painter.setBrush(QBrush(state_qcolor(r.state, 230)))
-            if kind == "circle":
-                painter.drawEllipse(QPointF(0, 0), a, a)
-                front = a
+            if fp.is_circle:
+                painter.drawEllipse(QPointF(0, 0), fp.radius_m, fp.radius_m)
             else:
-                painter.drawRect(QRectF(-a / 2, -b / 2, a, b))
-                front = a / 2
+                painter.drawRect(QRectF(-fp.length_m / 2, -fp.width_m / 2, fp.length_m, fp.width_m))
+            front = fp.front_m
             # heading: a white line from the centre to the front and a small arrowhead
             painter.setPen(nose_pen)
             painter.drawLine(QPointF(0, 0), QPointF(front, 0))
-            size = max(0.08, 0.35 * min(front, b / 2 if kind != "circle" else a))
+            size = max(0.08, 0.35 * min(front, fp.half_width_m))
             painter.setBrush(QBrush(QColor("#ffffff")))
             painter.drawPolygon(QPolygonF([QPointF(front, 0), QPointF(front - size, size * 0.6),
                                            QPointF(front - size, -size * 0.6)]))
@@ -482,7 +482,7 @@ class FleetMapView(pg.PlotWidget):
                 out.append(r)
                 continue
             moved = True
-            turn = math.atan2(math.sin(r.yaw_rad - b.yaw_rad), math.cos(r.yaw_rad - b.yaw_rad))
+            turn = wrap_angle(r.yaw_rad - b.yaw_rad)
             out.append(dataclasses.replace(r, x_m=b.x_m + alpha * (r.x_m - b.x_m), y_m=b.y_m + alpha * (r.y_m - b.y_m),
                                            yaw_rad=b.yaw_rad + alpha * turn))
         return tuple(out) if moved else None

@@ -36,12 +36,12 @@ from console.task_table_model import (
 )
 from console.tasks_view import make_task_table
 from fsm.constants import PRIORITY_MAX, PRIORITY_MIN
+from fsm.robot_fsm import RobotState
 from fsm.task import Task, TaskStatus
 from sim.contract.commands import CancelTask, PauseRobot, Reprioritise, ResumeRobot, SetOutOfService
 from sim.contract.snapshot import RobotSnapshot
 
 QUEUE_COLUMNS = ("#", "ID", "Station", "Type", "Priority", "Wait (s)", "Assigned")
-GIVING_WAY_STATES = ("YIELD", "PASS")
 _FINAL = (TaskStatus.COMPLETED, TaskStatus.CANCELLED, TaskStatus.FAILED)
 
 
@@ -226,9 +226,9 @@ class RobotTab(QWidget):
             self.diagram.set_active_state(robot.state)
         self.state_time_label.setText(f"for {_format_duration(sim_time_s - robot.state_since_s)}")
         self.motion_label.setText(f"{robot.speed_mps:.2f} m/s · driven {robot.path_length_m:.1f} m")
-        if robot.state in GIVING_WAY_STATES and robot.giving_way_to:
+        if robot.state.gives_way and robot.giving_way_to:
             prio = "" if robot.giving_way_priority is None else f" (priority {robot.giving_way_priority})"
-            verb = "Yielding to" if robot.state == "YIELD" else "Letting pass"
+            verb = "Yielding to" if robot.state == RobotState.YIELD else "Letting pass"
             self.giving_way_label.setText(f"{verb} <b>{robot.giving_way_to}</b>{prio}")
         else:
             self.giving_way_label.setText("")
@@ -282,7 +282,7 @@ class RobotTab(QWidget):
         self.state_label.setStyleSheet(
             f"QLabel {{ background: {state_color(state)}; color: {state_text_color(state)}; font-weight: bold;"
             " padding: 6px 10px; border-radius: 4px; }")
-        paused = state == "PAUSED"
+        paused = state == RobotState.PAUSED
         self.pause_button.setText("Resume this robot" if paused else "Pause this robot")
 
     def _show_ongoing(self) -> None:
@@ -366,7 +366,7 @@ class RobotTab(QWidget):
 
     def _toggle_pause(self) -> None:
         self.feedback_label.clear()
-        paused = self._robot is not None and self._robot.state == "PAUSED"
+        paused = self._robot is not None and self._robot.state == RobotState.PAUSED
         self.command_requested.emit(ResumeRobot(self.name) if paused else PauseRobot(self.name))
 
     def _toggle_service(self) -> None:

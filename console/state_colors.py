@@ -8,21 +8,23 @@ from __future__ import annotations
 
 from PySide6.QtGui import QColor
 
+from fsm.robot_fsm import RobotState
+
 # Leaf states by their paper names (Table 2) plus the console-level ones.
-STATE_COLORS: dict[str, str] = {
-    "WAIT_FOR_GOAL": "#9e9e9e",  # grey: idle
-    "NAVIGATE_TO_GOAL": "#1e88e5",  # blue: driving
-    "YIELD": "#fb8c00",  # orange: drives aside for a higher-priority robot
-    "PASS": "#8e24aa",  # purple: stops until a higher-priority robot has crossed
-    "EXECUTING_GOAL": "#43a047",  # green: at the station, doing the job
-    "PAUSED": "#fdd835",  # yellow: paused by the operator
-    "EMERGENCY_STOP": "#e53935",  # red: fleet-wide emergency stop
+STATE_COLORS: dict[RobotState, str] = {
+    RobotState.WAIT_FOR_GOAL: "#9e9e9e",  # grey: idle
+    RobotState.NAVIGATE_TO_GOAL: "#1e88e5",  # blue: driving
+    RobotState.YIELD: "#fb8c00",  # orange: drives aside for a higher-priority robot
+    RobotState.PASS: "#8e24aa",  # purple: stops until a higher-priority robot has crossed
+    RobotState.EXECUTING_GOAL: "#43a047",  # green: at the station, doing the job
+    RobotState.PAUSED: "#fdd835",  # yellow: paused by the operator
+    RobotState.EMERGENCY_STOP: "#e53935",  # red: fleet-wide emergency stop
 }
 TASK_CONTAINER_COLOR = "#e3f2fd"  # the nested TASK machine's box
 UNKNOWN_STATE_COLOR = "#607d8b"  # a state this palette does not know yet
 
 # States whose colour is light enough that text drawn on it must be dark.
-_LIGHT_STATES = {"PAUSED", "WAIT_FOR_GOAL"}
+_LIGHT_STATES = frozenset({RobotState.PAUSED, RobotState.WAIT_FOR_GOAL})
 
 
 def state_color(state: str | None) -> str:

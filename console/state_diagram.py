@@ -38,17 +38,18 @@ from PySide6.QtWidgets import (
 
 from console.label_layout import place_labels
 from console.state_colors import TASK_CONTAINER_COLOR, state_qcolor, state_text_color
+from fsm.robot_fsm import RobotState
 
 # Positions (x, y, width, height) for the paper's states; anything else is laid out in a row below.
 _LEAF_W, _LEAF_H = 150.0, 40.0
-_KNOWN_LAYOUT: dict[str, tuple[float, float]] = {
-    "PAUSED": (0.0, 0.0),
-    "WAIT_FOR_GOAL": (150.0, 170.0),
-    "EMERGENCY_STOP": (0.0, 340.0),
-    "NAVIGATE_TO_GOAL": (590.0, 60.0),
-    "YIELD": (480.0, 170.0),
-    "PASS": (700.0, 170.0),
-    "EXECUTING_GOAL": (590.0, 280.0),
+_KNOWN_LAYOUT: dict[RobotState, tuple[float, float]] = {
+    RobotState.PAUSED: (0.0, 0.0),
+    RobotState.WAIT_FOR_GOAL: (150.0, 170.0),
+    RobotState.EMERGENCY_STOP: (0.0, 340.0),
+    RobotState.NAVIGATE_TO_GOAL: (590.0, 60.0),
+    RobotState.YIELD: (480.0, 170.0),
+    RobotState.PASS: (700.0, 170.0),
+    RobotState.EXECUTING_GOAL: (590.0, 280.0),
 }
 _CONTAINER_MARGIN = 26.0
 _INACTIVE_BRUSH = QBrush(QColor("#ffffff"))

@@ -259,6 +259,7 @@ def robot_snapshot(name: str = "tiago_1", **overrides: Any) -> RobotSnapshot:
         state=RobotState.WAIT_FOR_GOAL, state_since_s=0.0, task_id=None, task_priority=None, goal_id=None,
         path_xy=(), giving_way_to=None, giving_way_priority=None, path_length_m=0.0, queue_ids=())
     values.update(overrides)
+    values["state"] = RobotState(values["state"])  # tests may name a state by its paper name
     return RobotSnapshot(**values)
 
 
