@@ -147,7 +147,8 @@ class AlertsPanel(QWidget):
 
     def mark_failed(self, key: str | None) -> None:
         """The acknowledgement of `key` was refused: it may be tried again."""
-        self._requested.discard(key)  # type: ignore[arg-type]
+        if key is not None:
+            self._requested.discard(key)
 
     # --- reading -------------------------------------------------------------------------------
     def unacknowledged_count(self) -> int:

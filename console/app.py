@@ -6,11 +6,16 @@ import logging
 import os
 import sys
 import time
+from collections.abc import Callable
+from typing import TYPE_CHECKING
 
 from PySide6.QtCore import QEventLoop, QTimer
 from PySide6.QtWidgets import QApplication
 
 from console.xcb_libraries import check_xcb_libraries
+
+if TYPE_CHECKING:
+    from console.main_window import MainWindow
 
 log = logging.getLogger(__name__)
 
@@ -32,7 +37,7 @@ def ensure_application(offscreen: bool = False) -> QApplication:
     return app  # type: ignore[return-value]
 
 
-def _spin_until(predicate, timeout_s: float) -> bool:
+def _spin_until(predicate: Callable[[], object], timeout_s: float) -> bool:
     """Process events until `predicate()` or the timeout; True when it came true."""
     deadline = time.monotonic() + timeout_s
     loop = QEventLoop()
@@ -44,7 +49,7 @@ def _spin_until(predicate, timeout_s: float) -> bool:
     return True
 
 
-def run_smoke_test(window, sim_seconds: float = 3.0, timeout_s: float = 90.0) -> int:
+def run_smoke_test(window: MainWindow, sim_seconds: float = 3.0, timeout_s: float = 90.0) -> int:
     """Assign a task through the form, run `sim_seconds` of sim time fast, close; 0 when all went well."""
     if window.failure:
         print(f"smoke test: the simulation did not start: {window.failure}", file=sys.stderr)
@@ -67,7 +72,7 @@ def run_smoke_test(window, sim_seconds: float = 3.0, timeout_s: float = 90.0) ->
     if problem or not stopped:
         print(f"smoke test failed: {problem or 'the simulation thread did not stop'}", file=sys.stderr)
         return 1
-    last = tasks[-1]
-    print(f"smoke test passed: task {last.id} {last.status.value}, "
-          f"{window.latest_snapshot.sim_time_s:.1f} sim s, window closed cleanly")
+    last, snap = tasks[-1], window.latest_snapshot
+    sim_s = snap.sim_time_s if snap is not None else 0.0
+    print(f"smoke test passed: task {last.id} {last.status.value}, {sim_s:.1f} sim s, window closed cleanly")
     return 0

@@ -11,6 +11,7 @@ from __future__ import annotations
 import logging
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
+from typing import assert_never
 
 from console.task_table_model import format_time_s
 from fsm.fleet_events import FleetEventKind as K
@@ -107,8 +108,8 @@ class EventFeed:
                                             event.robot))
             elif isinstance(event, DeadlockEvent):
                 self._deadlock(event, batch)
-            else:
-                log.debug("event not shown: %r", event)
+            else:  # a kind added to the contract: mypy says so here
+                assert_never(event)
         return batch
 
     # --- per kind ------------------------------------------------------------------------------

@@ -8,7 +8,10 @@ controls (pause/resume, cancel the ongoing task, cancel or re-prioritise a queue
 
 from __future__ import annotations
 
-from PySide6.QtCore import Qt, Signal
+from collections.abc import Iterable, Sequence
+from typing import Any, TypeVar
+
+from PySide6.QtCore import QModelIndex, Qt, Signal
 from PySide6.QtWidgets import (
     QAbstractItemView,
     QComboBox,
@@ -43,6 +46,7 @@ from sim.contract.snapshot import RobotSnapshot
 
 QUEUE_COLUMNS = ("#", "ID", "Station", "Type", "Priority", "Wait (s)", "Assigned")
 _FINAL = (TaskStatus.COMPLETED, TaskStatus.CANCELLED, TaskStatus.FAILED)
+_W = TypeVar("_W", bound=QWidget)
 
 
 def _format_duration(seconds: float) -> str:
@@ -59,14 +63,15 @@ class RobotTab(QWidget):
     command_requested = Signal(object)
     """The operator asked for a command (PauseRobot, ResumeRobot, CancelTask, Reprioritise)."""
 
-    def __init__(self, name: str, model: TaskTableModel, state_graph: dict, parent: QWidget | None = None) -> None:
+    def __init__(self, name: str, model: TaskTableModel, state_graph: dict[str, Any],
+                 parent: QWidget | None = None) -> None:
         super().__init__(parent)
         self.name = name
         self._model = model
         self.setObjectName(f"robotTab_{name}")
         self._robot: RobotSnapshot | None = None
         self._sim_time_s = 0.0
-        self._queue_key: tuple = ()
+        self._queue_key: tuple[object, ...] = ()
         self._queue_ids: list[int] = []
 
         # --- status -------------------------------------------------------------------------------
@@ -204,24 +209,23 @@ class RobotTab(QWidget):
         self._selection_changed()
         self._show_state(None)
 
-    def _named(self, widget, prefix: str):
+    def _named(self, widget: _W, prefix: str) -> _W:
         widget.setObjectName(f"{prefix}_{self.name}")
         return widget
 
     # --- feeding -------------------------------------------------------------------------------------
     def update_robot(self, robot: RobotSnapshot, sim_time_s: float) -> None:
         """Show the robot's latest snapshot (called at most at the snapshot rate)."""
-        first = self._robot is None
         previous = self._robot
         self._robot = robot
         self._sim_time_s = sim_time_s
-        if first:
+        if previous is None:
             self.timeline.add_transition(robot.state_since_s, robot.state)
         elif previous.state != robot.state and self.timeline.current_state() != robot.state:
             # the event stream is the source of the timeline; this covers a missed event
             self.timeline.add_transition(robot.state_since_s, robot.state)
         self.timeline.set_now(sim_time_s)
-        if first or previous.state != robot.state:
+        if previous is None or previous.state != robot.state:
             self._show_state(robot.state)
             self.diagram.set_active_state(robot.state)
         self.state_time_label.setText(f"for {_format_duration(sim_time_s - robot.state_since_s)}")
@@ -235,7 +239,7 @@ class RobotTab(QWidget):
         self._show_ongoing()
         self._refresh_queue()
 
-    def track_tasks(self, tasks) -> None:
+    def track_tasks(self, tasks: Iterable[Task]) -> None:
         """Pick this robot's finished tasks out of a batch of task records."""
         mine = [t for t in tasks if t.robot_name == self.name and t.status in _FINAL]
         if mine:
@@ -265,7 +269,7 @@ class RobotTab(QWidget):
         """The tab's splitters (their positions are saved with the window's)."""
         return list(self._splitters)
 
-    def task_views(self) -> list:
+    def task_views(self) -> list[QAbstractItemView]:
         """The tables that show tasks (each gets the task context menu)."""
         return [self.queue_view, self.finished_view]
 
@@ -337,7 +341,7 @@ class RobotTab(QWidget):
         view.setUpdatesEnabled(True)
         self._selection_changed()
 
-    def _tasks_changed(self, top_left, bottom_right, roles=()) -> None:
+    def _tasks_changed(self, top_left: QModelIndex, bottom_right: QModelIndex, roles: Sequence[int] = ()) -> None:
         if not self._queue_ids or self._robot is None:
             return
         rows = range(top_left.row(), bottom_right.row() + 1)
@@ -351,7 +355,9 @@ class RobotTab(QWidget):
         rows = self.queue_view.selectionModel().selectedRows()
         if not rows:
             return None
-        return self.queue_view.item(rows[0].row(), 0).data(Qt.ItemDataRole.UserRole)
+        item = self.queue_view.item(rows[0].row(), 0)
+        task_id = None if item is None else item.data(Qt.ItemDataRole.UserRole)
+        return None if task_id is None else int(task_id)
 
     def _selection_changed(self) -> None:
         task_id = self._selected_task_id()

@@ -11,7 +11,7 @@ from PySide6.QtGui import QColor
 from fsm.robot_fsm import RobotState
 
 # Leaf states by their paper names (Table 2) plus the console-level ones.
-STATE_COLORS: dict[RobotState, str] = {
+STATE_COLORS: dict[str, str] = {  # RobotState keys
     RobotState.WAIT_FOR_GOAL: "#9e9e9e",  # grey: idle
     RobotState.NAVIGATE_TO_GOAL: "#1e88e5",  # blue: driving
     RobotState.YIELD: "#fb8c00",  # orange: drives aside for a higher-priority robot

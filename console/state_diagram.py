@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import math
 from collections import defaultdict
+from typing import Any
 
 from PySide6.QtCore import QPointF, QRectF, Qt
 from PySide6.QtGui import (
@@ -22,6 +23,8 @@ from PySide6.QtGui import (
     QPainterPath,
     QPen,
     QPolygonF,
+    QResizeEvent,
+    QShowEvent,
     QTransform,
 )
 from PySide6.QtWidgets import (
@@ -33,6 +36,7 @@ from PySide6.QtWidgets import (
     QGraphicsSimpleTextItem,
     QGraphicsView,
     QSizePolicy,
+    QStyleOptionGraphicsItem,
     QWidget,
 )
 
@@ -42,7 +46,7 @@ from fsm.robot_fsm import RobotState
 
 # Positions (x, y, width, height) for the paper's states; anything else is laid out in a row below.
 _LEAF_W, _LEAF_H = 150.0, 40.0
-_KNOWN_LAYOUT: dict[RobotState, tuple[float, float]] = {
+_KNOWN_LAYOUT: dict[str, tuple[float, float]] = {  # RobotState keys
     RobotState.PAUSED: (0.0, 0.0),
     RobotState.WAIT_FOR_GOAL: (150.0, 170.0),
     RobotState.EMERGENCY_STOP: (0.0, 340.0),
@@ -74,7 +78,7 @@ def _border_point(rect: QRectF, toward: QPointF) -> QPointF:
 class _StateBox(QGraphicsRectItem):
     """A leaf state: a rounded rectangle."""
 
-    def paint(self, painter: QPainter, option, widget=None) -> None:
+    def paint(self, painter: QPainter, option: QStyleOptionGraphicsItem, widget: QWidget | None = None) -> None:
         painter.setPen(self.pen())
         painter.setBrush(self.brush())
         painter.drawRoundedRect(self.rect(), 9, 9)
@@ -83,7 +87,7 @@ class _StateBox(QGraphicsRectItem):
 class StateDiagram(QGraphicsView):
     """The state machine of one robot with its active state highlighted."""
 
-    def __init__(self, graph: dict, parent: QWidget | None = None) -> None:
+    def __init__(self, graph: dict[str, Any], parent: QWidget | None = None) -> None:
         super().__init__(parent)
         self.setRenderHint(QPainter.RenderHint.Antialiasing)
         self.setRenderHint(QPainter.RenderHint.TextAntialiasing)
@@ -176,7 +180,7 @@ class StateDiagram(QGraphicsView):
             item.setData(0, on)
 
     # --- building ------------------------------------------------------------------------------------
-    def _build(self, graph: dict) -> None:
+    def _build(self, graph: dict[str, Any]) -> None:
         states = list(graph.get("states", []))
         parents = {s.get("parent") for s in states if s.get("parent")}
         for s in states:
@@ -197,8 +201,8 @@ class StateDiagram(QGraphicsView):
         # containers enclose their children (innermost first)
         container_rects: dict[str, QRectF] = {}
         for name in sorted(parents, key=lambda n: -self._depth(n)):
-            children = [rects.get(c) or container_rects.get(c) for c, p in self._parent_of.items() if p == name]
-            children = [r for r in children if r is not None]
+            found = [rects.get(c) or container_rects.get(c) for c, p in self._parent_of.items() if p == name]
+            children = [r for r in found if r is not None]
             if not children:
                 continue
             box = children[0]
@@ -248,7 +252,7 @@ class StateDiagram(QGraphicsView):
     def _resolve(self, name: str) -> str:
         return self._alias.get(name, name)
 
-    def _draw_initial_markers(self, states: list[dict], rects: dict[str, QRectF]) -> None:
+    def _draw_initial_markers(self, states: list[dict[str, Any]], rects: dict[str, QRectF]) -> None:
         pen = QPen(_TEXT_DARK, 1.5)
         for s in states:
             if not s.get("initial") or s["name"] not in rects:
@@ -263,7 +267,7 @@ class StateDiagram(QGraphicsView):
             self._scene.addItem(dot)
             self._add_arrow(QPointF(start.x(), start.y() + 5), end, pen, 0)
 
-    def _draw_transitions(self, transitions: list[dict], rects: dict[str, QRectF]) -> None:
+    def _draw_transitions(self, transitions: list[dict[str, Any]], rects: dict[str, QRectF]) -> None:
         triggers: dict[tuple[str, str], list[str]] = defaultdict(list)
         wildcard: dict[str, list[str]] = defaultdict(list)
         for t in transitions:
@@ -372,12 +376,12 @@ class StateDiagram(QGraphicsView):
         return QPointF(s.x() + dx * at + nx * 1.8, s.y() + dy * at + ny * 1.8)
 
     # --- Qt overrides --------------------------------------------------------------------------------
-    def resizeEvent(self, event) -> None:
+    def resizeEvent(self, event: QResizeEvent) -> None:
         super().resizeEvent(event)
         self.fitInView(self._scene.sceneRect(), Qt.AspectRatioMode.KeepAspectRatio)
         self._layout_edge_labels()
 
-    def showEvent(self, event) -> None:
+    def showEvent(self, event: QShowEvent) -> None:
         super().showEvent(event)
         self.fitInView(self._scene.sceneRect(), Qt.AspectRatioMode.KeepAspectRatio)
         self._layout_edge_labels()

@@ -9,8 +9,8 @@ from __future__ import annotations
 import bisect
 from collections import deque
 
-from PySide6.QtCore import QRectF
-from PySide6.QtGui import QColor, QPainter, QPen
+from PySide6.QtCore import QRectF, QSize
+from PySide6.QtGui import QColor, QPainter, QPaintEvent, QPen
 from PySide6.QtWidgets import QSizePolicy, QWidget
 
 from console.state_colors import STATE_COLORS, state_qcolor
@@ -72,7 +72,7 @@ class StateTimeline(QWidget):
         return [(s, e, st) for s, e, st in zip(starts, ends, self._states, strict=False)]
 
     # --- painting ------------------------------------------------------------------------------------
-    def sizeHint(self):
+    def sizeHint(self) -> QSize:
         hint = super().sizeHint()
         hint.setHeight(self._lane_top() + 24 + 2 * self.fontMetrics().height() + 10)
         return hint
@@ -80,7 +80,7 @@ class StateTimeline(QWidget):
     def _lane_top(self) -> int:
         return 4
 
-    def paintEvent(self, event) -> None:
+    def paintEvent(self, event: QPaintEvent) -> None:
         painter = QPainter(self)
         fm = self.fontMetrics()
         left, right = 8, self.width() - 8

@@ -6,7 +6,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 
-from PySide6.QtCore import QPoint, Qt
+from PySide6.QtCore import QModelIndex, QPoint, Qt
 from PySide6.QtGui import QAction
 from PySide6.QtWidgets import QAbstractItemView, QMenu, QWidget
 
@@ -76,7 +76,7 @@ class TaskMenu:
         view.setContextMenuPolicy(Qt.ContextMenuPolicy.CustomContextMenu)
         view.customContextMenuRequested.connect(self.open_at)
 
-    def menu_for_row(self, row_index) -> QMenu | None:
+    def menu_for_row(self, row_index: QModelIndex) -> QMenu | None:
         task_id = row_index.data(TASK_ID_ROLE) if row_index.isValid() else None
         if task_id is None and row_index.isValid():
             task_id = row_index.siblingAtColumn(0).data(Qt.ItemDataRole.UserRole)

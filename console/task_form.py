@@ -30,6 +30,7 @@ from fsm.config.errors import clip
 from fsm.config.fleet_config import Station
 from fsm.config.limits import MAX_WAIT_TIME_S
 from fsm.constants import PRIORITY_MAX, PRIORITY_MIN
+from fsm.task import Task
 from sim.contract.commands import AssignTask
 
 _ERROR_STYLE = "color: #b71c1c;"
@@ -157,9 +158,9 @@ class TaskForm(QWidget):
         for text, widget in (("&Robot", self.robot_combo), ("S&tation", self.station_combo),
                              ("&Priority", self.priority_combo), ("Task t&ype", self.type_combo),
                              ("&Wait time (s)", self.wait_edit)):
-            label = QLabel(text, self)
-            label.setBuddy(widget)
-            form.addRow(label, widget)
+            buddy = QLabel(text, self)
+            buddy.setBuddy(widget)
+            form.addRow(buddy, widget)
         form.addRow("", self.wait_error)
         layout = QVBoxLayout(self)
         title = QLabel("<b>New task</b>", self)
@@ -299,7 +300,7 @@ class TaskForm(QWidget):
         self.feedback.setStyleSheet(_ERROR_STYLE)
         self.feedback.setText(f"Not sent: {reason}")
 
-    def show_accepted(self, task) -> None:
+    def show_accepted(self, task: Task) -> None:
         """The engine made the task."""
         self.feedback.setStyleSheet(_OK_STYLE)
         self.feedback.setText(f"Task {task.id} sent to {task.robot_name} → {task.goal_id}.")

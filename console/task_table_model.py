@@ -8,8 +8,8 @@ filters by robot and by status.
 
 from __future__ import annotations
 
-from collections.abc import Iterable
-from typing import Any
+from collections.abc import Callable, Iterable
+from typing import Any, cast
 
 from PySide6.QtCore import (
     QAbstractTableModel,
@@ -96,7 +96,7 @@ def _key(t: Task, col: int, earlier: frozenset[str] = frozenset()) -> Any:
     return float(value) + (EARLIER_RUN_OFFSET_S if name in earlier else 0.0)
 
 
-def _insert_position(keys: list, key: Any, descending: bool) -> int:
+def _insert_position(keys: list[Any], key: Any, descending: bool) -> int:
     """Where `key` goes in `keys`, which is sorted ascending (or descending)."""
     lo, hi = 0, len(keys)
     while lo < hi:
@@ -175,7 +175,7 @@ class TaskTableModel(QAbstractTableModel):
             self._display_cache.pop(task_id, None)
             self.dataChanged.emit(self.index(row, 0), self.index(row, len(COLUMNS) - 1))
 
-    def _sort_key_of(self, col: int):
+    def _sort_key_of(self, col: int) -> Callable[[Task], tuple[Any, int]]:
         earlier = self._earlier
         empty: frozenset[str] = frozenset()
         return lambda t: (_key(t, col, earlier.get(t.id, empty)), t.id)
@@ -225,7 +225,7 @@ class TaskTableModel(QAbstractTableModel):
             # one signal per contiguous run of rows keeps the views' work proportional to the change
             changed_rows = sorted(set(changed_rows))
             start = prev = changed_rows[0]
-            for row in [*changed_rows[1:], None]:  # type: ignore[list-item]
+            for row in [*changed_rows[1:], None]:
                 if row is not None and row == prev + 1:
                     prev = row
                     continue
@@ -240,7 +240,7 @@ class TaskTableModel(QAbstractTableModel):
                 self._row_of[task.id] = first + i
             self.endInsertRows()
             resort = resort or self._sort is not None
-        elif new:  # a few new rows into a sorted table: each goes straight to its place
+        elif new and self._sort is not None:  # a few new rows into a sorted table: each goes straight to its place
             col, order = self._sort
             descending = order == Qt.SortOrder.DescendingOrder
             key_of = self._sort_key_of(col)
@@ -407,14 +407,14 @@ class TaskFilterProxy(QSortFilterProxyModel):
             self._statuses = frozenset(TaskStatus(s) for s in statuses)
         self.endFilterChange(QSortFilterProxyModel.Direction.Rows)
 
-    def lessThan(self, left: QModelIndex, right: QModelIndex) -> bool:
+    def lessThan(self, left: QModelIndex | QPersistentModelIndex, right: QModelIndex | QPersistentModelIndex) -> bool:
         # one Python call per comparison instead of two data() round trips through QVariant
-        model = self.sourceModel()
+        model = cast(TaskTableModel, self.sourceModel())  # set in __init__; a check per comparison costs
         col = left.column()
-        a, b = model.sort_key(left.row(), col), model.sort_key(right.row(), col)  # type: ignore[attr-defined]
+        a, b = model.sort_key(left.row(), col), model.sort_key(right.row(), col)
         if a == b:
-            return model.sort_key(left.row(), COL_ID) < model.sort_key(right.row(), COL_ID)  # type: ignore[attr-defined]
-        return a < b
+            return bool(model.sort_key(left.row(), COL_ID) < model.sort_key(right.row(), COL_ID))
+        return bool(a < b)
 
     def filterAcceptsRow(self, source_row: int, source_parent: QModelIndex | QPersistentModelIndex) -> bool:
         if self._robot is None and self._statuses is None:

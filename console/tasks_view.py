@@ -2,8 +2,8 @@
 
 from __future__ import annotations
 
-from PySide6.QtCore import Qt
-from PySide6.QtGui import QColor, QPalette
+from PySide6.QtCore import QAbstractItemModel, QModelIndex, QPersistentModelIndex, Qt
+from PySide6.QtGui import QColor, QPainter, QPalette
 from PySide6.QtWidgets import (
     QAbstractItemView,
     QComboBox,
@@ -12,6 +12,7 @@ from PySide6.QtWidgets import (
     QLabel,
     QStyle,
     QStyledItemDelegate,
+    QStyleOptionViewItem,
     QTableView,
     QVBoxLayout,
     QWidget,
@@ -36,7 +37,8 @@ class TaskCellDelegate(QStyledItemDelegate):
     _TEXT = QColor("#212121")
     _MARGIN_PX = 3
 
-    def paint(self, painter, option, index) -> None:
+    def paint(self, painter: QPainter, option: QStyleOptionViewItem,
+              index: QModelIndex | QPersistentModelIndex) -> None:
         cell = index.data(CELL_ROLE)
         if cell is None:  # not a task model: the stock look
             super().paint(painter, option, index)
@@ -56,7 +58,7 @@ class TaskCellDelegate(QStyledItemDelegate):
         painter.drawText(inner, align, text)
 
 
-def make_task_table(model_or_proxy, object_name: str, parent: QWidget | None = None) -> QTableView:
+def make_task_table(model_or_proxy: QAbstractItemModel, object_name: str, parent: QWidget | None = None) -> QTableView:
     """A read-only, sortable task table with fixed row heights (fast with thousands of rows)."""
     view = QTableView(parent)
     view.setObjectName(object_name)
