@@ -13,6 +13,7 @@ import dataclasses
 import math
 import time
 from collections import deque
+from collections.abc import Callable, Sequence
 from typing import Any
 
 import numpy as np
@@ -26,6 +27,7 @@ from PySide6.QtGui import (
     QPainter,
     QPen,
     QPolygonF,
+    QResizeEvent,
 )
 from PySide6.QtWidgets import (
     QCheckBox,
@@ -42,6 +44,7 @@ from console.label_layout import place_labels
 from console.robot_footprint import footprint_of
 from console.state_colors import STATE_COLORS, state_qcolor
 from fsm.traffic_rules import wrap_angle
+from sim.contract.snapshot import RobotSnapshot, Snapshot
 from sim.world.world_info import WorldInfo
 
 FREE_RGBA = (250, 250, 247, 255)
@@ -60,6 +63,10 @@ LABEL_GAP_PX = 9.0
 """Between a label and its anchor: beyond half a station square or a small robot [px]."""
 
 
+Label = tuple[float, float, str, float | None]
+"""A map label: (x_m, y_m, text, the map width [m] it is elided to: a room's; None: not elided)."""
+
+
 def occupancy_rgba(occupied: np.ndarray) -> np.ndarray:
     """RGBA uint8 image ``[iy, ix, 4]`` of a bool occupancy array (row 0 at the bottom)."""
     occ = np.asarray(occupied, dtype=bool)
@@ -69,10 +76,10 @@ def occupancy_rgba(occupied: np.ndarray) -> np.ndarray:
     return out
 
 
-def _draw_labels(painter: QPainter, labels, font: QFont, color: QColor, fill: QColor | None,
+def _draw_labels(painter: QPainter, labels: Sequence[Label], font: QFont, color: QColor, fill: QColor | None,
                  anchor: tuple[float, float], offset_px: tuple[float, float]) -> None:
     """Text at map points, upright and at a fixed pixel size, whatever the zoom (one painter pass).
-    A label ``(x, y, text, width_m)`` is elided to that map width (a room's), or left out if even
+    A label ``(x, y, text, width_m)`` with a width is elided to that map width (a room's), or left out if even
     "…" does not fit, so that a narrow room's name does not run into its neighbour's."""
     to_device = painter.transform()
     painter.save()
@@ -80,10 +87,10 @@ def _draw_labels(painter: QPainter, labels, font: QFont, color: QColor, fill: QC
     painter.setFont(font)
     metrics = QFontMetricsF(font)
     painter.setPen(QPen(color))
-    for x, y, text, *width_m in labels:
+    for x, y, text, width_m in labels:
         p = to_device.map(QPointF(x, y))
-        if width_m:
-            room_px = abs(to_device.map(QPointF(x + width_m[0], y)).x() - p.x()) - abs(offset_px[0]) - 6
+        if width_m is not None:
+            room_px = abs(to_device.map(QPointF(x + width_m, y)).x() - p.x()) - abs(offset_px[0]) - 6
             text = metrics.elidedText(text, Qt.TextElideMode.ElideRight, room_px)
             if len(text) < 2:
                 continue
@@ -99,25 +106,26 @@ class LabelsItem(pg.GraphicsObject):
     """Many static text labels (rooms, stations) as ONE item: pyqtgraph's TextItem costs a few
     bounding-rect computations per label per frame, which adds up over dozens of labels."""
 
-    def __init__(self, font: QFont, color: str, fill: QColor | None = None, anchor=(0.0, 0.0), offset_px=(0.0, 0.0)):
+    def __init__(self, font: QFont, color: str, fill: QColor | None = None, anchor: tuple[float, float] = (0.0, 0.0),
+                 offset_px: tuple[float, float] = (0.0, 0.0)) -> None:
         super().__init__()
         self._font = QFont(font)
         self._color = QColor(color)
         self._fill = fill
         self._anchor = anchor
         self._offset = offset_px
-        self._labels: list[tuple[float, float, str]] = []
+        self._labels: list[Label] = []
         self._bounds = QRectF()
         self._spots: list[QRectF | None] | None = None  # per label, its rectangle relative to its anchor [px]
 
-    def set_labels(self, labels: list[tuple], bounds: QRectF) -> None:
+    def set_labels(self, labels: Sequence[Label], bounds: QRectF) -> None:
         self.prepareGeometryChange()
         self._labels = list(labels)
         self._bounds = QRectF(bounds)
         self._spots = None
         self.update()
 
-    def labels(self) -> list[tuple]:
+    def labels(self) -> list[Label]:
         return list(self._labels)
 
     def font(self) -> QFont:
@@ -128,7 +136,7 @@ class LabelsItem(pg.GraphicsObject):
         self._spots = spots
         self.update()
 
-    def placed_rects(self, to_device) -> list[QRectF]:
+    def placed_rects(self, to_device: Callable[[QPointF], QPointF]) -> list[QRectF]:
         """Where the shown labels are, in the pixels `to_device(QPointF)` maps to (tests)."""
         spots = self._spots or []
         return [spot.translated(QPointF(to_device(QPointF(x, y))))
@@ -148,11 +156,12 @@ class LabelsItem(pg.GraphicsObject):
         if self._spots is None:
             _draw_labels(painter, self._labels, self._font, self._color, self._fill, self._anchor, self._offset)
         else:
-            _draw_placed(painter, [(x, y, text) for x, y, text, *_ in self._labels], self._spots, self._font,
+            _draw_placed(painter, self._labels, self._spots, self._font,
                          self._color, self._fill)
 
 
-def _draw_placed(painter: QPainter, labels, spots, font: QFont, color: QColor, fill: QColor | None) -> None:
+def _draw_placed(painter: QPainter, labels: Sequence[Label], spots: Sequence[QRectF | None], font: QFont,
+                 color: QColor, fill: QColor | None) -> None:
     """Labels at pixel rectangles relative to their map anchors (from `place_labels`)."""
     to_device = painter.transform()
     painter.save()
@@ -160,7 +169,7 @@ def _draw_placed(painter: QPainter, labels, spots, font: QFont, color: QColor, f
     painter.setFont(font)
     painter.setPen(QPen(color))
     metrics = QFontMetricsF(font)
-    for (x, y, text), spot in zip(labels, spots, strict=False):
+    for (x, y, text, _), spot in zip(labels, spots, strict=False):
         if spot is None:
             continue
         rect = spot.translated(to_device.map(QPointF(x, y)))
@@ -189,23 +198,23 @@ class FleetItem(pg.GraphicsObject):
     def __init__(self, bounds: QRectF, font: QFont | None = None) -> None:
         super().__init__()
         self._bounds = QRectF(bounds)
-        self._robots: tuple = ()
+        self._robots: tuple[RobotSnapshot, ...] = ()
         self._highlight: str | None = None
         self._font = QFont(font) if font is not None else QFont()
         self._font.setBold(True)
         self.show_names = True
         self.placed_names: list[str] = []  # robot names drawn in the last frame (tests)
-        self.plot_area_px: Any = None  # () -> QRectF: the data area in viewport pixels (names stay inside)
+        self.plot_area_px: Callable[[], QRectF] | None = None  # the data area in viewport pixels (names stay inside)
         self._name_spots: dict[str, QRectF | None] = {}  # robot -> its label relative to it [px]
         self._placed_at = -1.0
         self.setZValue(20)
 
-    def set_robots(self, robots: tuple, highlight: str | None = None) -> None:
+    def set_robots(self, robots: tuple[RobotSnapshot, ...], highlight: str | None = None) -> None:
         self._robots = robots
         self._highlight = highlight
         self.update()
 
-    def robots(self) -> tuple:
+    def robots(self) -> tuple[RobotSnapshot, ...]:
         return self._robots
 
     def boundingRect(self) -> QRectF:
@@ -265,7 +274,8 @@ class FleetItem(pg.GraphicsObject):
             self._name_spots = {r.name: None if spot is None else spot.translated(-p)
                                 for r, spot, p in zip(robots, spots, anchors, strict=False)}
             self.placed_names = [r.name for r, spot in zip(robots, spots, strict=False) if spot is not None]
-        _draw_placed(painter, [(r.x_m, r.y_m, r.name) for r in robots], [self._name_spots.get(r.name) for r in robots],
+        _draw_placed(painter, [(r.x_m, r.y_m, r.name, None) for r in robots],
+                     [self._name_spots.get(r.name) for r in robots],
                      self._font, QColor("#102027"), QColor(255, 255, 255, 225))
 
     def relayout_names(self) -> None:
@@ -336,9 +346,9 @@ class FleetMapView(pg.PlotWidget):
         for item in (self._room_labels, self._station_labels, self._stations):
             item.setCacheMode(QGraphicsItem.CacheMode.DeviceCoordinateCache)
 
-        self._latest: Any = None
+        self._latest: Snapshot | None = None
         self._latest_at = 0.0
-        self._previous: Any = None  # the snapshot before, to move robots smoothly between the two
+        self._previous: Snapshot | None = None  # the snapshot before, to move robots smoothly between the two
         self._previous_at = 0.0
         self._final_drawn = True
         self._dirty = False
@@ -372,7 +382,7 @@ class FleetMapView(pg.PlotWidget):
                                       for name, x0_m, y0_m, x1_m, y1_m in world.rooms], label_bounds)
         self._station_ids = [s.id for s in stations]
         self._stations.setData(x=[s.x_m for s in stations], y=[s.y_m for s in stations], data=self._station_ids)
-        self._station_labels.set_labels([(s.x_m, s.y_m, s.id) for s in stations], label_bounds)
+        self._station_labels.set_labels([(s.x_m, s.y_m, s.id, None) for s in stations], label_bounds)
         self.fit()
 
     def fit(self) -> None:
@@ -388,7 +398,7 @@ class FleetMapView(pg.PlotWidget):
         """Height over width of the map."""
         return self._bounds.height() / max(1e-9, self._bounds.width())
 
-    def resizeEvent(self, event) -> None:  # a Qt override
+    def resizeEvent(self, event: QResizeEvent) -> None:  # a Qt override
         super().resizeEvent(event)
         timer = self.__dict__.get("_layout_timer")  # None while pyqtgraph builds the widget
         if timer is not None:
@@ -419,7 +429,7 @@ class FleetMapView(pg.PlotWidget):
         room_spots: list[QRectF | None] = []
         for x, y, text, width_m in self._room_labels.labels():
             p = QPointF(to_device(QPointF(x, y)))
-            right = QPointF(to_device(QPointF(x + width_m, y)))
+            right = QPointF(to_device(QPointF(x + (width_m or 0.0), y)))
             text = room_metrics.elidedText(text, Qt.TextElideMode.ElideRight, abs(right.x() - p.x()) - 8)
             w, h = label_size_px(room_metrics, text)
             rect = QRectF(p.x() + 2, p.y() + 2, w, h)
@@ -428,7 +438,7 @@ class FleetMapView(pg.PlotWidget):
         self._room_labels.set_spots(room_spots)
 
     # --- live data -------------------------------------------------------------------------------
-    def set_snapshot(self, snapshot: Any) -> None:
+    def set_snapshot(self, snapshot: Snapshot) -> None:
         """Remember the latest snapshot; the next timer ticks draw it."""
         now = time.perf_counter()
         if self._latest is not None:
@@ -460,7 +470,7 @@ class FleetMapView(pg.PlotWidget):
         """Stop the repaint timer (before the window goes away)."""
         self._timer.stop()
 
-    def _interpolated_robots(self) -> tuple | None:
+    def _interpolated_robots(self) -> tuple[RobotSnapshot, ...] | None:
         """Robots between the previous and the latest snapshot, as far along as the time since
         the latest one arrived, over the interval between the two (the picture lags one snapshot,
         ~50 ms at 1x, and moves at the timer's rate rather than the physics rate); None when
@@ -516,8 +526,9 @@ class FleetMapView(pg.PlotWidget):
         self._frame_times.append(time.perf_counter())
         self.frame_rendered.emit()
 
-    def _update_paths(self, robots: tuple) -> None:
-        chunks_x, chunks_y = [], []
+    def _update_paths(self, robots: tuple[RobotSnapshot, ...]) -> None:
+        chunks_x: list[np.ndarray | list[float]] = []
+        chunks_y: list[np.ndarray | list[float]] = []
         for r in robots:
             if not r.path_xy:
                 continue
@@ -529,7 +540,7 @@ class FleetMapView(pg.PlotWidget):
         else:
             self._paths.setData([], [])
 
-    def _update_give_way(self, robots: tuple) -> None:
+    def _update_give_way(self, robots: tuple[RobotSnapshot, ...]) -> None:
         by_name = {r.name: r for r in robots}
         xs, ys = [], []
         for r in robots:
@@ -539,7 +550,7 @@ class FleetMapView(pg.PlotWidget):
                 ys += [r.y_m, other.y_m]
         self._give_way.setData(np.asarray(xs, dtype=float), np.asarray(ys, dtype=float))
 
-    def _update_lidar(self, robots: tuple) -> None:
+    def _update_lidar(self, robots: tuple[RobotSnapshot, ...]) -> None:
         chunks_x, chunks_y = [], []
         for r in robots:
             if not r.lidar_ranges_m or not r.lidar_angles_rad:
