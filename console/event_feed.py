@@ -13,6 +13,7 @@ from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
 from typing import assert_never
 
+from console.notifications import NoticeKind
 from console.task_table_model import format_time_s
 from fsm.fleet_events import FleetEventKind as K
 from fsm.robot_fsm import RobotState
@@ -39,7 +40,7 @@ class Notice:
     """One line of the Notifications log."""
 
     time_s: float  # sim time of the event [s]
-    kind: str  # colour class: completed, failed, cancelled, warning, estop, info
+    kind: NoticeKind  # its colour class
     text: str
     robot: str | None = None
     task_id: int | None = None
@@ -99,13 +100,13 @@ class EventFeed:
             elif isinstance(event, CollisionEvent):
                 who = " and ".join(event.robots) or "a robot"
                 what = f"{who} touched a wall" if event.wall else f"collision between {who}"
-                batch.notices.append(Notice(event.t_s, "failed", what.capitalize()))
+                batch.notices.append(Notice(event.t_s, NoticeKind.FAILED, what.capitalize()))
             elif isinstance(event, MakeWayEvent):
-                batch.notices.append(Notice(event.t_s, "info", f"{event.robot} moves out of {event.other}'s way",
-                                            event.robot))
+                batch.notices.append(Notice(event.t_s, NoticeKind.INFO,
+                                            f"{event.robot} moves out of {event.other}'s way", event.robot))
             elif isinstance(event, YieldBlockedEvent):
-                batch.notices.append(Notice(event.t_s, "warning", f"{event.robot} cannot step aside for {event.other}",
-                                            event.robot))
+                batch.notices.append(Notice(event.t_s, NoticeKind.WARNING,
+                                            f"{event.robot} cannot step aside for {event.other}", event.robot))
             elif isinstance(event, DeadlockEvent):
                 self._deadlock(event, batch)
             else:  # a kind added to the contract: mypy says so here
@@ -120,7 +121,7 @@ class EventFeed:
         robots, by, how = ", ".join(event.robots), event.resolved_by, event.resolution or "backs out"
         batch.alerts.append(Alert(event.t_s, by, None, f"deadlock resolved: {robots} waited for each other; "
                                                        f"{by} {how}", key=f"deadlock:{by}:{event.t_s:.3f}"))
-        batch.notices.append(Notice(event.t_s, "warning", f"Deadlock between {robots}: {by} {how}", by))
+        batch.notices.append(Notice(event.t_s, NoticeKind.WARNING, f"Deadlock between {robots}: {by} {how}", by))
 
     def _task(self, event: TaskEvent, tasks: TaskLookup, batch: FeedBatch) -> None:
         task_id, t = event.task_id, event.t_s
@@ -130,7 +131,7 @@ class EventFeed:
         where = f"{robot} → {task.goal_id}" if task is not None else str(robot)
         at = format_time_s(t)
         text: str | None
-        colour = "info"
+        colour = NoticeKind.INFO
         if kind == K.ASSIGNED:
             prio = f", priority {task.priority}" if task is not None else ""
             text = f"Task {task_id} assigned: {where}{prio}"
@@ -141,27 +142,27 @@ class EventFeed:
         elif kind == K.ARRIVED:
             text = f"Task {task_id}: {robot} arrived at {task.goal_id if task else 'its station'}"
         elif kind == K.COMPLETED:
-            colour, text = "completed", f"Task {task_id} completed: {where}"
+            colour, text = NoticeKind.COMPLETED, f"Task {task_id} completed: {where}"
         elif kind == K.FAILED:
             reason = detail or (task.reason if task else None) or "no reason given"
-            colour, text = "failed", f"Task {task_id} FAILED ({where}): {reason}"
+            colour, text = NoticeKind.FAILED, f"Task {task_id} FAILED ({where}): {reason}"
             batch.reasons[task_id] = reason
             batch.alerts.append(Alert(t, robot, task_id, f"task failed: {reason}", key=f"failed:{task_id}"))
         elif kind == K.CANCELLED:
             reason = detail or (task.reason if task else None) or "cancelled"
-            colour, text = "cancelled", f"Task {task_id} cancelled ({where}): {reason}"
+            colour, text = NoticeKind.CANCELLED, f"Task {task_id} cancelled ({where}): {reason}"
             batch.reasons[task_id] = reason
         elif kind == K.PREEMPTED:
             cause = detail or "preempted"
-            colour, text = "warning", f"Task {task_id} back to pending ({where}): {cause}"
+            colour, text = NoticeKind.WARNING, f"Task {task_id} back to pending ({where}): {cause}"
             batch.reasons[task_id] = f"{cause} at {at}"
         elif kind == K.REPRIORITISED:
             text = f"Task {task_id} priority {detail or 'changed'} ({where})"
         elif kind == K.RESTORED:
-            colour, text = "warning", f"Task {task_id} pending again after a restart ({where})"
+            colour, text = NoticeKind.WARNING, f"Task {task_id} pending again after a restart ({where})"
             batch.reasons[task_id] = detail or "was ongoing when the console stopped"
         elif kind == K.REASSIGNED:
-            colour, text = "warning", f"Task {task_id} moved to {robot}" + (f": {detail}" if detail else "")
+            colour, text = NoticeKind.WARNING, f"Task {task_id} moved to {robot}" + (f": {detail}" if detail else "")
         else:
             text = None
         if text is not None:
@@ -171,18 +172,18 @@ class EventFeed:
         kind, robot, t = event.change, event.robot, event.t_s
         if kind == K.EMERGENCY_STOP:
             batch.emergency_stop = True
-            batch.notices.append(Notice(t, "estop", "EMERGENCY STOP engaged: every robot halted, "
+            batch.notices.append(Notice(t, NoticeKind.ESTOP, "EMERGENCY STOP engaged: every robot halted, "
                                                     "no task starts until it is released"))
         elif kind == K.EMERGENCY_RELEASED:
             batch.emergency_stop = False
-            batch.notices.append(Notice(t, "estop", "Emergency stop released: robots carry on"))
+            batch.notices.append(Notice(t, NoticeKind.ESTOP, "Emergency stop released: robots carry on"))
         elif kind == K.ROBOT_PAUSED:
-            batch.notices.append(Notice(t, "warning", f"{robot} paused by the operator", robot))
+            batch.notices.append(Notice(t, NoticeKind.WARNING, f"{robot} paused by the operator", robot))
         elif kind == K.ROBOT_RESUMED:
-            batch.notices.append(Notice(t, "info", f"{robot} resumed", robot))
+            batch.notices.append(Notice(t, NoticeKind.INFO, f"{robot} resumed", robot))
         elif kind == K.OUT_OF_SERVICE:
-            batch.notices.append(Notice(t, "warning", f"{robot} out of service: it takes no new tasks", robot))
+            batch.notices.append(Notice(t, NoticeKind.WARNING, f"{robot} out of service: it takes no new tasks", robot))
         elif kind == K.BACK_IN_SERVICE:
-            batch.notices.append(Notice(t, "info", f"{robot} back in service", robot))
+            batch.notices.append(Notice(t, NoticeKind.INFO, f"{robot} back in service", robot))
         else:
             log.debug("fleet event not shown: %r", event)

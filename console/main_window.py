@@ -35,7 +35,7 @@ from console.destinations import DestinationCheck
 from console.event_feed import Alert, EventFeed, out_of_service_robots
 from console.fleet_toolbar import FleetToolbar
 from console.map_view import MapPanel
-from console.notifications import NotificationLog
+from console.notifications import NoticeKind, NotificationLog
 from console.robot_tab import RobotTab
 from console.sim_worker import SimController
 from console.task_actions import attach_task_menu
@@ -392,7 +392,7 @@ class MainWindow(QMainWindow):
             tab.track_tasks(tasks)
         if tasks:
             n = len(tasks)
-            self.notifications.add("info", f"Restored {n} task{'s' if n != 1 else ''} from the database; "
+            self.notifications.add(NoticeKind.INFO, f"Restored {n} task{'s' if n != 1 else ''} from the database; "
                                            "times marked ↶ are from an earlier run (the sim clock restarts at 0:00)",
                                    0.0, datetime.now())
 
@@ -410,7 +410,7 @@ class MainWindow(QMainWindow):
         batch = self.feed.read(snap.events, self.model.task, snap.sim_time_s)
         for notice in batch.notices:
             self.notifications.add(notice.kind, notice.text, notice.time_s, self.wall_time_of(notice.time_s))
-            if notice.kind in ("failed", "estop"):
+            if notice.kind in (NoticeKind.FAILED, NoticeKind.ESTOP):
                 self.statusBar().showMessage(notice.text, 8000)
         if batch.reasons:
             self.model.set_reasons(batch.reasons)
@@ -468,14 +468,14 @@ class MainWindow(QMainWindow):
         elif isinstance(origin, RobotTab):
             origin.show_command_error(message)
         self.statusBar().showMessage(f"Refused: {message}", 8000)
-        self.notifications.add("error", f"Refused: {message}", self._now_s(), datetime.now())
+        self.notifications.add(NoticeKind.ERROR, f"Refused: {message}", self._now_s(), datetime.now())
 
     def _on_failed(self, message: str) -> None:
         self.failure = message
         self.loading.hide()
         self.banner.setText(message)
         self.banner.show()
-        self.notifications.add("error", message, self._now_s(), datetime.now())
+        self.notifications.add(NoticeKind.ERROR, message, self._now_s(), datetime.now())
         self.statusBar().showMessage(message)
         self.failed.emit(message)
 

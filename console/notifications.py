@@ -3,6 +3,7 @@ stamped with the event's own sim time and the time of day (see console.event_fee
 
 from __future__ import annotations
 
+import enum
 from datetime import datetime
 
 from PySide6.QtCore import Qt
@@ -11,8 +12,22 @@ from PySide6.QtWidgets import QListWidget, QListWidgetItem, QWidget
 
 from console.task_table_model import format_time_s
 
-_KIND_COLORS = {"completed": "#1b5e20", "failed": "#b71c1c", "cancelled": "#455a64", "error": "#b71c1c",
-                "warning": "#e65100", "estop": "#b71c1c", "info": "#263238"}
+
+class NoticeKind(enum.StrEnum):
+    """What a notification is about, which sets its colour (the console's own classes)."""
+
+    COMPLETED = "completed"  # a task completed
+    FAILED = "failed"  # a task failed, or a collision
+    CANCELLED = "cancelled"  # a task was cancelled
+    WARNING = "warning"  # worth a look: preempted, restored, reassigned, paused, out of service, ...
+    ESTOP = "estop"  # the emergency stop engaged or released (bold)
+    INFO = "info"  # everything else the fleet did
+    ERROR = "error"  # a refused command, or the simulation failed
+
+
+_KIND_COLORS = {NoticeKind.COMPLETED: "#1b5e20", NoticeKind.FAILED: "#b71c1c", NoticeKind.CANCELLED: "#455a64",
+                NoticeKind.ERROR: "#b71c1c", NoticeKind.WARNING: "#e65100", NoticeKind.ESTOP: "#b71c1c",
+                NoticeKind.INFO: "#263238"}
 MAX_ENTRIES = 2000
 KIND_ROLE = Qt.ItemDataRole.UserRole
 TIME_ROLE = Qt.ItemDataRole.UserRole + 1
@@ -39,13 +54,13 @@ class NotificationLog(QListWidget):
         self.setUniformItemSizes(True)
         self.setTextElideMode(Qt.TextElideMode.ElideRight)
 
-    def add(self, kind: str, text: str, sim_time_s: float | None = None, wall: datetime | None = None) -> None:
+    def add(self, kind: NoticeKind, text: str, sim_time_s: float | None = None, wall: datetime | None = None) -> None:
         item = QListWidgetItem(f"{stamp(sim_time_s, wall)}{text}")
         item.setToolTip(item.text())
         item.setData(KIND_ROLE, kind)
         item.setData(TIME_ROLE, sim_time_s)
-        item.setForeground(QBrush(QColor(_KIND_COLORS.get(kind, _KIND_COLORS["info"]))))
-        if kind == "estop":
+        item.setForeground(QBrush(QColor(_KIND_COLORS[kind])))
+        if kind is NoticeKind.ESTOP:
             font = item.font()
             font.setBold(True)
             item.setFont(font)

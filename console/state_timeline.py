@@ -1,7 +1,7 @@
 """A robot's states over sim time: one lane coloured by state, with a time axis and a legend.
 
-Fed from snapshot events (``event == "state"``: the robot entered ``to`` at time ``t``) and the
-current sim time; painted with QPainter over the last `window_s` seconds of sim time.
+Fed from the snapshots' `StateEvent`s (the robot entered `dest` at `t_s`) and the current sim
+time; painted with QPainter over the last `window_s` seconds of sim time.
 """
 
 from __future__ import annotations
