@@ -6,15 +6,18 @@ from __future__ import annotations
 
 import math
 from collections.abc import Iterable
-from typing import Any
 
 import numpy as np
 from scipy import ndimage
 
-from console import world_info
+from console.robot_footprint import footprint_of
+from fsm.config.fleet_config import Station
+from fsm.robot_fsm import RobotState
 from sim.contract.snapshot import RobotSnapshot
+from sim.maps.occupancy_grid import OccupancyGrid
+from sim.world.world_info import WorldInfo
 
-PARKED_STATES = ("WAIT_FOR_GOAL", "PAUSED")
+PARKED_STATES = frozenset({RobotState.WAIT_FOR_GOAL, RobotState.PAUSED})
 """States of a robot that stands where it is until told otherwise."""
 PARKED_CLEARANCE_M = 0.3
 """A robot this close to a station beyond its own footprint is parked on it [m]."""
@@ -22,26 +25,21 @@ STATION_SNAP_M = 0.5
 """A station this close to free space counts as reachable through it [m]."""
 
 
-def inscribed_radius_m(footprint: tuple[str, float, float]) -> float:
-    kind, a, b = footprint
-    return a if kind == "circle" else min(a, b) / 2.0
-
-
 class DestinationCheck:
     """Knows the map's free space; `warning()` says what is wrong with a destination, if anything."""
 
     def __init__(self) -> None:
         self._clearance_m: np.ndarray | None = None  # distance to the nearest wall, per cell [m]
-        self._grid: Any = None
+        self._grid: OccupancyGrid | None = None
         self._components: dict[float, np.ndarray] = {}
-        self._stations: dict[str, world_info.StationInfo] = {}
+        self._stations: dict[str, Station] = {}
 
-    def set_world(self, world: Any) -> None:
+    def set_world(self, world: WorldInfo) -> None:
         grid = world.grid
         self._grid = grid
         self._clearance_m = ndimage.distance_transform_edt(~np.asarray(grid.occupied, dtype=bool)) * grid.resolution_m
         self._components.clear()
-        self._stations = {s.id: s for s in world_info.stations(world)}
+        self._stations = dict(world.stations)
 
     def warning(self, robot: str | None, station: str, robots: Iterable[RobotSnapshot]) -> str | None:
         """One sentence for the operator, or None when the destination looks fine."""
@@ -52,7 +50,8 @@ class DestinationCheck:
         for r in robots:
             if r.name == robot or r.state not in PARKED_STATES:
                 continue
-            if math.hypot(r.x_m - st.x_m, r.y_m - st.y_m) <= inscribed_radius_m(r.footprint) + PARKED_CLEARANCE_M:
+            reach_m = footprint_of(r.footprint).inscribed_radius_m + PARKED_CLEARANCE_M
+            if math.hypot(r.x_m - st.x_m, r.y_m - st.y_m) <= reach_m:
                 return f"{r.name} is parked at {station}"
         me = next((r for r in robots if r.name == robot), None)
         if me is not None and not self.reachable(me, st.x_m, st.y_m):
@@ -63,7 +62,7 @@ class DestinationCheck:
         """Whether free space wide enough for the robot's inscribed disc joins it to (x, y)."""
         if self._clearance_m is None:
             return True
-        radius = round(inscribed_radius_m(robot.footprint), 2)
+        radius = round(footprint_of(robot.footprint).inscribed_radius_m, 2)
         labels = self._components.get(radius)
         if labels is None:
             labels, _ = ndimage.label(self._clearance_m > radius)
@@ -74,6 +73,8 @@ class DestinationCheck:
 
     def _labels_near(self, labels: np.ndarray, x_m: float, y_m: float, within_m: float) -> set[int]:
         g = self._grid
+        if g is None:
+            return set()
         ix = int((x_m - g.origin_x_m) / g.resolution_m)
         iy = int((y_m - g.origin_y_m) / g.resolution_m)
         n = max(1, int(within_m / g.resolution_m))

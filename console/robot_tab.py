@@ -8,7 +8,10 @@ controls (pause/resume, cancel the ongoing task, cancel or re-prioritise a queue
 
 from __future__ import annotations
 
-from PySide6.QtCore import Qt, Signal
+from collections.abc import Iterable, Sequence
+from typing import Any, TypeVar
+
+from PySide6.QtCore import QModelIndex, Qt, Signal
 from PySide6.QtWidgets import (
     QAbstractItemView,
     QComboBox,
@@ -36,13 +39,14 @@ from console.task_table_model import (
 )
 from console.tasks_view import make_task_table
 from fsm.constants import PRIORITY_MAX, PRIORITY_MIN
+from fsm.robot_fsm import RobotState
 from fsm.task import Task, TaskStatus
 from sim.contract.commands import CancelTask, PauseRobot, Reprioritise, ResumeRobot, SetOutOfService
 from sim.contract.snapshot import RobotSnapshot
 
 QUEUE_COLUMNS = ("#", "ID", "Station", "Type", "Priority", "Wait (s)", "Assigned")
-GIVING_WAY_STATES = ("YIELD", "PASS")
 _FINAL = (TaskStatus.COMPLETED, TaskStatus.CANCELLED, TaskStatus.FAILED)
+_W = TypeVar("_W", bound=QWidget)
 
 
 def _format_duration(seconds: float) -> str:
@@ -59,14 +63,15 @@ class RobotTab(QWidget):
     command_requested = Signal(object)
     """The operator asked for a command (PauseRobot, ResumeRobot, CancelTask, Reprioritise)."""
 
-    def __init__(self, name: str, model: TaskTableModel, state_graph: dict, parent: QWidget | None = None) -> None:
+    def __init__(self, name: str, model: TaskTableModel, state_graph: dict[str, Any],
+                 parent: QWidget | None = None) -> None:
         super().__init__(parent)
         self.name = name
         self._model = model
         self.setObjectName(f"robotTab_{name}")
         self._robot: RobotSnapshot | None = None
         self._sim_time_s = 0.0
-        self._queue_key: tuple = ()
+        self._queue_key: tuple[object, ...] = ()
         self._queue_ids: list[int] = []
 
         # --- status -------------------------------------------------------------------------------
@@ -204,38 +209,37 @@ class RobotTab(QWidget):
         self._selection_changed()
         self._show_state(None)
 
-    def _named(self, widget, prefix: str):
+    def _named(self, widget: _W, prefix: str) -> _W:
         widget.setObjectName(f"{prefix}_{self.name}")
         return widget
 
     # --- feeding -------------------------------------------------------------------------------------
     def update_robot(self, robot: RobotSnapshot, sim_time_s: float) -> None:
         """Show the robot's latest snapshot (called at most at the snapshot rate)."""
-        first = self._robot is None
         previous = self._robot
         self._robot = robot
         self._sim_time_s = sim_time_s
-        if first:
+        if previous is None:
             self.timeline.add_transition(robot.state_since_s, robot.state)
         elif previous.state != robot.state and self.timeline.current_state() != robot.state:
             # the event stream is the source of the timeline; this covers a missed event
             self.timeline.add_transition(robot.state_since_s, robot.state)
         self.timeline.set_now(sim_time_s)
-        if first or previous.state != robot.state:
+        if previous is None or previous.state != robot.state:
             self._show_state(robot.state)
             self.diagram.set_active_state(robot.state)
         self.state_time_label.setText(f"for {_format_duration(sim_time_s - robot.state_since_s)}")
         self.motion_label.setText(f"{robot.speed_mps:.2f} m/s · driven {robot.path_length_m:.1f} m")
-        if robot.state in GIVING_WAY_STATES and robot.giving_way_to:
+        if robot.state.gives_way and robot.giving_way_to:
             prio = "" if robot.giving_way_priority is None else f" (priority {robot.giving_way_priority})"
-            verb = "Yielding to" if robot.state == "YIELD" else "Letting pass"
+            verb = "Yielding to" if robot.state == RobotState.YIELD else "Letting pass"
             self.giving_way_label.setText(f"{verb} <b>{robot.giving_way_to}</b>{prio}")
         else:
             self.giving_way_label.setText("")
         self._show_ongoing()
         self._refresh_queue()
 
-    def track_tasks(self, tasks) -> None:
+    def track_tasks(self, tasks: Iterable[Task]) -> None:
         """Pick this robot's finished tasks out of a batch of task records."""
         mine = [t for t in tasks if t.robot_name == self.name and t.status in _FINAL]
         if mine:
@@ -265,7 +269,7 @@ class RobotTab(QWidget):
         """The tab's splitters (their positions are saved with the window's)."""
         return list(self._splitters)
 
-    def task_views(self) -> list:
+    def task_views(self) -> list[QAbstractItemView]:
         """The tables that show tasks (each gets the task context menu)."""
         return [self.queue_view, self.finished_view]
 
@@ -282,7 +286,7 @@ class RobotTab(QWidget):
         self.state_label.setStyleSheet(
             f"QLabel {{ background: {state_color(state)}; color: {state_text_color(state)}; font-weight: bold;"
             " padding: 6px 10px; border-radius: 4px; }")
-        paused = state == "PAUSED"
+        paused = state == RobotState.PAUSED
         self.pause_button.setText("Resume this robot" if paused else "Pause this robot")
 
     def _show_ongoing(self) -> None:
@@ -337,7 +341,7 @@ class RobotTab(QWidget):
         view.setUpdatesEnabled(True)
         self._selection_changed()
 
-    def _tasks_changed(self, top_left, bottom_right, roles=()) -> None:
+    def _tasks_changed(self, top_left: QModelIndex, bottom_right: QModelIndex, roles: Sequence[int] = ()) -> None:
         if not self._queue_ids or self._robot is None:
             return
         rows = range(top_left.row(), bottom_right.row() + 1)
@@ -351,7 +355,9 @@ class RobotTab(QWidget):
         rows = self.queue_view.selectionModel().selectedRows()
         if not rows:
             return None
-        return self.queue_view.item(rows[0].row(), 0).data(Qt.ItemDataRole.UserRole)
+        item = self.queue_view.item(rows[0].row(), 0)
+        task_id = None if item is None else item.data(Qt.ItemDataRole.UserRole)
+        return None if task_id is None else int(task_id)
 
     def _selection_changed(self) -> None:
         task_id = self._selected_task_id()
@@ -366,7 +372,7 @@ class RobotTab(QWidget):
 
     def _toggle_pause(self) -> None:
         self.feedback_label.clear()
-        paused = self._robot is not None and self._robot.state == "PAUSED"
+        paused = self._robot is not None and self._robot.state == RobotState.PAUSED
         self.command_requested.emit(ResumeRobot(self.name) if paused else PauseRobot(self.name))
 
     def _toggle_service(self) -> None:
