@@ -33,14 +33,16 @@ from sim.traffic.claims import (
     CLAIM_MARGIN_M,
     ClaimGrid,
     ClaimResult,
-    resample_path,
     resolve_claims,
 )
+from sim.traffic.explain import waiting_reason
 from sim.traffic.geometry import distance_to_polyline
 from sim.traffic.giving_way import GiveWayAction, GivingWay
-from sim.traffic.refuge import Keepout, find_refuge
+from sim.traffic.refuge import Keepout
 from sim.traffic.robot_claims import claim_request, speed_cap_mps
+from sim.traffic.station_queue import StationQueues
 from sim.traffic.wait_for import chain, cycles
+from sim.traffic.way_out import KEEPOUT_QUANTUM_M, corridor_keepout, in_corridor, refuge_route
 
 log = logging.getLogger(__name__)
 
@@ -56,14 +58,9 @@ YIELD_RETRY_S = 2.0  # a robot that found no refuge looks again this often
 MAKE_ROOM_RADIUS_M = 2.0  # ... and the waiting robots this near it move away to make it room
 MAKE_ROOM_GAP_M = 0.8  # ... this much farther than touching
 REPLAN_AROUND_EVERY_S = 5.0  # planning around a robot that cannot move, at most this often
-KEEPOUT_AHEAD_M = 10.0  # a refuge keeps out of this much of the other robot's path [m]
-KEEPOUT_QUANTUM_M = 0.1  # claim cells are this coarse: refuges keep this much more away [m]
 # A robot in the way is planned around with this much room beyond its footprint.
 BLOCKED_ROBOT_MARGIN_M = 0.15
 BLOCKING_SEARCH_RADIUS_M = 3.0
-# One robot at a station at a time: another robot bound for it that comes this near waits at a
-# spot off the way (ours).
-STATION_QUEUE_RADIUS_M = 3.0
 
 
 class TrafficStage:
@@ -77,6 +74,7 @@ class TrafficStage:
         self._order = list(robots)
         self._grid = grid
         self._stations = stations
+        self._queues = StationQueues(robots, stations)
         self._poses = poses
         self._emit = emit
         self._count = count_decision
@@ -255,39 +253,14 @@ class TrafficStage:
             self._give_way(c.name, a, now_s, rows, ranks, (self._keepout(a, c.name, rows), room), on_decided)
 
     def _refuge(self, b: str, a: str, rows: Rows, keepouts: tuple[Keepout, ...]) -> np.ndarray | None:
-        rb, ra = self.robots[b], self.robots[a]
-        pa = rows[ra.index]
-        others = [(rows[o.index][0], rows[o.index][1], o.nav.footprint.bounding_radius_m)
-                  for o in self._order if o.name not in (a, b)]
-        # the route keeps as far from the other's body as their claims need to stay apart
-        avoid = (pa[0], pa[1], ra.nav.footprint.bounding_radius_m + 2.0 * CLAIM_MARGIN_M + KEEPOUT_QUANTUM_M)
-        pb = rows[rb.index]
-        # the refuge keeps the planner's margin off walls too: a robot parked against a corner
-        # could not leave it again without its lidar stopping it
-        radius = rb.nav.planner.robot_radius_m + 0.5 * rb.nav.planner.margin_m
         failed = [xy for xy, until in self._failed_refuges.get(b, []) if until > self._now_s]
-        fp = rb.nav.footprint
-        spot = radius if fp.is_circle else max(radius, fp.bounding_radius_m + 0.05)
-        return find_refuge(self._grid, rb.nav.planner, (pb[0], pb[1]), radius, keepouts, others, avoid, failed,
-                           spot_radius_m=spot)
+        return refuge_route(self._grid, self.robots[b], self.robots[a], self._order, rows, keepouts, failed)
 
     def _keepout(self, a: str, b: str, rows: Rows) -> Keepout:
-        """`a`'s corridor ahead, as far from it as `b`'s centre must stay."""
-        ra, rb = self.robots[a], self.robots[b]
-        pa = rows[ra.index]
-        path = ra.nav.remaining_path(pa[0], pa[1]) if ra.nav.path is not None else np.zeros((0, 2))
-        pts = np.vstack([[pa[0], pa[1]], path]) if len(path) else np.array([[pa[0], pa[1]]])
-        pts = resample_path(pts, KEEPOUT_AHEAD_M) if len(pts) > 1 else pts
-        fb = rb.nav.footprint
-        across_b = fb.radius_m if fb.is_circle else fb.half_width_m
-        clearance = ra.nav.footprint.half_width_m + across_b + 2.0 * CLAIM_MARGIN_M + KEEPOUT_QUANTUM_M
-        return Keepout(pts, clearance)
+        return corridor_keepout(self.robots[a], self.robots[b], rows)
 
     def _in_corridor(self, a: str, b: str, rows: Rows) -> bool:
-        """Whether `a` stands in `b`'s corridor ahead (it would block it, head-on or from behind)."""
-        ko = self._keepout(b, a, rows)
-        p = rows[self.robots[a].index]
-        return len(ko.path_xy) > 1 and distance_to_polyline(p[0], p[1], ko.path_xy) < ko.clearance_m
+        return in_corridor(self.robots[a], self.robots[b], rows)
 
     def _plan_around(self, a: str, b: str, now_s: float, rows: Rows) -> None:
         """`b` cannot move out of `a`'s way: `a` plans around it (not too often)."""
@@ -319,76 +292,22 @@ class TrafficStage:
             self._emit(DeadlockEvent(now_s, tuple(cycle), loser, "backs out" if ok else "no refuge"))
 
     # ---- stations ---------------------------------------------------------------------------------
-    def _bound_for(self, station: str) -> list[SimRobot]:
-        return [r for r in self._order if r.machine.current_goal_id == station and r.machine.state.in_task]
-
-    def _near(self, r: SimRobot, station: str, rows: Rows) -> bool:
-        sx, sy = self._stations[station]
-        p = rows[r.index]
-        return math.hypot(p[0] - sx, p[1] - sy) <= STATION_QUEUE_RADIUS_M
-
-    def _holder(self, station: str, rows: Rows, ranks: Ranks) -> SimRobot | None:
-        """The robot the station is for now: the one working there, else the most urgent near it
-        that is not queueing."""
-        bound = self._bound_for(station)
-        working = [r for r in bound if r.machine.state == RobotState.EXECUTING_GOAL]
-        if working:
-            return working[0]
-        near = [r for r in bound if self._near(r, station, rows) and
-                (self.giving.get(r.name) is None or self.giving[r.name].action is not GiveWayAction.QUEUE)]
-        return min(near, key=lambda r: ranks[r.name]) if near else None
-
     def _queue_at_stations(self, now_s: float, rows: Rows, ranks: Ranks, on_decided: Callable[[str], None]) -> None:
-        bound: dict[str, int] = {}
-        for r in self._order:
-            goal = r.machine.current_goal_id
-            if goal is not None and r.machine.state.in_task:
-                bound[goal] = bound.get(goal, 0) + 1
-        for station in (s for s, n in bound.items() if n > 1 and s in self._stations):
-            holder = self._holder(station, rows, ranks)
-            if holder is None:
-                continue
-            for r in self._bound_for(station):
-                if r is holder or r.name in self.giving or r.machine.state != RobotState.NAVIGATE_TO_GOAL:
-                    continue
-                if not self._near(r, station, rows):
-                    continue
-                sx, sy = self._stations[station]
-                fp = r.nav.footprint
-                own = self._keepout(r.name, holder.name, rows)  # its own way in: the holder's way out
-                at_station = Keepout(np.array([[sx, sy]]), holder.nav.footprint.bounding_radius_m +
-                                     fp.bounding_radius_m + 2.0 * CLAIM_MARGIN_M + KEEPOUT_QUANTUM_M)
-                self._give_way(r.name, holder.name, now_s, rows, ranks, (own, at_station), on_decided, station)
+        for r, holder, station in self._queues.to_queue(rows, ranks, self.giving):
+            sx, sy = self._stations[station]
+            own = self._keepout(r.name, holder.name, rows)  # its own way in: the holder's way out
+            at_station = Keepout(np.array([[sx, sy]]), holder.nav.footprint.bounding_radius_m +
+                                 r.nav.footprint.bounding_radius_m + 2.0 * CLAIM_MARGIN_M + KEEPOUT_QUANTUM_M)
+            self._give_way(r.name, holder.name, now_s, rows, ranks, (own, at_station), on_decided, station)
 
     def _station_free_for(self, name: str, station: str, rows: Rows) -> bool:
-        """Whether `name`, queueing for `station`, may go: nobody works there or heads in, and no
-        more urgent robot queues for it."""
-        others = [r for r in self._bound_for(station) if r.name != name]
-        for r in others:
-            gw = self.giving.get(r.name)
-            queued = gw is not None and gw.action is GiveWayAction.QUEUE
-            if r.machine.state == RobotState.EXECUTING_GOAL or (not queued and self._near(r, station, rows)):
-                return False
-        mine = self._rank(self.robots[name], rows[self.robots[name].index])
-        return all(self._rank(r, rows[r.index]) > mine for r in others
-                   if (gw := self.giving.get(r.name)) is not None and gw.station == station)
+        ranks = {r.name: self._rank(r, rows[r.index]) for r in self._order}
+        return self._queues.free_for(name, station, rows, ranks, self.giving)
 
     def reason(self, name: str) -> str | None:
         """Why the robot waits, in words (None: it does not)."""
-        gw = self.giving.get(name)
-        if gw is not None and gw.station is not None:
-            return f"waiting for station {gw.station} (occupied by {gw.for_robot})"
-        if gw is not None:
-            verb = {GiveWayAction.YIELD: "yielding to", GiveWayAction.MAKE_WAY: "making way for"}.get(gw.action, "")
-            return f"{verb} {self._who(gw.for_robot)}"
-        other = self.waits_for.get(name)
-        if other is None:
-            return None
-        return "waiting for " + ", which waits for ".join(self._who(n) for n in self.waiting_chain(name)[1:])
-
-    def _who(self, name: str) -> str:
-        prio = self.robots[name].machine.priority
-        return name if prio is None else f"{name} (p{prio})"
+        return waiting_reason(name, self.giving.get(name), self.waiting_chain(name) if name in self.waits_for else [],
+                              {n: r.machine.priority for n, r in self.robots.items()})
 
     # ---- releases --------------------------------------------------------------------------------
     def _release(self, now_s: float, rows: Rows, on_decided: Callable[[str], None]) -> None:

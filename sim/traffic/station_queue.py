@@ -1,0 +1,80 @@
+"""One robot at a station at a time (ours): who the station is for, who queues, who goes next.
+
+Decisions only: the traffic stage sends the queueing robots to a spot off the way and back.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Sequence
+
+from fsm.robot_fsm import RobotState
+from sim.motion.sim_robot import SimRobot
+from sim.traffic.giving_way import GiveWayAction, GivingWay
+
+# Another robot bound for an occupied station that comes this near waits at a spot off the way.
+STATION_QUEUE_RADIUS_M = 3.0
+
+Rows = list[list[float]]
+Ranks = Mapping[str, tuple[float, ...]]
+
+
+class StationQueues:
+    """The fleet's robots and the stations they work at."""
+
+    def __init__(self, robots: Sequence[SimRobot], stations: Mapping[str, tuple[float, float]]) -> None:
+        self._order = list(robots)
+        self._stations = stations
+
+    def bound_for(self, station: str) -> list[SimRobot]:
+        return [r for r in self._order if r.machine.current_goal_id == station and r.machine.state.in_task]
+
+    def near(self, r: SimRobot, station: str, rows: Rows) -> bool:
+        sx, sy = self._stations[station]
+        p = rows[r.index]
+        return math.hypot(p[0] - sx, p[1] - sy) <= STATION_QUEUE_RADIUS_M
+
+    def holder(self, station: str, rows: Rows, ranks: Ranks, giving: Mapping[str, GivingWay]) -> SimRobot | None:
+        """The robot the station is for now: the one working there, else the most urgent near it
+        that is not queueing."""
+        bound = self.bound_for(station)
+        working = [r for r in bound if r.machine.state == RobotState.EXECUTING_GOAL]
+        if working:
+            return working[0]
+        near = [r for r in bound if self.near(r, station, rows) and not _queued(giving.get(r.name))]
+        return min(near, key=lambda r: ranks[r.name]) if near else None
+
+    def to_queue(self, rows: Rows, ranks: Ranks,
+                 giving: Mapping[str, GivingWay]) -> list[tuple[SimRobot, SimRobot, str]]:
+        """(robot, holder, station) for each robot that should queue now."""
+        bound: dict[str, int] = {}
+        for r in self._order:
+            goal = r.machine.current_goal_id
+            if goal is not None and r.machine.state.in_task:
+                bound[goal] = bound.get(goal, 0) + 1
+        out = []
+        for station in (s for s, n in bound.items() if n > 1 and s in self._stations):
+            holder = self.holder(station, rows, ranks, giving)
+            if holder is None:
+                continue
+            for r in self.bound_for(station):
+                if r is holder or r.name in giving or r.machine.state != RobotState.NAVIGATE_TO_GOAL:
+                    continue
+                if self.near(r, station, rows):
+                    out.append((r, holder, station))
+        return out
+
+    def free_for(self, name: str, station: str, rows: Rows, ranks: Ranks, giving: Mapping[str, GivingWay]) -> bool:
+        """Whether `name`, queueing for `station`, may go: nobody works there or heads in, and no
+        more urgent robot queues for it."""
+        others = [r for r in self.bound_for(station) if r.name != name]
+        for r in others:
+            if r.machine.state == RobotState.EXECUTING_GOAL or \
+                    (not _queued(giving.get(r.name)) and self.near(r, station, rows)):
+                return False
+        return all(ranks[r.name] > ranks[name] for r in others
+                   if (gw := giving.get(r.name)) is not None and gw.station == station)
+
+
+def _queued(gw: GivingWay | None) -> bool:
+    return gw is not None and gw.action is GiveWayAction.QUEUE

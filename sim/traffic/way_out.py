@@ -1,0 +1,56 @@
+"""Where a robot in another's way may go: the other's corridor to keep out of, and the route out."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+
+from sim.maps.occupancy_grid import OccupancyGrid
+from sim.motion.sim_robot import SimRobot
+from sim.traffic.claims import CLAIM_MARGIN_M, resample_path
+from sim.traffic.geometry import distance_to_polyline
+from sim.traffic.refuge import Keepout, find_refuge
+
+KEEPOUT_AHEAD_M = 10.0  # a refuge keeps out of this much of the other robot's path [m]
+KEEPOUT_QUANTUM_M = 0.1  # claim cells are this coarse: refuges keep this much more away [m]
+RECT_TURN_ROOM_M = 0.05  # a rectangular robot's refuge leaves it this much room to turn [m]
+
+Rows = list[list[float]]
+
+
+def corridor_keepout(ra: SimRobot, rb: SimRobot, rows: Rows) -> Keepout:
+    """`ra`'s corridor ahead, and how far from it `rb`'s centre must stay for their claims to part."""
+    pa = rows[ra.index]
+    path = ra.nav.remaining_path(pa[0], pa[1]) if ra.nav.path is not None else np.zeros((0, 2))
+    pts = np.vstack([[pa[0], pa[1]], path]) if len(path) else np.array([[pa[0], pa[1]]])
+    pts = resample_path(pts, KEEPOUT_AHEAD_M) if len(pts) > 1 else pts
+    fb = rb.nav.footprint
+    across_b = fb.radius_m if fb.is_circle else fb.half_width_m
+    clearance = ra.nav.footprint.half_width_m + across_b + 2.0 * CLAIM_MARGIN_M + KEEPOUT_QUANTUM_M
+    return Keepout(pts, clearance)
+
+
+def in_corridor(ra: SimRobot, rb: SimRobot, rows: Rows) -> bool:
+    """Whether `ra` stands in `rb`'s corridor ahead (it would block it, head-on or from behind)."""
+    ko = corridor_keepout(rb, ra, rows)
+    p = rows[ra.index]
+    return len(ko.path_xy) > 1 and distance_to_polyline(p[0], p[1], ko.path_xy) < ko.clearance_m
+
+
+def refuge_route(grid: OccupancyGrid, rb: SimRobot, ra: SimRobot, robots: Sequence[SimRobot], rows: Rows,
+                 keepouts: tuple[Keepout, ...], failed: Sequence[tuple[float, float]]) -> np.ndarray | None:
+    """`rb`'s route to a refuge out of the keep-outs, keeping off `ra`, the other robots and the
+    spots it `failed` to reach a moment ago; None when there is none."""
+    pa, pb = rows[ra.index], rows[rb.index]
+    others = [(rows[o.index][0], rows[o.index][1], o.nav.footprint.bounding_radius_m)
+              for o in robots if o.name not in (ra.name, rb.name)]
+    # the route keeps as far from the other's body as their claims need to stay apart
+    avoid = (pa[0], pa[1], ra.nav.footprint.bounding_radius_m + 2.0 * CLAIM_MARGIN_M + KEEPOUT_QUANTUM_M)
+    # the refuge keeps half the planner's margin off walls too: a robot parked against a corner
+    # could not leave it again without its lidar stopping it
+    radius = rb.nav.planner.robot_radius_m + 0.5 * rb.nav.planner.margin_m
+    fp = rb.nav.footprint
+    spot = radius if fp.is_circle else max(radius, fp.bounding_radius_m + RECT_TURN_ROOM_M)
+    return find_refuge(grid, rb.nav.planner, (pb[0], pb[1]), radius, keepouts, others, avoid, failed,
+                       spot_radius_m=spot)
