@@ -28,6 +28,7 @@ from fsm.task import Task
 from sim.contract.commands import Command
 from sim.contract.engine_api import EngineAPI
 from sim.contract.events import EngineEvent
+from sim.contract.real_time import real_time_factor
 from sim.contract.snapshot import Changes, Snapshot
 
 log = logging.getLogger(__name__)
@@ -245,7 +246,7 @@ class SimWorker(QObject):
         now = time.perf_counter()
         wall = now - self._rtf_wall_start_s
         if wall >= 0.5:  # the factor achieved over the last half second or more
-            self._rtf = (snap.sim_time_s - self._rtf_sim_start_s) / wall
+            self._rtf = real_time_factor(snap.sim_time_s - self._rtf_sim_start_s, wall)
             self._rtf_wall_start_s, self._rtf_sim_start_s = now, snap.sim_time_s
         elif self._paused:
             self._rtf = 0.0

@@ -9,6 +9,7 @@ from typing import Any
 
 from fsm.config.errors import ConfigError
 from sim.contract.events import write_jsonl
+from sim.contract.real_time import real_time_factor
 from sim.engine.engine import Engine
 
 
@@ -42,7 +43,7 @@ def summary(engine: Engine, wall_time_s: float) -> dict[str, Any]:
         "traffic_rules": engine.scenario.options.traffic_rules,
         "sim_time_s": round(sim_time, 6),
         "wall_time_s": round(wall_time_s, 3),
-        "real_time_factor": round(sim_time / wall_time_s, 2) if wall_time_s > 0 else None,
+        "real_time_factor": round(real_time_factor(sim_time, wall_time_s), 2) if wall_time_s > 0 else None,
         "finished": engine.finished,
         "collisions": {"robot_robot": m.robot_robot_collisions, "robot_wall": m.robot_wall_collisions},
         "robots": robots,

@@ -47,6 +47,7 @@ def run(args: argparse.Namespace) -> int:
     scenario = load_scenario(args.scenario)
     store = open_task_store(args.db) if args.db is not None else None  # locked, damaged: refused here
     try:
+        from sim.contract.real_time import real_time_factor
         from sim.engine.engine import Engine
         from sim.engine.metrics import WallClock, ensure_output_dir, write_outputs
 
@@ -66,7 +67,7 @@ def run(args: argparse.Namespace) -> int:
         tasks = e.fleet.manager.tasks()
         done = sum(t.status.is_final for t in tasks)
         wall = clock.elapsed_s()
-        rtf = e.sim_time_s / wall if wall > 0 else 0.0
+        rtf = real_time_factor(e.sim_time_s, wall)
         print(f"\rsim {e.sim_time_s:7.1f}/{limit:.0f} s  tasks {done}/{len(tasks)} final  "
               f"collisions {e.robot_robot_collisions}  {rtf:6.1f}x real time", end="", file=sys.stderr, flush=True)
 
