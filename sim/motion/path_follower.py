@@ -16,9 +16,9 @@ commanded the command series itself respects the limits).
   offset (``CROSS_TRACK_GAIN``); a rectangular footprint fits a door only in line with it, so
   such a robot keeps its yaw to the path's heading at the lookahead point, stops and turns into
   line first when its yaw is more than ``ALIGN_ENTER_RAD`` off it (until within
-  ``ALIGN_EXIT_RAD``), edging sideways onto the path's line meanwhile, and drives slower the more
-  it is off; if it cannot turn (nothing happens for ``ALIGN_GIVE_UP_S``, e.g. a wall at a corner)
-  it drives on misaligned rather than stand for ever; the yaw turns gradually to the direction of motion
+  ``ALIGN_EXIT_RAD``), and drives slower the more it is off; if it cannot turn (nothing happens
+  for ``ALIGN_GIVE_UP_S``, e.g. a wall at a corner) it drives on misaligned rather than stand for
+  ever; the yaw turns gradually to the direction of motion
   (``align_yaw_to_motion=True``, the default for paths) or to ``final_yaw`` / the current yaw while
   strafing (``align_yaw_to_motion=False``, what ``goto_pose`` uses).
 
@@ -79,10 +79,6 @@ ALIGN_STALL_RADPS = 0.05
 #: path, so it is back on the path within a few tens of centimetres (a door it fits with 5 cm to
 #: spare on each side needs it there) [-].
 CROSS_TRACK_GAIN = 2.0
-#: While it turns into line it edges sideways onto the path's line at up to this speed [m/s]
-#: when it is more than OFF_PATH_M [m] off it.
-ALIGN_CREEP_MPS = 0.15
-OFF_PATH_M = 0.02
 
 
 @dataclass(frozen=True)
@@ -423,15 +419,8 @@ class HolonomicFollower(PathFollower):
             if yaw_t is not None and not self.model.footprint.is_circle:
                 yaw_t = self._path_heading(self.progress_m + lookahead, yaw_t)
                 fraction = self._alignment_fraction(_wrap(yaw_t - yaw), wz, dt)
-                # turn into line first, meanwhile edging sideways onto the path's line (slowly:
-                # the robot stopped to turn where it had room to)
-                if fraction == 0.0:
-                    # sideways onto the line the path takes at the lookahead point
-                    nx_, ny_ = -math.sin(yaw_t), math.cos(yaw_t)
-                    e_lat = (lx - x) * nx_ + (ly - y) * ny_
-                    creep = min(ALIGN_CREEP_MPS, abs(e_lat) / max(dt, 1e-9)) if abs(e_lat) > OFF_PATH_M else 0.0
-                    tx, ty = math.copysign(creep, e_lat) * nx_, math.copysign(creep, e_lat) * ny_
-                    nvx, nvy = self._limit_vector(tx, ty, vx, vy, dt)
+                if fraction == 0.0:  # turn into line on the spot first
+                    nvx, nvy = self._limit_vector(0.0, 0.0, vx, vy, dt)
                     w = self._limit_yaw_rate(self._yaw_rate_towards(_wrap(yaw_t - yaw)), wz, dt)
                     return VelocityCommand(nvx, nvy, w, False)
                 s_t = min(s_t, cap * fraction)
