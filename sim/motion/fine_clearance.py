@@ -1,0 +1,72 @@
+"""The map's own clearance for a disc robot's centre, as the planner tests it on the fine map.
+
+The hard test (the same as `OccupancyGrid.inflated`): a centre is allowed where the map's clearance
+(distance to the nearest blocked cell, `OccupancyGrid.distance_to_obstacle_m`) is at least the
+robot's radius plus half a cell. `FineClearance` holds that clearance and threshold and answers the
+questions the planner asks of the fine map: clearance at a point, along a segment, and where the
+nearest wall is.
+"""
+
+from __future__ import annotations
+
+import math
+from functools import lru_cache
+
+import numpy as np
+from scipy import ndimage
+
+from sim.maps.occupancy_grid import OccupancyGrid
+
+
+@lru_cache(maxsize=512)
+def _unit_steps(n: int) -> np.ndarray:
+    """``np.linspace(0, 1, n)``, read-only and cached (segment checks ask for the same few n)."""
+    t = np.linspace(0.0, 1.0, n)
+    t.setflags(write=False)
+    return t
+
+
+class FineClearance:
+    """Clearance [m] of every cell of ``grid`` (``clear``) and the hard threshold ``hard_m`` [m] a
+    robot of ``robot_radius_m`` [m] needs there (its radius plus half a cell)."""
+
+    def __init__(self, grid: OccupancyGrid, robot_radius_m: float) -> None:
+        self.grid = grid
+        self.clear = grid.distance_to_obstacle_m()
+        self.hard_m = robot_radius_m + 0.5 * grid.resolution_m
+        self._nearest_wall: np.ndarray | None = None  # nearest blocked cell, made when needed
+
+    def segment(self, a: np.ndarray, b: np.ndarray) -> float:
+        """Smallest fine-map clearance [m] sampled along segment a-b."""
+        length = float(np.hypot(*(b - a)))
+        n = max(2, math.ceil(length / (0.5 * self.grid.resolution_m)) + 1)
+        t = _unit_steps(n)
+        px = a[0] + t * (b[0] - a[0])
+        py = a[1] + t * (b[1] - a[1])
+        ix = np.floor((px - self.grid.origin_x_m) / self.grid.resolution_m).astype(np.int64)
+        iy = np.floor((py - self.grid.origin_y_m) / self.grid.resolution_m).astype(np.int64)
+        # px, py are monotone in t (so are their cells): the extremes are the two ends
+        ix_lo, ix_hi = (ix[0], ix[-1]) if ix[0] <= ix[-1] else (ix[-1], ix[0])
+        iy_lo, iy_hi = (iy[0], iy[-1]) if iy[0] <= iy[-1] else (iy[-1], iy[0])
+        if ix_lo < 0 or iy_lo < 0 or ix_hi >= self.grid.nx or iy_hi >= self.grid.ny:
+            return 0.0
+        return float(self.clear[iy, ix].min())
+
+    def at(self, x: float, y: float) -> float:
+        """Clearance [m] of the map cell holding (x, y); 0 off the map."""
+        ix, iy = self.grid.world_to_cell(x, y)
+        return float(self.clear[iy, ix]) if self.grid.in_bounds(ix, iy) else 0.0
+
+    def nearest_wall_xy(self, x: float, y: float) -> tuple[float, float] | None:
+        """Centre [m] of the blocked map cell nearest to (x, y)."""
+        if self._nearest_wall is None:
+            occupied = self.grid.occupied
+            if not occupied.any():
+                return None
+            _d, self._nearest_wall = ndimage.distance_transform_edt(~occupied, return_indices=True)
+        ix, iy = self.grid.world_to_cell(x, y)
+        if not self.grid.in_bounds(ix, iy):
+            return None
+        wy, wx = self._nearest_wall[0][iy, ix], self._nearest_wall[1][iy, ix]
+        res = self.grid.resolution_m
+        return self.grid.origin_x_m + (wx + 0.5) * res, self.grid.origin_y_m + (wy + 0.5) * res
