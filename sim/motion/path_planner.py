@@ -31,6 +31,11 @@ coarse planning grid, then line-of-sight shortcutting.
   inside it snaps to the nearest free cell within ``goal_snap_m``.
 * ``blocked`` circles (other robots) are extra hard obstacles for one request (not cached). A
   circle that already contains the start or the goal is ignored, so a robot can always leave.
+
+Where each part lives: the planning graph (cells, narrow passages, weights, blocked circles) in
+`planning_graph`, the fine map's hard test in `fine_clearance`, tight passages in
+`tight_passages`, smoothing in `path_smoothing`; this module holds the search, its field cache and
+the path walk that puts them together.
 """
 
 from __future__ import annotations
