@@ -34,7 +34,7 @@ from console.alerts import AlertsPanel, waiting_alerts
 from console.destinations import DestinationCheck
 from console.event_feed import Alert, EventFeed, out_of_service_robots
 from console.fleet_toolbar import FleetToolbar
-from console.map_view import MapPanel
+from console.map_panel import MapPanel
 from console.notifications import NoticeKind, NotificationLog
 from console.robot_tab import RobotTab
 from console.sim_worker import SimController

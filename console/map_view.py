@@ -13,58 +13,28 @@ import dataclasses
 import math
 import time
 from collections import deque
-from collections.abc import Callable, Sequence
 from typing import Any
 
 import numpy as np
 import pyqtgraph as pg
 from PySide6.QtCore import QPointF, QRectF, Qt, QTimer, Signal
-from PySide6.QtGui import (
-    QBrush,
-    QColor,
-    QFont,
-    QFontMetricsF,
-    QPainter,
-    QPen,
-    QPolygonF,
-    QResizeEvent,
-)
-from PySide6.QtWidgets import (
-    QCheckBox,
-    QComboBox,
-    QGraphicsItem,
-    QHBoxLayout,
-    QLabel,
-    QPushButton,
-    QVBoxLayout,
-    QWidget,
-)
+from PySide6.QtGui import QColor, QFont, QFontMetricsF, QResizeEvent
+from PySide6.QtWidgets import QGraphicsItem, QWidget
 
+from console.fleet_item import FleetItem
 from console.label_layout import place_labels
-from console.robot_footprint import footprint_of
-from console.state_colors import STATE_COLORS, state_qcolor
+from console.map_labels import LABEL_GAP_PX, LabelsItem, label_size_px
 from fsm.traffic_rules import wrap_angle
 from sim.contract.snapshot import RobotSnapshot, Snapshot
 from sim.world.world_info import WorldInfo
 
 FREE_RGBA = (250, 250, 247, 255)
 OCCUPIED_RGBA = (69, 90, 100, 255)
-NOBODY = "Nobody"
 
 
 # Snapshots farther apart than this (paused, a stall) are not interpolated between [s].
 INTERPOLATION_MAX_INTERVAL_S = 0.25
-MIN_ROBOT_PX = 12.0
-"""A robot is drawn at least this wide on screen, whatever the zoom, so its state colour shows."""
 STATION_SYMBOL_PX = 13
-NAME_LAYOUT_INTERVAL_S = 0.2
-"""How often robot names are placed again (between placements each moves with its robot) [s]."""
-LABEL_GAP_PX = 9.0
-"""Between a label and its anchor: beyond half a station square or a small robot [px]."""
-
-
-Label = tuple[float, float, str, float | None]
-"""A map label: (x_m, y_m, text, the map width [m] it is elided to: a room's; None: not elided)."""
 
 
 def occupancy_rgba(occupied: np.ndarray) -> np.ndarray:
@@ -74,213 +44,6 @@ def occupancy_rgba(occupied: np.ndarray) -> np.ndarray:
     out[...] = FREE_RGBA
     out[occ] = OCCUPIED_RGBA
     return out
-
-
-def _draw_labels(painter: QPainter, labels: Sequence[Label], font: QFont, color: QColor, fill: QColor | None,
-                 anchor: tuple[float, float], offset_px: tuple[float, float]) -> None:
-    """Text at map points, upright and at a fixed pixel size, whatever the zoom (one painter pass).
-    A label ``(x, y, text, width_m)`` with a width is elided to that map width (a room's), or left out if even
-    "…" does not fit, so that a narrow room's name does not run into its neighbour's."""
-    to_device = painter.transform()
-    painter.save()
-    painter.resetTransform()
-    painter.setFont(font)
-    metrics = QFontMetricsF(font)
-    painter.setPen(QPen(color))
-    for x, y, text, width_m in labels:
-        p = to_device.map(QPointF(x, y))
-        if width_m is not None:
-            room_px = abs(to_device.map(QPointF(x + width_m, y)).x() - p.x()) - abs(offset_px[0]) - 6
-            text = metrics.elidedText(text, Qt.TextElideMode.ElideRight, room_px)
-            if len(text) < 2:
-                continue
-        w, h = metrics.horizontalAdvance(text) + 4, metrics.height()
-        rect = QRectF(p.x() + offset_px[0] - anchor[0] * w, p.y() + offset_px[1] - anchor[1] * h, w, h)
-        if fill is not None:
-            painter.fillRect(rect, fill)
-        painter.drawText(rect, Qt.AlignmentFlag.AlignCenter, text)
-    painter.restore()
-
-
-class LabelsItem(pg.GraphicsObject):
-    """Many static text labels (rooms, stations) as ONE item: pyqtgraph's TextItem costs a few
-    bounding-rect computations per label per frame, which adds up over dozens of labels."""
-
-    def __init__(self, font: QFont, color: str, fill: QColor | None = None, anchor: tuple[float, float] = (0.0, 0.0),
-                 offset_px: tuple[float, float] = (0.0, 0.0)) -> None:
-        super().__init__()
-        self._font = QFont(font)
-        self._color = QColor(color)
-        self._fill = fill
-        self._anchor = anchor
-        self._offset = offset_px
-        self._labels: list[Label] = []
-        self._bounds = QRectF()
-        self._spots: list[QRectF | None] | None = None  # per label, its rectangle relative to its anchor [px]
-
-    def set_labels(self, labels: Sequence[Label], bounds: QRectF) -> None:
-        self.prepareGeometryChange()
-        self._labels = list(labels)
-        self._bounds = QRectF(bounds)
-        self._spots = None
-        self.update()
-
-    def labels(self) -> list[Label]:
-        return list(self._labels)
-
-    def font(self) -> QFont:
-        return QFont(self._font)
-
-    def set_spots(self, spots: list[QRectF | None] | None) -> None:
-        """Where each label goes relative to its anchor [px] (None: hidden); None: the default spot."""
-        self._spots = spots
-        self.update()
-
-    def placed_rects(self, to_device: Callable[[QPointF], QPointF]) -> list[QRectF]:
-        """Where the shown labels are, in the pixels `to_device(QPointF)` maps to (tests)."""
-        spots = self._spots or []
-        return [spot.translated(QPointF(to_device(QPointF(x, y))))
-                for (x, y, *_), spot in zip(self._labels, spots, strict=False)
-                if spot is not None]
-
-    def shown_labels(self) -> list[str]:
-        """Texts of the labels drawn (tests)."""
-        if self._spots is None:
-            return [label[2] for label in self._labels]
-        return [label[2] for label, spot in zip(self._labels, self._spots, strict=False) if spot is not None]
-
-    def boundingRect(self) -> QRectF:
-        return self._bounds
-
-    def paint(self, painter: QPainter, option: Any, widget: Any = None) -> None:
-        if self._spots is None:
-            _draw_labels(painter, self._labels, self._font, self._color, self._fill, self._anchor, self._offset)
-        else:
-            _draw_placed(painter, self._labels, self._spots, self._font,
-                         self._color, self._fill)
-
-
-def _draw_placed(painter: QPainter, labels: Sequence[Label], spots: Sequence[QRectF | None], font: QFont,
-                 color: QColor, fill: QColor | None) -> None:
-    """Labels at pixel rectangles relative to their map anchors (from `place_labels`)."""
-    to_device = painter.transform()
-    painter.save()
-    painter.resetTransform()
-    painter.setFont(font)
-    painter.setPen(QPen(color))
-    metrics = QFontMetricsF(font)
-    for (x, y, text, _), spot in zip(labels, spots, strict=False):
-        if spot is None:
-            continue
-        rect = spot.translated(to_device.map(QPointF(x, y)))
-        if fill is not None:
-            painter.fillRect(rect, fill)
-        if metrics.horizontalAdvance(text) + 4 > rect.width() + 0.5:  # a room's name, elided to its room
-            text = metrics.elidedText(text, Qt.TextElideMode.ElideRight, rect.width() - 4)
-        painter.drawText(rect, Qt.AlignmentFlag.AlignCenter, text)
-    painter.restore()
-
-
-def footprint_scale(footprint: tuple[str, float, float], px_per_m: float) -> float:
-    """How much a footprint is enlarged on screen so that its narrowest side is at least
-    MIN_ROBOT_PX (1: drawn to scale)."""
-    across_px = 2 * footprint_of(footprint).inscribed_radius_m * px_per_m
-    return max(1.0, MIN_ROBOT_PX / across_px) if across_px > 0 else 1.0
-
-
-def label_size_px(metrics: QFontMetricsF, text: str) -> tuple[float, float]:
-    return metrics.horizontalAdvance(text) + 4, metrics.height()
-
-
-class FleetItem(pg.GraphicsObject):
-    """Every robot as its true footprint (rectangle or circle) with a heading nose, coloured by state."""
-
-    def __init__(self, bounds: QRectF, font: QFont | None = None) -> None:
-        super().__init__()
-        self._bounds = QRectF(bounds)
-        self._robots: tuple[RobotSnapshot, ...] = ()
-        self._highlight: str | None = None
-        self._font = QFont(font) if font is not None else QFont()
-        self._font.setBold(True)
-        self.show_names = True
-        self.placed_names: list[str] = []  # robot names drawn in the last frame (tests)
-        self.plot_area_px: Callable[[], QRectF] | None = None  # the data area in viewport pixels (names stay inside)
-        self._name_spots: dict[str, QRectF | None] = {}  # robot -> its label relative to it [px]
-        self._placed_at = -1.0
-        self.setZValue(20)
-
-    def set_robots(self, robots: tuple[RobotSnapshot, ...], highlight: str | None = None) -> None:
-        self._robots = robots
-        self._highlight = highlight
-        self.update()
-
-    def robots(self) -> tuple[RobotSnapshot, ...]:
-        return self._robots
-
-    def boundingRect(self) -> QRectF:
-        return self._bounds
-
-    def paint(self, painter: QPainter, option: Any, widget: Any = None) -> None:
-        painter.setRenderHint(QPainter.RenderHint.Antialiasing)
-        outline = QPen(QColor("#263238"), 1.5)
-        outline.setCosmetic(True)
-        bold = QPen(QColor("#000000"), 3.0)
-        bold.setCosmetic(True)
-        nose_pen = QPen(QColor("#ffffff"), 2.0)
-        nose_pen.setCosmetic(True)
-        t = painter.transform()
-        px_per_m = math.hypot(t.m11(), t.m12()) or 1.0
-        for r in self._robots:
-            fp = footprint_of(r.footprint)
-            painter.save()
-            painter.translate(r.x_m, r.y_m)
-            painter.rotate(math.degrees(r.yaw_rad))
-            grow = footprint_scale(r.footprint, px_per_m)
-            if grow > 1.0:  # zoomed out: keep the footprint's shape, not its size
-                painter.scale(grow, grow)
-            painter.setPen(bold if r.name == self._highlight else outline)
-            painter.setBrush(QBrush(state_qcolor(r.state, 230)))
-            if fp.is_circle:
-                painter.drawEllipse(QPointF(0, 0), fp.radius_m, fp.radius_m)
-            else:
-                painter.drawRect(QRectF(-fp.length_m / 2, -fp.width_m / 2, fp.length_m, fp.width_m))
-            front = fp.front_m
-            # heading: a white line from the centre to the front and a small arrowhead
-            painter.setPen(nose_pen)
-            painter.drawLine(QPointF(0, 0), QPointF(front, 0))
-            size = max(0.08, 0.35 * min(front, fp.half_width_m))
-            painter.setBrush(QBrush(QColor("#ffffff")))
-            painter.drawPolygon(QPolygonF([QPointF(front, 0), QPointF(front - size, size * 0.6),
-                                           QPointF(front - size, -size * 0.6)]))
-            painter.restore()
-        if self.show_names and self._robots:
-            self._draw_names(painter, widget)
-
-    def _draw_names(self, painter: QPainter, widget: Any) -> None:
-        """Robot names: the followed robot's first, then in fleet order; one that would cover
-        another is moved around its robot, or hidden."""
-        robots = sorted(self._robots, key=lambda r: r.name != self._highlight)
-        now = time.perf_counter()
-        if now - self._placed_at >= NAME_LAYOUT_INTERVAL_S or any(r.name not in self._name_spots for r in robots):
-            # placed again a few times a second; in between each name moves with its robot
-            self._placed_at = now
-            metrics = QFontMetricsF(self._font)
-            t = painter.transform()
-            anchors = [t.map(QPointF(r.x_m, r.y_m)) for r in robots]
-            view = self.plot_area_px() if self.plot_area_px is not None else (
-                QRectF(widget.rect()) if widget is not None else QRectF(-1e6, -1e6, 2e6, 2e6))
-            sizes = [label_size_px(metrics, r.name) for r in robots]
-            spots = place_labels([(p, w, h) for p, (w, h) in zip(anchors, sizes, strict=False)], view, gap=LABEL_GAP_PX)
-            self._name_spots = {r.name: None if spot is None else spot.translated(-p)
-                                for r, spot, p in zip(robots, spots, anchors, strict=False)}
-            self.placed_names = [r.name for r, spot in zip(robots, spots, strict=False) if spot is not None]
-        _draw_placed(painter, [(r.x_m, r.y_m, r.name, None) for r in robots],
-                     [self._name_spots.get(r.name) for r in robots],
-                     self._font, QColor("#102027"), QColor(255, 255, 255, 225))
-
-    def relayout_names(self) -> None:
-        """Place the names again at the next paint (after a zoom or pan)."""
-        self._placed_at = -1.0
 
 
 class FleetMapView(pg.PlotWidget):
@@ -610,75 +373,3 @@ class FleetMapView(pg.PlotWidget):
     def click_station(self, station_id: str) -> None:
         """Act as if the operator clicked this station (tests, keyboard users)."""
         self.station_clicked.emit(station_id)
-
-
-class MapPanel(QWidget):
-    """The map with its controls: follow a robot, show lidar rays, fit the whole map, state legend."""
-
-    lidar_robots_changed = Signal(object)
-    """The set of robots whose lidar rays the map wants in snapshots."""
-
-    def __init__(self, parent: QWidget | None = None) -> None:
-        super().__init__(parent)
-        self.setObjectName("mapPanel")
-        self.view = FleetMapView(self)
-        self.follow_combo = QComboBox(self)
-        self.follow_combo.setObjectName("mapFollowCombo")
-        self.follow_combo.addItem(NOBODY, None)
-        self.lidar_check = QCheckBox("Lidar rays", self)
-        self.lidar_check.setObjectName("mapLidarCheck")
-        self.fit_button = QPushButton("Fit map", self)
-        self.fit_button.setObjectName("mapFitButton")
-        legend = QLabel(self)
-        legend.setObjectName("mapLegend")
-        legend.setText(" ".join(
-            f"<span style='background:{c}; color:{c};'>&nbsp;&nbsp;&nbsp;</span>"
-            f"&nbsp;{s.replace('_', ' ').lower()}&nbsp;&nbsp;"
-            for s, c in STATE_COLORS.items()) + "<span style='color:#d84315'><b>━</b></span>&nbsp;gives way to")
-        legend.setWordWrap(True)
-        self.legend = legend
-
-        controls = QHBoxLayout()
-        controls.addWidget(QLabel("<b>Live map</b>", self))
-        controls.addStretch(1)
-        follow_label = QLabel("&Follow:", self)
-        follow_label.setBuddy(self.follow_combo)
-        controls.addWidget(follow_label)
-        controls.addWidget(self.follow_combo)
-        controls.addWidget(self.lidar_check)
-        controls.addWidget(self.fit_button)
-        layout = QVBoxLayout(self)
-        layout.setContentsMargins(0, 0, 0, 0)
-        layout.addLayout(controls)
-        layout.addWidget(self.view, 1)
-        layout.addWidget(legend)
-        self._robots: list[str] = []
-
-        self.follow_combo.currentIndexChanged.connect(self._follow_changed)
-        self.lidar_check.toggled.connect(self._lidar_toggled)
-        self.fit_button.clicked.connect(self.view.fit)
-
-    def set_robots(self, names: list[str]) -> None:
-        self._robots = list(names)
-        self.follow_combo.blockSignals(True)
-        self.follow_combo.clear()
-        self.follow_combo.addItem(NOBODY, None)
-        for name in names:
-            self.follow_combo.addItem(name, name)
-        self.follow_combo.blockSignals(False)
-
-    def lidar_robots(self) -> set[str]:
-        """Whose rays to show: the followed robot, or every robot when following nobody."""
-        if not self.lidar_check.isChecked():
-            return set()
-        follow = self.view.follow()
-        return {follow} if follow else set(self._robots)
-
-    def _follow_changed(self) -> None:
-        self.view.set_follow(self.follow_combo.currentData())
-        if self.lidar_check.isChecked():
-            self.lidar_robots_changed.emit(self.lidar_robots())
-
-    def _lidar_toggled(self, on: bool) -> None:
-        self.view.set_lidar_visible(on)
-        self.lidar_robots_changed.emit(self.lidar_robots())

@@ -8,7 +8,8 @@ import pytest
 from fakes import make_world, robot_snapshot, snapshot
 from PySide6.QtCore import QPointF
 
-from console.map_view import FREE_RGBA, OCCUPIED_RGBA, MapPanel, occupancy_rgba
+from console.map_panel import MapPanel
+from console.map_view import FREE_RGBA, OCCUPIED_RGBA, occupancy_rgba
 
 
 @pytest.fixture

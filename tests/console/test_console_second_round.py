@@ -12,8 +12,8 @@ from PySide6.QtCore import QPointF, QRect, QRectF, Qt
 from PySide6.QtTest import QTest
 
 from console.alerts import waiting_alerts
+from console.fleet_item import MIN_ROBOT_PX, footprint_scale
 from console.label_layout import place_labels
-from console.map_view import MIN_ROBOT_PX, footprint_scale
 from console.task_actions import action_texts
 from console.task_table_model import (
     COL_STATUS,
