@@ -7,18 +7,14 @@ the task model, the visible robot tab, the timelines and the map.
 
 from __future__ import annotations
 
-import bisect
 import contextlib
 import logging
-import time
-from collections import deque
 from collections.abc import Callable
 from datetime import datetime
-from importlib import resources
 from pathlib import Path
 from typing import Any
 
-from PySide6.QtCore import QByteArray, QEventLoop, QObject, QRect, QSettings, Qt, QTimer, Signal
+from PySide6.QtCore import QEventLoop, QObject, QRect, QSettings, Qt, QTimer, Signal
 from PySide6.QtGui import QCloseEvent, QGuiApplication, QKeySequence, QShortcut
 from PySide6.QtWidgets import (
     QHBoxLayout,
@@ -31,17 +27,23 @@ from PySide6.QtWidgets import (
 )
 
 from console.alerts import AlertsPanel, waiting_alerts
+from console.banners import EMERGENCY_BANNER_STYLE, EMERGENCY_STOP_TEXT, ERROR_BANNER_STYLE, make_banner
 from console.destinations import DestinationCheck
+from console.engine_factory import engine_factory_for
 from console.event_feed import Alert, EventFeed, out_of_service_robots
 from console.fleet_toolbar import FleetToolbar
 from console.map_panel import MapPanel
 from console.notifications import NoticeKind, NotificationLog
+from console.pending_commands import PendingCommands
 from console.robot_tab import RobotTab
 from console.sim_worker import SimController
+from console.status_labels import StatusLabels
 from console.task_actions import attach_task_menu
 from console.task_form import TaskForm
-from console.task_table_model import TaskTableModel, format_time_s
+from console.task_table_model import TaskTableModel
 from console.tasks_view import TasksView
+from console.wall_clock import WallClock
+from console.window_layout import console_settings, fit_geometry, has_saved_position, restore_splitters, save_layout
 from fsm.task import Task
 from sim.contract.commands import AcknowledgeAlert, AssignTask, Command, EmergencyStop, ReleaseEmergencyStop
 from sim.contract.engine_api import EngineAPI
@@ -52,41 +54,10 @@ log = logging.getLogger(__name__)
 
 STARTUP_TIMEOUT_MS = 60_000
 SHUTDOWN_TIMEOUT_MS = 2000
-PREFERRED_SIZE_PX = (1600, 1000)
-"""The window's smallest size on a screen with room for it; smaller screens get their available area."""
-BIG_SCREEN_SHARE = 0.9
-"""On a screen bigger than that, the window takes this share of it."""
 EMERGENCY_STOP_SHORTCUT = "Ctrl+Shift+E"
 """Engages the emergency stop (three keys at once: not hit by accident; release is the button)."""
-SETTINGS_GROUP = "mainWindow"
-CLOCK_ANCHORS = 256
-"""Snapshots remembered (sim time, time of day) to date events between them."""
 MIN_SIDE_PANEL_PX = 150
 """The alerts/notifications pane under the map keeps at least this height when the map is fitted."""
-
-
-def console_settings() -> QSettings:
-    """Where the window keeps its geometry and splitter positions (per user)."""
-    return QSettings(QSettings.Format.IniFormat, QSettings.Scope.UserScope, "hospital-fleet", "console")
-
-
-def default_scenario_path() -> Path:
-    """The bundled hospital with the paper's three robots."""
-    return Path(str(resources.files("resources") / "scenarios" / "hospital.yaml"))
-
-
-def engine_factory_for(scenario_path: str | Path | None, db_path: str | Path | None) -> Callable[[], EngineAPI]:
-    """A callable that builds the real engine (called inside the worker thread)."""
-    path = Path(scenario_path) if scenario_path else default_scenario_path()
-
-    def build() -> EngineAPI:
-        from sim.engine.engine import (
-            Engine,  # pybullet is loaded, and its client made, in the worker thread
-        )
-
-        return Engine.from_file(path, db_path=None if db_path is None else Path(db_path))
-
-    return build
 
 
 class MainWindow(QMainWindow):
@@ -106,9 +77,7 @@ class MainWindow(QMainWindow):
         self.failure: str | None = None
         self.latest_snapshot: Snapshot | None = None
         self.robot_tabs: dict[str, RobotTab] = {}
-        self._origins: dict[int, tuple[Command, QObject | None]] = {}  # id(command) -> (command, widget that sent it)
-        self._estop_requests = 0
-        self._ack_keys: dict[int, tuple[str, AcknowledgeAlert]] = {}  # id(AcknowledgeAlert) -> (alert key, command)
+        self._pending = PendingCommands()
         self._out_of_service: frozenset[str] = frozenset()
         self._closed = False
 
@@ -118,7 +87,7 @@ class MainWindow(QMainWindow):
 
         self.feed = EventFeed()
         self.destinations = DestinationCheck()
-        self._clock_anchors: deque[tuple[float, float]] = deque(maxlen=CLOCK_ANCHORS)  # (sim, wall) per snapshot
+        self._clock = WallClock()
         self.form = TaskForm(self)
         self.form.setMaximumWidth(330)
         self.form.set_destination_check(self._destination_warning)
@@ -138,17 +107,8 @@ class MainWindow(QMainWindow):
         self.tabs.addTab(main_tab, "Main")
         self.map_panel = MapPanel(self)
         self.map = self.map_panel.view
-        self.banner = QLabel(self)
-        self.banner.setObjectName("errorBanner")
-        self.banner.setStyleSheet("QLabel { background: #ffebee; color: #b71c1c; padding: 6px; font-weight: bold; }")
-        self.banner.setWordWrap(True)
-        self.banner.hide()
-        self.emergency_banner = QLabel(self)
-        self.emergency_banner.setObjectName("emergencyBanner")
-        self.emergency_banner.setStyleSheet("QLabel { background: #c62828; color: white; padding: 8px;"
-                                            " font-weight: bold; font-size: 15px; }")
-        self.emergency_banner.setWordWrap(True)
-        self.emergency_banner.hide()
+        self.banner = make_banner("errorBanner", ERROR_BANNER_STYLE, self)
+        self.emergency_banner = make_banner("emergencyBanner", EMERGENCY_BANNER_STYLE, self)
         self.loading = QLabel("Starting the simulation…", self)
         self.loading.setObjectName("loadingLabel")
 
@@ -188,16 +148,8 @@ class MainWindow(QMainWindow):
 
         status = self.statusBar()
         status.setObjectName("statusBar")
-        self.sim_time_label = QLabel("sim 0:00.0", self)
-        self.sim_time_label.setObjectName("simTimeLabel")
-        self.sim_time_label.setToolTip("Sim time since this start · time of day")
-        self.rtf_label = QLabel("×0.0", self)
-        self.rtf_label.setObjectName("realTimeFactorLabel")
-        self.fps_label = QLabel("map 0 fps", self)
-        self.fps_label.setObjectName("mapFpsLabel")
-        for label in (self.sim_time_label, self.rtf_label, self.fps_label):
-            label.setMinimumWidth(110)
-            status.addPermanentWidget(label)
+        self.status_labels = StatusLabels(status, self)
+        self.sim_time_label = self.status_labels.sim_time
         self._status_timer = QTimer(self)
         self._status_timer.setInterval(500)
         self._status_timer.timeout.connect(self._refresh_status)
@@ -274,22 +226,10 @@ class MainWindow(QMainWindow):
         if available is None:
             screen = self.screen() or QGuiApplication.primaryScreen()
             available = screen.availableGeometry() if screen is not None else None
-        geometry = settings.value(f"{SETTINGS_GROUP}/geometry")
-        restored = isinstance(geometry, QByteArray) and self.restoreGeometry(geometry)
-        if available is not None and (not restored or not available.contains(self.frameGeometry())):
-            frame_w = max(0, self.frameGeometry().width() - self.width())
-            frame_h = max(0, self.frameGeometry().height() - self.height())
-            # at least the preferred size (or the whole screen when smaller), 90 % of a big one
-            width = min(max(PREFERRED_SIZE_PX[0], int(available.width() * BIG_SCREEN_SHARE)),
-                        available.width() - frame_w)
-            height = min(max(PREFERRED_SIZE_PX[1], int(available.height() * BIG_SCREEN_SHARE)),
-                         available.height() - frame_h)
-            self.resize(width, height)
-            self.move(available.x() + (available.width() - width - frame_w) // 2,
-                      available.y() + (available.height() - height - frame_h) // 2)
+        fit_geometry(self, settings, available)
         self.splitter.setSizes([int(self.width() * 0.62), int(self.width() * 0.38)])
         self.map_splitter.setSizes([int(self.height() * 0.7), int(self.height() * 0.3)])
-        self._restore_splitters(settings)
+        restore_splitters(settings, self._splitters())
 
     def fit_map_height(self) -> None:
         """Give the map as much height as its shape needs at the panel's width (no empty axis
@@ -304,24 +244,14 @@ class MainWindow(QMainWindow):
         self.map_splitter.setSizes([wanted, total - wanted])
         self.map.fit()
 
-    def _restore_splitters(self, settings: QSettings) -> None:
-        for splitter in self._splitters():
-            state = settings.value(f"{SETTINGS_GROUP}/splitters/{splitter.objectName()}")
-            if isinstance(state, QByteArray):
-                splitter.restoreState(state)
-
     def save_layout(self, settings: QSettings | None = None) -> None:
         """Remember the geometry and every splitter's position for the next start."""
-        settings = settings or console_settings()
-        settings.setValue(f"{SETTINGS_GROUP}/geometry", self.saveGeometry())
-        for splitter in self._splitters():
-            settings.setValue(f"{SETTINGS_GROUP}/splitters/{splitter.objectName()}", splitter.saveState())
-        settings.sync()
+        save_layout(self, settings or console_settings(), self._splitters())
 
     # --- commands ------------------------------------------------------------------------------------
     def submit(self, command: Command, origin: QObject | None = None) -> None:
         """Send an operator command to the engine; its outcome goes back to `origin`."""
-        self._origins[id(command)] = (command, origin)
+        self._pending.add(command, origin)
         self.controller.submit(command)
 
     def robot_tab(self, name: str) -> RobotTab:
@@ -336,18 +266,7 @@ class MainWindow(QMainWindow):
         """The time of day when the simulation was at `sim_time_s` of this run: interpolated
         between the arrivals of the two snapshots around it (an event happens between the
         snapshot before and the one that brings it)."""
-        anchors = self._clock_anchors
-        if not anchors:
-            return datetime.now()
-        i = bisect.bisect_left(anchors, (sim_time_s, -1.0))
-        if i == 0:
-            sim_s, wall_s = anchors[0]
-            return datetime.fromtimestamp(wall_s - (sim_s - sim_time_s) / max(self.toolbar.speed(), 1e-6))
-        if i == len(anchors):
-            return datetime.fromtimestamp(anchors[-1][1])
-        (s0, w0), (s1, w1) = anchors[i - 1], anchors[i]
-        share = 1.0 if s1 <= s0 else (sim_time_s - s0) / (s1 - s0)
-        return datetime.fromtimestamp(w0 + share * (w1 - w0))
+        return self._clock.wall_time_of(sim_time_s, self.toolbar.speed())
 
     def _sender_for(self, origin: QObject) -> Callable[[Command], None]:
         """Submit commands whose outcome goes back to `origin`."""
@@ -377,9 +296,9 @@ class MainWindow(QMainWindow):
         self.map.set_world(world)
         self.destinations.set_world(world)
         settings = console_settings()
-        if settings.value(f"{SETTINGS_GROUP}/splitters/{self.map_splitter.objectName()}") is None:
+        if not has_saved_position(settings, self.map_splitter):
             self.fit_map_height()
-        self._restore_splitters(settings)
+        restore_splitters(settings, self._splitters())
         self.map_panel.set_robots(robots)
         name = getattr(world, "name", "") or ""
         if name:
@@ -399,10 +318,7 @@ class MainWindow(QMainWindow):
     def _on_snapshot(self, snap: Snapshot) -> None:
         first = self.latest_snapshot is None
         self.latest_snapshot = snap
-        if not self._clock_anchors or snap.sim_time_s > self._clock_anchors[-1][0]:
-            self._clock_anchors.append((snap.sim_time_s, time.time()))
-        elif self.toolbar.is_paused():  # sim time stands still: what happens now, happens now
-            self._clock_anchors[-1] = (snap.sim_time_s, time.time())
+        self._clock.record(snap.sim_time_s, self.toolbar.is_paused())
         self.model.upsert(snap.task_updates)
         if snap.task_updates:
             for tab in self.robot_tabs.values():
@@ -434,34 +350,28 @@ class MainWindow(QMainWindow):
             else:
                 tab.timeline.set_now(snap.sim_time_s)
         self.map.set_snapshot(snap)
-        if self._estop_requests == 0:  # the engine's state, unless the operator's request is on its way
+        # the engine's state, unless the operator's request is on its way
+        if not self._pending.emergency_stop_in_flight():
             self._show_emergency_stop(bool(snap.emergency_stop))
             if snap.emergency_stop != self.toolbar.emergency_stop.isChecked():
                 self.toolbar.set_emergency_stop_shown(snap.emergency_stop)
-        self.sim_time_label.setText(f"sim {format_time_s(snap.sim_time_s)} · {datetime.now():%H:%M:%S}")
+        self.status_labels.show_sim_time(snap.sim_time_s)
         if first:
             self._on_tab_changed(self.tabs.currentIndex())
             self.ready.emit()
 
     def _on_command_applied(self, command: Command, result: object) -> None:
-        _, origin = self._origins.pop(id(command), (None, None))
-        if isinstance(command, (EmergencyStop, ReleaseEmergencyStop)):
-            self._estop_requests = max(0, self._estop_requests - 1)
+        origin, key = self._pending.settle(command)
         if isinstance(command, AssignTask) and isinstance(result, Task):
             self.model.upsert([result])
             if origin is self.form:
                 self.form.show_accepted(result)
-        if isinstance(command, AcknowledgeAlert):
-            key, _ = self._ack_keys.pop(id(command), (None, None))
-            if key is not None:
-                self.alerts.mark_acknowledged(key, str(result))
+        if isinstance(command, AcknowledgeAlert) and key is not None:
+            self.alerts.mark_acknowledged(key, str(result))
 
     def _on_command_failed(self, command: Command, message: str) -> None:
-        _, origin = self._origins.pop(id(command), (None, None))
-        if isinstance(command, (EmergencyStop, ReleaseEmergencyStop)):
-            self._estop_requests = max(0, self._estop_requests - 1)
+        origin, key = self._pending.settle(command)
         if isinstance(command, AcknowledgeAlert):
-            key, _ = self._ack_keys.pop(id(command), (None, None))
             self.alerts.mark_failed(key)
         if origin is self.form:
             self.form.show_rejection(message)
@@ -481,7 +391,7 @@ class MainWindow(QMainWindow):
 
     # --- widget signals ------------------------------------------------------------------------------
     def _on_estop_toggled(self, engaged: bool) -> None:
-        self._estop_requests += 1
+        self._pending.add_emergency_stop_request()
         self.submit(EmergencyStop() if engaged else ReleaseEmergencyStop(), self.toolbar)
         self._show_emergency_stop(engaged)
 
@@ -489,9 +399,7 @@ class MainWindow(QMainWindow):
         """The red banner stays while the fleet is stopped; the table and the form say so too."""
         if engaged == self.emergency_banner.isVisibleTo(self):
             return
-        self.emergency_banner.setText(
-            "EMERGENCY STOP — every robot is halted. New tasks are queued but nothing moves until "
-            "you press Release.")
+        self.emergency_banner.setText(EMERGENCY_STOP_TEXT)
         self.emergency_banner.setVisible(engaged)
         self.model.set_fleet_stopped(engaged)
         self.form.set_fleet_stopped(engaged)
@@ -502,7 +410,7 @@ class MainWindow(QMainWindow):
 
     def _acknowledge(self, alert: Alert) -> None:
         command = AcknowledgeAlert(alert.reason, alert.robot, alert.task_id)
-        self._ack_keys[id(command)] = (alert.key, command)
+        self._pending.add_acknowledgement(command, alert.key)
         self.submit(command, self.alerts)
 
     def _destination_warning(self, command: AssignTask) -> str | None:
@@ -525,8 +433,7 @@ class MainWindow(QMainWindow):
     def _refresh_status(self) -> None:
         snap = self.latest_snapshot
         rtf = snap.real_time_factor if snap is not None and not self.toolbar.is_paused() else 0.0
-        self.rtf_label.setText(f"×{rtf:.1f} real time")
-        self.fps_label.setText(f"map {self.map.frame_rate():.0f} fps")
+        self.status_labels.show_rates(rtf, self.map.frame_rate())
 
 
 def create_main_window(scenario_path: str | Path | None = None, db_path: str | Path | None = None, *,

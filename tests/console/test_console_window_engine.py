@@ -10,7 +10,7 @@ from pathlib import Path
 import pytest
 from console_behaviour import ConsoleBehaviour
 
-from console.main_window import default_scenario_path, engine_factory_for
+from console.engine_factory import default_scenario_path, engine_factory_for
 
 pytest.importorskip("pybullet")
 ROOT = Path(__file__).resolve().parents[2]
