@@ -26,6 +26,7 @@ from PySide6.QtWidgets import (
     QWidget,
 )
 
+from console import robot_tabs
 from console.alerts import AlertsPanel, waiting_alerts
 from console.banners import EMERGENCY_BANNER_STYLE, EMERGENCY_STOP_TEXT, ERROR_BANNER_STYLE, make_banner
 from console.destinations import DestinationCheck
@@ -43,7 +44,15 @@ from console.task_form import TaskForm
 from console.task_table_model import TaskTableModel
 from console.tasks_view import TasksView
 from console.wall_clock import WallClock
-from console.window_layout import console_settings, fit_geometry, has_saved_position, restore_splitters, save_layout
+from console.window_layout import (
+    console_settings,
+    fit_geometry,
+    fit_map_height,
+    has_saved_position,
+    make_splitter,
+    restore_splitters,
+    save_layout,
+)
 from fsm.task import Task
 from sim.contract.commands import AcknowledgeAlert, AssignTask, Command, EmergencyStop, ReleaseEmergencyStop
 from sim.contract.engine_api import EngineAPI
@@ -56,8 +65,6 @@ STARTUP_TIMEOUT_MS = 60_000
 SHUTDOWN_TIMEOUT_MS = 2000
 EMERGENCY_STOP_SHORTCUT = "Ctrl+Shift+E"
 """Engages the emergency stop (three keys at once: not hit by accident; release is the button)."""
-MIN_SIDE_PANEL_PX = 150
-"""The alerts/notifications pane under the map keeps at least this height when the map is fitted."""
 
 
 class MainWindow(QMainWindow):
@@ -120,30 +127,17 @@ class MainWindow(QMainWindow):
         self.side_tabs.addTab(self.alerts, "Alerts")
         self.side_tabs.addTab(self.notifications, "Notifications")
         self.side_tabs.setCurrentWidget(self.notifications)
-        right = QSplitter(Qt.Orientation.Vertical, self)
-        right.setObjectName("mapSplitter")
-        right.addWidget(self.map_panel)
-        right.addWidget(self.side_tabs)
-        right.setStretchFactor(0, 3)
-        right.setStretchFactor(1, 1)
-        right.setChildrenCollapsible(False)
-        self.map_splitter = right
-
-        splitter = QSplitter(Qt.Orientation.Horizontal, self)
-        splitter.setObjectName("mainSplitter")
-        splitter.addWidget(self.tabs)
-        splitter.addWidget(right)
-        splitter.setStretchFactor(0, 3)
-        splitter.setStretchFactor(1, 2)
-        splitter.setChildrenCollapsible(False)
-        self.splitter = splitter
+        self.map_splitter = make_splitter("mapSplitter", Qt.Orientation.Vertical, self.map_panel, self.side_tabs,
+                                          (3, 1), self)
+        self.splitter = make_splitter("mainSplitter", Qt.Orientation.Horizontal, self.tabs, self.map_splitter,
+                                      (3, 2), self)
         central = QWidget(self)
         layout = QVBoxLayout(central)
         layout.setContentsMargins(4, 4, 4, 4)
         layout.addWidget(self.emergency_banner)
         layout.addWidget(self.banner)
         layout.addWidget(self.loading)
-        layout.addWidget(splitter, 1)
+        layout.addWidget(self.splitter, 1)
         self.setCentralWidget(central)
 
         status = self.statusBar()
@@ -234,15 +228,7 @@ class MainWindow(QMainWindow):
     def fit_map_height(self) -> None:
         """Give the map as much height as its shape needs at the panel's width (no empty axis
         area above and below), and the rest to the alerts and notifications."""
-        total = sum(self.map_splitter.sizes())
-        plot = self.map.getPlotItem()
-        axes_w = plot.getAxis("left").width() + 12
-        axes_h = plot.getAxis("bottom").height() + 12
-        overhead = self.map_panel.height() - self.map.height()
-        wanted = int((self.map.width() - axes_w) * self.map.map_aspect()) + axes_h + overhead
-        wanted = max(int(total * 0.35), min(wanted, total - MIN_SIDE_PANEL_PX))
-        self.map_splitter.setSizes([wanted, total - wanted])
-        self.map.fit()
+        fit_map_height(self.map_splitter, self.map_panel)
 
     def save_layout(self, settings: QSettings | None = None) -> None:
         """Remember the geometry and every splitter's position for the next start."""
@@ -307,8 +293,7 @@ class MainWindow(QMainWindow):
 
     def _on_tasks_loaded(self, tasks: list[Task]) -> None:
         self.model.set_tasks(tasks, earlier_run=True)
-        for tab in self.robot_tabs.values():
-            tab.track_tasks(tasks)
+        robot_tabs.track_tasks(self.robot_tabs, tasks)
         if tasks:
             n = len(tasks)
             self.notifications.add(NoticeKind.INFO, f"Restored {n} task{'s' if n != 1 else ''} from the database; "
@@ -321,8 +306,7 @@ class MainWindow(QMainWindow):
         self._clock.record(snap.sim_time_s, self.toolbar.is_paused())
         self.model.upsert(snap.task_updates)
         if snap.task_updates:
-            for tab in self.robot_tabs.values():
-                tab.track_tasks(snap.task_updates)
+            robot_tabs.track_tasks(self.robot_tabs, snap.task_updates)
         batch = self.feed.read(snap.events, self.model.task, snap.sim_time_s)
         for notice in batch.notices:
             self.notifications.add(notice.kind, notice.text, notice.time_s, self.wall_time_of(notice.time_s))
@@ -330,25 +314,14 @@ class MainWindow(QMainWindow):
                 self.statusBar().showMessage(notice.text, 8000)
         if batch.reasons:
             self.model.set_reasons(batch.reasons)
-        for change in batch.states:
-            if change.robot in self.robot_tabs:
-                self.robot_tabs[change.robot].add_state_event(change.time_s, change.state)
+        robot_tabs.add_state_changes(self.robot_tabs, batch.states)
         self.alerts.add(batch.alerts + waiting_alerts(snap.robots, snap.sim_time_s))
         out = out_of_service_robots(snap)
         if out != self._out_of_service:
             self._out_of_service = out
-            for name, tab in self.robot_tabs.items():
-                tab.set_out_of_service(name in out)
+            robot_tabs.set_out_of_service(self.robot_tabs, out)
             self.form.set_unavailable_robots(out)
-        current = self.tabs.currentWidget()
-        for robot in snap.robots:
-            if robot.name not in self.robot_tabs:
-                continue
-            tab = self.robot_tabs[robot.name]
-            if tab is current:
-                tab.update_robot(robot, snap.sim_time_s)
-            else:
-                tab.timeline.set_now(snap.sim_time_s)
+        robot_tabs.show_robots(self.robot_tabs, snap.robots, snap.sim_time_s, self.tabs.currentWidget())
         self.map.set_snapshot(snap)
         # the engine's state, unless the operator's request is on its way
         if not self._pending.emergency_stop_in_flight():

@@ -4,14 +4,18 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 
-from PySide6.QtCore import QByteArray, QRect, QSettings
-from PySide6.QtWidgets import QMainWindow, QSplitter
+from PySide6.QtCore import QByteArray, QRect, QSettings, Qt
+from PySide6.QtWidgets import QMainWindow, QSplitter, QWidget
+
+from console.map_panel import MapPanel
 
 PREFERRED_SIZE_PX = (1600, 1000)
 """The window's smallest size on a screen with room for it; smaller screens get their available area."""
 BIG_SCREEN_SHARE = 0.9
 """On a screen bigger than that, the window takes this share of it."""
 SETTINGS_GROUP = "mainWindow"
+MIN_SIDE_PANEL_PX = 150
+"""The alerts/notifications pane under the map keeps at least this height when the map is fitted."""
 
 
 def console_settings() -> QSettings:
@@ -35,6 +39,34 @@ def fit_geometry(window: QMainWindow, settings: QSettings, available: QRect | No
         window.resize(width, height)
         window.move(available.x() + (available.width() - width - frame_w) // 2,
                     available.y() + (available.height() - height - frame_h) // 2)
+
+
+def make_splitter(name: str, orientation: Qt.Orientation, first: QWidget, second: QWidget,
+                  stretch: tuple[int, int], parent: QWidget) -> QSplitter:
+    """Two panes (objectName `name`) sharing the room by `stretch`, neither collapsible."""
+    splitter = QSplitter(orientation, parent)
+    splitter.setObjectName(name)
+    splitter.addWidget(first)
+    splitter.addWidget(second)
+    splitter.setStretchFactor(0, stretch[0])
+    splitter.setStretchFactor(1, stretch[1])
+    splitter.setChildrenCollapsible(False)
+    return splitter
+
+
+def fit_map_height(map_splitter: QSplitter, map_panel: MapPanel) -> None:
+    """Give the map as much height as its shape needs at the panel's width (no empty axis
+    area above and below), and the rest of `map_splitter` to the pane under it."""
+    view = map_panel.view
+    total = sum(map_splitter.sizes())
+    plot = view.getPlotItem()
+    axes_w = plot.getAxis("left").width() + 12
+    axes_h = plot.getAxis("bottom").height() + 12
+    overhead = map_panel.height() - view.height()
+    wanted = int((view.width() - axes_w) * view.map_aspect()) + axes_h + overhead
+    wanted = max(int(total * 0.35), min(wanted, total - MIN_SIDE_PANEL_PX))
+    map_splitter.setSizes([wanted, total - wanted])
+    view.fit()
 
 
 def _splitter_key(splitter: QSplitter) -> str:
