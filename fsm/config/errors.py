@@ -22,6 +22,13 @@ def clip(text: str, limit: int = MAX_QUOTED_VALUE_CHARS) -> str:
     return one_line(text, limit)
 
 
+def field_path(parent: str, key: str | int) -> str:
+    """`field_path("stations", 2) -> "stations[2]"`, `field_path("stations[2]", "x") -> "stations[2].x"`."""
+    if isinstance(key, int) and not isinstance(key, bool):
+        return f"{parent}[{key}]"
+    return f"{parent}.{key}" if parent else str(key)
+
+
 class FleetInputError(Exception):
     """Bad input from a user: a file, a field, or a command argument. Its str() is one line."""
 

@@ -26,16 +26,14 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
 
-from fsm.config.errors import clip
+from fsm.config.errors import clip, field_path
 from fsm.config.limits import MAX_SCENARIO_ROBOTS, MAX_STATIONS
-from fsm.config.yaml_source import (
+from fsm.config.yaml_fields import (
     config_error,
     describe,
     expect_list,
     expect_mapping,
-    field_path,
     line_of,
-    load_yaml,
     optional_number,
     optional_str,
     reject_unknown_keys,
@@ -43,6 +41,7 @@ from fsm.config.yaml_source import (
     require_number,
     require_str,
 )
+from fsm.config.yaml_source import load_yaml
 
 __all__ = [
     "Station",

@@ -22,12 +22,7 @@ from typing import Any
 import resources.maps
 from fsm.config.errors import ConfigError
 from fsm.config.fleet_config import Station, parse_stations
-from fsm.config.yaml_source import (
-    config_error,
-    expect_list,
-    expect_mapping,
-    reject_unknown_keys,
-)
+from fsm.config.yaml_fields import config_error, expect_list, expect_mapping, reject_unknown_keys
 from sim.maps.floor_plan import FloorPlan, load_floor_plan
 from sim.maps.occupancy_grid import OccupancyGrid
 from sim.maps.ros_map import check_map_cells, line_of, load_ros_map, read_yaml_file

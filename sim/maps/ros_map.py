@@ -39,7 +39,8 @@ import yaml
 
 from fsm.config.errors import ConfigError
 from fsm.config.limits import MAX_MAP_CELLS, MAX_MAP_IMAGE_BYTES
-from fsm.config.yaml_source import describe, load_yaml
+from fsm.config.yaml_fields import describe
+from fsm.config.yaml_source import load_yaml
 from sim.maps.occupancy_grid import OccupancyGrid
 
 MODES = ("trinary", "scale", "raw")

@@ -28,16 +28,14 @@ from pathlib import Path
 from typing import Any
 
 import resources.scenarios as resources_scenarios
-from fsm.config.errors import ConfigError
+from fsm.config.errors import ConfigError, field_path
 from fsm.config.fleet_config import RobotSpec, Station, bundled_task_types, parse_robots, parse_stations
 from fsm.config.limits import MAX_LIDAR_RAYS, MAX_SCENARIO_TASKS, MAX_SIM_TIME_S, MAX_WAIT_TIME_S
-from fsm.config.yaml_source import (
+from fsm.config.yaml_fields import (
     config_error,
     describe,
     expect_list,
     expect_mapping,
-    field_path,
-    load_yaml,
     optional,
     optional_int,
     optional_number,
@@ -46,6 +44,7 @@ from fsm.config.yaml_source import (
     require_int,
     require_str,
 )
+from fsm.config.yaml_source import load_yaml
 from fsm.constants import PRIORITY_MAX, PRIORITY_MIN
 
 TOP_LEVEL_KEYS = ("name", "map", "stations", "robots", "tasks", "options")

@@ -4,24 +4,20 @@ from __future__ import annotations
 
 import pytest
 
-from fsm.config.errors import ConfigError
-from fsm.config.yaml_source import (
-    YamlList,
-    YamlMap,
+from fsm.config.errors import ConfigError, field_path
+from fsm.config.yaml_fields import (
     describe,
-    field_path,
-    load_yaml,
     optional,
     optional_int,
     optional_number,
     optional_str,
-    parse_yaml,
     reject_unknown_keys,
     require,
     require_int,
     require_number,
     require_str,
 )
+from fsm.config.yaml_source import YamlList, YamlMap, load_yaml, parse_yaml
 
 DOC = """\
 name: ward
