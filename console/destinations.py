@@ -12,7 +12,7 @@ from scipy import ndimage
 
 from console.robot_footprint import footprint_of
 from fsm.config.fleet_config import Station
-from fsm.robot_fsm import RobotState
+from fsm.robot_states import RobotState
 from sim.contract.snapshot import RobotSnapshot
 from sim.maps.occupancy_grid import OccupancyGrid
 from sim.world.world_info import WorldInfo

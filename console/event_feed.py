@@ -16,7 +16,7 @@ from typing import assert_never
 from console.notifications import NoticeKind
 from console.task_table_model import format_time_s
 from fsm.fleet_events import FleetEventKind as K
-from fsm.robot_fsm import RobotState
+from fsm.robot_states import RobotState
 from fsm.task import Task
 from sim.contract.events import (
     CollisionEvent,

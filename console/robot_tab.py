@@ -39,7 +39,7 @@ from console.task_table_model import (
 )
 from console.tasks_view import make_task_table
 from fsm.constants import PRIORITY_MAX, PRIORITY_MIN
-from fsm.robot_fsm import RobotState
+from fsm.robot_states import RobotState
 from fsm.task import Task, TaskStatus
 from sim.contract.commands import CancelTask, PauseRobot, Reprioritise, ResumeRobot, SetOutOfService
 from sim.contract.snapshot import RobotSnapshot

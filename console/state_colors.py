@@ -8,7 +8,7 @@ from __future__ import annotations
 
 from PySide6.QtGui import QColor
 
-from fsm.robot_fsm import RobotState
+from fsm.robot_states import RobotState
 
 # Leaf states by their paper names (Table 2) plus the console-level ones.
 STATE_COLORS: dict[str, str] = {  # RobotState keys

@@ -42,7 +42,7 @@ from PySide6.QtWidgets import (
 
 from console.label_layout import place_labels
 from console.state_colors import TASK_CONTAINER_COLOR, state_qcolor, state_text_color
-from fsm.robot_fsm import RobotState
+from fsm.robot_states import RobotState
 
 # Positions (x, y, width, height) for the paper's states; anything else is laid out in a row below.
 _LEAF_W, _LEAF_H = 150.0, 40.0

@@ -20,7 +20,8 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 from fsm.config.fleet_config import FleetConfig
-from fsm.robot_fsm import RobotStateMachine, StateChange
+from fsm.robot_fsm import RobotStateMachine
+from fsm.state_change import StateChange
 from fsm.task_manager import TaskManager
 from fsm.task_store import TaskStore
 

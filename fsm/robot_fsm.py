@@ -21,8 +21,9 @@ States (leaf names are the paper's; `TASK` is the nested machine of Sect. 5):
   The EXECUTING_GOAL wait is frozen while suspended: it resumes with the time it had left.
 
 The machine is built with `transitions.extensions.HierarchicalMachine` from the plain data
-`STATES` and `TRANSITIONS` below, `queued=True` (a trigger fired inside a callback runs after the
-current transition), nested names joined with "/" (state names contain "_"), one
+`STATES` and `TRANSITIONS` of `fsm.robot_states`, `queued=True` (a trigger fired inside a
+callback runs after the current transition), nested names joined with "/" (state names contain
+"_"), one
 `after_state_change` hook that records and publishes every change. Time is the simulation
 clock: `tick(now_s)`; nothing here starts a thread or a timer.
 
@@ -39,10 +40,8 @@ in YIELD or PASS are ignored.
 
 from __future__ import annotations
 
-import enum
 import logging
 from collections.abc import Callable
-from dataclasses import dataclass
 from typing import Any, Protocol
 
 from transitions.core import EventData
@@ -50,156 +49,28 @@ from transitions.extensions import HierarchicalMachine
 from transitions.extensions.nesting import NestedState
 
 from fsm.fleet_events import FleetEvent
+from fsm.robot_states import (
+    EMERGENCY_STOP,
+    EXECUTING_GOAL,
+    PAUSED,
+    SEPARATOR,
+    STATES,
+    TRANSITIONS,
+    VALID_TRIGGERS,
+    WAIT_FOR_GOAL,
+    RobotState,
+    in_task,
+    leaf_of,
+    state_graph,
+)
+from fsm.state_change import StateChange
 from fsm.task import Task
 
-__all__ = [
-    "RobotStateMachine",
-    "RobotState",
-    "StateChange",
-    "TaskManagerPort",
-    "STATES",
-    "TRANSITIONS",
-    "SEPARATOR",
-    "WAIT_FOR_GOAL",
-    "TASK",
-    "NAVIGATE_TO_GOAL",
-    "YIELD",
-    "PASS",
-    "EXECUTING_GOAL",
-    "PAUSED",
-    "EMERGENCY_STOP",
-    "LEAF_STATES",
-]
+__all__ = ["RobotStateMachine", "TaskManagerPort"]
 
 _LOGGER = logging.getLogger(__name__)
 
-SEPARATOR = "/"
-
-
-
-class RobotState(enum.StrEnum):
-    """A state by its paper name; a `str`, so JSON, events and the audit keep the paper's names."""
-
-    # Table 2 (paper names)
-    WAIT_FOR_GOAL = "WAIT_FOR_GOAL"
-    NAVIGATE_TO_GOAL = "NAVIGATE_TO_GOAL"
-    YIELD = "YIELD"
-    PASS = "PASS"
-    EXECUTING_GOAL = "EXECUTING_GOAL"
-    # Sect. 5: "NAVIGATE_TO_GOAL of the nested TASK state machine"
-    TASK = "TASK"
-    # ours: operator pause and fleet emergency stop
-    PAUSED = "PAUSED"
-    EMERGENCY_STOP = "EMERGENCY_STOP"
-
-    @property
-    def in_task(self) -> bool:
-        """A sub-state of TASK: the robot holds a task it is working on."""
-        return self in _TASK_LEAVES
-
-    @property
-    def gives_way(self) -> bool:
-        """YIELD or PASS: standing aside or waiting for another robot."""
-        return self is RobotState.YIELD or self is RobotState.PASS
-
-
-_TASK_LEAVES = frozenset({RobotState.NAVIGATE_TO_GOAL, RobotState.YIELD, RobotState.PASS, RobotState.EXECUTING_GOAL})
-
-# The machine's data below is built from the plain names (transitions would treat enum members as
-# enum states, with other naming rules for nested states).
-WAIT_FOR_GOAL = RobotState.WAIT_FOR_GOAL.value
-NAVIGATE_TO_GOAL = RobotState.NAVIGATE_TO_GOAL.value
-YIELD = RobotState.YIELD.value
-PASS = RobotState.PASS.value
-EXECUTING_GOAL = RobotState.EXECUTING_GOAL.value
-TASK = RobotState.TASK.value
-PAUSED = RobotState.PAUSED.value
-EMERGENCY_STOP = RobotState.EMERGENCY_STOP.value
-
-LEAF_STATES = (WAIT_FOR_GOAL, NAVIGATE_TO_GOAL, YIELD, PASS, EXECUTING_GOAL, PAUSED, EMERGENCY_STOP)
-
-
-def _in_task(leaf: str) -> str:
-    return f"{TASK}{SEPARATOR}{leaf}"
-
-
-_NAV = _in_task(NAVIGATE_TO_GOAL)
-_YIELD = _in_task(YIELD)
-_PASS = _in_task(PASS)
-_EXEC = _in_task(EXECUTING_GOAL)
-# The states a pause or an emergency stop can interrupt and later return to.
-_WORKING = (WAIT_FOR_GOAL, _NAV, _YIELD, _PASS, _EXEC)
-
-STATES: list[dict[str, Any]] = [
-    {"name": WAIT_FOR_GOAL, "on_enter": "_on_enter_wait_for_goal"},
-    {"name": TASK, "initial": NAVIGATE_TO_GOAL, "children": [
-        {"name": NAVIGATE_TO_GOAL},
-        {"name": YIELD},
-        {"name": PASS},
-        {"name": EXECUTING_GOAL, "on_enter": "_on_enter_executing", "on_exit": "_on_exit_executing"},
-    ]},
-    {"name": PAUSED},
-    {"name": EMERGENCY_STOP},
-]
-
-# Where several transitions share a trigger and a source, the first whose conditions hold wins.
-# dest None: an internal transition (no state change, not recorded in the history).
-TRANSITIONS: list[dict[str, Any]] = [
-    # Fig. 4 flow: a task appears, the robot navigates, executes, and takes the next one.
-    {"trigger": "start_next", "source": WAIT_FOR_GOAL, "dest": _NAV,
-     "conditions": "_has_next", "before": "_begin_next_task"},
-    {"trigger": "arrived", "source": _NAV, "dest": _EXEC, "before": "_on_arrived"},
-    {"trigger": "complete", "source": _EXEC, "dest": _NAV,
-     "conditions": "_has_next", "before": ["_finish_executed", "_begin_next_task"]},
-    {"trigger": "complete", "source": _EXEC, "dest": WAIT_FOR_GOAL, "before": "_finish_executed"},
-    # Sect. 4.2 movement rules
-    {"trigger": "yield_to", "source": _NAV, "dest": _YIELD, "before": "_set_giving_way"},
-    {"trigger": "pass_for", "source": _NAV, "dest": _PASS, "before": "_set_giving_way"},
-    {"trigger": "clear", "source": [_YIELD, _PASS], "dest": _NAV, "before": "_clear_giving_way"},
-    # The robot gave up (navigation failed): from any TASK sub-state.
-    {"trigger": "fail", "source": TASK, "dest": _NAV,
-     "conditions": "_has_next", "before": ["_finish_failed", "_begin_next_task"]},
-    {"trigger": "fail", "source": TASK, "dest": WAIT_FOR_GOAL, "before": "_finish_failed"},
-    # The manager took the ongoing task away (cancelled or preempted).
-    {"trigger": "drop_task", "source": TASK, "dest": _NAV,
-     "conditions": "_has_next", "before": ["_finish_dropped", "_begin_next_task"]},
-    {"trigger": "drop_task", "source": TASK, "dest": WAIT_FOR_GOAL, "before": "_finish_dropped"},
-    # While suspended the task can still end; the robot then resumes to WAIT_FOR_GOAL.
-    {"trigger": "fail", "source": [PAUSED, EMERGENCY_STOP], "dest": None,
-     "conditions": "_holds_task", "before": "_finish_failed_suspended"},
-    {"trigger": "drop_task", "source": [PAUSED, EMERGENCY_STOP], "dest": None,
-     "conditions": "_holds_task", "before": "_finish_dropped_suspended"},
-    # Operator pause (ours)
-    {"trigger": "pause", "source": [WAIT_FOR_GOAL, TASK], "dest": PAUSED, "before": "_suspend_pause"},
-    {"trigger": "pause", "source": EMERGENCY_STOP, "dest": None, "before": "_mark_paused"},
-    *[{"trigger": "resume", "source": PAUSED, "dest": dest, "conditions": "_is_resume_target",
-       "before": "_unmark_paused"} for dest in _WORKING],
-    {"trigger": "resume", "source": EMERGENCY_STOP, "dest": None, "before": "_unmark_paused"},
-    # Fleet emergency stop (ours)
-    {"trigger": "emergency_stop", "source": [WAIT_FOR_GOAL, TASK, PAUSED], "dest": EMERGENCY_STOP,
-     "before": "_suspend_estop"},
-    {"trigger": "release", "source": EMERGENCY_STOP, "dest": PAUSED, "conditions": "_still_paused",
-     "before": "_note_release"},
-    *[{"trigger": "release", "source": EMERGENCY_STOP, "dest": dest,
-       "conditions": "_is_resume_target", "unless": "_still_paused", "before": "_note_release"}
-      for dest in _WORKING],
-]
-
-
-def _valid_triggers() -> dict[str, frozenset[str]]:
-    """For each leaf (full name): the triggers with a transition from it or from its parent."""
-    leaves = [WAIT_FOR_GOAL, *(_in_task(c["name"]) for c in STATES[1]["children"]), PAUSED,
-              EMERGENCY_STOP]
-    valid: dict[str, set[str]] = {leaf: set() for leaf in leaves}
-    for t in TRANSITIONS:
-        for source in t["source"] if isinstance(t["source"], list) else [t["source"]]:
-            for leaf in leaves:
-                if leaf == source or leaf.startswith(source + SEPARATOR):
-                    valid[leaf].add(t["trigger"])
-    return {leaf: frozenset(triggers) for leaf, triggers in valid.items()}
-
-
-_VALID_TRIGGERS = _valid_triggers()
+_EXEC = in_task(EXECUTING_GOAL)
 
 
 class TaskManagerPort(Protocol):
@@ -218,24 +89,6 @@ class TaskManagerPort(Protocol):
     def subscribe(self, callback: Callable[[FleetEvent], None]) -> object: ...
 
 
-@dataclass(frozen=True)
-class StateChange:
-    """One recorded state change.
-
-    time_s: machine time (last tick) [s]
-    source, dest: leaf state names
-    trigger: the transitions event that caused it
-    cause: the other robot and its priority for YIELD/PASS, the reason for fail, the task for
-        start / complete / drop, or None
-    """
-
-    time_s: float
-    source: str
-    dest: str
-    trigger: str
-    cause: str | None = None
-
-
 class _SlashState(NestedState):
     """Nested state whose path separator is "/": the paper's state names contain "_"."""
 
@@ -250,10 +103,6 @@ class _Machine(HierarchicalMachine):
         # them silently instead of logging a "skip binding" warning per trigger.
         if getattr(model, name, None) is None:
             setattr(model, name, func)
-
-
-def _leaf(full_state: str) -> str:
-    return full_state.rsplit(SEPARATOR, 1)[-1]
 
 
 class RobotStateMachine:
@@ -295,7 +144,7 @@ class RobotStateMachine:
     @full_state.setter
     def full_state(self, value: str) -> None:
         self._full_state = value
-        self._leaf_state = RobotState(_leaf(value))  # the simulator asks for the leaf many times a step
+        self._leaf_state = RobotState(leaf_of(value))  # the simulator asks for the leaf many times a step
 
     @property
     def state(self) -> RobotState:
@@ -340,7 +189,7 @@ class RobotStateMachine:
     @property
     def resume_state(self) -> str | None:
         """While PAUSED / EMERGENCY_STOP: the leaf state that resume / release returns to."""
-        return _leaf(self._resume_to) if self.state in (PAUSED, EMERGENCY_STOP) else None
+        return leaf_of(self._resume_to) if self.state in (PAUSED, EMERGENCY_STOP) else None
 
     @property
     def execution_remaining_s(self) -> float | None:
@@ -361,33 +210,8 @@ class RobotStateMachine:
         self._listeners.remove(callback)
 
     def graph(self) -> dict[str, list[dict[str, Any]]]:
-        """The machine's structure as plain data for a live diagram.
-
-        `states`: [{name, parent (or None), initial}] with leaf names; `transitions`:
-        [{source, dest, trigger}] with leaf names (a source "TASK" means any TASK sub-state);
-        internal transitions (no state change) are left out.
-        """
-        states: list[dict[str, Any]] = []
-
-        def walk(defs: list[dict[str, Any]], parent: str | None, initial: str) -> None:
-            for d in defs:
-                states.append({"name": d["name"], "parent": parent, "initial": d["name"] == initial})
-                if "children" in d:
-                    walk(d["children"], d["name"], d["initial"])
-
-        walk(STATES, None, WAIT_FOR_GOAL)
-        seen: set[tuple[str, str, str]] = set()
-        transitions: list[dict[str, Any]] = []
-        for t in TRANSITIONS:
-            if t["dest"] is None:
-                continue
-            sources = t["source"] if isinstance(t["source"], list) else [t["source"]]
-            for source in sources:
-                key = (_leaf(source), _leaf(t["dest"]), t["trigger"])
-                if key not in seen:
-                    seen.add(key)
-                    transitions.append({"source": key[0], "dest": key[1], "trigger": key[2]})
-        return {"states": states, "transitions": transitions}
+        """The machine's structure as plain data for a live diagram (`fsm.robot_states.state_graph`)."""
+        return state_graph()
 
     # ---- time ----------------------------------------------------------------------------
     def tick(self, now_s: float) -> None:
@@ -450,7 +274,7 @@ class RobotStateMachine:
         if self._firing:  # nested: the state may change before it runs; let transitions decide
             self._machine.trigger_event(self, trigger, *args)
             return
-        if trigger not in _VALID_TRIGGERS[self.full_state]:
+        if trigger not in VALID_TRIGGERS[self.full_state]:
             # transitions would log a warning for every ignored trigger; the simulator may fire
             # clear() / arrived() a step late, which is normal.
             _LOGGER.debug("%s: %s ignored in %s", self.name, trigger, self.state)
@@ -502,7 +326,7 @@ class RobotStateMachine:
     def _publish(self, event: EventData) -> None:
         if event.transition is None or event.transition.dest is None:
             return  # internal transition: no state change
-        change = StateChange(self._now_s, _leaf(self._source_state), self.state,
+        change = StateChange(self._now_s, leaf_of(self._source_state), self.state,
                              event.event.name, self._cause)
         self.state_since_s = self._now_s
         self.history.append(change)

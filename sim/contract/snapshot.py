@@ -10,7 +10,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field, replace
 from typing import Any
 
-from fsm.robot_fsm import RobotState
+from fsm.robot_states import RobotState
 from fsm.task import Task
 from sim.contract.events import EngineEvent
 

@@ -26,7 +26,7 @@ from typing import Any
 import numpy as np
 
 from fsm.fleet import Fleet
-from fsm.robot_fsm import StateChange
+from fsm.state_change import StateChange
 from fsm.task import Task
 from fsm.task_store import TaskStore
 from sim.contract import commands as cmds

@@ -7,7 +7,7 @@ import logging
 from collections.abc import Callable
 
 from fsm.fleet_events import FleetEvent, FleetEventKind
-from fsm.robot_fsm import StateChange
+from fsm.state_change import StateChange
 from fsm.task import Task
 from sim.contract.events import CollisionEvent, EngineEvent, FleetChangeEvent, StateEvent, TaskEvent
 from sim.contract.snapshot import Changes

@@ -14,7 +14,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from fsm.robot_fsm import RobotState
+from fsm.robot_states import RobotState
 from sim.engine.sensing import ObstacleSensing
 from sim.motion.navigation import NavMode
 from sim.motion.sim_robot import SimRobot

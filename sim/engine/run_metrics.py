@@ -10,7 +10,7 @@ from collections import Counter, defaultdict
 from collections.abc import Iterable
 from dataclasses import dataclass, field
 
-from fsm.robot_fsm import RobotState
+from fsm.robot_states import RobotState
 
 
 @dataclass

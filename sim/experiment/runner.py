@@ -48,7 +48,7 @@ from typing import TYPE_CHECKING, Any, NamedTuple
 
 import numpy as np
 
-from fsm.robot_fsm import RobotState
+from fsm.robot_states import RobotState
 from sim.experiment.aggregation import CONDITIONS, task_rows
 from sim.experiment.progress_bar import ProgressBar
 from sim.experiment.records import GiveWayMark, RunRecord, RunStatus, TaskRecord, Trajectory

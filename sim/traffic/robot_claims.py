@@ -7,7 +7,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from fsm.robot_fsm import RobotState
+from fsm.robot_states import RobotState
 from sim.motion.navigation import NavMode
 from sim.motion.sim_robot import SimRobot
 from sim.traffic.claims import CLAIM_MARGIN_M, ClaimGrid, ClaimRequest, resample_path, stopping_distance_m

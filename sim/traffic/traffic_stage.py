@@ -23,7 +23,7 @@ from collections.abc import Callable, Sequence
 
 import numpy as np
 
-from fsm.robot_fsm import RobotState
+from fsm.robot_states import RobotState
 from sim.contract.events import DeadlockEvent, EngineEvent, MakeWayEvent, YieldBlockedEvent
 from sim.maps.occupancy_grid import OccupancyGrid
 from sim.motion.navigation import NavMode

@@ -26,7 +26,8 @@ import numpy as np
 
 from fsm.config.fleet_config import RobotSpec, StartPose, Station
 from fsm.fleet import Fleet
-from fsm.robot_fsm import RobotState, StateChange
+from fsm.robot_states import RobotState
+from fsm.state_change import StateChange
 from fsm.task import Task, TaskStatus
 from fsm.task_store import TaskStore
 from sim.contract.commands import Command

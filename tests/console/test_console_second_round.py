@@ -22,7 +22,7 @@ from console.task_table_model import (
     format_time_s,
 )
 from fsm.config.fleet_config import Station
-from fsm.robot_fsm import RobotState
+from fsm.robot_states import RobotState
 from fsm.task import TaskStatus
 from fsm.task_store import TaskStore
 from sim.contract.commands import PauseRobot

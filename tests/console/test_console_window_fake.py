@@ -7,7 +7,7 @@ import pytest
 from console_behaviour import ConsoleBehaviour
 from fakes import FakeEngine, ForceGiveWay
 
-from fsm.robot_fsm import RobotState
+from fsm.robot_states import RobotState
 from sim.contract.commands import AssignTask
 
 

@@ -12,16 +12,8 @@ import pytest
 
 from fsm.config.fleet_config import FleetConfig, RobotSpec, Station
 from fsm.fleet import Fleet, RobotStateChange
-from fsm.robot_fsm import (
-    EMERGENCY_STOP,
-    EXECUTING_GOAL,
-    NAVIGATE_TO_GOAL,
-    PASS,
-    PAUSED,
-    WAIT_FOR_GOAL,
-    YIELD,
-    RobotStateMachine,
-)
+from fsm.robot_fsm import RobotStateMachine
+from fsm.robot_states import EMERGENCY_STOP, EXECUTING_GOAL, NAVIGATE_TO_GOAL, PASS, PAUSED, WAIT_FOR_GOAL, YIELD
 from fsm.task import TaskStatus
 from fsm.task_store import TaskStore
 

@@ -10,18 +10,9 @@ from collections.abc import Callable, Iterator
 import pytest
 
 from fsm.fleet_events import FleetEvent
-from fsm.robot_fsm import (
-    EMERGENCY_STOP,
-    EXECUTING_GOAL,
-    NAVIGATE_TO_GOAL,
-    PASS,
-    PAUSED,
-    TASK,
-    WAIT_FOR_GOAL,
-    YIELD,
-    RobotStateMachine,
-    StateChange,
-)
+from fsm.robot_fsm import RobotStateMachine
+from fsm.robot_states import EMERGENCY_STOP, EXECUTING_GOAL, NAVIGATE_TO_GOAL, PASS, PAUSED, TASK, WAIT_FOR_GOAL, YIELD
+from fsm.state_change import StateChange
 from fsm.task import Task, TaskStatus
 
 
