@@ -22,68 +22,39 @@ import dataclasses
 import getpass
 import logging
 import math
-import numbers
 import threading
 import time
-from collections import deque
 from collections.abc import Callable
 from typing import Any
 
-from fsm.config.errors import ConfigError, TaskRejected
+from fsm.command_checks import (
+    check_priority,
+    check_robot,
+    check_station,
+    check_task_id,
+    check_task_type,
+    check_wait_time,
+)
+from fsm.config.errors import TaskRejected
 from fsm.config.fleet_config import FleetConfig
 from fsm.dispatch import DispatchChoice, TravelTime, choose_robot
+from fsm.event_outbox import EventOutbox, Observer
 from fsm.fleet_events import FleetEvent
 from fsm.task import Task, TaskStatus
-from fsm.task_fields import priority_problem, wait_time_problem
+from fsm.task_change import TaskChange, copy_fields
 from fsm.task_queue import RobotQueue
-from fsm.task_store import AuditEntry, AuditRow, TaskStore
+from fsm.task_restore import STATE_ESTOP, STATE_OUT, STATE_PAUSED, load_holds, plan_restore
+from fsm.task_store import AuditRow, TaskStore
 
 __all__ = ["TaskManager", "Observer"]
 
 logger = logging.getLogger(__name__)
-
-Observer = Callable[[FleetEvent], None]
-
-_STATE_PAUSED = "paused_robots"
-_STATE_ESTOP = "emergency_stopped"
-_STATE_OUT = "out_of_service_robots"
-
 
 def _default_operator() -> str:
     try:
         return getpass.getuser()
     except Exception:  # no USER/LOGNAME and no passwd entry (containers, some Windows setups)
         return "unknown"
-
-
-def _known(names: Any) -> str:
-    names = list(names)
-    shown = ", ".join(str(n) for n in names[:12])
-    return shown + (", ..." if len(names) > 12 else "") if names else "none"
-
-
-class _Change:
-    """One transaction being planned: task versions to write, events, and in-memory steps."""
-
-    def __init__(self, time_s: float, operator: str | None) -> None:
-        self.time_s = time_s
-        self.operator = operator
-        self.inserts: dict[int, tuple[Task, int | None]] = {}
-        self.updates: dict[int, tuple[Task, int | None]] = {}
-        self.events: list[FleetEvent] = []
-        self.operators: list[str | None] = []
-        self.apply: list[Callable[[], object]] = []  # run in order; what each returns is ignored
-        self.state: dict[str, Any] | None = None
-
-    def event(self, kind: str, robot: str | None, task: Task | None, detail: str | None = None,
-              *, operator: str | bool | None = True) -> None:
-        self.events.append(FleetEvent(kind, self.time_s, robot, task.copy() if task else None,
-                                      detail))
-        self.operators.append(self.operator if operator is True else operator or None)
-
-    def audit(self) -> list[AuditEntry]:
-        return [AuditEntry(e.kind, e.time_s, e.task.id if e.task else None, e.robot, op, e.detail)
-                for e, op in zip(self.events, self.operators, strict=True)]
 
 
 class TaskManager:
@@ -113,9 +84,7 @@ class TaskManager:
         self._paused: set[str] = set()
         self._out_of_service: set[str] = set()
         self._estop = False
-        self._observers: list[Observer] = []
-        self._outbox: deque[FleetEvent] = deque()
-        self._dispatching = False
+        self._outbox = EventOutbox(self._lock)
         self._next_id = self._store.next_task_id()
         self._restored: tuple[FleetEvent, ...] = ()
         self._restore()
@@ -123,76 +92,15 @@ class TaskManager:
     # ------------------------------------------------------------------------------ restart
     def _restore(self) -> None:
         stored = self._store.load_tasks()
-        orphans: dict[str, int] = {}
-        was_ongoing: list[Task] = []
-        pending: list[tuple[int, Task]] = []
-        change = _Change(self._clock(), None)
-        for task, seq in stored:
-            self._tasks[task.id] = task
-            self._next_id = max(self._next_id, task.id + 1)
-            if not task.status.is_final and task.goal_id not in self._config.stations:
-                self._plan_fail_unknown_station(change, task)
-                continue
-            if task.robot_name not in self._queues:
-                orphans[task.robot_name] = orphans.get(task.robot_name, 0) + 1
-            if task.status is TaskStatus.ONGOING:
-                was_ongoing.append(task)
-            elif task.status is TaskStatus.PENDING and task.robot_name in self._queues:
-                pending.append((task.id if seq is None else seq, task))
-        lost_stations = sorted({self._tasks[task_id].goal_id for task_id in change.updates})
-        if lost_stations:
-            logger.warning("%d unfinished task(s) for station(s) not on this map (%s) are kept as "
-                           "failed", len(change.updates), _known(lost_stations))
-        for robot, count in sorted(orphans.items()):
-            logger.warning("task store holds %d task(s) for robot %r, which is not in the fleet "
-                           "configuration; they are kept but not queued", count, robot)
-        for seq, task in sorted(pending, key=lambda item: item[0]):
-            queue = self._queues[task.robot_name]
-            queue.insert(task, seq if seq not in _seqs(queue) else queue.next_back_seq())
-        failed = len(change.events)
-        fronts = {name: queue.next_front_seq() for name, queue in self._queues.items()}
-        for task in sorted(was_ongoing, key=lambda t: t.id, reverse=True):
-            version = dataclasses.replace(task, status=TaskStatus.PENDING, started_at=None,
-                                          arrived_at=None)
-            seq = fronts.get(task.robot_name)
-            if seq is not None:  # normally one ongoing task per robot; more get earlier seqs
-                fronts[task.robot_name] = seq - 1
-            change.updates[task.id] = (version, seq)
-            change.event("restored", task.robot_name, version,
-                         "was ongoing when the manager stopped", operator=None)
-            change.apply.append(self._step_requeue_front(task, version, seq))
-        change.events[failed:] = reversed(change.events[failed:])  # report in id order
-        change.operators[failed:] = reversed(change.operators[failed:])
-        paused = self._store.state(_STATE_PAUSED, [])
-        if not isinstance(paused, list) or not all(isinstance(n, str) for n in paused):
-            raise self._damaged(_STATE_PAUSED, "must be a list of robot names")
-        estop = self._store.state(_STATE_ESTOP, False)
-        if not isinstance(estop, bool):
-            raise self._damaged(_STATE_ESTOP, "must be true or false")
-        self._paused = set(paused) & set(self._queues)
-        self._estop = estop
-        out = self._store.state(_STATE_OUT, [])
-        if not isinstance(out, list) or not all(isinstance(n, str) for n in out):
-            raise self._damaged(_STATE_OUT, "must be a list of robot names")
-        self._out_of_service = set(out) & set(self._queues)
+        change = TaskChange(self._clock(), None)
+        self._next_id = plan_restore(stored, self._config.stations, self._queues, self._tasks,
+                                     change, self._step_requeue_front, self._next_id)
+        self._paused, self._estop, self._out_of_service = load_holds(self._store, self._queues)
         if self._estop:
             logger.warning("the fleet was emergency-stopped when the manager stopped; still stopped")
         if change.updates:
             self._write(change)
             self._restored = tuple(change.events)
-
-    def _damaged(self, key: str, problem: str) -> ConfigError:
-        return ConfigError(f"damaged task store: {problem}", file=self._store.path,
-                           field=f"meta.state.{key}")
-
-    def _plan_fail_unknown_station(self, change: _Change, task: Task) -> None:
-        """A stored task for a station the configuration (the map) lacks: keep it, as failed."""
-        reason = f"station {task.goal_id!r} is not on this map"
-        version = dataclasses.replace(task, status=TaskStatus.FAILED, reason=reason,
-                                      finished_at=change.time_s)
-        change.updates[task.id] = (version, None)
-        change.event("failed", task.robot_name, version, reason, operator=None)
-        change.apply.append(lambda: _copy_fields(version, task))
 
     @property
     def restored_events(self) -> tuple[FleetEvent, ...]:
@@ -200,7 +108,7 @@ class TaskManager:
         return self._restored
 
     # ------------------------------------------------------------------------------ plumbing
-    def _write(self, change: _Change) -> None:
+    def _write(self, change: TaskChange) -> None:
         """Commit `change` to the store, then apply it in memory (a store failure changes nothing)."""
         self._store.write(insert=list(change.inserts.values()),
                           update=list(change.updates.values()),
@@ -208,37 +116,20 @@ class TaskManager:
         for step in change.apply:
             step()
 
-    def _commit(self, change: _Change) -> None:
+    def _commit(self, change: TaskChange) -> None:
         self._write(change)
-        self._emit(change.events)
-
-    def _emit(self, events: list[FleetEvent]) -> None:
-        self._outbox.extend(events)
-        if self._dispatching:
-            return  # an observer called back into us; the outer loop delivers these next
-        self._dispatching = True
-        try:
-            while self._outbox:
-                event = self._outbox.popleft()
-                for callback in list(self._observers):
-                    try:
-                        callback(event)
-                    except Exception:
-                        logger.exception("fleet observer %r failed on %s event", callback,
-                                         event.kind)
-        finally:
-            self._dispatching = False
+        self._outbox.emit(change.events)
 
     def _step_requeue_front(self, task: Task, version: Task, seq: int | None) -> Callable[[], None]:
         def step() -> None:
-            _copy_fields(version, task)
+            copy_fields(version, task)
             if self._ongoing.get(task.robot_name) is task:
                 self._ongoing[task.robot_name] = None
             if seq is not None:
                 self._queues[task.robot_name].insert(task, seq)
         return step
 
-    def _plan_preemption(self, change: _Change, robot: str, top_pending: int | None,
+    def _plan_preemption(self, change: TaskChange, robot: str, top_pending: int | None,
                          ongoing_version: Task | None, cause: str) -> None:
         """If the robot's best pending priority outranks its ongoing task, send that back."""
         ongoing = self._ongoing.get(robot)
@@ -256,56 +147,9 @@ class TaskManager:
 
     def subscribe(self, callback: Observer) -> Callable[[], None]:
         """Call `callback(event)` after every committed change; returns an unsubscribe function."""
-        with self._lock:
-            self._observers.append(callback)
-
-        def unsubscribe() -> None:
-            with self._lock:
-                if callback in self._observers:
-                    self._observers.remove(callback)
-        return unsubscribe
+        return self._outbox.subscribe(callback)
 
     # ------------------------------------------------------------------------------ validation
-    def _check_robot(self, robot: Any, field: str = "robot") -> str:
-        if not isinstance(robot, str) or robot not in self._config.robots:
-            raise TaskRejected(f"unknown robot {robot!r} (known: {_known(self._config.robots)})",
-                               field=field)
-        return robot
-
-    def _check_station(self, station: Any) -> str:
-        if not isinstance(station, str) or station not in self._config.stations:
-            raise TaskRejected(f"unknown station {station!r} "
-                               f"(known: {_known(self._config.stations)})", field="station")
-        return station
-
-    def _check_task_type(self, task_type: Any) -> str:
-        if not isinstance(task_type, str) or task_type not in self._config.task_types:
-            raise TaskRejected(f"unknown task type {task_type!r} "
-                               f"(known: {_known(self._config.task_types)})", field="task_type")
-        return task_type
-
-    @staticmethod
-    def _check_priority(priority: Any) -> int:
-        problem = priority_problem(priority)
-        if problem:
-            raise TaskRejected(problem, field="priority")
-        return int(priority)
-
-    @staticmethod
-    def _check_wait_time(wait_time: Any) -> float | None:
-        problem = wait_time_problem(wait_time)
-        if problem:
-            raise TaskRejected(problem, field="wait_time")
-        return None if wait_time is None else float(wait_time)
-
-    def _check_task_id(self, task_id: Any) -> Task:
-        if isinstance(task_id, bool) or not isinstance(task_id, numbers.Integral):
-            raise TaskRejected(f"must be a task id (an integer), got {task_id!r}", field="task_id")
-        task = self._tasks.get(int(task_id))
-        if task is None:
-            raise TaskRejected(f"no task with id {task_id}", field="task_id")
-        return task
-
     def _notified(self, task_id: Any, *allowed: TaskStatus) -> Task:
         task = self._tasks.get(task_id) if isinstance(task_id, int) else None
         if task is None:
@@ -323,17 +167,17 @@ class TaskManager:
         `robot=None` is "any robot": the in-service robot that would finish it soonest
         (`fsm.dispatch`, with trips from `travel_s`); the "assigned" event's detail says why."""
         with self._lock:
-            station = self._check_station(station)
-            priority = self._check_priority(priority)
-            task_type = self._check_task_type(task_type)
-            wait = self._check_wait_time(wait_time)
+            station = check_station(self._config, station)
+            priority = check_priority(priority)
+            task_type = check_task_type(self._config, task_type)
+            wait = check_wait_time(wait_time)
             detail = None
             if robot is None:
                 choice = self.choose_robot(station, priority, wait, travel_s)
                 robot, detail = choice.robot, choice.explanation()
                 logger.info("task for %s: %s", station, detail)
-            robot = self._check_in_service(self._check_robot(robot))
-            change = _Change(self._clock(), self.operator)
+            robot = self._check_in_service(check_robot(self._config, robot))
+            change = TaskChange(self._clock(), self.operator)
             task = Task(id=self._next_id, goal_id=station, task_type=task_type, robot_name=robot,
                         priority=priority, wait_time=wait, assigned_at=change.time_s)
             queue = self._queues[robot]
@@ -373,8 +217,8 @@ class TaskManager:
     def reassign(self, task_id: int, robot: str, detail: str | None = None) -> Task:
         """Give a pending task to another robot (to the back of its priority there); returns a copy."""
         with self._lock:
-            task = self._check_task_id(task_id)
-            robot = self._check_in_service(self._check_robot(robot))
+            task = check_task_id(self._tasks, task_id)
+            robot = self._check_in_service(check_robot(self._config, robot))
             if task.status is not TaskStatus.PENDING:
                 raise TaskRejected(f"task {task.id} is {task.status.value}; only a pending task can move "
                                    "to another robot", field="task_id")
@@ -382,7 +226,7 @@ class TaskManager:
                 raise TaskRejected(f"task {task.id} is already {robot}'s", field="robot")
             old_queue = self._queues.get(task.robot_name)
             queue = self._queues[robot]
-            change = _Change(self._clock(), self.operator)
+            change = TaskChange(self._clock(), self.operator)
             version = dataclasses.replace(task, robot_name=robot)
             seq = queue.next_back_seq()
             change.updates[task.id] = (version, seq)
@@ -391,7 +235,7 @@ class TaskManager:
             def step() -> None:
                 if old_queue is not None and task.id in old_queue:
                     old_queue.remove(task.id)
-                _copy_fields(version, task)
+                copy_fields(version, task)
                 queue.insert(task, seq)
             change.apply.append(step)
             head = queue.peek()
@@ -406,12 +250,12 @@ class TaskManager:
         through `fsm.dispatch` and moves to the one that would finish it soonest; a task no
         other robot can take stays queued. Returns copies of the tasks moved."""
         with self._lock:
-            robot = self._check_robot(robot)
+            robot = check_robot(self._config, robot)
             if out == (robot in self._out_of_service):
                 return []
-            change = _Change(self._clock(), self.operator)
+            change = TaskChange(self._clock(), self.operator)
             after = (self._out_of_service | {robot}) if out else (self._out_of_service - {robot})
-            change.state = {_STATE_OUT: sorted(after)}
+            change.state = {STATE_OUT: sorted(after)}
             change.event("out_of_service" if out else "back_in_service", robot, None)
             change.apply.append(lambda: setattr(self, "_out_of_service", after))
             self._commit(change)
@@ -440,13 +284,13 @@ class TaskManager:
     def cancel(self, task_id: int, reason: str = "cancelled by operator") -> Task:
         """Cancel a pending or ongoing task; returns a copy."""
         with self._lock:
-            task = self._check_task_id(task_id)
+            task = check_task_id(self._tasks, task_id)
             if not isinstance(reason, str) or not reason.strip():
                 raise TaskRejected(f"must be a non-empty text, got {reason!r}", field="reason")
             if task.status.is_final:
                 raise TaskRejected(f"task {task.id} is already {task.status.value}",
                                    field="task_id")
-            change = _Change(self._clock(), self.operator)
+            change = TaskChange(self._clock(), self.operator)
             version = dataclasses.replace(task, status=TaskStatus.CANCELLED, reason=reason,
                                           finished_at=change.time_s)
             change.updates[task.id] = (version, None)
@@ -458,7 +302,7 @@ class TaskManager:
                     queue.remove(task.id)
                 if self._ongoing.get(task.robot_name) is task:
                     self._ongoing[task.robot_name] = None
-                _copy_fields(version, task)
+                copy_fields(version, task)
             change.apply.append(step)
             self._commit(change)
             return task.copy()
@@ -467,8 +311,8 @@ class TaskManager:
         """Change the priority of a pending task (it moves to the back of its new priority) or of
         an ongoing one; with preemption on, the robot's queue may then preempt its ongoing task."""
         with self._lock:
-            task = self._check_task_id(task_id)
-            priority = self._check_priority(priority)
+            task = check_task_id(self._tasks, task_id)
+            priority = check_priority(priority)
             if task.status.is_final:
                 raise TaskRejected(f"task {task.id} is already {task.status.value}",
                                    field="task_id")
@@ -477,7 +321,7 @@ class TaskManager:
                                    field="priority")
             robot = task.robot_name
             queue = self._queues.get(robot)
-            change = _Change(self._clock(), self.operator)
+            change = TaskChange(self._clock(), self.operator)
             version = dataclasses.replace(task, priority=priority)
             detail = f"{task.priority} -> {priority}"
             if queue is not None and task.id in queue:
@@ -502,7 +346,7 @@ class TaskManager:
     def pause_robot(self, name: str) -> None:
         """Hold a robot: `next_task(name)` gives None until resumed. No-op if already paused."""
         with self._lock:
-            name = self._check_robot(name)
+            name = check_robot(self._config, name)
             if name in self._paused:
                 return
             self._set_paused(name, True)
@@ -510,15 +354,15 @@ class TaskManager:
     def resume_robot(self, name: str) -> None:
         """Let a paused robot run tasks again. No-op if not paused."""
         with self._lock:
-            name = self._check_robot(name)
+            name = check_robot(self._config, name)
             if name not in self._paused:
                 return
             self._set_paused(name, False)
 
     def _set_paused(self, name: str, paused: bool) -> None:
-        change = _Change(self._clock(), self.operator)
+        change = TaskChange(self._clock(), self.operator)
         after = (self._paused | {name}) if paused else (self._paused - {name})
-        change.state = {_STATE_PAUSED: sorted(after)}
+        change.state = {STATE_PAUSED: sorted(after)}
         change.event("robot_paused" if paused else "robot_resumed", name, None)
         change.apply.append(lambda: setattr(self, "_paused", after))
         self._commit(change)
@@ -536,8 +380,8 @@ class TaskManager:
                 self._set_estop(False)
 
     def _set_estop(self, stopped: bool) -> None:
-        change = _Change(self._clock(), self.operator)
-        change.state = {_STATE_ESTOP: stopped}
+        change = TaskChange(self._clock(), self.operator)
+        change.state = {STATE_ESTOP: stopped}
         change.event("emergency_stop" if stopped else "emergency_released", None, None)
         change.apply.append(lambda: setattr(self, "_estop", stopped))
         self._commit(change)
@@ -565,7 +409,7 @@ class TaskManager:
             current = self._ongoing[robot]
             if current is not None:
                 raise ValueError(f"robot {robot} is already running task {current.id}")
-            change = _Change(self._clock(), None)
+            change = TaskChange(self._clock(), None)
             version = dataclasses.replace(task, status=TaskStatus.ONGOING,
                                           started_at=change.time_s, arrived_at=None)
             change.updates[task.id] = (version, None)
@@ -573,7 +417,7 @@ class TaskManager:
 
             def step() -> None:
                 queue.remove(task.id)
-                _copy_fields(version, task)
+                copy_fields(version, task)
                 self._ongoing[robot] = task
             change.apply.append(step)
             self._commit(change)
@@ -583,7 +427,7 @@ class TaskManager:
         """The robot reached the task's station (it may now wait `wait_time`)."""
         with self._lock:
             task = self._notified(task_id, TaskStatus.ONGOING)
-            change = _Change(self._clock(), None)
+            change = TaskChange(self._clock(), None)
             version = dataclasses.replace(task, arrived_at=change.time_s)
             return self._finish_notification(change, task, version, "arrived")
 
@@ -591,7 +435,7 @@ class TaskManager:
         """The robot completed the task: ongoing -> completed, finished_at set."""
         with self._lock:
             task = self._notified(task_id, TaskStatus.ONGOING)
-            change = _Change(self._clock(), None)
+            change = TaskChange(self._clock(), None)
             version = dataclasses.replace(task, status=TaskStatus.COMPLETED,
                                           finished_at=change.time_s)
             return self._finish_notification(change, task, version, "completed")
@@ -600,18 +444,18 @@ class TaskManager:
         """The robot gave up on the task: ongoing -> failed with `reason`."""
         with self._lock:
             task = self._notified(task_id, TaskStatus.ONGOING)
-            change = _Change(self._clock(), None)
+            change = TaskChange(self._clock(), None)
             version = dataclasses.replace(task, status=TaskStatus.FAILED, reason=str(reason),
                                           finished_at=change.time_s)
             return self._finish_notification(change, task, version, "failed", str(reason))
 
-    def _finish_notification(self, change: _Change, task: Task, version: Task, kind: str,
+    def _finish_notification(self, change: TaskChange, task: Task, version: Task, kind: str,
                              detail: str | None = None) -> Task:
         change.updates[task.id] = (version, None)
         change.event(kind, task.robot_name, version, detail)
 
         def step() -> None:
-            _copy_fields(version, task)
+            copy_fields(version, task)
             if version.status.is_final and self._ongoing.get(task.robot_name) is task:
                 self._ongoing[task.robot_name] = None
         change.apply.append(step)
@@ -627,30 +471,30 @@ class TaskManager:
     def task(self, task_id: int) -> Task:
         """A copy of one task; an unknown id is `TaskRejected` (field task_id)."""
         with self._lock:
-            return self._check_task_id(task_id).copy()
+            return check_task_id(self._tasks, task_id).copy()
 
     def queue(self, robot: str) -> list[Task]:
         """Copies of the robot's pending tasks, in execution order."""
         with self._lock:
-            return [t.copy() for t in self._queues[self._check_robot(robot)].ordered()]
+            return [t.copy() for t in self._queues[check_robot(self._config, robot)].ordered()]
 
     def queue_sequence(self, task_id: int) -> int | None:
         """A pending task's sequence number in its queue (None if not queued)."""
         with self._lock:
-            task = self._check_task_id(task_id)
+            task = check_task_id(self._tasks, task_id)
             queue = self._queues.get(task.robot_name)
             return queue.sequence_of(task.id) if queue is not None and task.id in queue else None
 
     def ongoing(self, robot: str) -> Task | None:
         """A copy of the robot's ongoing task, or None."""
         with self._lock:
-            task = self._ongoing[self._check_robot(robot)]
+            task = self._ongoing[check_robot(self._config, robot)]
             return task.copy() if task is not None else None
 
     def finished(self, robot: str) -> list[Task]:
         """Copies of the robot's completed, cancelled and failed tasks, oldest finish first."""
         with self._lock:
-            robot = self._check_robot(robot)
+            robot = check_robot(self._config, robot)
             done = [t for t in self._tasks.values() if t.robot_name == robot and t.status.is_final]
             done.sort(key=lambda t: (t.finished_at if t.finished_at is not None else -math.inf,
                                      t.id))
@@ -658,7 +502,7 @@ class TaskManager:
 
     def is_out_of_service(self, name: str) -> bool:
         with self._lock:
-            return self._check_robot(name) in self._out_of_service
+            return check_robot(self._config, name) in self._out_of_service
 
     @property
     def out_of_service_robots(self) -> frozenset[str]:
@@ -671,7 +515,7 @@ class TaskManager:
 
     def is_paused(self, name: str) -> bool:
         with self._lock:
-            return self._check_robot(name) in self._paused
+            return check_robot(self._config, name) in self._paused
 
     @property
     def paused_robots(self) -> frozenset[str]:
@@ -715,11 +559,3 @@ class TaskManager:
     def __exit__(self, *exc_info: object) -> None:
         self.close()
 
-
-def _copy_fields(source: Task, target: Task) -> None:
-    for field in dataclasses.fields(Task):
-        setattr(target, field.name, getattr(source, field.name))
-
-
-def _seqs(queue: RobotQueue) -> set[int]:
-    return {queue.sequence_of(t.id) for t in queue.ordered()}

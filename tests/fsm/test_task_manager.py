@@ -413,7 +413,7 @@ def test_failing_observer_is_logged_and_others_still_called(manager, caplog) -> 
         raise RuntimeError("observer bug")
     manager.subscribe(broken)
     events = record(manager)
-    with caplog.at_level(logging.ERROR, logger="fsm.task_manager"):
+    with caplog.at_level(logging.ERROR, logger="fsm.event_outbox"):
         task = manager.assign("r1", "lab", 5, "delivery")
     assert task.id == 1 and len(events) == 1
     assert "observer" in caplog.text and "observer bug" in caplog.text

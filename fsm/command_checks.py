@@ -1,0 +1,67 @@
+"""Checks of an operator command's arguments against the fleet configuration: each returns the
+checked value or raises `TaskRejected` naming the field, so a bad command changes nothing."""
+
+from __future__ import annotations
+
+import numbers
+from collections.abc import Iterable, Mapping
+from typing import Any
+
+from fsm.config.errors import TaskRejected
+from fsm.config.fleet_config import FleetConfig
+from fsm.task import Task
+from fsm.task_fields import priority_problem, wait_time_problem
+
+__all__ = ["known", "check_robot", "check_station", "check_task_type", "check_priority",
+           "check_wait_time", "check_task_id"]
+
+
+def known(names: Iterable[Any]) -> str:
+    """The first dozen of `names` for a message ("a, b, ..."), or "none"."""
+    names = list(names)
+    shown = ", ".join(str(n) for n in names[:12])
+    return shown + (", ..." if len(names) > 12 else "") if names else "none"
+
+
+def check_robot(config: FleetConfig, robot: Any, field: str = "robot") -> str:
+    if not isinstance(robot, str) or robot not in config.robots:
+        raise TaskRejected(f"unknown robot {robot!r} (known: {known(config.robots)})",
+                           field=field)
+    return robot
+
+
+def check_station(config: FleetConfig, station: Any) -> str:
+    if not isinstance(station, str) or station not in config.stations:
+        raise TaskRejected(f"unknown station {station!r} "
+                           f"(known: {known(config.stations)})", field="station")
+    return station
+
+
+def check_task_type(config: FleetConfig, task_type: Any) -> str:
+    if not isinstance(task_type, str) or task_type not in config.task_types:
+        raise TaskRejected(f"unknown task type {task_type!r} "
+                           f"(known: {known(config.task_types)})", field="task_type")
+    return task_type
+
+
+def check_priority(priority: Any) -> int:
+    problem = priority_problem(priority)
+    if problem:
+        raise TaskRejected(problem, field="priority")
+    return int(priority)
+
+
+def check_wait_time(wait_time: Any) -> float | None:
+    problem = wait_time_problem(wait_time)
+    if problem:
+        raise TaskRejected(problem, field="wait_time")
+    return None if wait_time is None else float(wait_time)
+
+
+def check_task_id(tasks: Mapping[int, Task], task_id: Any) -> Task:
+    if isinstance(task_id, bool) or not isinstance(task_id, numbers.Integral):
+        raise TaskRejected(f"must be a task id (an integer), got {task_id!r}", field="task_id")
+    task = tasks.get(int(task_id))
+    if task is None:
+        raise TaskRejected(f"no task with id {task_id}", field="task_id")
+    return task

@@ -1,0 +1,44 @@
+"""`TaskChange`: one transaction the task manager is planning (task versions to write, audit
+events, in-memory steps), and `copy_fields`, which applies a planned version to the live task."""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Callable
+from typing import Any
+
+from fsm.fleet_events import FleetEvent
+from fsm.task import Task
+from fsm.task_store import AuditEntry
+
+__all__ = ["TaskChange", "copy_fields"]
+
+
+class TaskChange:
+    """One transaction being planned: task versions to write, events, and in-memory steps."""
+
+    def __init__(self, time_s: float, operator: str | None) -> None:
+        self.time_s = time_s
+        self.operator = operator
+        self.inserts: dict[int, tuple[Task, int | None]] = {}
+        self.updates: dict[int, tuple[Task, int | None]] = {}
+        self.events: list[FleetEvent] = []
+        self.operators: list[str | None] = []
+        self.apply: list[Callable[[], object]] = []  # run in order; what each returns is ignored
+        self.state: dict[str, Any] | None = None
+
+    def event(self, kind: str, robot: str | None, task: Task | None, detail: str | None = None,
+              *, operator: str | bool | None = True) -> None:
+        self.events.append(FleetEvent(kind, self.time_s, robot, task.copy() if task else None,
+                                      detail))
+        self.operators.append(self.operator if operator is True else operator or None)
+
+    def audit(self) -> list[AuditEntry]:
+        return [AuditEntry(e.kind, e.time_s, e.task.id if e.task else None, e.robot, op, e.detail)
+                for e, op in zip(self.events, self.operators, strict=True)]
+
+
+def copy_fields(source: Task, target: Task) -> None:
+    """Make `target` (the live task) equal to `source` (its committed version), field by field."""
+    for field in dataclasses.fields(Task):
+        setattr(target, field.name, getattr(source, field.name))
