@@ -4,16 +4,16 @@ checked value or raises `TaskRejected` naming the field, so a bad command change
 from __future__ import annotations
 
 import numbers
-from collections.abc import Iterable, Mapping
+from collections.abc import Collection, Iterable, Mapping
 from typing import Any
 
 from fsm.config.errors import TaskRejected
 from fsm.config.fleet_config import FleetConfig
-from fsm.task import Task
+from fsm.task import Task, TaskStatus
 from fsm.task_fields import priority_problem, wait_time_problem
 
 __all__ = ["known", "check_robot", "check_station", "check_task_type", "check_priority",
-           "check_wait_time", "check_task_id"]
+           "check_wait_time", "check_task_id", "check_in_service", "check_notified"]
 
 
 def known(names: Iterable[Any]) -> str:
@@ -64,4 +64,22 @@ def check_task_id(tasks: Mapping[int, Task], task_id: Any) -> Task:
     task = tasks.get(int(task_id))
     if task is None:
         raise TaskRejected(f"no task with id {task_id}", field="task_id")
+    return task
+
+
+def check_in_service(out_of_service: Collection[str], robot: str) -> str:
+    if robot in out_of_service:
+        raise TaskRejected(f"{robot} is out of service; put it back in service first", field="robot")
+    return robot
+
+
+def check_notified(tasks: Mapping[int, Task], task_id: Any, *allowed: TaskStatus) -> Task:
+    """The task a robot notification is about; a wrong id or status is a programming error
+    (`ValueError`), not an operator's mistake."""
+    task = tasks.get(task_id) if isinstance(task_id, int) else None
+    if task is None:
+        raise ValueError(f"no task with id {task_id!r}")
+    if task.status not in allowed:
+        raise ValueError(f"task {task.id} is {task.status.value}, expected "
+                         f"{' or '.join(s.value for s in allowed)}")
     return task

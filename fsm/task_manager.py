@@ -13,21 +13,25 @@ priority than its ongoing one, the ongoing task goes back to pending at the fron
 and a "preempted" event follows the event that caused it ("assigned" or "reprioritised"). The
 robot's state machine reacts to "preempted" by dropping its navigation and asking `next_task`.
 
+The pieces: argument checks in `fsm.command_checks`, planning each change in `fsm.task_plans`
+(a `fsm.task_change.TaskChange`), delivery to observers in `fsm.event_outbox`, restart in
+`fsm.task_restore`.
+
 Robot notifications with a wrong status are programming errors and raise `ValueError`.
 """
 
 from __future__ import annotations
 
-import dataclasses
 import getpass
 import logging
 import math
 import threading
 import time
 from collections.abc import Callable
-from typing import Any
 
 from fsm.command_checks import (
+    check_in_service,
+    check_notified,
     check_priority,
     check_robot,
     check_station,
@@ -41,7 +45,8 @@ from fsm.dispatch import DispatchChoice, TravelTime, choose_robot
 from fsm.event_outbox import EventOutbox, Observer
 from fsm.fleet_events import FleetEvent
 from fsm.task import Task, TaskStatus
-from fsm.task_change import TaskChange, copy_fields
+from fsm.task_change import TaskChange
+from fsm.task_plans import TaskPlanner
 from fsm.task_queue import RobotQueue
 from fsm.task_restore import STATE_ESTOP, STATE_OUT, STATE_PAUSED, load_holds, plan_restore
 from fsm.task_store import AuditRow, TaskStore
@@ -81,6 +86,7 @@ class TaskManager:
         self._tasks: dict[int, Task] = {}
         self._queues: dict[str, RobotQueue] = {name: RobotQueue(name) for name in config.robots}
         self._ongoing: dict[str, Task | None] = {name: None for name in config.robots}
+        self._planner = TaskPlanner(self._tasks, self._queues, self._ongoing)
         self._paused: set[str] = set()
         self._out_of_service: set[str] = set()
         self._estop = False
@@ -94,7 +100,7 @@ class TaskManager:
         stored = self._store.load_tasks()
         change = TaskChange(self._clock(), None)
         self._next_id = plan_restore(stored, self._config.stations, self._queues, self._tasks,
-                                     change, self._step_requeue_front, self._next_id)
+                                     change, self._planner.requeue_front, self._next_id)
         self._paused, self._estop, self._out_of_service = load_holds(self._store, self._queues)
         if self._estop:
             logger.warning("the fleet was emergency-stopped when the manager stopped; still stopped")
@@ -120,45 +126,11 @@ class TaskManager:
         self._write(change)
         self._outbox.emit(change.events)
 
-    def _step_requeue_front(self, task: Task, version: Task, seq: int | None) -> Callable[[], None]:
-        def step() -> None:
-            copy_fields(version, task)
-            if self._ongoing.get(task.robot_name) is task:
-                self._ongoing[task.robot_name] = None
-            if seq is not None:
-                self._queues[task.robot_name].insert(task, seq)
-        return step
-
-    def _plan_preemption(self, change: TaskChange, robot: str, top_pending: int | None,
-                         ongoing_version: Task | None, cause: str) -> None:
-        """If the robot's best pending priority outranks its ongoing task, send that back."""
-        ongoing = self._ongoing.get(robot)
-        if not self.preempt or ongoing is None or top_pending is None:
-            return
-        current = ongoing_version if ongoing_version is not None else ongoing
-        if top_pending <= current.priority:
-            return
-        version = dataclasses.replace(current, status=TaskStatus.PENDING, started_at=None,
-                                      arrived_at=None)
-        seq = self._queues[robot].next_front_seq()
-        change.updates[ongoing.id] = (version, seq)
-        change.event("preempted", robot, version, cause)
-        change.apply.append(self._step_requeue_front(ongoing, version, seq))
-
     def subscribe(self, callback: Observer) -> Callable[[], None]:
         """Call `callback(event)` after every committed change; returns an unsubscribe function."""
         return self._outbox.subscribe(callback)
 
     # ------------------------------------------------------------------------------ validation
-    def _notified(self, task_id: Any, *allowed: TaskStatus) -> Task:
-        task = self._tasks.get(task_id) if isinstance(task_id, int) else None
-        if task is None:
-            raise ValueError(f"no task with id {task_id!r}")
-        if task.status not in allowed:
-            raise ValueError(f"task {task.id} is {task.status.value}, expected "
-                             f"{' or '.join(s.value for s in allowed)}")
-        return task
-
     # ------------------------------------------------------------------------------ commands
     def assign(self, robot: str | None, station: str, priority: int, task_type: str,
                wait_time: float | None = None, *, travel_s: TravelTime | None = None) -> Task:
@@ -176,23 +148,12 @@ class TaskManager:
                 choice = self.choose_robot(station, priority, wait, travel_s)
                 robot, detail = choice.robot, choice.explanation()
                 logger.info("task for %s: %s", station, detail)
-            robot = self._check_in_service(check_robot(self._config, robot))
+            robot = check_in_service(self._out_of_service, check_robot(self._config, robot))
             change = TaskChange(self._clock(), self.operator)
             task = Task(id=self._next_id, goal_id=station, task_type=task_type, robot_name=robot,
                         priority=priority, wait_time=wait, assigned_at=change.time_s)
-            queue = self._queues[robot]
-            seq = queue.next_back_seq()
-            change.inserts[task.id] = (task, seq)
-            change.event("assigned", robot, task, detail)
-
-            def step() -> None:
-                self._tasks[task.id] = task
-                self._next_id = task.id + 1
-                queue.insert(task, seq)
-            change.apply.append(step)
-            head = queue.peek()
-            top = max(priority, head.priority) if head is not None else priority
-            self._plan_preemption(change, robot, top, None, f"preempted by task {task.id}")
+            self._planner.assign(change, task, detail, self.preempt)
+            change.apply.append(lambda: setattr(self, "_next_id", task.id + 1))
             self._commit(change)
             return task.copy()
 
@@ -218,29 +179,14 @@ class TaskManager:
         """Give a pending task to another robot (to the back of its priority there); returns a copy."""
         with self._lock:
             task = check_task_id(self._tasks, task_id)
-            robot = self._check_in_service(check_robot(self._config, robot))
+            robot = check_in_service(self._out_of_service, check_robot(self._config, robot))
             if task.status is not TaskStatus.PENDING:
                 raise TaskRejected(f"task {task.id} is {task.status.value}; only a pending task can move "
                                    "to another robot", field="task_id")
             if robot == task.robot_name:
                 raise TaskRejected(f"task {task.id} is already {robot}'s", field="robot")
-            old_queue = self._queues.get(task.robot_name)
-            queue = self._queues[robot]
             change = TaskChange(self._clock(), self.operator)
-            version = dataclasses.replace(task, robot_name=robot)
-            seq = queue.next_back_seq()
-            change.updates[task.id] = (version, seq)
-            change.event("reassigned", robot, version, detail or f"from {task.robot_name}")
-
-            def step() -> None:
-                if old_queue is not None and task.id in old_queue:
-                    old_queue.remove(task.id)
-                copy_fields(version, task)
-                queue.insert(task, seq)
-            change.apply.append(step)
-            head = queue.peek()
-            top = max(task.priority, head.priority) if head is not None else task.priority
-            self._plan_preemption(change, robot, top, None, f"preempted by task {task.id}")
+            self._planner.reassign(change, task, robot, detail, self.preempt)
             self._commit(change)
             return task.copy()
 
@@ -291,19 +237,7 @@ class TaskManager:
                 raise TaskRejected(f"task {task.id} is already {task.status.value}",
                                    field="task_id")
             change = TaskChange(self._clock(), self.operator)
-            version = dataclasses.replace(task, status=TaskStatus.CANCELLED, reason=reason,
-                                          finished_at=change.time_s)
-            change.updates[task.id] = (version, None)
-            change.event("cancelled", task.robot_name, version, reason)
-
-            def step() -> None:
-                queue = self._queues.get(task.robot_name)
-                if queue is not None and task.id in queue:
-                    queue.remove(task.id)
-                if self._ongoing.get(task.robot_name) is task:
-                    self._ongoing[task.robot_name] = None
-                copy_fields(version, task)
-            change.apply.append(step)
+            self._planner.cancel(change, task, reason)
             self._commit(change)
             return task.copy()
 
@@ -319,27 +253,8 @@ class TaskManager:
             if priority == task.priority:
                 raise TaskRejected(f"task {task.id} already has priority {priority}",
                                    field="priority")
-            robot = task.robot_name
-            queue = self._queues.get(robot)
             change = TaskChange(self._clock(), self.operator)
-            version = dataclasses.replace(task, priority=priority)
-            detail = f"{task.priority} -> {priority}"
-            if queue is not None and task.id in queue:
-                seq = queue.next_back_seq()
-                change.updates[task.id] = (version, seq)
-                change.event("reprioritised", robot, version, detail)
-                change.apply.append(lambda: queue.reprioritise(task.id, priority, seq=seq))
-                others = [t.priority for t in queue.ordered() if t.id != task.id]
-                self._plan_preemption(change, robot, max([*others, priority]), None,
-                                      f"preempted by task {task.id}")
-            else:  # ongoing, or pending for a robot no longer configured
-                change.updates[task.id] = (version, None)
-                change.event("reprioritised", robot, version, detail)
-                change.apply.append(lambda: setattr(task, "priority", priority))
-                top = queue.peek() if queue is not None and self._ongoing.get(robot) is task else None
-                if top is not None:
-                    self._plan_preemption(change, robot, top.priority, version,
-                                          f"preempted by task {top.id}")
+            self._planner.reprioritise(change, task, priority, self.preempt)
             self._commit(change)
             return task.copy()
 
@@ -401,7 +316,7 @@ class TaskManager:
     def notify_started(self, task_id: int) -> Task:
         """The robot began `task_id`: pending -> ongoing, started_at set, out of the queue."""
         with self._lock:
-            task = self._notified(task_id, TaskStatus.PENDING)
+            task = check_notified(self._tasks, task_id, TaskStatus.PENDING)
             robot = task.robot_name
             queue = self._queues.get(robot)
             if queue is None:
@@ -410,57 +325,36 @@ class TaskManager:
             if current is not None:
                 raise ValueError(f"robot {robot} is already running task {current.id}")
             change = TaskChange(self._clock(), None)
-            version = dataclasses.replace(task, status=TaskStatus.ONGOING,
-                                          started_at=change.time_s, arrived_at=None)
-            change.updates[task.id] = (version, None)
-            change.event("started", robot, version)
-
-            def step() -> None:
-                queue.remove(task.id)
-                copy_fields(version, task)
-                self._ongoing[robot] = task
-            change.apply.append(step)
+            self._planner.started(change, task, queue)
             self._commit(change)
             return task.copy()
 
     def notify_arrived(self, task_id: int) -> Task:
         """The robot reached the task's station (it may now wait `wait_time`)."""
         with self._lock:
-            task = self._notified(task_id, TaskStatus.ONGOING)
+            task = check_notified(self._tasks, task_id, TaskStatus.ONGOING)
             change = TaskChange(self._clock(), None)
-            version = dataclasses.replace(task, arrived_at=change.time_s)
-            return self._finish_notification(change, task, version, "arrived")
+            self._planner.arrived(change, task)
+            self._commit(change)
+            return task.copy()
 
     def notify_executed(self, task_id: int) -> Task:
         """The robot completed the task: ongoing -> completed, finished_at set."""
         with self._lock:
-            task = self._notified(task_id, TaskStatus.ONGOING)
+            task = check_notified(self._tasks, task_id, TaskStatus.ONGOING)
             change = TaskChange(self._clock(), None)
-            version = dataclasses.replace(task, status=TaskStatus.COMPLETED,
-                                          finished_at=change.time_s)
-            return self._finish_notification(change, task, version, "completed")
+            self._planner.executed(change, task)
+            self._commit(change)
+            return task.copy()
 
     def notify_failed(self, task_id: int, reason: str) -> Task:
         """The robot gave up on the task: ongoing -> failed with `reason`."""
         with self._lock:
-            task = self._notified(task_id, TaskStatus.ONGOING)
+            task = check_notified(self._tasks, task_id, TaskStatus.ONGOING)
             change = TaskChange(self._clock(), None)
-            version = dataclasses.replace(task, status=TaskStatus.FAILED, reason=str(reason),
-                                          finished_at=change.time_s)
-            return self._finish_notification(change, task, version, "failed", str(reason))
-
-    def _finish_notification(self, change: TaskChange, task: Task, version: Task, kind: str,
-                             detail: str | None = None) -> Task:
-        change.updates[task.id] = (version, None)
-        change.event(kind, task.robot_name, version, detail)
-
-        def step() -> None:
-            copy_fields(version, task)
-            if version.status.is_final and self._ongoing.get(task.robot_name) is task:
-                self._ongoing[task.robot_name] = None
-        change.apply.append(step)
-        self._commit(change)
-        return task.copy()
+            self._planner.failed(change, task, str(reason))
+            self._commit(change)
+            return task.copy()
 
     # ------------------------------------------------------------------------------ queries
     def tasks(self) -> list[Task]:
@@ -507,11 +401,6 @@ class TaskManager:
     @property
     def out_of_service_robots(self) -> frozenset[str]:
         return frozenset(self._out_of_service)
-
-    def _check_in_service(self, robot: str) -> str:
-        if robot in self._out_of_service:
-            raise TaskRejected(f"{robot} is out of service; put it back in service first", field="robot")
-        return robot
 
     def is_paused(self, name: str) -> bool:
         with self._lock:
