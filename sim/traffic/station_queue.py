@@ -8,7 +8,7 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping, Sequence
 
-from fsm.robot_fsm import RobotState
+from fsm.robot_states import RobotState
 from sim.motion.sim_robot import SimRobot
 from sim.traffic.giving_way import GiveWayAction, GivingWay
 
