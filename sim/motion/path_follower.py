@@ -43,6 +43,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from fsm.config.errors import ConfigError
+from fsm.traffic_rules import wrap_angle
 from sim.robots.footprint import Drive
 from sim.robots.robot_model import RobotModel
 
@@ -87,10 +88,6 @@ class VelocityCommand:
     vy_world: float
     yaw_rate: float
     done: bool
-
-
-def _wrap(a: float) -> float:
-    return (a + math.pi) % (2.0 * math.pi) - math.pi
 
 
 def _clamp(v: float, lo: float, hi: float) -> float:
@@ -260,7 +257,7 @@ class PathFollower(ABC):
         dx, dy = point_at(s + lookahead_m)
         h0 = math.atan2(by - ay, bx - ax)
         h1 = math.atan2(dy - cy, dx - cx)
-        turn = abs(_wrap(h1 - h0))
+        turn = abs(wrap_angle(h1 - h0))
         return cap * max(CORNER_MIN_FRACTION, math.cos(min(turn, math.pi / 2)))
 
     def _speed_cap(self, speed_limit_mps: float | None) -> float:
@@ -291,7 +288,7 @@ class PathFollower(ABC):
         w_t = 0.0
         yaw_ok = True
         if final and self.final_yaw is not None and self._active:
-            err = _wrap(self.final_yaw - yaw)
+            err = wrap_angle(self.final_yaw - yaw)
             yaw_ok = abs(err) <= self.arrival_yaw_tolerance_rad
             if not yaw_ok:
                 w_t = self._yaw_rate_towards(err)
@@ -328,7 +325,7 @@ class PurePursuitFollower(PathFollower):
         lx, ly = self._point_at(self.progress_m + lookahead)
         dx, dy = lx - x, ly - y
         ld = math.hypot(dx, dy)
-        alpha = _wrap(math.atan2(dy, dx) - yaw) if ld > 1e-9 else 0.0
+        alpha = wrap_angle(math.atan2(dy, dx) - yaw) if ld > 1e-9 else 0.0
         if self.turning_in_place:
             if abs(alpha) < TURN_IN_PLACE_EXIT_RAD:
                 self.turning_in_place = False
@@ -418,10 +415,10 @@ class HolonomicFollower(PathFollower):
             yaw_t = math.atan2(uy, ux) if d > 1e-9 else None
             if yaw_t is not None and not self.model.footprint.is_circle:
                 yaw_t = self._path_heading(self.progress_m + lookahead, yaw_t)
-                fraction = self._alignment_fraction(_wrap(yaw_t - yaw), wz, dt)
+                fraction = self._alignment_fraction(wrap_angle(yaw_t - yaw), wz, dt)
                 if fraction == 0.0:  # turn into line on the spot first
                     nvx, nvy = self._limit_vector(0.0, 0.0, vx, vy, dt)
-                    w = self._limit_yaw_rate(self._yaw_rate_towards(_wrap(yaw_t - yaw)), wz, dt)
+                    w = self._limit_yaw_rate(self._yaw_rate_towards(wrap_angle(yaw_t - yaw)), wz, dt)
                     return VelocityCommand(nvx, nvy, w, False)
                 s_t = min(s_t, cap * fraction)
         else:
@@ -429,7 +426,7 @@ class HolonomicFollower(PathFollower):
         if cap > 0:
             s_t = max(s_t, min(CREEP_SPEED_MPS, cap))
         nvx, nvy = self._limit_vector(ux * s_t, uy * s_t, vx, vy, dt)
-        w_t = self._yaw_rate_towards(_wrap(yaw_t - yaw)) if yaw_t is not None else 0.0
+        w_t = self._yaw_rate_towards(wrap_angle(yaw_t - yaw)) if yaw_t is not None else 0.0
         w = self._limit_yaw_rate(w_t, wz, dt)
         return VelocityCommand(nvx, nvy, w, False)
 

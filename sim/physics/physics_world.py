@@ -34,6 +34,7 @@ from typing import NamedTuple
 import numpy as np
 
 from fsm.config.errors import ConfigError
+from fsm.traffic_rules import wrap_angle
 from sim.physics.pybullet_client import pybullet
 from sim.robots.robot_model import RobotModel
 
@@ -172,7 +173,7 @@ class PhysicsWorld:
         self.models[name] = model
         self._z.append(z)
         self._z_arr = np.array(self._z)
-        pose = np.array([[x, y, math.atan2(math.sin(yaw), math.cos(yaw))]], dtype=float)
+        pose = np.array([[x, y, wrap_angle(yaw)]], dtype=float)
         self._pose = np.vstack([self._pose, pose])
         self._prev_pose = np.vstack([self._prev_pose, pose])
         self._cmd = np.vstack([self._cmd, np.zeros((1, 3))])
@@ -202,7 +203,7 @@ class PhysicsWorld:
                                                  pybullet.getQuaternionFromEuler([0, 0, yaw]), physicsClientId=c)
         pybullet.resetBaseVelocity(self._body_ids[i], [0, 0, 0], [0, 0, 0], physicsClientId=c)
         self._cmd[i] = 0.0
-        self._pose[i] = self._prev_pose[i] = (x, y, math.atan2(math.sin(yaw), math.cos(yaw)))
+        self._pose[i] = self._prev_pose[i] = (x, y, wrap_angle(yaw))
 
     def step(self) -> None:
         """Advance one fixed timestep: apply the commands, resolve contacts, update poses and episodes."""

@@ -134,12 +134,14 @@ def resolve_claims(grid: ClaimGrid, requests: Sequence[ClaimRequest]) -> dict[st
                     np.zeros((0, 1), dtype=np.int64) for r in requests]
     committed_k = [min(len(r.path_xy), math.ceil(r.committed_m / CLAIM_SAMPLE_M) + 1) for r in requests]
     pre_blocked: dict[int, int] = {}
+    # A robot's own body cells never stop it: two robots standing closer than their margins (their
+    # grown bodies overlap) may each still drive away from the other, never into it.
+    for i, req in enumerate(requests):
+        if len(sample_cells[i]):
+            sample_cells[i] = np.where(np.isin(sample_cells[i], req.body_cells), -1, sample_cells[i])
     for i in order:  # bodies first, everyone: nobody may claim the floor another robot stands on
         cells = requests[i].body_cells
         taken = owner[cells]
-        clash = taken[(taken >= 0) & (taken != i)]
-        if clash.size:
-            pre_blocked.setdefault(i, int(clash[0]))
         owner[cells[taken < 0]] = i
     for i in order:  # then the stretches needed to stop, everyone
         cells = sample_cells[i][:committed_k[i]].ravel()

@@ -65,16 +65,18 @@ def find_refuge(grid: OccupancyGrid, planner: GridPlanner, start_xy: tuple[float
             return np.array([[sx, sy], [x, y]])
         if planned < REFUGE_PLANNED_TRIES and r > REFUGE_RING_STEP_M:
             planned += 1
-            path = planner.plan((sx, sy), (x, y), blocked=[avoid] if avoid is not None else None)
+            # the planner keeps the route's centre line off the circle: grow it by this robot's radius
+            keep_off = None if avoid is None else [(avoid[0], avoid[1], avoid[2] + radius_m)]
+            path = planner.plan((sx, sy), (x, y), blocked=keep_off)
             if path is not None and path.length_m <= REFUGE_DETOUR_FACTOR * r + 1.0 and \
-                    not _approaches(path.points, avoid):
+                    not _approaches(path.points, avoid, radius_m):
                 return path.points
     return None
 
 
-def _approaches(route: np.ndarray, avoid: tuple[float, float, float] | None) -> bool:
-    """Whether the route leads nearer to `avoid` than where it starts (towards the robot it
-    should get away from: they would block each other)."""
+def _approaches(route: np.ndarray, avoid: tuple[float, float, float] | None, radius_m: float) -> bool:
+    """Whether the route leads nearer to `avoid` than where it starts, or passes it closer than
+    their two discs (towards the robot it should get away from: they would block each other)."""
     if avoid is None or len(route) < 2:
         return False
     seg = np.hypot(*np.diff(route, axis=0).T)
@@ -82,7 +84,7 @@ def _approaches(route: np.ndarray, avoid: tuple[float, float, float] | None) -> 
     ts = np.arange(0.0, s[-1], 0.2)
     xs, ys = np.interp(ts, s, route[:, 0]), np.interp(ts, s, route[:, 1])
     d = np.hypot(xs - avoid[0], ys - avoid[1])
-    return bool(d.min() < d[0] - 0.3)
+    return bool(d.min() < d[0] - 0.3 or d[1:].min(initial=np.inf) < min(d[0], avoid[2] + radius_m))
 
 
 def _acceptable(grid: OccupancyGrid, x: float, y: float, radius_m: float, keepouts: Sequence[Keepout],
