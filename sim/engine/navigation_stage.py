@@ -16,6 +16,7 @@ import numpy as np
 
 from fsm.robot_states import RobotState
 from sim.engine.sensing import ObstacleSensing
+from sim.motion.clearance import ClearanceMap, robot_width_m
 from sim.motion.navigation import NavMode
 from sim.motion.sim_robot import SimRobot
 from sim.traffic.traffic_stage import TrafficStage
@@ -51,7 +52,8 @@ class NavigationStage:
         self._homes = dict(homes or {})
         self._homing: set[str] = set()
         self._home_retry_s: dict[str, float] = {}
-        self._idle_since: dict[str, float | None] = {}  # robots that had a task: idle since (None: busy)
+        self._idle_since: dict[str, float | None] = {}
+        self._clearance: ClearanceMap | None = None  # robots that had a task: idle since (None: busy)
 
     # ---- react to states -------------------------------------------------------------------------
     def sync_all(self, poses: np.ndarray, now_s: float) -> None:
@@ -77,7 +79,7 @@ class NavigationStage:
                 else:
                     ok = nav.resume_goal(pose, now_s)
                 if not ok:
-                    self.fail(name, f"no path to station {goal_id!r} from ({pose[0]:.2f}, {pose[1]:.2f})")
+                    self.fail(name, self._no_path_reason(r, goal_id, pose))
         elif state == RobotState.YIELD:
             if entered:
                 self._traffic.start_yield(name, _pose(poses, r.index), now_s)
@@ -119,6 +121,20 @@ class NavigationStage:
             return
         r.nav.start_route(path.points)
         self._homing.add(r.name)
+
+    def _no_path_reason(self, r: SimRobot, goal_id: str, pose: tuple[float, float, float]) -> str:
+        """One line: no path, the robot's width, and the narrowest passage on the widest way there."""
+        station = self._world.stations[goal_id]
+        if self._clearance is None:  # one distance transform per run, and only when a plan fails
+            self._clearance = ClearanceMap(self._world.grid)
+        found = self._clearance.bottleneck((pose[0], pose[1]), (station.x_m, station.y_m))
+        where = f"no path to station {goal_id!r} from ({pose[0]:.2f}, {pose[1]:.2f})"
+        if found is None:
+            return f"{where}: no free way there at all"
+        width, (x, y) = found
+        return (f"{where}: the robot is {robot_width_m(r.nav.model):.2f} m wide and is planned "
+                f"{2.0 * r.nav.planner.robot_radius_m:.2f} m wide; the narrowest passage on the way is "
+                f"{width:.2f} m wide at ({x:.2f}, {y:.2f})")
 
     def fail(self, name: str, reason: str) -> None:
         log.info("%s: task failed: %s", name, reason)

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import json
 
+import pytest
+
 from sim.contract import commands as cmds
 from sim.engine.engine import Engine
 from sim.engine.metrics import summary
@@ -103,3 +105,24 @@ def test_step_zero_applies_commands_without_advancing_time(tmp_path):
     assert future.result(timeout=0).goal_id == "north_x20"
     assert [t.goal_id for t in e.all_tasks()] == ["north_x20"]
     e.close()
+
+
+def test_a_goal_the_robot_does_not_fit_to_fails_at_once_naming_its_width_and_the_narrowest_passage(tmp_path):
+    """A Ridgeback sent into one of the AWS map's single-door rooms: the task fails at once (not
+    after a 60 s stall) with one line, and the robot's next task still runs."""
+    path = tmp_path / "unfit.yaml"
+    path.write_text(
+        "name: unfit\nmap: aws_hospital\nrobots:\n  - {name: rb, model: ridgeback, start: reception}\n"
+        "tasks:\n  - {robot: rb, goal: storage_nw, priority: 5, task_type: delivery, at: 0.0}\n"
+        "  - {robot: rb, goal: elevator_lobby, priority: 5, task_type: delivery, at: 0.0}\n"
+        "options: {max_sim_time: 200}\n", encoding="utf-8")
+    e = Engine(load_scenario(path))
+    try:
+        e.run()
+    finally:
+        e.close()
+    unfit, reachable = sorted(e.all_tasks(), key=lambda t: t.id)
+    assert unfit.status.value == "failed" and unfit.finished_at == pytest.approx(0.0, abs=0.1)
+    assert "\n" not in unfit.reason
+    assert "the robot is 0.79 m wide" in unfit.reason and "the narrowest passage on the way is" in unfit.reason
+    assert reachable.status.value == "completed"
