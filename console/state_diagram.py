@@ -45,7 +45,7 @@ from console.state_colors import TASK_CONTAINER_COLOR, state_qcolor, state_text_
 from fsm.robot_states import RobotState
 
 # Positions (x, y, width, height) for the paper's states; anything else is laid out in a row below.
-_LEAF_W, _LEAF_H = 150.0, 40.0
+_LEAF_W, _LEAF_H = 170.0, 60.0
 _KNOWN_LAYOUT: dict[str, tuple[float, float]] = {  # RobotState keys
     RobotState.PAUSED: (0.0, 0.0),
     RobotState.WAIT_FOR_GOAL: (150.0, 170.0),
@@ -61,6 +61,15 @@ _TEXT_DARK = QColor("#212121")
 _EDGE_COLOR = QColor("#546e7a")
 ARROW_LABEL_MIN_PT = 8.0
 """Arrow labels are at least this big, whatever the diagram's scale."""
+
+
+def _two_lines(name: str) -> str:
+    """A state name split at the underscore nearest its middle ("NAVIGATE\nTO_GOAL"), or whole."""
+    cuts = [i for i, ch in enumerate(name) if ch == "_"]
+    if not cuts:
+        return name
+    i = min(cuts, key=lambda k: abs(k - len(name) / 2))
+    return f"{name[:i]}\n{name[i + 1:]}"
 
 
 def _border_point(rect: QRectF, toward: QPointF) -> QPointF:
@@ -222,17 +231,23 @@ class StateDiagram(QGraphicsView):
             title.setPos(r.left() + 8, r.top() + 4)
         leaf_font = QFont(self.font())
         leaf_font.setBold(True)
-        # as big as the longest state name allows in its box: the diagram is scaled down to fit
-        # small screens, and a name that fills its box stays readable longest
-        widest = max((QFontMetricsF(leaf_font).horizontalAdvance(n) for n in rects), default=1.0)
-        leaf_font.setPointSizeF(max(7.0, leaf_font.pointSizeF() * (_LEAF_W - 16) / max(widest, 1.0)))
+        # as big as the longest state name allows in its box, on two lines (NAVIGATE / TO_GOAL):
+        # the diagram is scaled down to fit small screens, and a name that fills its box stays
+        # readable longest
+        lines = {n: _two_lines(n) for n in rects}
+        metrics = QFontMetricsF(leaf_font)
+        widest = max((metrics.horizontalAdvance(part) for t in lines.values() for part in t.split("\n")),
+                     default=1.0)
+        by_width = (_LEAF_W - 16) / max(widest, 1.0)
+        by_height = (_LEAF_H - 8) / max(2.0 * metrics.lineSpacing(), 1.0)
+        leaf_font.setPointSizeF(max(7.0, leaf_font.pointSizeF() * min(by_width, by_height)))
         for name, r in rects.items():
             item = _StateBox(r)
             item.setToolTip(name)
             self._scene.addItem(item)
             item.setZValue(1)
             self._leaves[name] = item
-            label = self._scene.addSimpleText(name, leaf_font)
+            label = self._scene.addSimpleText(lines[name], leaf_font)
             label.setZValue(2)
             br = label.boundingRect()
             label.setPos(r.center().x() - br.width() / 2, r.center().y() - br.height() / 2)
