@@ -7,6 +7,8 @@ from collections.abc import Iterable
 
 import numpy as np
 
+Rows = list[list[float]]  # robot poses by physics row: x [m], y [m], yaw [rad]
+
 
 def distance_to_polyline(x: float, y: float, pts: np.ndarray) -> float:
     """Distance from (x, y) to the polyline `pts` (M, 2) [m]; inf for an empty one."""

@@ -10,12 +10,12 @@ from collections.abc import Mapping, Sequence
 
 from fsm.robot_states import RobotState
 from sim.motion.sim_robot import SimRobot
+from sim.traffic.geometry import Rows
 from sim.traffic.giving_way import GiveWayAction, GivingWay
 
 # Another robot bound for an occupied station that comes this near waits at a spot off the way.
 STATION_QUEUE_RADIUS_M = 3.0
 
-Rows = list[list[float]]
 Ranks = Mapping[str, tuple[float, ...]]
 
 

@@ -36,7 +36,7 @@ from sim.traffic.claims import (
     resolve_claims,
 )
 from sim.traffic.explain import waiting_reason
-from sim.traffic.geometry import distance_to_polyline
+from sim.traffic.geometry import Rows, distance_to_polyline
 from sim.traffic.giving_way import GiveWayAction, GivingWay
 from sim.traffic.refuge import Keepout
 from sim.traffic.robot_claims import claim_request, speed_cap_mps
@@ -46,7 +46,6 @@ from sim.traffic.way_out import KEEPOUT_QUANTUM_M, corridor_keepout, in_corridor
 
 log = logging.getLogger(__name__)
 
-Rows = list[list[float]]  # poses by physics row: x [m], y [m], yaw [rad]
 Ranks = dict[str, tuple[float, ...]]  # precedence by robot: the smallest claims first
 
 
@@ -115,7 +114,7 @@ class TrafficStage:
         for name in list(self._failed_refuges):  # forget old failures
             self._failed_refuges[name] = [f for f in self._failed_refuges[name] if f[1] > now_s]
         rows = poses.tolist()
-        ranks = {r.name: self._rank(r, rows[r.index]) for r in self._order}
+        ranks = self._ranks(rows)
         # Claims can meet only between robots within two horizons of each other: the others are
         # granted everything without building their claims (most of a run in a large hospital).
         near = self._with_neighbours(poses)
@@ -132,7 +131,7 @@ class TrafficStage:
             res = self.results[r.name]
             r.nav.traffic_cap_mps = None if res.complete else speed_cap_mps(r, res.free_m)
         self._release(now_s, rows, on_decided)
-        ranks = {r.name: self._rank(r, rows[r.index]) for r in self._order}  # releases change ranks
+        ranks = self._ranks(rows)  # releases change ranks
         self._resolve_deadlocks(now_s, rows, ranks, on_decided)
         self._queue_at_stations(now_s, rows, ranks, on_decided)
         for a in sorted(blocked, key=lambda n: ranks[n]):
@@ -151,6 +150,10 @@ class TrafficStage:
                     self._wait_for_more_urgent(a, b, on_decided)
             else:
                 self._clear_the_way(a, b, now_s, rows, ranks, on_decided)
+
+    def _ranks(self, rows: Rows) -> Ranks:
+        """Every robot's precedence now (it changes as robots start or stop giving way)."""
+        return {r.name: self._rank(r, rows[r.index]) for r in self._order}
 
     def _rank(self, r: SimRobot, pose: Sequence[float]) -> tuple[float, ...]:
         gw = self.giving.get(r.name)
@@ -238,7 +241,7 @@ class TrafficStage:
         """`b` has nowhere to go out of `a`'s way: the less urgent robots around `b` that wait make
         room for it (priority inheritance, after PIBT: they move for `a`'s sake), so that `b` finds
         a way out on its next try."""
-        ranks = {r.name: self._rank(r, rows[r.index]) for r in self._order}
+        ranks = self._ranks(rows)
         pb = rows[self.robots[b].index]
         for c in self._order:
             if c.name in (a, b) or c.name in self.giving or ranks[c.name] <= ranks[a]:
@@ -301,7 +304,7 @@ class TrafficStage:
             self._give_way(r.name, holder.name, now_s, rows, ranks, (own, at_station), on_decided, station)
 
     def _station_free_for(self, name: str, station: str, rows: Rows) -> bool:
-        ranks = {r.name: self._rank(r, rows[r.index]) for r in self._order}
+        ranks = self._ranks(rows)
         return self._queues.free_for(name, station, rows, ranks, self.giving)
 
     def reason(self, name: str) -> str | None:

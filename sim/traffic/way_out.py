@@ -9,14 +9,13 @@ import numpy as np
 from sim.maps.occupancy_grid import OccupancyGrid
 from sim.motion.sim_robot import SimRobot
 from sim.traffic.claims import CLAIM_MARGIN_M, resample_path
-from sim.traffic.geometry import distance_to_polyline
+from sim.traffic.geometry import Rows, distance_to_polyline
 from sim.traffic.refuge import Keepout, find_refuge
 
 KEEPOUT_AHEAD_M = 10.0  # a refuge keeps out of this much of the other robot's path [m]
 KEEPOUT_QUANTUM_M = 0.1  # claim cells are this coarse: refuges keep this much more away [m]
 RECT_TURN_ROOM_M = 0.05  # a rectangular robot's refuge leaves it this much room to turn [m]
 
-Rows = list[list[float]]
 
 
 def corridor_keepout(ra: SimRobot, rb: SimRobot, rows: Rows) -> Keepout:
