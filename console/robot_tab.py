@@ -45,7 +45,7 @@ from sim.contract.commands import CancelTask, PauseRobot, Reprioritise, ResumeRo
 from sim.contract.snapshot import RobotSnapshot
 
 QUEUE_COLUMNS = ("#", "ID", "Station", "Type", "Priority", "Wait (s)", "Assigned")
-_FINAL = (TaskStatus.COMPLETED, TaskStatus.CANCELLED, TaskStatus.FAILED)
+_FINAL = tuple(s for s in TaskStatus if s.is_final)
 _W = TypeVar("_W", bound=QWidget)
 
 

@@ -40,11 +40,13 @@ STATUS_COLORS: dict[TaskStatus, str] = {
     TaskStatus.COMPLETED: "#d1e7dd",  # light green
     TaskStatus.CANCELLED: "#e2e3e5",  # light grey
     TaskStatus.FAILED: "#f8c9cd",  # light red
+    TaskStatus.RETURNED: "#e8d7f1",  # light purple: the item came back, undelivered
 }
 """Row background per task status (dark text stays readable on all of them)."""
 
 _STATUS_ORDER = {s: i for i, s in enumerate((TaskStatus.ONGOING, TaskStatus.PENDING, TaskStatus.COMPLETED,
-                                              TaskStatus.FAILED, TaskStatus.CANCELLED))}
+                                              TaskStatus.FAILED, TaskStatus.RETURNED,
+                                              TaskStatus.CANCELLED))}
 SORT_ROLE = Qt.ItemDataRole.UserRole + 1
 """Role holding a column's raw, comparable value (numbers as numbers; missing times sort last)."""
 TASK_ID_ROLE = Qt.ItemDataRole.UserRole + 2

@@ -2,7 +2,8 @@
 
 Python attributes are snake_case; the JSON form uses the paper's field names
 (`id, isDone, isCurrent, goalId, taskType, robotName, waitTime`) plus `priority, status,
-reason, assignedAt, startedAt, arrivedAt, finishedAt`. Times are seconds on the fleet clock
+reason, assignedAt, startedAt, arrivedAt, finishedAt` and the hospital-operations fields
+`deadline, secure, origin, scheduleId` (issue 13). Times are seconds on the fleet clock
 (sim seconds when a simulation drives the fleet).
 """
 
@@ -21,10 +22,12 @@ class TaskStatus(str, enum.Enum):  # noqa: UP042 - StrEnum changes str(); the St
     COMPLETED = "completed"
     CANCELLED = "cancelled"
     FAILED = "failed"
+    RETURNED = "returned"  # a secure task whose item went back to where it was loaded (issue 13)
 
     @property
     def is_final(self) -> bool:
-        return self in (TaskStatus.COMPLETED, TaskStatus.CANCELLED, TaskStatus.FAILED)
+        return self in (TaskStatus.COMPLETED, TaskStatus.CANCELLED, TaskStatus.FAILED,
+                        TaskStatus.RETURNED)
 
 
 # snake_case attribute -> paper / JSON field name
@@ -41,7 +44,12 @@ _JSON_NAMES: dict[str, str] = {
     "started_at": "startedAt",
     "arrived_at": "arrivedAt",
     "finished_at": "finishedAt",
+    "deadline_s": "deadline",
+    "secure": "secure",
+    "origin": "origin",
+    "schedule_id": "scheduleId",
 }
+# `pin_hash` is stored but never in the JSON form: nobody outside the store sees even the hash.
 _DERIVED_JSON = ("isDone", "isCurrent")
 
 
@@ -61,6 +69,11 @@ class Task:
     started_at: float | None = None
     arrived_at: float | None = None
     finished_at: float | None = None
+    deadline_s: float | None = None  # absolute fleet time [s] it is due by; None: no deadline
+    secure: bool = False  # chain of custody: handed over only to a recipient with the PIN
+    pin_hash: str | None = None  # salted hash of the recipient PIN (never the PIN itself)
+    origin: str | None = None  # station the item was loaded at (where a returned item goes)
+    schedule_id: int | None = None  # the recurring schedule that created it, if any
 
     @property
     def is_done(self) -> bool:

@@ -1,13 +1,14 @@
 """Durable storage of every task and an audit trail, on SQLite.
 
-One database file holds three tables:
+One database file holds four tables:
 
 * `meta` (key, value): `schema` = "hospital-fleet-tasks", `schema_version`, `next_task_id`, and
   fleet state (`emergency_stopped`, `paused_robots`) the manager restores on startup;
 * `tasks`: every field of `fsm.task.Task` plus `queue_seq`, the pending task's sequence number in
   its robot's queue (NULL when not queued);
 * `audit`: one row per command or status change: wall time (ISO-8601 UTC), fleet time, action,
-  task id, robot, operator, detail.
+  task id, robot, operator, detail, the operator's role;
+* `schedules`: recurring runs (issue 13).
 
 The file runs with `journal_mode=WAL` and `synchronous=FULL`: each write method is one
 transaction (`BEGIN IMMEDIATE` ... `COMMIT`), durable on disk before the method returns, so a
@@ -27,6 +28,7 @@ rules as input (`fsm.task_fields`). Each problem is a `ConfigError` naming the f
 from __future__ import annotations
 
 import json
+import logging
 import numbers
 import os
 import sqlite3
@@ -59,33 +61,61 @@ __all__ = [
     "open_task_store",
 ]
 
+logger = logging.getLogger(__name__)
 
 SCHEMA_NAME = "hospital-fleet-tasks"
-SCHEMA_VERSION = 1
+SCHEMA_VERSION = 2
+"""1: the first round. 2: tasks gain deadline_s, secure, pin_hash, origin, schedule_id and lose
+the status CHECK (statuses are checked on load, so a new status needs no table rebuild); audit
+gains role; a schedules table. A version-1 file is upgraded in place on open."""
 
-_TASK_COLUMNS = ("id", "goal_id", "task_type", "robot_name", "priority", "wait_time", "status",
-                 "reason", "assigned_at", "started_at", "arrived_at", "finished_at")
+_TASK_COLUMNS_V1 = ("id", "goal_id", "task_type", "robot_name", "priority", "wait_time",
+                    "status", "reason", "assigned_at", "started_at", "arrived_at", "finished_at")
+_TASK_COLUMNS = (*_TASK_COLUMNS_V1, "deadline_s", "secure", "pin_hash", "origin", "schedule_id")
+_AUDIT_COLUMNS_V1 = ("id", "wall_time", "fleet_time_s", "action", "task_id", "robot", "operator",
+                     "detail")
 
-_SCHEMA = f"""
-CREATE TABLE meta (
-    key   TEXT PRIMARY KEY,
-    value TEXT NOT NULL
-);
-CREATE TABLE tasks (
+_TASKS_TABLE = """
+CREATE TABLE {name} (
     id          INTEGER PRIMARY KEY,
     goal_id     TEXT    NOT NULL,
     task_type   TEXT    NOT NULL,
     robot_name  TEXT    NOT NULL,
     priority    INTEGER NOT NULL,
     wait_time   REAL,
-    status      TEXT    NOT NULL CHECK (status IN ({", ".join(repr(s.value) for s in TaskStatus)})),
+    status      TEXT    NOT NULL,
     reason      TEXT,
     assigned_at REAL,
     started_at  REAL,
     arrived_at  REAL,
     finished_at REAL,
-    queue_seq   INTEGER
+    queue_seq   INTEGER,
+    deadline_s  REAL,
+    secure      INTEGER NOT NULL DEFAULT 0,
+    pin_hash    TEXT,
+    origin      TEXT,
+    schedule_id INTEGER
+)"""
+_SCHEDULES_TABLE = """
+CREATE TABLE schedules (
+    id          INTEGER PRIMARY KEY,
+    every_s     REAL    NOT NULL,
+    from_s      REAL    NOT NULL,
+    until_s     REAL,
+    robot       TEXT,
+    goal_id     TEXT    NOT NULL,
+    priority    INTEGER NOT NULL,
+    task_type   TEXT    NOT NULL,
+    wait_time   REAL,
+    paused      INTEGER NOT NULL DEFAULT 0,
+    next_at_s   REAL
+)"""
+_SCHEMA = f"""
+CREATE TABLE meta (
+    key   TEXT PRIMARY KEY,
+    value TEXT NOT NULL
 );
+{_TASKS_TABLE.format(name="tasks")};
 CREATE TABLE audit (
     id           INTEGER PRIMARY KEY AUTOINCREMENT,
     wall_time    TEXT    NOT NULL,
@@ -94,10 +124,23 @@ CREATE TABLE audit (
     task_id      INTEGER,
     robot        TEXT,
     operator     TEXT,
-    detail       TEXT
+    detail       TEXT,
+    role         TEXT
 );
 CREATE INDEX audit_task ON audit (task_id);
+{_SCHEDULES_TABLE}
 """
+_UPGRADE_FROM_V1 = [
+    # SQLite cannot drop a CHECK constraint: copy the table into one without it.
+    _TASKS_TABLE.format(name="tasks_v2"),
+    f"INSERT INTO tasks_v2 ({', '.join(_TASK_COLUMNS_V1)}, queue_seq) "
+    f"SELECT {', '.join(_TASK_COLUMNS_V1)}, queue_seq FROM tasks",
+    "DROP TABLE tasks",
+    "ALTER TABLE tasks_v2 RENAME TO tasks",
+    "ALTER TABLE audit ADD COLUMN role TEXT",
+    _SCHEDULES_TABLE,
+    "UPDATE meta SET value = '2' WHERE key = 'schema_version'",
+]
 
 
 @dataclass(frozen=True)
@@ -110,6 +153,7 @@ class AuditEntry:
     robot: str | None = None
     operator: str | None = None  # who gave the command; None for robot notifications
     detail: str | None = None
+    role: str | None = None  # the operator's role ("operator", "supervisor"); None: not known
 
 
 @dataclass(frozen=True)
@@ -124,6 +168,7 @@ class AuditRow:
     robot: str | None
     operator: str | None
     detail: str | None
+    role: str | None
 
 
 def _utc_now_iso() -> str:
@@ -184,7 +229,6 @@ class TaskStore:
         if not {"meta", "tasks", "audit"} <= tables:
             raise ConfigError("not a hospital-fleet task store (tables: "
                               f"{clip(', '.join(sorted(tables)))})", file=self.path)
-        self._check_columns()
         meta = dict(conn.execute("SELECT key, value FROM meta"))
         if meta.get("schema") != SCHEMA_NAME:
             raise ConfigError("not a hospital-fleet task store (no schema marker)", file=self.path)
@@ -195,6 +239,7 @@ class TaskStore:
         if version > SCHEMA_VERSION:
             raise ConfigError(f"task store schema version {version} is newer than this program "
                               f"supports ({SCHEMA_VERSION})", file=self.path)
+        self._check_columns(_COLUMNS_V1 if version == 1 else _COLUMNS)
         next_id = meta.get("next_task_id")
         if not (isinstance(next_id, str) and next_id.isdigit() and int(next_id) >= 1):
             problem = "is missing" if next_id is None else f"must be an integer >= 1, got {clip(repr(next_id))}"
@@ -207,15 +252,34 @@ class TaskStore:
                 except (TypeError, ValueError):
                     raise ConfigError(f"damaged task store: not valid JSON: {clip(repr(value))}",
                                       file=self.path, field=f"meta.{clip(key)}") from None
-        self.load_tasks()  # every row is checked now, before anything is written
+        self._check_rows(version)  # every row is checked now, before anything is written
         conn.execute("BEGIN IMMEDIATE")  # can we write? (another program may hold SQLite's lock)
         conn.execute("ROLLBACK")
         conn.execute(f"PRAGMA busy_timeout = {DB_WRITE_BUSY_TIMEOUT_MS}")
         conn.execute("PRAGMA journal_mode = WAL")
         conn.execute("PRAGMA synchronous = FULL")
+        if version == 1:
+            with self._transaction() as cur:
+                for statement in _UPGRADE_FROM_V1:
+                    cur.execute(statement)
+            logger.info("%s: task store upgraded from schema version 1 to %d", self.path,
+                        SCHEMA_VERSION)
 
-    def _check_columns(self) -> None:
-        for table, wanted in _COLUMNS.items():
+    def _check_rows(self, version: int) -> None:
+        if version >= 2:
+            self.load_tasks()
+            return
+        with self._lock:  # a version-1 row has only the first round's columns
+            rows = self._conn.execute(
+                f"SELECT {', '.join(_TASK_COLUMNS_V1)}, queue_seq FROM tasks").fetchall()
+        for row in rows:
+            values = dict(zip(_TASK_COLUMNS_V1, row[:-1], strict=True))
+            values.update(deadline_s=None, secure=False, pin_hash=None, origin=None,
+                          schedule_id=None)
+            self._check_row(values, row[-1])
+
+    def _check_columns(self, columns: dict[str, tuple[str, ...]]) -> None:
+        for table, wanted in columns.items():
             have = {row[1] for row in self._conn.execute(f"PRAGMA table_info({table})")}
             missing = [c for c in wanted if c not in have]
             if missing:
@@ -273,9 +337,9 @@ class TaskStore:
                 cur.execute("INSERT INTO meta (key, value) VALUES (?, ?) ON CONFLICT (key) "
                             "DO UPDATE SET value = excluded.value", (f"state.{key}", json.dumps(value)))
             rows = [(_utc_now_iso(), e.fleet_time_s, e.action, e.task_id, e.robot, e.operator,
-                     e.detail) for e in audit]
+                     e.detail, e.role) for e in audit]
             cur.executemany("INSERT INTO audit (wall_time, fleet_time_s, action, task_id, robot, "
-                            "operator, detail) VALUES (?, ?, ?, ?, ?, ?, ?)", rows)
+                            "operator, detail, role) VALUES (?, ?, ?, ?, ?, ?, ?, ?)", rows)
 
     def insert_task(self, task: Task, queue_seq: int | None,
                     audit: AuditEntry | Iterable[AuditEntry] = ()) -> None:
@@ -311,6 +375,7 @@ class TaskStore:
             values = dict(zip(_TASK_COLUMNS, row[:-1], strict=True))
             self._check_row(values, row[-1])
             values["status"] = TaskStatus(values["status"])
+            values["secure"] = bool(values["secure"])
             out.append((Task(**values), row[-1]))
         return out
 
@@ -330,8 +395,17 @@ class TaskStore:
              or isinstance(values["reason"], str) else "must be empty or a text"),
             ("queue_seq", queue_seq, None if queue_seq is None or _is_int(queue_seq) else
              f"must be empty or an integer, got {clip(repr(queue_seq))}"),
+            ("secure", values["secure"], None if values["secure"] in (0, 1) else
+             f"must be 0 or 1, got {clip(repr(values['secure']))}"),
+            ("pin_hash", values["pin_hash"], None if values["pin_hash"] is None
+             or isinstance(values["pin_hash"], str) else "must be empty or a text"),
+            ("origin", values["origin"], None if values["origin"] is None
+             else name_problem(values["origin"])),
+            ("schedule_id", values["schedule_id"], None if values["schedule_id"] is None
+             or _is_int(values["schedule_id"]) else
+             f"must be empty or an integer, got {clip(repr(values['schedule_id']))}"),
         ] + [(c, values[c], time_problem(values[c]))
-             for c in ("assigned_at", "started_at", "arrived_at", "finished_at")]
+             for c in ("assigned_at", "started_at", "arrived_at", "finished_at", "deadline_s")]
         for column, _value, problem in checks:
             if problem:
                 raise ConfigError(f"damaged task store: {problem}", file=self.path,
@@ -346,8 +420,8 @@ class TaskStore:
 
     def audit_rows(self, task_id: int | None = None) -> list[AuditRow]:
         """The audit trail in write order (only one task's rows if `task_id` is given)."""
-        query = ("SELECT id, wall_time, fleet_time_s, action, task_id, robot, operator, detail "
-                 "FROM audit")
+        query = ("SELECT id, wall_time, fleet_time_s, action, task_id, robot, operator, detail, "
+                 "role FROM audit")
         params: tuple[Any, ...] = ()
         if task_id is not None:
             query += " WHERE task_id = ?"
@@ -393,10 +467,17 @@ def open_task_store(path: str | os.PathLike[str], option: str = "--db") -> TaskS
         raise ConfigError(exc.problem, file=exc.file, line=exc.line, field=option) from None
 
 
+_COLUMNS_V1 = {
+    "meta": ("key", "value"),
+    "tasks": (*_TASK_COLUMNS_V1, "queue_seq"),
+    "audit": _AUDIT_COLUMNS_V1,
+}
 _COLUMNS = {
     "meta": ("key", "value"),
     "tasks": (*_TASK_COLUMNS, "queue_seq"),
-    "audit": ("id", "wall_time", "fleet_time_s", "action", "task_id", "robot", "operator", "detail"),
+    "audit": (*_AUDIT_COLUMNS_V1, "role"),
+    "schedules": ("id", "every_s", "from_s", "until_s", "robot", "goal_id", "priority",
+                  "task_type", "wait_time", "paused", "next_at_s"),
 }
 _STATUSES = tuple(s.value for s in TaskStatus)
 

@@ -67,8 +67,9 @@ def test_display_values():
 def test_each_status_has_its_own_background_colour():
     model = TaskTableModel()
     model.upsert([task(i + 1, status=s) for i, s in enumerate(TaskStatus)])
-    colours = [model.data(model.index(r, 0), Qt.ItemDataRole.BackgroundRole).color().name() for r in range(5)]
-    assert len(set(colours)) == 5
+    colours = [model.data(model.index(r, 0), Qt.ItemDataRole.BackgroundRole).color().name()
+               for r in range(len(TaskStatus))]
+    assert len(set(colours)) == len(TaskStatus)
     assert colours == [STATUS_COLORS[s] for s in TaskStatus]
     # every column of a row carries the status colour
     assert model.data(model.index(0, 9), Qt.ItemDataRole.BackgroundRole).color().name() == colours[0]

@@ -9,7 +9,8 @@ import pytest
 from fsm.task import Task, TaskStatus
 
 PAPER_FIELDS = ["id", "isDone", "isCurrent", "goalId", "taskType", "robotName", "waitTime"]
-OUR_FIELDS = ["priority", "status", "reason", "assignedAt", "startedAt", "arrivedAt", "finishedAt"]
+OUR_FIELDS = ["priority", "status", "reason", "assignedAt", "startedAt", "arrivedAt", "finishedAt",
+              "deadline", "secure", "origin", "scheduleId"]
 
 
 @pytest.mark.parametrize("task", [
@@ -18,6 +19,9 @@ OUR_FIELDS = ["priority", "status", "reason", "assignedAt", "startedAt", "arrive
     Task(3, "pharmacy", "medication", "tiago_2", 0, 0.0, TaskStatus.COMPLETED, None, 0.0, 1.5, 20.25, 20.25),
     Task(4, "ward_c", "linen", "tiago_1", 7, None, TaskStatus.FAILED, "stuck: no progress for 60 s",
          3.0, 4.0, None, 64.0),
+    Task(6, "pharmacy", "medication", "tiago_1", 9, None, TaskStatus.RETURNED, "3 wrong PINs",
+         1.0, 2.0, 30.0, 95.0, deadline_s=60.0, secure=True, origin="lab",
+         schedule_id=3),
     Task(5, "storage_a", "pickup", "tiago_2", 2, 10, TaskStatus.CANCELLED, "cancelled by operator",
          1.0, None, None, 2.0),
 ])
@@ -54,3 +58,13 @@ def test_copy_is_independent():
     copy = task.copy()
     copy.priority = 9
     assert task.priority == 5
+
+
+def test_the_pin_hash_never_leaves_in_json() -> None:
+    task = Task(1, "pharmacy", "medication", "tiago_1", 5, secure=True, pin_hash="salt$hash")
+    assert "salt$hash" not in task.to_json()
+    assert "pin" not in " ".join(task.to_json_dict()).lower()
+
+
+def test_returned_is_final() -> None:
+    assert TaskStatus.RETURNED.is_final

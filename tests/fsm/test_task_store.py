@@ -128,3 +128,44 @@ def test_newer_schema_is_refused(tmp_path) -> None:
 def test_unopenable_path(tmp_path) -> None:
     with pytest.raises(ConfigError, match="is a directory, not a task database"):
         TaskStore(tmp_path)  # a directory
+
+
+_V1_SCHEMA = """
+CREATE TABLE meta (key TEXT PRIMARY KEY, value TEXT NOT NULL);
+CREATE TABLE tasks (id INTEGER PRIMARY KEY, goal_id TEXT NOT NULL, task_type TEXT NOT NULL,
+    robot_name TEXT NOT NULL, priority INTEGER NOT NULL, wait_time REAL,
+    status TEXT NOT NULL CHECK (status IN ('pending', 'ongoing', 'completed', 'cancelled', 'failed')),
+    reason TEXT, assigned_at REAL, started_at REAL, arrived_at REAL, finished_at REAL,
+    queue_seq INTEGER);
+CREATE TABLE audit (id INTEGER PRIMARY KEY AUTOINCREMENT, wall_time TEXT NOT NULL,
+    fleet_time_s REAL, action TEXT NOT NULL, task_id INTEGER, robot TEXT, operator TEXT, detail TEXT);
+INSERT INTO meta VALUES ('schema', 'hospital-fleet-tasks'), ('schema_version', '1'),
+    ('next_task_id', '3');
+INSERT INTO tasks VALUES (1, 'lab', 'delivery', 'r1', 7, NULL, 'pending', NULL, 5.0, NULL, NULL,
+    NULL, 1);
+INSERT INTO tasks VALUES (2, 'ward_a', 'linen', 'r2', 0, 2.0, 'completed', NULL, 1.0, 2.0, 9.0,
+    11.0, NULL);
+INSERT INTO audit VALUES (1, '2026-01-01T00:00:00.000+00:00', 5.0, 'assigned', 1, 'r1', 'ann', NULL);
+"""
+
+
+def test_a_version_1_file_is_upgraded_and_keeps_every_task(tmp_path) -> None:
+    path = tmp_path / "old.db"
+    conn = sqlite3.connect(path)
+    conn.executescript(_V1_SCHEMA)
+    conn.close()
+    with TaskStore(path) as store:
+        loaded = store.load_tasks()
+        assert [(t.id, t.status, t.priority, t.deadline_s, t.secure, q) for t, q in loaded] == [
+            (1, TaskStatus.PENDING, 7, None, False, 1), (2, TaskStatus.COMPLETED, 0, None, False, None)]
+        assert store.next_task_id() == 3
+        assert [(r.action, r.operator, r.role) for r in store.audit_rows()] == [("assigned", "ann", None)]
+        # the old CHECK is gone: a returned task can be stored
+        returned = loaded[0][0].copy()
+        returned.status, returned.secure, returned.origin = TaskStatus.RETURNED, True, "lab"
+        store.update_task(returned, None, AuditEntry("returned", 20.0, 1, "r1", "ann", role="supervisor"))
+    with TaskStore(path) as store:
+        assert store._conn.execute(
+            "SELECT value FROM meta WHERE key = 'schema_version'").fetchone() == (str(SCHEMA_VERSION),)
+        assert store.load_tasks()[0][0] == returned
+        assert store.audit_rows()[-1].role == "supervisor"
