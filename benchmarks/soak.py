@@ -20,9 +20,11 @@ process pool and progress bar; nothing of it is copied here):
 
 The JSON (stdout; progress on stderr):
 
-* ``tasks``: total, completed, failed, other (= total - completed - failed: cancelled, still
-  queued or active when the run ended, or never released), ``failed_by_reason`` (numbers and
-  station names in reasons replaced by N and X, so equal causes count together);
+* ``tasks``: total, rejected (refused at assignment: the robot does not fit to the station),
+  accepted (= total - rejected), completed, failed, other (= accepted - completed - failed:
+  cancelled, still queued or active when the run ended), ``completed_share`` (of the accepted),
+  ``failed_by_reason`` and ``rejected_by_reason`` (numbers and station names in reasons replaced
+  by N and X, so equal causes count together);
 * ``contacts``: robot-robot and robot-wall contact episodes, and runs with any;
 * ``runs_out_of_sim_time``, ``runs_crashed``;
 * ``top_priority``: the highest-priority task of each run: how many completed, failed, and the
@@ -43,6 +45,7 @@ import math
 import re
 import sys
 import tempfile
+from collections.abc import Iterable
 from pathlib import Path
 from typing import Any
 
@@ -187,6 +190,7 @@ def summarise_run(scenario: dict[str, Any], record: RunRecord, free: RunRecord) 
         "status": str(record.status), "reason": record.reason, "sim_time_s": record.sim_time_s,
         "wall_time_s": record.wall_time_s, "completed": completed, "failed": len(failed),
         "failed_reasons": [t.reason for t in failed],
+        "rejected": len(record.rejected), "rejected_reasons": record.rejected,
         "robot_contacts": record.robot_collisions, "wall_contacts": record.wall_collisions,
         "top_task": {"robot": top_spec["robot"], "goal": top_spec["goal"], "priority": top_spec["priority"],
                      "first_of_its_robot": first, "status": mine.status if mine else "not_run",
@@ -198,17 +202,25 @@ def summarise_run(scenario: dict[str, Any], record: RunRecord, free: RunRecord) 
     }
 
 
+def _count_classes(reasons: Iterable[str | None]) -> dict[str, int]:
+    """How often each reason class (`reason_class`) occurs, the most frequent first."""
+    counts: dict[str, int] = {}
+    for reason in reasons:
+        key = reason_class(reason)
+        counts[key] = counts.get(key, 0) + 1
+    return dict(sorted(counts.items(), key=lambda kv: -kv[1]))
+
+
 def aggregate(runs: list[dict[str, Any]], *, map_name: str, seed: int, traffic_rules: bool,
               jobs: int, wall_time_s: float) -> dict[str, Any]:
     """The printed JSON (see the module docstring) from the runs.jsonl lines."""
     total = sum(r["tasks"] for r in runs)
     completed = sum(r["completed"] for r in runs)
     failed = sum(r["failed"] for r in runs)
-    by_reason: dict[str, int] = {}
-    for r in runs:
-        for reason in r["failed_reasons"]:
-            key = reason_class(reason)
-            by_reason[key] = by_reason.get(key, 0) + 1
+    rejected = sum(r.get("rejected", 0) for r in runs)
+    accepted = total - rejected
+    by_reason = _count_classes(reason for r in runs for reason in r["failed_reasons"])
+    rejected_by_reason = _count_classes(reason for r in runs for reason in r.get("rejected_reasons", []))
     ratios = [r["top_task"]["ratio"] for r in runs if r["top_task"]["ratio"] is not None]
     first = [r["top_task"]["ratio"] for r in runs
              if r["top_task"]["ratio"] is not None and r["top_task"]["first_of_its_robot"]]
@@ -217,9 +229,10 @@ def aggregate(runs: list[dict[str, Any]], *, map_name: str, seed: int, traffic_r
     return {
         "map": map_name, "seed": seed, "scenarios": len(runs), "traffic_rules": traffic_rules, "jobs": jobs,
         "robots": sum(r["robots"] for r in runs),
-        "tasks": {"total": total, "completed": completed, "failed": failed, "other": total - completed - failed,
-                  "completed_share": round(completed / total, 4) if total else None,
-                  "failed_by_reason": dict(sorted(by_reason.items(), key=lambda kv: -kv[1]))},
+        "tasks": {"total": total, "rejected": rejected, "accepted": accepted, "completed": completed,
+                  "failed": failed, "other": accepted - completed - failed,
+                  "completed_share": round(completed / accepted, 4) if accepted else None,
+                  "failed_by_reason": by_reason, "rejected_by_reason": rejected_by_reason},
         "contacts": {"robot_robot_episodes": sum(r["robot_contacts"] for r in runs),
                      "robot_wall_episodes": sum(r["wall_contacts"] for r in runs),
                      "runs_with_robot_robot": sum(r["robot_contacts"] > 0 for r in runs),

@@ -24,6 +24,7 @@ from sim.contract.events import (
     EngineEvent,
     FleetChangeEvent,
     MakeWayEvent,
+    RejectedEvent,
     StateEvent,
     TaskEvent,
     YieldBlockedEvent,
@@ -109,6 +110,10 @@ class EventFeed:
                                             f"{event.robot} cannot step aside for {event.other}", event.robot))
             elif isinstance(event, DeadlockEvent):
                 self._deadlock(event, batch)
+            elif isinstance(event, RejectedEvent):
+                batch.notices.append(Notice(event.t_s, NoticeKind.FAILED,
+                                            f"Task for {event.robot} to {event.goal} rejected: {event.reason}",
+                                            None if event.robot == "any" else event.robot))
             else:  # a kind added to the contract: mypy says so here
                 assert_never(event)
         return batch

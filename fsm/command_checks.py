@@ -4,7 +4,7 @@ checked value or raises `TaskRejected` naming the field, so a bad command change
 from __future__ import annotations
 
 import numbers
-from collections.abc import Collection, Iterable, Mapping
+from collections.abc import Callable, Collection, Iterable, Mapping
 from typing import Any
 
 from fsm.config.errors import TaskRejected
@@ -13,7 +13,12 @@ from fsm.task import Task, TaskStatus
 from fsm.task_fields import priority_problem, wait_time_problem
 
 __all__ = ["known", "check_robot", "check_station", "check_task_type", "check_priority",
-           "check_wait_time", "check_task_id", "check_in_service", "check_notified"]
+           "check_wait_time", "check_task_id", "check_in_service", "check_notified", "ReachCheck",
+           "check_reachable"]
+
+ReachCheck = Callable[[str, str], "str | None"]
+"""(robot, station) -> None if the robot fits all the way to the station, else one line saying why
+not (its width, where the narrowest passage is): the world's geometry, supplied by the simulator."""
 
 
 def known(names: Iterable[Any]) -> str:
@@ -83,3 +88,10 @@ def check_notified(tasks: Mapping[int, Task], task_id: Any, *allowed: TaskStatus
         raise ValueError(f"task {task.id} is {task.status.value}, expected "
                          f"{' or '.join(s.value for s in allowed)}")
     return task
+
+
+def check_reachable(reach: ReachCheck | None, robot: str, station: str) -> None:
+    """Refuse a task whose station the robot's footprint cannot reach (issue 10), in one line."""
+    problem = reach(robot, station) if reach is not None else None
+    if problem is not None:
+        raise TaskRejected(f"{robot} cannot reach station {station!r}: {problem}", field="station")

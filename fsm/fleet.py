@@ -19,6 +19,7 @@ from __future__ import annotations
 from collections.abc import Callable
 from dataclasses import dataclass
 
+from fsm.command_checks import ReachCheck
 from fsm.config.fleet_config import FleetConfig
 from fsm.robot_fsm import RobotStateMachine
 from fsm.state_change import StateChange
@@ -41,12 +42,14 @@ class Fleet:
 
     store: the task store (None: in memory); the manager owns it and `close()` closes it
     preempt: whether a more urgent pending task preempts a robot's ongoing one
+    reach_check: refuses a task whose station the robot cannot fit to (`fsm.command_checks`)
     """
 
     def __init__(self, config: FleetConfig, store: TaskStore | None = None, *,
-                 preempt: bool = True) -> None:
+                 preempt: bool = True, reach_check: ReachCheck | None = None) -> None:
         self._now_s = 0.0
-        self.manager = TaskManager(config, store, clock=self._clock, preempt=preempt)
+        self.manager = TaskManager(config, store, clock=self._clock, preempt=preempt,
+                                   reach_check=reach_check)
         self.robots: dict[str, RobotStateMachine] = {}
         self._changes: list[RobotStateChange] = []
         for name in config.robots:

@@ -30,9 +30,11 @@ import time
 from collections.abc import Callable
 
 from fsm.command_checks import (
+    ReachCheck,
     check_in_service,
     check_notified,
     check_priority,
+    check_reachable,
     check_robot,
     check_station,
     check_task_id,
@@ -71,13 +73,15 @@ class TaskManager:
     queues come back in their exact order; an unfinished task whose station is not in the
     configuration (the map changed) is kept and failed with that reason ("failed"). `clock`
     gives fleet time [s] (sim seconds in a simulation). `operator` is written into the audit
-    (default: the OS user name).
+    (default: the OS user name). `reach_check` (the simulator's geometry) refuses a task whose
+    station the robot cannot fit to, at assignment and at reassignment.
     """
 
     def __init__(self, config: FleetConfig, store: TaskStore | None = None,
                  clock: Callable[[], float] = time.time, operator: str | None = None,
-                 preempt: bool = True) -> None:
+                 preempt: bool = True, reach_check: ReachCheck | None = None) -> None:
         self._config = config
+        self._reach_check = reach_check
         self._store = store if store is not None else TaskStore()
         self._clock = clock
         self.operator = operator if operator is not None else _default_operator()
@@ -149,6 +153,7 @@ class TaskManager:
                 robot, detail = choice.robot, choice.explanation()
                 logger.info("task for %s: %s", station, detail)
             robot = check_in_service(self._out_of_service, check_robot(self._config, robot))
+            check_reachable(self._reach_check, robot, station)
             change = TaskChange(self._clock(), self.operator)
             task = Task(id=self._next_id, goal_id=station, task_type=task_type, robot_name=robot,
                         priority=priority, wait_time=wait, assigned_at=change.time_s)
@@ -185,6 +190,7 @@ class TaskManager:
                                    "to another robot", field="task_id")
             if robot == task.robot_name:
                 raise TaskRejected(f"task {task.id} is already {robot}'s", field="robot")
+            check_reachable(self._reach_check, robot, task.goal_id)
             change = TaskChange(self._clock(), self.operator)
             self._planner.reassign(change, task, robot, detail, self.preempt)
             self._commit(change)

@@ -22,6 +22,7 @@ class EventKind(enum.StrEnum):
     MAKE_WAY = "make_way"  # an idle robot moves off a busy robot's path
     YIELD_BLOCKED = "yield_blocked"  # a robot told to YIELD found no room to step aside
     DEADLOCK = "deadlock"  # robots waited for each other in a cycle; one backs out
+    REJECTED = "task_rejected"  # a scenario's task was refused at assignment (the run goes on)
     FLEET = "fleet"  # a robot paused/resumed or out of/back in service, the emergency stop engaged/released
 
 
@@ -147,8 +148,26 @@ class DeadlockEvent:
                 "resolution": self.resolution}
 
 
+@dataclass(frozen=True)
+class RejectedEvent:
+    """A scenario task for `robot` ("any": any robot) to `goal` was refused at assignment (e.g. the
+    robot does not fit there); it never became a task, and the run goes on."""
+
+    kind: ClassVar[EventKind] = EventKind.REJECTED
+    t_s: float
+    robot: str
+    goal: str
+    priority: int
+    reason: str
+    line: int | None  # the task's line in the scenario file
+
+    def to_record(self) -> dict[str, Any]:
+        return {"t": _t(self.t_s), "robot": self.robot, "event": self.kind.value, "goal": self.goal,
+                "priority": self.priority, "reason": self.reason, "line": self.line}
+
+
 EngineEvent = (DeadlockEvent | StateEvent | TaskEvent | CollisionEvent | MakeWayEvent | YieldBlockedEvent
-               | FleetChangeEvent)
+               | FleetChangeEvent | RejectedEvent)
 
 
 def write_jsonl(events: Iterable[EngineEvent], fh: TextIO) -> None:

@@ -31,7 +31,7 @@ from fsm.task import Task
 from fsm.task_store import TaskStore
 from sim.contract import commands as cmds
 from sim.contract.engine_api import EngineAPI
-from sim.contract.events import EngineEvent
+from sim.contract.events import EngineEvent, RejectedEvent
 from sim.contract.snapshot import Changes, Snapshot
 from sim.engine.command_inbox import CommandInbox
 from sim.engine.event_log import EventLog
@@ -75,7 +75,8 @@ class Engine:
         self.sim_time_s = 0.0
         self.step_index = 0
 
-        self.fleet = Fleet(world.fleet_config(self.scenario.robots), store, preempt=opts.preempt)
+        self.fleet = Fleet(world.fleet_config(self.scenario.robots), store, preempt=opts.preempt,
+                           reach_check=lambda robot, station: self._fit_problem(robot, station))
         manager = self.fleet.manager
         graph = next(iter(self.fleet.robots.values())).graph()
         self.world = WorldInfo(**{**world.__dict__, "start_poses": starts, "physics_dt_s": PHYSICS_DT_S,
@@ -205,7 +206,8 @@ class Engine:
     def _physics_step(self) -> None:
         now = self.sim_time_s
         self._inbox.apply_all()
-        self._schedule.release_due(now, self.fleet.manager, self.travel_time_s)
+        for t, reason in self._schedule.release_due(now, self.fleet.manager, self.travel_time_s):
+            self._events.emit(RejectedEvent(now, t.robot or "any", t.goal, t.priority, reason, t.line))
         self.fleet.tick(now)
         poses = self.physics.pose_array()
         self._navigation.sync_all(poses, now)
@@ -245,6 +247,16 @@ class Engine:
         station = self.world.stations[goal]
         path = r.nav.planner.plan(start, (station.x_m, station.y_m))
         return math.inf if path is None else path.length_m / r.nav.model.max_speed_mps
+
+    def _fit_problem(self, robot: str, station: str) -> str | None:
+        """None if `robot`'s footprint can be planned from where it is to `station`, else why not
+        (the task manager refuses such a task at assignment)."""
+        r = self.robots[robot]
+        x, y, yaw = (float(v) for v in self.physics.pose_array()[r.index])
+        goal = self.world.stations[station]
+        if r.nav.planner.plan((x, y), (goal.x_m, goal.y_m)) is not None:
+            return None
+        return self._navigation.fit_reason(r, station, (x, y, yaw))
 
     def _count_decision(self, robot: str, action: GiveWayAction) -> None:
         (self.metrics.yields if action is GiveWayAction.YIELD else self.metrics.passes)[robot] += 1

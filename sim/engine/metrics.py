@@ -8,7 +8,7 @@ from pathlib import Path
 from typing import Any
 
 from fsm.config.errors import ConfigError
-from sim.contract.events import write_jsonl
+from sim.contract.events import RejectedEvent, write_jsonl
 from sim.contract.real_time import real_time_factor
 from sim.engine.engine import Engine
 
@@ -48,6 +48,7 @@ def summary(engine: Engine, wall_time_s: float) -> dict[str, Any]:
         "collisions": {"robot_robot": m.robot_robot_collisions, "robot_wall": m.robot_wall_collisions},
         "robots": robots,
         "tasks": tasks,
+        "rejected": [e.to_record() for e in engine.events if isinstance(e, RejectedEvent)],
     }
 
 

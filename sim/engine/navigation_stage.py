@@ -124,15 +124,20 @@ class NavigationStage:
 
     def _no_path_reason(self, r: SimRobot, goal_id: str, pose: tuple[float, float, float]) -> str:
         """One line: no path, the robot's width, and the narrowest passage on the widest way there."""
+        return f"no path to station {goal_id!r} from ({pose[0]:.2f}, {pose[1]:.2f}): " + \
+            self.fit_reason(r, goal_id, pose)
+
+    def fit_reason(self, r: SimRobot, goal_id: str, pose: tuple[float, float, float]) -> str:
+        """Why `r` at `pose` does not fit to station `goal_id`: its width, as planned, against the
+        narrowest passage on the widest way there (or that there is no free way at all)."""
         station = self._world.stations[goal_id]
         if self._clearance is None:  # one distance transform per run, and only when a plan fails
             self._clearance = ClearanceMap(self._world.grid)
         found = self._clearance.bottleneck((pose[0], pose[1]), (station.x_m, station.y_m))
-        where = f"no path to station {goal_id!r} from ({pose[0]:.2f}, {pose[1]:.2f})"
         if found is None:
-            return f"{where}: no free way there at all"
+            return "no free way there at all"
         width, (x, y) = found
-        return (f"{where}: the robot is {robot_width_m(r.nav.model):.2f} m wide and is planned "
+        return (f"the robot is {robot_width_m(r.nav.model):.2f} m wide and is planned "
                 f"{2.0 * r.nav.planner.robot_radius_m:.2f} m wide; the narrowest passage on the way is "
                 f"{width:.2f} m wide at ({x:.2f}, {y:.2f})")
 

@@ -36,11 +36,17 @@ class TaskSchedule:
     def empty(self) -> bool:
         return not self._due
 
-    def release_due(self, now_s: float, manager: TaskManager, travel_s: TravelTime | None = None) -> None:
-        """Assign every task whose release time has come (`robot: any` through `travel_s`)."""
+    def release_due(self, now_s: float, manager: TaskManager,
+                    travel_s: TravelTime | None = None) -> list[tuple[ScheduledTask, str]]:
+        """Assign every task whose release time has come (`robot: any` through `travel_s`); returns
+        the ones refused (no robot can take it, or the robot does not fit to its station) and why.
+        A refused task is not an invalid scenario: the run goes on."""
+        refused = []
         while self._due and self._due[0][0] <= now_s + 1e-9:
             _, _, t = self._due.pop(0)
             try:
                 manager.assign(t.robot, t.goal, t.priority, t.task_type, t.wait_time_s, travel_s=travel_s)
-            except TaskRejected as exc:  # `robot: any` and no robot can take it now
-                log.warning("scheduled task to %s (line %s) not assigned: %s", t.goal, t.line, exc)
+            except TaskRejected as exc:
+                log.warning("scheduled task to %s (line %s) rejected: %s", t.goal, t.line, exc.problem)
+                refused.append((t, exc.problem))
+        return refused

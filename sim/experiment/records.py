@@ -119,6 +119,7 @@ class RunRecord:
     wall_time_s: float | None = None
     robot_collisions: int = 0
     wall_collisions: int = 0
+    rejected: list[str] = field(default_factory=list)  # why each refused scenario task was refused
     yields: dict[str, int] = field(default_factory=dict)  # per robot, the whole run
     passes: dict[str, int] = field(default_factory=dict)
     trajectory: Trajectory | None = None

@@ -49,6 +49,7 @@ from typing import TYPE_CHECKING, Any, NamedTuple
 import numpy as np
 
 from fsm.robot_states import RobotState
+from sim.contract.events import RejectedEvent
 from sim.experiment.aggregation import CONDITIONS, task_rows
 from sim.experiment.progress_bar import ProgressBar
 from sim.experiment.records import GiveWayMark, RunRecord, RunStatus, TaskRecord, Trajectory
@@ -284,6 +285,7 @@ def _collect(engine: Engine, scenario: Scenario, indices: list[int], record: Run
     record.sim_time_s = round(engine.sim_time_s, 4)
     record.robot_collisions = int(m.robot_robot_collisions)
     record.wall_collisions = int(m.robot_wall_collisions)
+    record.rejected = [e.reason for e in engine.events if isinstance(e, RejectedEvent)]
     record.yields = {n: int(m.yields[n]) for n in m.robot_names}
     record.passes = {n: int(m.passes[n]) for n in m.robot_names}
 
@@ -384,6 +386,7 @@ def merge_free_flow(records: list[RunRecord]) -> list[RunRecord]:
         m.wall_time_s = round((m.wall_time_s or 0.0) + (rec.wall_time_s or 0.0), 3)
         m.robot_collisions += rec.robot_collisions
         m.wall_collisions += rec.wall_collisions
+        m.rejected.extend(rec.rejected)
         m.yields.update(rec.yields)
         m.passes.update(rec.passes)
     return out

@@ -6,7 +6,9 @@ import json
 
 import pytest
 
+from fsm.config.errors import TaskRejected
 from sim.contract import commands as cmds
+from sim.contract.events import RejectedEvent
 from sim.engine.engine import Engine
 from sim.engine.metrics import summary
 from sim.world.scenario import load_scenario
@@ -107,9 +109,9 @@ def test_step_zero_applies_commands_without_advancing_time(tmp_path):
     e.close()
 
 
-def test_a_goal_the_robot_does_not_fit_to_fails_at_once_naming_its_width_and_the_narrowest_passage(tmp_path):
-    """A Ridgeback sent into one of the AWS map's single-door rooms: the task fails at once (not
-    after a 60 s stall) with one line, and the robot's next task still runs."""
+def test_a_goal_the_robot_does_not_fit_to_is_rejected_at_assignment_naming_its_width_and_the_passage(tmp_path):
+    """A Ridgeback sent into one of the AWS map's single-door rooms: the task is refused at
+    assignment (not after a 60 s stall) with one line, and the robot's next task still runs."""
     path = tmp_path / "unfit.yaml"
     path.write_text(
         "name: unfit\nmap: aws_hospital\nrobots:\n  - {name: rb, model: ridgeback, start: reception}\n"
@@ -121,8 +123,32 @@ def test_a_goal_the_robot_does_not_fit_to_fails_at_once_naming_its_width_and_the
         e.run()
     finally:
         e.close()
-    unfit, reachable = sorted(e.all_tasks(), key=lambda t: t.id)
-    assert unfit.status.value == "failed" and unfit.finished_at == pytest.approx(0.0, abs=0.1)
-    assert "\n" not in unfit.reason
-    assert "the robot is 0.79 m wide" in unfit.reason and "the narrowest passage on the way is" in unfit.reason
-    assert reachable.status.value == "completed"
+    (reachable,) = e.all_tasks()
+    assert reachable.goal_id == "elevator_lobby" and reachable.status.value == "completed"
+    (rejected,) = [ev for ev in e.events if isinstance(ev, RejectedEvent)]
+    assert rejected.goal == "storage_nw" and rejected.t_s == 0.0 and "\n" not in rejected.reason
+    assert rejected.reason.startswith("rb cannot reach station 'storage_nw': the robot is 0.79 m wide")
+    assert "the narrowest passage on the way is" in rejected.reason
+
+
+def test_an_operator_task_the_robot_does_not_fit_to_is_refused_and_any_robot_picks_one_that_fits(tmp_path):
+    """From the console: assigning the Ridgeback to a single-door room is refused in one line and
+    creates no task; the same task for any robot goes to the TIAGo, which fits."""
+    path = tmp_path / "unfit_cmd.yaml"
+    path.write_text(
+        "name: unfit_cmd\nmap: aws_hospital\nrobots:\n  - {name: rb, model: ridgeback, start: reception}\n"
+        "  - {name: tb, model: tiago_base, start: elevator_lobby}\ntasks: []\n"
+        "options: {max_sim_time: 60}\n", encoding="utf-8")
+    e = Engine(load_scenario(path))
+    try:
+        refused = e.submit(cmds.AssignTask("rb", "storage_nw", 5, "delivery"))
+        anyone = e.submit(cmds.AssignTask(None, "storage_nw", 5, "delivery"))
+        e.step(0.0)
+        with pytest.raises(TaskRejected) as info:
+            refused.result(timeout=0)
+        assert info.value.field == "station" and "rb cannot reach station 'storage_nw'" in str(info.value)
+        assert "\n" not in str(info.value)
+        assert anyone.result(timeout=0).robot_name == "tb"
+        assert [t.robot_name for t in e.all_tasks()] == ["tb"]
+    finally:
+        e.close()

@@ -29,7 +29,7 @@ def write_sealed_room_map(directory):
     return "sealed.yaml"
 
 
-def test_unreachable_goal_fails_with_reason_and_the_next_task_runs(tmp_path):
+def test_unreachable_goal_is_rejected_at_assignment_and_the_next_task_runs(tmp_path):
     map_file = write_sealed_room_map(tmp_path)
     stations = [{"id": "hall", "x": 4.0, "y": 3.0}, {"id": "sealed", "x": 8.5, "y": 3.0}]
     path = write_scenario(tmp_path, "sealed_run", [robot("r", "tiago_base", 1.0, 1.0)],
@@ -37,11 +37,13 @@ def test_unreachable_goal_fails_with_reason_and_the_next_task_runs(tmp_path):
     out = tmp_path / "out"
     assert main(["simulate", str(path), "--out", str(out), "--quiet"]) == 0
     data = json.loads((out / "summary.json").read_text())
-    by_goal = {t["goal"]: t for t in data["tasks"]}
-    assert by_goal["sealed"]["status"] == "failed" and "no path" in by_goal["sealed"]["reason"]
-    assert by_goal["hall"]["status"] == "completed"
+    assert [(t["goal"], t["status"]) for t in data["tasks"]] == [("hall", "completed")]
+    (rejected,) = data["rejected"]
+    assert rejected["goal"] == "sealed" and rejected["robot"] == "r" and rejected["priority"] == 7
+    assert rejected["reason"] == "r cannot reach station 'sealed': no free way there at all"
     assert data["finished"] is True
     events = [json.loads(line) for line in (out / "events.jsonl").read_text().splitlines()]
+    assert [e["goal"] for e in events if e["event"] == "task_rejected"] == ["sealed"]
     assert [e["t"] for e in events] == sorted(e["t"] for e in events)
     assert {"state", "task"} <= {e["event"] for e in events}
 
