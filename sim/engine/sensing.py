@@ -1,6 +1,6 @@
 """The sensing stage: lidar scans that are due, cast in one batch, read as obstacle views.
 
-Each robot scans at its lidar's rate. A robot standing still with nowhere to go is not scanned
+Each robot scans at its lidar's rate, at most OBSTACLE_CHECK_RATE_HZ off screen. A robot standing still with nowhere to go is not scanned
 (rays set the simulator's pace), unless the console shows its rays. The obstacle check casts only
 the rays in the half-plane of motion out to `OBSTACLE_CHECK_RANGE_M`; shown robots cast them all.
 """
@@ -27,6 +27,11 @@ OBSTACLE_CONE_RAD = math.radians(90.0)
 # ... and only out to this range: nothing farther can require braking yet (stopping from 1.1 m/s
 # takes < 1 m); long rays cost more broadphase work in pybullet.
 OBSTACLE_CHECK_RANGE_M = 3.0
+# ... and at most this often: between scans the view is shifted by the distance driven (walls do
+# not move), and 0.1 s at the top speed of 1.1 m/s is 0.11 m, well inside the stopping margins.
+# A lidar that scans faster (the Ridgeback's 40 Hz) scans at its own rate only on screen. Rays set
+# the simulator's pace: this halves the ray batches of the paper's fleet.
+OBSTACLE_CHECK_RATE_HZ = 10.0
 
 
 @dataclass
@@ -101,7 +106,10 @@ class ObstacleSensing:
         aside = standing_aside()
         for i, r in enumerate(due):
             st = self.state[r.name]
-            st.next_scan_s = now_s + 1.0 / r.nav.model.lidar.rate_hz
+            rate_hz = r.nav.model.lidar.rate_hz
+            period_s = 1.0 / (rate_hz if r.name in shown else min(rate_hz, OBSTACLE_CHECK_RATE_HZ))
+            # on a common beat (multiples of the period), so that robots scan in the same batch
+            st.next_scan_s = (math.floor(now_s / period_s + 1e-6) + 1) * period_s
             a, b = bounds[i], bounds[i + 1]
             st.scan_cast, st.scan_mask = batch.ranges[a:b], masks[i]
             st.scanned_at_odometer_m = st.odometer_m

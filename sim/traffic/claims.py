@@ -59,6 +59,11 @@ class ClaimGrid:
         self._body_cache: dict[tuple[int, float, float, float], np.ndarray] = {}
         self.nx = math.ceil(width_m / CLAIM_CELL_M) + 1
         self.ny = math.ceil(height_m / CLAIM_CELL_M) + 1
+        # Scratch arrays reused tick after tick (a fresh grid-sized array per tick costs more than
+        # the claims themselves); `resolve_claims` leaves them as it found them. The last cell
+        # stands for "off the grid".
+        self.owner = np.full(self.nx * self.ny + 1, -1, dtype=np.int32)
+        self.mark = np.zeros(self.nx * self.ny + 1, dtype=bool)
 
     def cells_of_points(self, xy: np.ndarray, radius_m: float) -> np.ndarray:
         """(K, S) flat cell ids of a disc of `radius_m` around each of the K points; -1 off the grid."""
@@ -128,17 +133,29 @@ def stopping_distance_m(speed_mps: float, decel_mps2: float) -> float:
 
 def resolve_claims(grid: ClaimGrid, requests: Sequence[ClaimRequest]) -> dict[str, ClaimResult]:
     """Grant the claims: bodies and committed stretches first, then the rest by rank."""
-    owner = np.full(grid.nx * grid.ny + 1, -1, dtype=np.int32)  # the last cell stands for "off the grid"
-    order = sorted(range(len(requests)), key=lambda i: requests[i].rank)
+    owner = grid.owner
     sample_cells = [grid.cells_of_points(r.path_xy, r.half_width_m) if len(r.path_xy) else
                     np.zeros((0, 1), dtype=np.int64) for r in requests]
+    try:
+        return _resolve(requests, sample_cells, grid.mark, owner)
+    finally:  # every cell written is a body or a sample cell of some request: clear just those
+        for req, cells in zip(requests, sample_cells, strict=True):
+            owner[req.body_cells] = -1
+            owner[cells.ravel()] = -1
+
+
+def _resolve(requests: Sequence[ClaimRequest], sample_cells: list[np.ndarray], mark: np.ndarray,
+             owner: np.ndarray) -> dict[str, ClaimResult]:
+    order = sorted(range(len(requests)), key=lambda i: requests[i].rank)
     committed_k = [min(len(r.path_xy), math.ceil(r.committed_m / CLAIM_SAMPLE_M) + 1) for r in requests]
     pre_blocked: dict[int, int] = {}
     # A robot's own body cells never stop it: two robots standing closer than their margins (their
     # grown bodies overlap) may each still drive away from the other, never into it.
     for i, req in enumerate(requests):
         if len(sample_cells[i]):
-            sample_cells[i] = np.where(np.isin(sample_cells[i], req.body_cells), -1, sample_cells[i])
+            mark[req.body_cells] = True
+            sample_cells[i] = np.where(mark[sample_cells[i]], -1, sample_cells[i])
+            mark[req.body_cells] = False
     for i in order:  # bodies first, everyone: nobody may claim the floor another robot stands on
         cells = requests[i].body_cells
         taken = owner[cells]

@@ -74,3 +74,11 @@ def test_a_fast_robot_keeps_its_stopping_distance_even_against_a_more_urgent_one
     urgent = request("urgent", 7.5, 5.0, 2.0, 0)
     out = resolve_claims(GRID, [fast, urgent])
     assert out["fast"].free_m >= stopping_distance_m(1.0, 1.0) - CLAIM_SAMPLE_M
+
+
+def test_resolving_leaves_the_reused_grid_clean_for_the_next_tick() -> None:
+    """The owner grid is reused tick after tick: a cell claimed in one tick is free in the next."""
+    resolve_claims(GRID, [request("a", 2.0, 5.0, 20.0, 0), request("b", 9.0, 5.0, 2.0, 5)])
+    assert (GRID.owner == -1).all() and not GRID.mark.any()
+    (res,) = resolve_claims(GRID, [request("c", 9.0, 5.0, 20.0, 0)]).values()
+    assert res.complete and res.blocked_by is None
