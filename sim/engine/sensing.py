@@ -1,7 +1,8 @@
 """The sensing stage: lidar scans that are due, cast in one batch, read as obstacle views.
 
-Each robot scans at its lidar's rate, at most OBSTACLE_CHECK_RATE_HZ off screen. A robot standing still with nowhere to go is not scanned
-(rays set the simulator's pace), unless the console shows its rays. The obstacle check casts only
+Each robot scans at its lidar's rate, at most OBSTACLE_CHECK_RATE_HZ off screen. A robot standing
+still with nowhere to go is not scanned (rays set the simulator's pace), unless the console shows
+its rays. The obstacle check casts only
 the rays in the half-plane of motion out to `OBSTACLE_CHECK_RANGE_M`; shown robots cast them all.
 """
 
