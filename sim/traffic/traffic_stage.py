@@ -54,6 +54,7 @@ GIVE_WAY_TIMEOUT_S = 60.0  # a robot gives way at most this long, then tries aga
 GIVE_WAY_STUCK_S = 2.0  # a robot whose way out is blocked this long looks for another
 FAILED_REFUGE_MEMORY_S = 30.0  # ... and does not try that one again for this long
 YIELD_RETRY_S = 2.0  # a robot that found no refuge looks again this often
+MAKE_WAY_RETRY_S = 0.5  # an idle robot that found no spot to make way to looks again this often
 MAKE_ROOM_RADIUS_M = 2.0  # ... and the waiting robots this near it move away to make it room
 MAKE_ROOM_GAP_M = 0.8  # ... this much farther than touching
 REPLAN_AROUND_EVERY_S = 5.0  # planning around a robot that cannot move, at most this often
@@ -89,6 +90,7 @@ class TrafficStage:
         self._failed_refuges: dict[str, list[tuple[tuple[float, float], float]]] = {}  # spot, until when
         self._now_s = 0.0
         self._retry_yield_s: dict[str, float] = {}
+        self._no_spot: dict[tuple[str, str], float] = {}  # (idle robot, busy robot) -> look again at [s]
         widest = max((r.nav.footprint.bounding_radius_m for r in robots), default=0.0)
         # two claims of CLAIM_HORIZON_M ahead, each as wide as the widest footprint (+ margin, cells)
         self._reach_m = 2.0 * (CLAIM_HORIZON_M + widest + CLAIM_MARGIN_M) + 0.5
@@ -195,11 +197,20 @@ class TrafficStage:
         precedence = (*ranks[a][:2], -1.0, ranks[a][3])  # just before `a`
         state = rb.machine.state
         if state == RobotState.WAIT_FOR_GOAL:
-            route = self._refuge(b, a, rows, keepouts)
-            self._emit(MakeWayEvent(now_s, b, a, None if route is None else (float(route[-1][0]), float(route[-1][1]))))
-            if route is None:
+            if now_s < self._no_spot.get((b, a), -math.inf):
                 self._plan_around(a, b, now_s, rows)
                 return False
+            route = self._refuge(b, a, rows, keepouts)
+            if route is None:
+                # one event for the episode, not one per tick (a pair not asked about for a
+                # second starts a new one)
+                if now_s > self._no_spot.get((b, a), -math.inf) + 1.0:
+                    self._emit(MakeWayEvent(now_s, b, a, None))
+                self._no_spot[(b, a)] = now_s + MAKE_WAY_RETRY_S
+                self._plan_around(a, b, now_s, rows)
+                return False
+            self._no_spot.pop((b, a), None)
+            self._emit(MakeWayEvent(now_s, b, a, (float(route[-1][0]), float(route[-1][1]))))
             self.giving[b] = GivingWay(a, GiveWayAction.MAKE_WAY, now_s, keepouts, precedence,
                                        (rows[rb.index][0], rows[rb.index][1]))
             rb.nav.start_route(route)

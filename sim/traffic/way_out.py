@@ -24,10 +24,24 @@ def corridor_keepout(ra: SimRobot, rb: SimRobot, rows: Rows) -> Keepout:
     path = ra.nav.remaining_path(pa[0], pa[1]) if ra.nav.path is not None else np.zeros((0, 2))
     pts = np.vstack([[pa[0], pa[1]], path]) if len(path) else np.array([[pa[0], pa[1]]])
     pts = resample_path(pts, KEEPOUT_AHEAD_M) if len(pts) > 1 else pts
-    fb = rb.nav.footprint
-    across_b = fb.radius_m if fb.is_circle else fb.half_width_m
-    clearance = ra.nav.footprint.half_width_m + across_b + 2.0 * CLAIM_MARGIN_M + KEEPOUT_QUANTUM_M
+    clearance = ra.nav.footprint.half_width_m + _across_m(rb, rows[rb.index][2], pts) + \
+        2.0 * CLAIM_MARGIN_M + KEEPOUT_QUANTUM_M
     return Keepout(pts, clearance)
+
+
+def _across_m(rb: SimRobot, yaw_rad: float, pts: np.ndarray) -> float:
+    """How far `rb`'s footprint, keeping its heading `yaw_rad`, reaches across the path `pts`:
+    its radius if round; a rectangle's largest half width across any of the path's headings (a
+    Ridgeback standing crosswise to a corridor sticks out by more than its half width)."""
+    fb = rb.nav.footprint
+    if fb.is_circle:
+        return fb.radius_m
+    if len(pts) < 2:
+        return fb.bounding_radius_m
+    d = np.diff(pts, axis=0)
+    rel = np.arctan2(d[:, 1], d[:, 0]) - yaw_rad
+    across = np.abs(np.sin(rel)) * (0.5 * fb.length_m) + np.abs(np.cos(rel)) * fb.half_width_m
+    return float(across.max())
 
 
 def in_corridor(ra: SimRobot, rb: SimRobot, rows: Rows) -> bool:

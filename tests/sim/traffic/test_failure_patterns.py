@@ -99,3 +99,18 @@ def test_a_preempted_robot_turning_round_does_not_run_into_the_robot_beside_it(t
              task("turner", "reception", 9, at=14.0)]
     e = run(write_scenario(tmp_path, "preempt_turn", robots, tasks, stations=[], max_sim_time=400))
     assert_all_delivered_without_contact(e)
+
+
+def test_an_idle_ridgeback_beside_the_station_strafes_clear_and_the_urgent_robot_is_not_delayed(tmp_path):
+    """Occupied goal, on the paper's world (a soak case): an idle Ridgeback stands 0.7 m from
+    ward_e1, crosswise. It makes way by strafing (no turn on the spot) to a spot its rectangle,
+    as it stands, keeps clear of the arriving robot's claims; the TIAGo's trip takes about its
+    free-flow time (27.5 s alone), where it used to wait 90 s behind the Ridgeback's spin."""
+    robots = [robot("tiago", "tiago_base", 1.12, 1.98, -1.095), robot("rb", "ridgeback", 7.62, -1.77, -0.226)]
+    e = run(write_scenario(tmp_path, "idle_beside_goal", robots, [task("tiago", "ward_e1", 7, at=3.5)],
+                           map_name="aws_hospital", stations=[], max_sim_time=120))
+    assert_all_delivered_without_contact(e)
+    (t,) = e.all_tasks()
+    assert t.finished_at - t.started_at < 1.25 * 27.5
+    (made_way,) = events(e, "make_way")
+    assert made_way["robot"] == "rb" and made_way["to"] is not None
