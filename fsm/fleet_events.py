@@ -10,6 +10,7 @@ from __future__ import annotations
 import enum
 from dataclasses import dataclass
 
+from fsm.schedules import Schedule
 from fsm.task import Task
 
 __all__ = [
@@ -19,6 +20,7 @@ __all__ = [
     "TASK_EVENT_KINDS",
     "ROBOT_EVENT_KINDS",
     "FLEET_EVENT_KINDS",
+    "SCHEDULE_EVENT_KINDS",
 ]
 
 
@@ -45,6 +47,12 @@ class FleetEventKind(enum.StrEnum):
     # About the whole fleet (`robot` and `task` None).
     EMERGENCY_STOP = "emergency_stop"
     EMERGENCY_RELEASED = "emergency_released"
+    # About one recurring schedule (`schedule` set, `task` None; `robot` the schedule's or None for any).
+    SCHEDULE_ADDED = "schedule_added"
+    SCHEDULE_PAUSED = "schedule_paused"
+    SCHEDULE_RESUMED = "schedule_resumed"
+    SCHEDULE_DELETED = "schedule_deleted"
+    SCHEDULE_SKIPPED = "schedule_skipped"  # a due run could not be assigned (`detail`: why); the next one comes
 
 
 K = FleetEventKind
@@ -52,8 +60,10 @@ TASK_EVENT_KINDS: frozenset[str] = frozenset({K.ASSIGNED, K.STARTED, K.ARRIVED, 
                                              K.PREEMPTED, K.REPRIORITISED, K.RESTORED, K.REASSIGNED})
 ROBOT_EVENT_KINDS: frozenset[str] = frozenset({K.ROBOT_PAUSED, K.ROBOT_RESUMED, K.OUT_OF_SERVICE, K.BACK_IN_SERVICE})
 FLEET_EVENT_KINDS: frozenset[str] = frozenset({K.EMERGENCY_STOP, K.EMERGENCY_RELEASED})
+SCHEDULE_EVENT_KINDS: frozenset[str] = frozenset({K.SCHEDULE_ADDED, K.SCHEDULE_PAUSED, K.SCHEDULE_RESUMED,
+                                                 K.SCHEDULE_DELETED, K.SCHEDULE_SKIPPED})
 del K
-EVENT_KINDS: frozenset[str] = TASK_EVENT_KINDS | ROBOT_EVENT_KINDS | FLEET_EVENT_KINDS
+EVENT_KINDS: frozenset[str] = TASK_EVENT_KINDS | ROBOT_EVENT_KINDS | FLEET_EVENT_KINDS | SCHEDULE_EVENT_KINDS
 
 
 @dataclass(frozen=True)
@@ -65,6 +75,7 @@ class FleetEvent:
     robot: str | None  # robot concerned; None for fleet-wide events
     task: Task | None  # copy of the task after the change; None for robot/fleet events
     detail: str | None = None  # reason, "preempted by task 7", "5 -> 8", ...
+    schedule: Schedule | None = None  # the schedule after the change, for schedule events
 
     def __post_init__(self) -> None:
         if self.kind not in EVENT_KINDS:

@@ -8,6 +8,7 @@ from collections.abc import Callable
 from typing import Any
 
 from fsm.fleet_events import FleetEvent
+from fsm.schedules import Schedule
 from fsm.task import Task
 from fsm.task_store import AuditEntry
 
@@ -26,12 +27,18 @@ class TaskChange:
         self.operators: list[str | None] = []
         self.apply: list[Callable[[], object]] = []  # run in order; what each returns is ignored
         self.state: dict[str, Any] | None = None
+        self.schedules: dict[int, Schedule | None] = {}  # schedule id -> its new version; None: deleted
 
     def event(self, kind: str, robot: str | None, task: Task | None, detail: str | None = None,
               *, operator: str | bool | None = True) -> None:
         self.events.append(FleetEvent(kind, self.time_s, robot, task.copy() if task else None,
                                       detail))
         self.operators.append(self.operator if operator is True else operator or None)
+
+    def schedule_event(self, kind: str, schedule: Schedule, detail: str | None = None) -> None:
+        """An event about `schedule` (added, paused, resumed, deleted, a run skipped)."""
+        self.events.append(FleetEvent(kind, self.time_s, schedule.robot, None, detail, schedule=schedule))
+        self.operators.append(self.operator)
 
     def audit(self) -> list[AuditEntry]:
         return [AuditEntry(e.kind, e.time_s, e.task.id if e.task else None, e.robot, op, e.detail)

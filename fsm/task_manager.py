@@ -46,6 +46,8 @@ from fsm.config.fleet_config import FleetConfig
 from fsm.dispatch import DispatchChoice, TravelTime, choose_robot
 from fsm.event_outbox import EventOutbox, Observer
 from fsm.fleet_events import FleetEvent
+from fsm.schedule_book import ScheduleBook
+from fsm.schedules import Schedule, every_problem, from_problem, until_problem
 from fsm.task import Task, TaskStatus
 from fsm.task_change import TaskChange
 from fsm.task_plans import TaskPlanner
@@ -98,6 +100,7 @@ class TaskManager:
         self._next_id = self._store.next_task_id()
         self._restored: tuple[FleetEvent, ...] = ()
         self._restore()
+        self._schedules = ScheduleBook.from_store(self._store)
 
     # ------------------------------------------------------------------------------ restart
     def _restore(self) -> None:
@@ -122,7 +125,8 @@ class TaskManager:
         """Commit `change` to the store, then apply it in memory (a store failure changes nothing)."""
         self._store.write(insert=list(change.inserts.values()),
                           update=list(change.updates.values()),
-                          audit=change.audit(), state=change.state)
+                          audit=change.audit(), state=change.state,
+                          schedules=list(change.schedules.items()))
         for step in change.apply:
             step()
 
@@ -137,11 +141,14 @@ class TaskManager:
     # ------------------------------------------------------------------------------ validation
     # ------------------------------------------------------------------------------ commands
     def assign(self, robot: str | None, station: str, priority: int, task_type: str,
-               wait_time: float | None = None, *, travel_s: TravelTime | None = None) -> Task:
+               wait_time: float | None = None, *, travel_s: TravelTime | None = None,
+               schedule: Schedule | None = None) -> Task:
         """Create a pending task for `robot` to go to `station` (paper Sect. 3); returns a copy.
 
         `robot=None` is "any robot": the in-service robot that would finish it soonest
-        (`fsm.dispatch`, with trips from `travel_s`); the "assigned" event's detail says why."""
+        (`fsm.dispatch`, with trips from `travel_s`); the "assigned" event's detail says why.
+        `schedule`: the schedule whose due run this task is (`run_due_schedules`): the task is
+        tagged with it, and its next run is stored in the same transaction."""
         with self._lock:
             station = check_station(self._config, station)
             priority = check_priority(priority)
@@ -154,9 +161,13 @@ class TaskManager:
                 logger.info("task for %s: %s", station, detail)
             robot = check_in_service(self._out_of_service, check_robot(self._config, robot))
             check_reachable(self._reach_check, robot, station)
-            change = TaskChange(self._clock(), self.operator)
+            change = TaskChange(self._clock(), self.operator if schedule is None else f"schedule {schedule.id}")
             task = Task(id=self._next_id, goal_id=station, task_type=task_type, robot_name=robot,
-                        priority=priority, wait_time=wait, assigned_at=change.time_s)
+                        priority=priority, wait_time=wait, assigned_at=change.time_s,
+                        schedule_id=schedule.id if schedule is not None else None)
+            if schedule is not None:
+                self._schedules.plan_run(change, schedule)
+                detail = "; ".join(d for d in (schedule.label(), detail) if d)
             self._planner.assign(change, task, detail, self.preempt)
             change.apply.append(lambda: setattr(self, "_next_id", task.id + 1))
             self._commit(change)
@@ -306,6 +317,97 @@ class TaskManager:
         change.event("emergency_stop" if stopped else "emergency_released", None, None)
         change.apply.append(lambda: setattr(self, "_estop", stopped))
         self._commit(change)
+
+    # ------------------------------------------------------------------------------ schedules
+    def add_schedule(self, robot: str | None, station: str, priority: int, task_type: str,
+                     wait_time: float | None = None, *, every_s: float, from_s: float | None = None,
+                     until_s: float | None = None) -> Schedule:
+        """A recurring run (`fsm.schedules`): every `every_s` from `from_s` (None: now) until
+        `until_s` (None: for ever), a task like `assign(robot, station, ...)` (`robot=None`: any
+        robot, chosen at each run). Its first run is the first at or after now. Returns it."""
+        with self._lock:
+            station = check_station(self._config, station)
+            priority = check_priority(priority)
+            task_type = check_task_type(self._config, task_type)
+            wait = check_wait_time(wait_time)
+            if robot is not None:
+                robot = check_robot(self._config, robot)
+            now = self._clock()
+            start = now if from_s is None else from_s
+            for name, problem in (("every_s", every_problem(every_s)), ("from_s", from_problem(start)),
+                                  ("until_s", None if from_problem(start) else until_problem(until_s, start))):
+                if problem:
+                    raise TaskRejected(problem, field=name)
+            change = TaskChange(now, self.operator)
+            draft = Schedule(id=0, every_s=float(every_s), from_s=float(start),
+                             until_s=None if until_s is None else float(until_s), robot=robot,
+                             goal_id=station, priority=priority, task_type=task_type, wait_time=wait)
+            schedule = self._schedules.plan_add(change, draft)
+            self._commit(change)
+            return schedule
+
+    def pause_schedule(self, schedule_id: int) -> Schedule:
+        """Stop a schedule making tasks (its tasks already made stay); no-op if paused."""
+        return self._set_schedule_paused(schedule_id, True)
+
+    def resume_schedule(self, schedule_id: int) -> Schedule:
+        """Let a paused schedule run again, from its first run at or after now; no-op if running."""
+        return self._set_schedule_paused(schedule_id, False)
+
+    def _set_schedule_paused(self, schedule_id: int, paused: bool) -> Schedule:
+        with self._lock:
+            schedule = self._schedules.get(schedule_id)
+            if schedule.paused == paused:
+                return schedule
+            change = TaskChange(self._clock(), self.operator)
+            version = self._schedules.plan_pause(change, schedule, paused)
+            self._commit(change)
+            return version
+
+    def delete_schedule(self, schedule_id: int) -> Schedule:
+        """Remove a schedule (the tasks it made stay as they are); returns it as it was."""
+        with self._lock:
+            schedule = self._schedules.get(schedule_id)
+            change = TaskChange(self._clock(), self.operator)
+            self._schedules.plan_delete(change, schedule)
+            self._commit(change)
+            return schedule
+
+    def run_due_schedules(self, travel_s: TravelTime | None = None, now_s: float | None = None) -> list[Task]:
+        """Make every schedule run due at `now_s` (None: the clock), earliest first, each an
+        ordinary task (`assign`) tagged with its schedule, committed together with the schedule's
+        next run. A run that cannot be assigned (its robot out of service, no robot can reach the
+        station) is skipped and audited ("schedule_skipped"). Returns copies of the new tasks."""
+        with self._lock:
+            now = self._clock() if now_s is None else now_s
+            made = []
+            while (schedule := self._schedules.next_due(now)) is not None:
+                try:
+                    made.append(self.assign(schedule.robot, schedule.goal_id, schedule.priority,
+                                            schedule.task_type, schedule.wait_time, travel_s=travel_s,
+                                            schedule=schedule))
+                except TaskRejected as exc:
+                    logger.warning("%s: run due at %g s skipped: %s", schedule.label(), schedule.next_at_s, exc)
+                    change = TaskChange(self._clock(), f"schedule {schedule.id}")
+                    self._schedules.plan_run(change, schedule, skipped=str(exc))
+                    self._commit(change)
+            return made
+
+    def schedules(self) -> list[Schedule]:
+        """Every schedule (immutable values), in id order."""
+        with self._lock:
+            return self._schedules.all()
+
+    def schedule(self, schedule_id: int) -> Schedule:
+        """One schedule; an unknown id is `TaskRejected` (field schedule_id)."""
+        with self._lock:
+            return self._schedules.get(schedule_id)
+
+    @property
+    def schedules_active(self) -> bool:
+        """Some schedule is unpaused and has a run still to come."""
+        with self._lock:
+            return self._schedules.any_active
 
     # ------------------------------------------------------------------------------ robot side
     def next_task(self, robot: str) -> Task | None:

@@ -8,7 +8,9 @@ One database file holds four tables:
   its robot's queue (NULL when not queued);
 * `audit`: one row per command or status change: wall time (ISO-8601 UTC), fleet time, action,
   task id, robot, operator, detail, the operator's role;
-* `schedules`: recurring runs (issue 13).
+* `schedules`: recurring runs (issue 13, `fsm.schedules.Schedule`): one row per schedule, its
+  `next_at_s` written in the same transaction as the task its run creates, so a restart neither
+  repeats nor skips a run.
 
 The file runs with `journal_mode=WAL` and `synchronous=FULL`: each write method is one
 transaction (`BEGIN IMMEDIATE` ... `COMMIT`), durable on disk before the method returns, so a
@@ -42,6 +44,7 @@ from typing import Any
 
 from fsm.config.errors import ConfigError, clip
 from fsm.config.limits import DB_OPEN_BUSY_TIMEOUT_MS, DB_WRITE_BUSY_TIMEOUT_MS
+from fsm.schedules import SCHEDULE_ROW_CHECKS, Schedule, from_problem, until_problem
 from fsm.task import Task, TaskStatus
 from fsm.task_fields import (
     name_problem,
@@ -72,6 +75,8 @@ gains role; a schedules table. A version-1 file is upgraded in place on open."""
 _TASK_COLUMNS_V1 = ("id", "goal_id", "task_type", "robot_name", "priority", "wait_time",
                     "status", "reason", "assigned_at", "started_at", "arrived_at", "finished_at")
 _TASK_COLUMNS = (*_TASK_COLUMNS_V1, "deadline_s", "secure", "pin_hash", "origin", "schedule_id")
+_SCHEDULE_COLUMNS = ("id", "every_s", "from_s", "until_s", "robot", "goal_id", "priority",
+                     "task_type", "wait_time", "paused", "next_at_s")
 _AUDIT_COLUMNS_V1 = ("id", "wall_time", "fleet_time_s", "action", "task_id", "robot", "operator",
                      "detail")
 
@@ -253,6 +258,8 @@ class TaskStore:
                     raise ConfigError(f"damaged task store: not valid JSON: {clip(repr(value))}",
                                       file=self.path, field=f"meta.{clip(key)}") from None
         self._check_rows(version)  # every row is checked now, before anything is written
+        if version >= 2:
+            self.load_schedules()
         conn.execute("BEGIN IMMEDIATE")  # can we write? (another program may hold SQLite's lock)
         conn.execute("ROLLBACK")
         conn.execute(f"PRAGMA busy_timeout = {DB_WRITE_BUSY_TIMEOUT_MS}")
@@ -317,10 +324,18 @@ class TaskStore:
 
     def write(self, *, insert: Iterable[tuple[Task, int | None]] = (),
               update: Iterable[tuple[Task, int | None]] = (),
-              audit: Iterable[AuditEntry] = (), state: dict[str, Any] | None = None) -> None:
-        """Apply several changes in one transaction: new tasks, changed tasks, audit rows, and
-        fleet-state values (JSON-encoded into `meta`). Either all of it is committed or nothing."""
+              audit: Iterable[AuditEntry] = (), state: dict[str, Any] | None = None,
+              schedules: Iterable[tuple[int, Schedule | None]] = ()) -> None:
+        """Apply several changes in one transaction: new tasks, changed tasks, audit rows,
+        fleet-state values (JSON-encoded into `meta`) and schedules (id -> the schedule to store,
+        or None to delete it). Either all of it is committed or nothing."""
         with self._transaction() as cur:
+            for schedule_id, schedule in schedules:
+                cur.execute("DELETE FROM schedules WHERE id = ?", (schedule_id,))
+                if schedule is not None:
+                    cur.execute(f"INSERT INTO schedules ({', '.join(_SCHEDULE_COLUMNS)}) "
+                                f"VALUES ({', '.join('?' * len(_SCHEDULE_COLUMNS))})",
+                                tuple(getattr(schedule, c) for c in _SCHEDULE_COLUMNS))
             for task, seq in insert:
                 cur.execute(f"INSERT INTO tasks ({', '.join(_TASK_COLUMNS)}, queue_seq) "
                             f"VALUES ({', '.join('?' * (len(_TASK_COLUMNS) + 1))})",
@@ -377,6 +392,31 @@ class TaskStore:
             values["status"] = TaskStatus(values["status"])
             values["secure"] = bool(values["secure"])
             out.append((Task(**values), row[-1]))
+        return out
+
+    def load_schedules(self) -> list[Schedule]:
+        """Every stored schedule, in id order. A row that breaks the rules input is held to
+        (`fsm.schedules`) is a `ConfigError` naming it and the field."""
+        with self._lock:
+            rows = self._conn.execute(
+                f"SELECT {', '.join(_SCHEDULE_COLUMNS)} FROM schedules ORDER BY id").fetchall()
+        out = []
+        for row in rows:
+            values = dict(zip(_SCHEDULE_COLUMNS, row, strict=True))
+            checks = [(c, check(values[c])) for c, check in SCHEDULE_ROW_CHECKS.items()]
+            checks += [("id", None if _is_int(values["id"]) and values["id"] >= 1 else
+                        f"must be an integer >= 1, got {clip(repr(values['id']))}"),
+                       ("robot", None if values["robot"] is None else name_problem(values["robot"])),
+                       ("paused", None if values["paused"] in (0, 1) else
+                        f"must be 0 or 1, got {clip(repr(values['paused']))}")]
+            if not from_problem(values["from_s"]):
+                checks.append(("until_s", until_problem(values["until_s"], values["from_s"])))
+            for column, problem in checks:
+                if problem:
+                    raise ConfigError(f"damaged task store: {problem}", file=self.path,
+                                      field=f"schedules[id={clip(repr(values['id']))}].{column}")
+            values["paused"] = bool(values["paused"])
+            out.append(Schedule(**values))
         return out
 
     def _check_row(self, values: dict[str, Any], queue_seq: Any) -> None:
@@ -476,8 +516,7 @@ _COLUMNS = {
     "meta": ("key", "value"),
     "tasks": (*_TASK_COLUMNS, "queue_seq"),
     "audit": (*_AUDIT_COLUMNS_V1, "role"),
-    "schedules": ("id", "every_s", "from_s", "until_s", "robot", "goal_id", "priority",
-                  "task_type", "wait_time", "paused", "next_at_s"),
+    "schedules": _SCHEDULE_COLUMNS,
 }
 _STATUSES = tuple(s.value for s in TaskStatus)
 
