@@ -25,6 +25,7 @@ from sim.contract.events import (
     FleetChangeEvent,
     MakeWayEvent,
     RejectedEvent,
+    ScheduleEvent,
     StateEvent,
     TaskEvent,
     YieldBlockedEvent,
@@ -78,6 +79,19 @@ class FeedBatch:
     emergency_stop: bool | None = None  # the last stop/release in the batch, None: neither
 
 
+_SCHEDULE_VERBS = {K.SCHEDULE_ADDED: "added", K.SCHEDULE_PAUSED: "paused", K.SCHEDULE_RESUMED: "resumed",
+                   K.SCHEDULE_DELETED: "deleted"}
+
+
+def schedule_notice(event: ScheduleEvent) -> Notice:
+    """"Schedule 2 paused" (a skipped run is a warning, with its reason)."""
+    if event.change == K.SCHEDULE_SKIPPED:
+        detail = event.detail or f"schedule {event.schedule_id}: a run was skipped"
+        return Notice(event.t_s, NoticeKind.WARNING, detail[:1].upper() + detail[1:])
+    verb = _SCHEDULE_VERBS.get(K(event.change), event.change)
+    return Notice(event.t_s, NoticeKind.INFO, f"Schedule {event.schedule_id} {verb}")
+
+
 def out_of_service_robots(snapshot: Snapshot) -> frozenset[str]:
     """The robots a snapshot says are out of service (`extra["out_of_service"]`)."""
     return frozenset(snapshot.extra.get("out_of_service", ()))
@@ -114,6 +128,8 @@ class EventFeed:
                 batch.notices.append(Notice(event.t_s, NoticeKind.FAILED,
                                             f"Task for {event.robot} to {event.goal} rejected: {event.reason}",
                                             None if event.robot == "any" else event.robot))
+            elif isinstance(event, ScheduleEvent):
+                batch.notices.append(schedule_notice(event))
             else:  # a kind added to the contract: mypy says so here
                 assert_never(event)
         return batch

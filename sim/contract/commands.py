@@ -70,5 +70,36 @@ class ReleaseEmergencyStop:
     pass
 
 
+@dataclass(frozen=True)
+class AddSchedule:
+    """A recurring run (`fsm.schedules`): a task like `AssignTask` every `every_s` from `from_s`
+    (None: now) until `until_s` (None: for ever); the result is the new `Schedule`."""
+
+    robot: str | None  # None: any robot, chosen at each run
+    station: str
+    priority: int
+    task_type: str
+    every_s: float
+    wait_time_s: float | None = None
+    from_s: float | None = None
+    until_s: float | None = None
+
+
+@dataclass(frozen=True)
+class SetSchedulePaused:
+    """Pause a schedule (True) or resume it (False); the result is the `Schedule`."""
+
+    schedule_id: int
+    paused: bool
+
+
+@dataclass(frozen=True)
+class DeleteSchedule:
+    """Remove a schedule (its tasks stay); the result is the `Schedule` as it was."""
+
+    schedule_id: int
+
+
 Command = (AssignTask | CancelTask | Reprioritise | ReassignTask | PauseRobot | ResumeRobot | SetOutOfService
-           | AcknowledgeAlert | EmergencyStop | ReleaseEmergencyStop)
+           | AcknowledgeAlert | EmergencyStop | ReleaseEmergencyStop | AddSchedule | SetSchedulePaused
+           | DeleteSchedule)

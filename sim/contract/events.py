@@ -24,6 +24,7 @@ class EventKind(enum.StrEnum):
     DEADLOCK = "deadlock"  # robots waited for each other in a cycle; one backs out
     REJECTED = "task_rejected"  # a scenario's task was refused at assignment (the run goes on)
     FLEET = "fleet"  # a robot paused/resumed or out of/back in service, the emergency stop engaged/released
+    SCHEDULE = "schedule"  # a recurring schedule added, paused, resumed or deleted, or one of its runs skipped
 
 
 def _t(t_s: float) -> float:
@@ -166,8 +167,27 @@ class RejectedEvent:
                 "priority": self.priority, "reason": self.reason, "line": self.line}
 
 
+@dataclass(frozen=True)
+class ScheduleEvent:
+    """Schedule `schedule_id` changed: `change` is the fleet event kind (schedule_added, ...);
+    `detail` describes it ("schedule 2: every 120 s from 0 s, any -> ward_a, ...")."""
+
+    kind: ClassVar[EventKind] = EventKind.SCHEDULE
+    t_s: float
+    schedule_id: int
+    change: str
+    detail: str | None = None
+
+    def to_record(self) -> dict[str, Any]:
+        record: dict[str, Any] = {"t": _t(self.t_s), "event": self.kind.value, "schedule": self.schedule_id,
+                                  "kind": self.change}
+        if self.detail:
+            record["detail"] = self.detail
+        return record
+
+
 EngineEvent = (DeadlockEvent | StateEvent | TaskEvent | CollisionEvent | MakeWayEvent | YieldBlockedEvent
-               | FleetChangeEvent | RejectedEvent)
+               | FleetChangeEvent | RejectedEvent | ScheduleEvent)
 
 
 def write_jsonl(events: Iterable[EngineEvent], fh: TextIO) -> None:

@@ -9,6 +9,7 @@ from typing import Any
 
 from fsm.config.errors import TaskRejected
 from fsm.dispatch import TravelTime
+from fsm.schedules import Schedule
 from fsm.task import Task
 from fsm.task_manager import TaskManager
 from sim.contract import commands as cmds
@@ -17,9 +18,10 @@ log = logging.getLogger(__name__)
 
 
 def apply_command(manager: TaskManager, command: cmds.Command,
-                  travel_s: TravelTime | None = None) -> Task | str | None:
+                  travel_s: TravelTime | None = None) -> Task | Schedule | str | None:
     """Carry out one command on the task manager; the Task for assign/cancel/reprioritise/
-    reassign, the operator's name for an acknowledged alert. `travel_s` serves "any robot"."""
+    reassign, the Schedule for a schedule command, the operator's name for an acknowledged
+    alert. `travel_s` serves "any robot"."""
     if isinstance(command, cmds.AssignTask):
         return manager.assign(command.robot, command.station, command.priority, command.task_type,
                               command.wait_time_s, travel_s=travel_s)
@@ -29,6 +31,14 @@ def apply_command(manager: TaskManager, command: cmds.Command,
         return manager.reprioritise(command.task_id, command.priority)
     if isinstance(command, cmds.ReassignTask):
         return manager.reassign(command.task_id, command.robot)
+    if isinstance(command, cmds.AddSchedule):
+        return manager.add_schedule(command.robot, command.station, command.priority, command.task_type,
+                                    command.wait_time_s, every_s=command.every_s, from_s=command.from_s,
+                                    until_s=command.until_s)
+    if isinstance(command, cmds.SetSchedulePaused):
+        return (manager.pause_schedule if command.paused else manager.resume_schedule)(command.schedule_id)
+    if isinstance(command, cmds.DeleteSchedule):
+        return manager.delete_schedule(command.schedule_id)
     if isinstance(command, cmds.AcknowledgeAlert):
         return manager.acknowledge(command.reason, robot=command.robot, task_id=command.task_id)
     if isinstance(command, cmds.SetOutOfService):

@@ -114,6 +114,7 @@ class Engine:
             r.machine.add_listener(self._state_listener(r))
         manager.subscribe(self._events.fleet_event)
         self._events.track_tasks(restored)
+        self._schedule.add_schedules(manager)  # after subscribing: "schedule added" is in events.jsonl
 
     @classmethod
     def from_file(cls, scenario_path: str | Path, *, db_path: str | Path | None = None, **overrides: Any) -> Engine:
@@ -136,8 +137,10 @@ class Engine:
 
     @property
     def finished(self) -> bool:
-        """Every task reached a final status and no scheduled task is left to release."""
-        return self._schedule.empty and not self._events.open_task_ids
+        """Every task reached a final status, no scheduled task is left to release and no
+        schedule has a run to come."""
+        return (self._schedule.empty and not self._events.open_task_ids
+                and not self.fleet.manager.schedules_active)
 
     @property
     def timed_out(self) -> bool:
@@ -192,7 +195,8 @@ class Engine:
                                  self.traffic.reason if self.traffic.enabled else lambda _name: None)
         return build_snapshot(sim_time_s=self.sim_time_s, step_index=self.step_index, robots=robots,
                               emergency_stop=self.emergency_stop, metrics=self.metrics, finished=self.finished,
-                              out_of_service=self.fleet.manager.out_of_service_robots)
+                              out_of_service=self.fleet.manager.out_of_service_robots,
+                              schedules=tuple(self.fleet.manager.schedules()))
 
     def drain_changes(self) -> Changes:
         """Task updates and events since the previous drain, each handed out once."""

@@ -9,7 +9,14 @@ from collections.abc import Callable
 from fsm.fleet_events import FleetEvent, FleetEventKind
 from fsm.state_change import StateChange
 from fsm.task import Task
-from sim.contract.events import CollisionEvent, EngineEvent, FleetChangeEvent, StateEvent, TaskEvent
+from sim.contract.events import (
+    CollisionEvent,
+    EngineEvent,
+    FleetChangeEvent,
+    ScheduleEvent,
+    StateEvent,
+    TaskEvent,
+)
 from sim.contract.snapshot import Changes
 from sim.physics.physics_world import Contact
 
@@ -66,6 +73,9 @@ class EventLog:
             self.emergency_stop = True
         elif event.kind == FleetEventKind.EMERGENCY_RELEASED:
             self.emergency_stop = False
+        if event.schedule is not None:  # a schedule added, paused, resumed, deleted, or a run skipped
+            self.emit(ScheduleEvent(self._clock(), event.schedule.id, event.kind, event.detail))
+            return
         if event.task is None:  # robot paused/resumed, out of/back in service, e-stop/release
             self.emit(FleetChangeEvent(self._clock(), event.robot, event.kind))
             return

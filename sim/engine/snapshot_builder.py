@@ -6,6 +6,7 @@ from collections.abc import Callable, Sequence
 
 import numpy as np
 
+from fsm.schedules import Schedule
 from fsm.task_manager import TaskManager
 from sim.contract.snapshot import RobotSnapshot, Snapshot
 from sim.engine.run_metrics import RunMetrics
@@ -45,8 +46,9 @@ def robot_snapshots(robots: Sequence[SimRobot], poses: np.ndarray, manager: Task
 
 
 def build_snapshot(*, sim_time_s: float, step_index: int, robots: tuple[RobotSnapshot, ...], emergency_stop: bool,
-                   metrics: RunMetrics, finished: bool, out_of_service: frozenset[str] = frozenset()) -> Snapshot:
+                   metrics: RunMetrics, finished: bool, out_of_service: frozenset[str] = frozenset(),
+                   schedules: tuple[Schedule, ...] = ()) -> Snapshot:
     return Snapshot(sim_time_s=sim_time_s, step_index=step_index, robots=robots, emergency_stop=emergency_stop,
                     robot_robot_collisions=metrics.robot_robot_collisions,
                     robot_wall_collisions=metrics.robot_wall_collisions, finished=finished,
-                    extra={"out_of_service": tuple(sorted(out_of_service))})
+                    extra={"out_of_service": tuple(sorted(out_of_service)), "schedules": schedules})

@@ -1,4 +1,5 @@
-"""The scheduling stage: a scenario's tasks, released to the task manager at their sim time `at`."""
+"""The scheduling stage: a scenario's tasks, released to the task manager at their sim time `at`,
+and the fleet's recurring schedules (`fsm.schedules`), whose due runs it makes each step."""
 
 from __future__ import annotations
 
@@ -6,7 +7,7 @@ import logging
 
 import numpy as np
 
-from fsm.config.errors import TaskRejected
+from fsm.config.errors import ConfigError, TaskRejected
 from fsm.dispatch import TravelTime
 from fsm.task_manager import TaskManager
 from sim.world.scenario import Scenario, ScheduledTask
@@ -24,6 +25,8 @@ class TaskSchedule:
 
     def __init__(self, scenario: Scenario, rng: np.random.Generator, *, enabled: bool) -> None:
         self._due: list[tuple[float, int, ScheduledTask]] = []
+        self._scenario = scenario
+        self._enabled = enabled
         if not enabled:
             return
         jitter = scenario.options.seed != 0
@@ -36,11 +39,26 @@ class TaskSchedule:
     def empty(self) -> bool:
         return not self._due
 
+    def add_schedules(self, manager: TaskManager) -> None:
+        """Give the fleet the scenario's schedules, unless the task store already held tasks or
+        schedules (a reopened database keeps its own, so none is added twice). A schedule the
+        fleet refuses is a `ConfigError` naming it in the scenario."""
+        if not self._enabled or manager.schedules():
+            return
+        for i, s in enumerate(self._scenario.schedules):
+            try:
+                manager.add_schedule(s.robot, s.goal, s.priority, s.task_type, s.wait_time_s,
+                                     every_s=s.every_s, from_s=s.from_s, until_s=s.until_s)
+            except TaskRejected as exc:
+                raise ConfigError(exc.problem, file=self._scenario.source, line=s.line,
+                                  field=f"schedules[{i}].{exc.field}") from None
+
     def release_due(self, now_s: float, manager: TaskManager,
                     travel_s: TravelTime | None = None) -> list[tuple[ScheduledTask, str]]:
         """Assign every task whose release time has come (`robot: any` through `travel_s`); returns
         the ones refused (no robot can take it, or the robot does not fit to its station) and why.
-        A refused task is not an invalid scenario: the run goes on."""
+        A refused task is not an invalid scenario: the run goes on. Then every schedule run due at
+        `now_s` is made (a run that cannot be assigned is skipped and audited by the manager)."""
         refused = []
         while self._due and self._due[0][0] <= now_s + 1e-9:
             _, _, t = self._due.pop(0)
@@ -49,4 +67,6 @@ class TaskSchedule:
             except TaskRejected as exc:
                 log.warning("scheduled task to %s (line %s) rejected: %s", t.goal, t.line, exc.problem)
                 refused.append((t, exc.problem))
+        if manager.schedules_active:
+            manager.run_due_schedules(travel_s, now_s=now_s)
         return refused

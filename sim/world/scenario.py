@@ -10,7 +10,15 @@ The contract shared by the console, the headless CLI and the tests::
     tasks:                           # optional
       - {robot: tiago_1, goal: ward_a, priority: 5, task_type: delivery, wait_time: 3.0, at: 0.0}
       - {robot: any, goal: lab, priority: 7, task_type: delivery}   # the robot that would finish soonest
+    schedules:                       # optional: recurring runs (issue 13), each run an ordinary task
+      - {every_s: 120, from_s: 0, until_s: 3600, robot: any, goal: ward_a, priority: 5,
+         task_type: delivery, wait_time: 10}
     options: {traffic_rules: true, preempt: true, seed: 0, max_sim_time: 900, lidar_rays: coarse}
+
+A schedule makes a task every `every_s` seconds (at least 1) from `from_s` (default 0) up to and
+including `until_s` (optional: no later than `max_sim_time`; absent, it runs to the end of the
+run); `robot`, `goal`, `priority`, `task_type` and `wait_time` are as for a task (`robot: any` is
+chosen at each run). Schedules are added only to a fresh task store, as the tasks are.
 
 Unknown keys are errors, and so is null for a flag (`preempt: null`). Counts and times are bounded
 (`fsm.config.limits`): at most MAX_SCENARIO_TASKS tasks, a wait of at most a day, an `at` no later
@@ -42,13 +50,16 @@ from fsm.config.yaml_fields import (
     reject_unknown_keys,
     require,
     require_int,
+    require_number,
     require_str,
 )
 from fsm.config.yaml_source import load_yaml
 from fsm.constants import PRIORITY_MAX, PRIORITY_MIN
+from fsm.schedules import MIN_EVERY_S
 
-TOP_LEVEL_KEYS = ("name", "map", "stations", "robots", "tasks", "options")
+TOP_LEVEL_KEYS = ("name", "map", "stations", "robots", "tasks", "schedules", "options")
 TASK_KEYS = ("robot", "goal", "priority", "task_type", "wait_time", "at")
+SCHEDULE_KEYS = ("every_s", "from_s", "until_s", "robot", "goal", "priority", "task_type", "wait_time")
 OPTION_KEYS = ("traffic_rules", "preempt", "seed", "max_sim_time", "lidar_rays")
 DEFAULT_MAX_SIM_TIME_S = 900.0
 LIDAR_RAY_MODES = ("coarse", "full")
@@ -67,6 +78,21 @@ class ScheduledTask:
     task_type: str
     wait_time_s: float | None
     at_s: float
+    line: int | None = None  # where it was written, for error messages
+
+
+@dataclass(frozen=True)
+class ScenarioSchedule:
+    """A recurring run the scenario adds to the fleet at the start (`fsm.schedules.Schedule`)."""
+
+    robot: str | None  # None: `robot: any`, chosen at each run
+    goal: str
+    priority: int
+    task_type: str
+    wait_time_s: float | None
+    every_s: float  # period [s]
+    from_s: float  # sim time of the first run [s]
+    until_s: float | None  # no run after this sim time [s]; None: to the end of the run
     line: int | None = None  # where it was written, for error messages
 
 
@@ -93,6 +119,7 @@ class Scenario:
     robots: tuple[RobotSpec, ...]
     tasks: tuple[ScheduledTask, ...]
     options: ScenarioOptions = field(default_factory=ScenarioOptions)
+    schedules: tuple[ScenarioSchedule, ...] = ()
     source: str = "<scenario>"  # the file, for error messages
     field_lines: dict[str, int] = field(default_factory=dict, compare=False)
     """Source line of fields checked later against the map, e.g. "robots[1].start" -> 12."""
@@ -152,8 +179,17 @@ def parse_scenario(data: Any, *, file: str, base_dir: Path, default_name: str = 
                          file, "tasks", top, "tasks")
         tasks = tuple(_parse_tasks(task_items, file, {r.name for r in robots},
                                    options.max_sim_time_s))
+    schedules: tuple[ScenarioSchedule, ...] = ()
+    if top.get("schedules") is not None:
+        schedule_items = expect_list(top["schedules"], file=file, field="schedules")
+        if len(schedule_items) > MAX_SCENARIO_TASKS:
+            raise _error(f"lists {len(schedule_items)} schedules; at most {MAX_SCENARIO_TASKS} are allowed",
+                         file, "schedules", top, "schedules")
+        schedules = tuple(_parse_schedules(schedule_items, file, {r.name for r in robots},
+                                           options.max_sim_time_s))
     return Scenario(name=name, map=map_spec, base_dir=base_dir, stations=stations, robots=robots,
-                    tasks=tasks, options=options, source=file, field_lines=_field_lines(top))
+                    tasks=tasks, options=options, source=file, field_lines=_field_lines(top),
+                    schedules=schedules)
 
 
 def _field_lines(top: Mapping[str, Any]) -> dict[str, int]:
@@ -162,7 +198,7 @@ def _field_lines(top: Mapping[str, Any]) -> dict[str, int]:
     if hasattr(top, "key_line"):
         lines["map"] = top.key_line("map")
     for section, keys in (("stations", ("id", "x", "y")), ("robots", ("name", "model", "start")),
-                          ("tasks", ("goal",))):
+                          ("tasks", ("goal",)), ("schedules", ("goal",))):
         items = top.get(section) or []
         for i, item in enumerate(items):
             for key in keys:
@@ -186,26 +222,64 @@ def _parse_tasks(items: Sequence[Any], file: str, robot_names: set[str],
         entry = expect_mapping(item, file=file, field=ctx,
                                line=items.item_line(i) if hasattr(items, "item_line") else None)
         reject_unknown_keys(entry, TASK_KEYS, file, ctx)
-        robot: str | None = require_str(entry, "robot", file, ctx)
-        if robot == ANY_ROBOT:
-            robot = None  # the robot that would finish it soonest when it is released (fsm.dispatch)
-        elif robot not in robot_names:
-            raise _error(f"unknown robot {robot!r} (robots: {', '.join(sorted(robot_names))}, "
-                         f"or {ANY_ROBOT})", file, field_path(ctx, "robot"), entry, "robot")
-        goal = require_str(entry, "goal", file, ctx)
-        priority = require_int(entry, "priority", file, ctx, minimum=PRIORITY_MIN, maximum=PRIORITY_MAX)
-        task_type = require_str(entry, "task_type", file, ctx)
-        if task_type not in task_types:
-            raise _error(f"unknown task type {task_type!r} (known: {', '.join(sorted(task_types))})",
-                         file, field_path(ctx, "task_type"), entry, "task_type")
-        wait = optional_number(entry, "wait_time", file, ctx, minimum=0.0, maximum=MAX_WAIT_TIME_S)
-        at = optional_number(entry, "at", file, ctx, default=0.0, minimum=0.0) or 0.0
-        if at >= max_sim_time_s:
-            raise _error(f"must be before options.max_sim_time ({max_sim_time_s:g} s), got {at:g}",
-                         file, field_path(ctx, "at"), entry, "at")
+        robot, goal, priority, task_type, wait = _task_fields(entry, file, ctx, robot_names, task_types)
+        at = _start_time(entry, "at", file, ctx, max_sim_time_s)
         out.append(ScheduledTask(robot=robot, goal=goal, priority=priority, task_type=task_type,
                                  wait_time_s=wait, at_s=at,
                                  line=entry.key_line("goal") if hasattr(entry, "key_line") else None))
+    return out
+
+
+def _start_time(entry: Mapping[str, Any], key: str, file: str, ctx: str, max_sim_time_s: float) -> float:
+    """A task's `at` or a schedule's `from_s`: 0 when absent, and before the run's end."""
+    at = optional_number(entry, key, file, ctx, default=0.0, minimum=0.0)
+    if at >= max_sim_time_s:
+        raise _error(f"must be before options.max_sim_time ({max_sim_time_s:g} s), got {at:g}",
+                     file, field_path(ctx, key), entry, key)
+    return at
+
+
+def _task_fields(entry: Mapping[str, Any], file: str, ctx: str, robot_names: set[str],
+                 task_types: set[str]) -> tuple[str | None, str, int, str, float | None]:
+    """The fields a task and a schedule share: robot (None: any), goal, priority, task_type, wait_time."""
+    robot: str | None = require_str(entry, "robot", file, ctx)
+    if robot == ANY_ROBOT:
+        robot = None  # the robot that would finish it soonest when it is released (fsm.dispatch)
+    elif robot not in robot_names:
+        raise _error(f"unknown robot {robot!r} (robots: {', '.join(sorted(robot_names))}, "
+                     f"or {ANY_ROBOT})", file, field_path(ctx, "robot"), entry, "robot")
+    goal = require_str(entry, "goal", file, ctx)
+    priority = require_int(entry, "priority", file, ctx, minimum=PRIORITY_MIN, maximum=PRIORITY_MAX)
+    task_type = require_str(entry, "task_type", file, ctx)
+    if task_type not in task_types:
+        raise _error(f"unknown task type {task_type!r} (known: {', '.join(sorted(task_types))})",
+                     file, field_path(ctx, "task_type"), entry, "task_type")
+    wait = optional_number(entry, "wait_time", file, ctx, minimum=0.0, maximum=MAX_WAIT_TIME_S)
+    return robot, goal, priority, task_type, wait
+
+
+def _parse_schedules(items: Sequence[Any], file: str, robot_names: set[str],
+                     max_sim_time_s: float) -> list[ScenarioSchedule]:
+    task_types = set(bundled_task_types())
+    out = []
+    for i, item in enumerate(items):
+        ctx = field_path("schedules", i)
+        entry = expect_mapping(item, file=file, field=ctx,
+                               line=items.item_line(i) if hasattr(items, "item_line") else None)
+        reject_unknown_keys(entry, SCHEDULE_KEYS, file, ctx)
+        every = require_number(entry, "every_s", file, ctx, minimum=MIN_EVERY_S, maximum=MAX_SIM_TIME_S)
+        robot, goal, priority, task_type, wait = _task_fields(entry, file, ctx, robot_names, task_types)
+        start = _start_time(entry, "from_s", file, ctx, max_sim_time_s)
+        until = optional_number(entry, "until_s", file, ctx)
+        if until is not None and until < start:
+            raise _error(f"must not be before from_s ({start:g} s), got {until:g}",
+                         file, field_path(ctx, "until_s"), entry, "until_s")
+        if until is not None and until > max_sim_time_s:
+            raise _error(f"must not exceed options.max_sim_time ({max_sim_time_s:g} s), got {until:g}",
+                         file, field_path(ctx, "until_s"), entry, "until_s")
+        out.append(ScenarioSchedule(robot=robot, goal=goal, priority=priority, task_type=task_type,
+                                    wait_time_s=wait, every_s=every, from_s=start, until_s=until,
+                                    line=entry.key_line("goal") if hasattr(entry, "key_line") else None))
     return out
 
 

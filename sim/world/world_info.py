@@ -111,9 +111,11 @@ def resolve_world(scenario: Scenario) -> WorldInfo:
                 raise scenario.error(f"robots[{i}].start", f"robot {spec.name!r} starts overlapping robot {other!r} "
                                      f"({gap:.2f} m apart)")
         starts[spec.name] = (start.x_m, start.y_m, start.yaw_rad)
-    for i, task in enumerate(scenario.tasks):
-        if task.goal not in stations:
-            raise scenario.error(f"tasks[{i}].goal", f"unknown station {task.goal!r}")
+    goals = [(f"tasks[{i}].goal", t.goal) for i, t in enumerate(scenario.tasks)]
+    goals += [(f"schedules[{i}].goal", s.goal) for i, s in enumerate(scenario.schedules)]
+    for field_name, goal in goals:
+        if goal not in stations:
+            raise scenario.error(field_name, f"unknown station {goal!r}")
     homes = _homes(scenario, stations, loaded.parking, starts)
     return WorldInfo(name=scenario.name, grid=grid, rooms=_rooms_of(loaded), stations=stations,
                      robot_models=models, start_poses=starts, task_types=bundled_task_types(),

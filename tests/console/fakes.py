@@ -146,7 +146,8 @@ class FakeEngine:
         return Snapshot(sim_time_s=self.sim_time_s, step_index=self.step_index, robots=robots,
                         emergency_stop=self._events.emergency_stop, robot_robot_collisions=0,
                         robot_wall_collisions=0, finished=not self._events.open_task_ids,
-                        extra={"out_of_service": tuple(sorted(self.fleet.manager.out_of_service_robots))})
+                        extra={"out_of_service": tuple(sorted(self.fleet.manager.out_of_service_robots)),
+                               "schedules": tuple(self.fleet.manager.schedules())})
 
     def drain_changes(self) -> Changes:
         self._check_thread()
@@ -206,6 +207,7 @@ class FakeEngine:
         self.step_index += 1
         self.sim_time_s = round(self.step_index * PHYSICS_DT_S, 9)
         self.fleet.tick(self.sim_time_s)
+        self.fleet.manager.run_due_schedules(self._travel_s)
         for name, machine in self.fleet.robots.items():
             pose = self._poses[name]
             pose.speed_mps = 0.0
