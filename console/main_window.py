@@ -15,7 +15,7 @@ from pathlib import Path
 from typing import Any
 
 from PySide6.QtCore import QEventLoop, QObject, QRect, QSettings, Qt, QTimer, Signal
-from PySide6.QtGui import QCloseEvent, QGuiApplication, QKeySequence, QShortcut
+from PySide6.QtGui import QAction, QCloseEvent, QGuiApplication, QKeySequence, QShortcut
 from PySide6.QtWidgets import (
     QHBoxLayout,
     QLabel,
@@ -37,6 +37,7 @@ from console.map_panel import MapPanel
 from console.notifications import NoticeKind, NotificationLog
 from console.pending_commands import PendingCommands
 from console.robot_tab import RobotTab
+from console.schedule_dialog import ScheduleDialog
 from console.sim_worker import SimController
 from console.status_labels import StatusLabels
 from console.task_actions import attach_task_menu
@@ -99,6 +100,14 @@ class MainWindow(QMainWindow):
         self.form.setMaximumWidth(330)
         self.form.set_destination_check(self._destination_warning)
         self.tasks_view = TasksView(self.model, self)
+        self.schedule_dialog = ScheduleDialog(self)
+        self.schedules_action = QAction("Recurring runs…", self)
+        self.schedules_action.setObjectName("schedulesAction")
+        actions = self.toolbar.actions()  # beside the alerts button, not out by the emergency stop
+        alerts_at = next(i for i, a in enumerate(actions)
+                         if self.toolbar.widgetForAction(a) is self.toolbar.alerts_button)
+        self.toolbar.insertAction(actions[alerts_at + 1], self.schedules_action)
+        self.schedules_action.setToolTip("List, add, pause and delete recurring runs (schedules)")
         main_tab = QWidget(self)
         main_tab.setObjectName("mainTab")
         main_layout = QHBoxLayout(main_tab)
@@ -158,6 +167,8 @@ class MainWindow(QMainWindow):
         worker.failed.connect(self._on_failed)
 
         self.form.task_requested.connect(lambda cmd: self.submit(cmd, self.form))
+        self.schedule_dialog.command_requested.connect(self._sender_for(self.schedule_dialog))
+        self.schedules_action.triggered.connect(self.show_schedules)
         self.toolbar.paused_changed.connect(self.controller.set_paused)
         self.toolbar.speed_changed.connect(self.controller.set_speed)
         self.toolbar.emergency_stop_changed.connect(self._on_estop_toggled)
@@ -240,6 +251,12 @@ class MainWindow(QMainWindow):
         self._pending.add(command, origin)
         self.controller.submit(command)
 
+    def show_schedules(self) -> None:
+        """Open (or raise) the recurring-runs dialog."""
+        self.schedule_dialog.show()
+        self.schedule_dialog.raise_()
+        self.schedule_dialog.activateWindow()
+
     def robot_tab(self, name: str) -> RobotTab:
         return self.robot_tabs[name]
 
@@ -269,6 +286,7 @@ class MainWindow(QMainWindow):
         robots = list(world.robot_names)
         self.model.set_station_names({s.id: s.name for s in world.stations.values()})
         self.form.set_choices(robots, world.stations.values(), world.task_types)
+        self.schedule_dialog.set_choices(robots, world.stations.values(), world.task_types)
         self.tasks_view.set_robots(robots)
         graph = world.state_graph
         for name in robots:
@@ -304,6 +322,9 @@ class MainWindow(QMainWindow):
         first = self.latest_snapshot is None
         self.latest_snapshot = snap
         self._clock.record(snap.sim_time_s, self.toolbar.is_paused())
+        schedules = snap.extra.get("schedules", ())
+        self.model.set_schedules(schedules)  # before the tasks, so a new run's Reason names its schedule
+        self.schedule_dialog.set_schedules(schedules)
         self.model.upsert(snap.task_updates)
         if snap.task_updates:
             robot_tabs.track_tasks(self.robot_tabs, snap.task_updates)
@@ -341,6 +362,8 @@ class MainWindow(QMainWindow):
                 self.form.show_accepted(result)
         if isinstance(command, AcknowledgeAlert) and key is not None:
             self.alerts.mark_acknowledged(key, str(result))
+        if origin is self.schedule_dialog:
+            self.schedule_dialog.show_applied(command, result)
 
     def _on_command_failed(self, command: Command, message: str) -> None:
         origin, key = self._pending.settle(command)
@@ -350,6 +373,8 @@ class MainWindow(QMainWindow):
             self.form.show_rejection(message)
         elif isinstance(origin, RobotTab):
             origin.show_command_error(message)
+        elif origin is self.schedule_dialog:
+            self.schedule_dialog.show_rejection(command, message)
         self.statusBar().showMessage(f"Refused: {message}", 8000)
         self.notifications.add(NoticeKind.ERROR, f"Refused: {message}", self._now_s(), datetime.now())
 

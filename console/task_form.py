@@ -57,6 +57,12 @@ def parse_wait_time(text: str) -> tuple[float | None, str | None]:
     """``(seconds or None, None)`` for a valid wait time, ``(None, reason)`` otherwise.
     Blank means no wait; anything else must be a plain decimal number of seconds from 0 to
     ``MAX_WAIT_TIME_S`` (24 h), the bound a scenario file and the task manager use too."""
+    return parse_seconds(text, MAX_WAIT_TIME_S)
+
+
+def parse_seconds(text: str, maximum_s: float) -> tuple[float | None, str | None]:
+    """``(seconds or None, None)`` for blank or a plain decimal number of seconds from 0 to
+    `maximum_s`, ``(None, reason)`` otherwise (the wait time's rules, with another bound)."""
     text = text.strip()
     if not text:
         return None, None
@@ -71,8 +77,8 @@ def parse_wait_time(text: str) -> tuple[float | None, str | None]:
         return None, "must be a finite number of seconds"
     if value is None or not _SECONDS.fullmatch(text):  # float() also takes "1_000"
         return None, f"“{shown}” is not a number of seconds"
-    if value > MAX_WAIT_TIME_S:
-        return None, f"must be at most {MAX_WAIT_TIME_S:g} s (24 h)"
+    if value > maximum_s:
+        return None, f"must be at most {maximum_s:g} s" + (" (24 h)" if maximum_s == MAX_WAIT_TIME_S else "")
     return value, None
 
 
@@ -163,8 +169,9 @@ class TaskForm(QWidget):
             form.addRow(buddy, widget)
         form.addRow("", self.wait_error)
         layout = QVBoxLayout(self)
-        title = QLabel("<b>New task</b>", self)
-        layout.addWidget(title)
+        self.title = QLabel("<b>New task</b>", self)
+        self.title.setObjectName("taskFormTitle")
+        layout.addWidget(self.title)
         layout.addLayout(form)
         layout.addWidget(self.send_button)
         layout.addWidget(self.stopped_note)
@@ -300,10 +307,14 @@ class TaskForm(QWidget):
         self.feedback.setStyleSheet(_ERROR_STYLE)
         self.feedback.setText(f"Not sent: {reason}")
 
+    def show_note(self, text: str) -> None:
+        """A success of the form's owner's own (e.g. "Schedule 2 added"), in the accepted colour."""
+        self.feedback.setStyleSheet(_OK_STYLE)
+        self.feedback.setText(text)
+
     def show_accepted(self, task: Task) -> None:
         """The engine made the task."""
-        self.feedback.setStyleSheet(_OK_STYLE)
-        self.feedback.setText(f"Task {task.id} sent to {task.robot_name} → {task.goal_id}.")
+        self.show_note(f"Task {task.id} sent to {task.robot_name} → {task.goal_id}.")
 
     def wait_error_text(self) -> str:
         return self.wait_error.text() if self.wait_error.isVisibleTo(self) else ""

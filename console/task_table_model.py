@@ -20,6 +20,7 @@ from PySide6.QtCore import (
 )
 from PySide6.QtGui import QBrush, QColor
 
+from fsm.schedules import Schedule
 from fsm.task import Task, TaskStatus
 
 COLUMNS: tuple[str, ...] = ("ID", "Robot", "Station", "Type", "Priority", "Wait (s)", "Status",
@@ -63,7 +64,7 @@ def format_time_s(t: float | None) -> str:
     """Sim time as ``m:ss.s`` (blank when unknown)."""
     if t is None:
         return ""
-    minutes, seconds = divmod(max(0.0, float(t)), 60.0)
+    minutes, seconds = divmod(round(max(0.0, float(t)), 1), 60.0)  # 119.99 s is 2:00.0, not 1:60.0
     return f"{int(minutes)}:{seconds:04.1f}"
 
 
@@ -123,6 +124,7 @@ class TaskTableModel(QAbstractTableModel):
         self._earlier: dict[int, frozenset[str]] = {}  # task id -> time fields set in an earlier run
         self._reasons: dict[int, str] = {}  # task id -> why it was preempted/restored (not in the Task)
         self._fleet_stopped = False
+        self._schedule_labels: dict[int, str] = {}  # schedule id -> "every 120 s (schedule 2)"
 
     # --- reading -------------------------------------------------------------------------------
     def task(self, task_id: int) -> Task | None:
@@ -144,13 +146,20 @@ class TaskTableModel(QAbstractTableModel):
             self.dataChanged.emit(self.index(0, COL_STATION), self.index(len(self._tasks) - 1, COL_STATION))
 
     def reason(self, task_id: int) -> str:
-        """The Reason column of a task: why it failed, was cancelled, preempted or restored."""
+        """The Reason column of a task: the schedule that made it, and why it failed, was
+        cancelled, preempted or restored."""
         task = self.task(task_id)
         own = task.reason if task is not None else None
         note = self._reasons.get(task_id)
-        if own and note and own not in note:
-            return f"{own} (earlier: {note})"
-        return own or note or ""
+        why = f"{own} (earlier: {note})" if own and note and own not in note else own or note or ""
+        made_by = self.schedule_text(task) if task is not None else ""
+        return f"{made_by}; {why}" if made_by and why else made_by or why
+
+    def schedule_text(self, task: Task) -> str:
+        """"every 120 s (schedule 2)" for a task a schedule made ("schedule 2" once it is gone), else ""."""
+        if task.schedule_id is None:
+            return ""
+        return self._schedule_labels.get(task.schedule_id, f"schedule {task.schedule_id}")
 
     def is_earlier_run(self, task_id: int, field: str) -> bool:
         return field in self._earlier.get(task_id, ())
@@ -161,6 +170,17 @@ class TaskTableModel(QAbstractTableModel):
         for task_id, text in reasons.items():
             self._reasons[task_id] = text
             self._refresh_row(task_id)
+
+    def set_schedules(self, schedules: Iterable[Schedule]) -> None:
+        """The fleet's schedules (from a snapshot), for the Reason of the tasks they made; a
+        deleted schedule keeps its label."""
+        labels = {**self._schedule_labels, **{s.id: s.label() for s in schedules}}
+        if labels == self._schedule_labels:
+            return
+        self._schedule_labels = labels
+        for t in self._tasks:
+            if t.schedule_id is not None:
+                self._refresh_row(t.id)
 
     def set_fleet_stopped(self, stopped: bool) -> None:
         """Show ongoing tasks as halted while the emergency stop holds the fleet."""

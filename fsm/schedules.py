@@ -78,6 +78,10 @@ class Schedule:
         """Short, for a table cell or an audit detail: "every 120 s (schedule 2)"."""
         return f"every {self.every_s:g} s (schedule {self.id})"
 
+    def run_detail(self) -> str:
+        """What the "assigned" event of a task it made says: "schedule 2, every 120 s"."""
+        return f"schedule {self.id}, every {self.every_s:g} s"
+
     def describe(self) -> str:
         """One line with every field, for the audit: "schedule 2: every 120 s from 0 s until 3600 s,
         any -> ward_a, priority 5, delivery, wait 10 s"."""

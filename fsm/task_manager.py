@@ -167,7 +167,7 @@ class TaskManager:
                         schedule_id=schedule.id if schedule is not None else None)
             if schedule is not None:
                 self._schedules.plan_run(change, schedule)
-                detail = "; ".join(d for d in (schedule.label(), detail) if d)
+                detail = "; ".join(d for d in (schedule.run_detail(), detail) if d)
             self._planner.assign(change, task, detail, self.preempt)
             change.apply.append(lambda: setattr(self, "_next_id", task.id + 1))
             self._commit(change)

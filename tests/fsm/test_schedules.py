@@ -90,7 +90,7 @@ def test_every_30_s_from_0_to_100_makes_exactly_the_tasks_at_0_30_60_90_each_an_
     assert len(added) == 1 and added[0].operator == "alice" and "every 30 s from 0 s until 100 s" in added[0].detail
     assigned = [r for r in rows if r.action == "assigned"]
     assert [r.task_id for r in assigned] == [t.id for t in made]
-    assert all(r.detail == "every 30 s (schedule 1)" and r.operator == "schedule 1" for r in assigned)
+    assert all(r.detail == "schedule 1, every 30 s" and r.operator == "schedule 1" for r in assigned)
     manager.close()
 
 
@@ -140,7 +140,7 @@ def test_any_goes_to_the_robot_dispatch_picks():
     (task,) = manager.run_due_schedules(travel)
     assert task.robot_name == picked == "r2" and task.schedule_id == 1
     row = next(r for r in manager.audit_rows(task.id) if r.action == "assigned")
-    assert row.detail.startswith("every 60 s (schedule 1); any robot: r2 finishes soonest")
+    assert row.detail.startswith("schedule 1, every 60 s; any robot: r2 finishes soonest")
     manager.close()
 
 

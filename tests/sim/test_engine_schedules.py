@@ -47,7 +47,7 @@ def test_a_short_run_makes_and_completes_every_scheduled_task(tmp_path):
     records = [r for r in e.events_log if r["event"] == "schedule"]
     assert [(r["schedule"], r["kind"]) for r in records] == [(1, "schedule_added"), (2, "schedule_added")]
     assigned = [r for r in e.events_log if r["event"] == "task" and r["kind"] == "assigned"]
-    assert assigned[1]["detail"].startswith("every 40 s (schedule 2); any robot: r finishes soonest")
+    assert assigned[1]["detail"].startswith("schedule 2, every 40 s; any robot: r finishes soonest")
     assert e.snapshot().extra["schedules"] == tuple(e.fleet.manager.schedules())
 
 
