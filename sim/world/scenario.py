@@ -171,22 +171,11 @@ def parse_scenario(data: Any, *, file: str, base_dir: Path, default_name: str = 
         raise _error("must list at least one robot", file, "robots", top, "robots")
     robots = tuple(parse_robots(robots_data, file).values())
     options = _parse_options(top.get("options"), file)
-    tasks: tuple[ScheduledTask, ...] = ()
-    if top.get("tasks") is not None:
-        task_items = expect_list(top["tasks"], file=file, field="tasks")
-        if len(task_items) > MAX_SCENARIO_TASKS:
-            raise _error(f"lists {len(task_items)} tasks; at most {MAX_SCENARIO_TASKS} are allowed",
-                         file, "tasks", top, "tasks")
-        tasks = tuple(_parse_tasks(task_items, file, {r.name for r in robots},
-                                   options.max_sim_time_s))
-    schedules: tuple[ScenarioSchedule, ...] = ()
-    if top.get("schedules") is not None:
-        schedule_items = expect_list(top["schedules"], file=file, field="schedules")
-        if len(schedule_items) > MAX_SCENARIO_TASKS:
-            raise _error(f"lists {len(schedule_items)} schedules; at most {MAX_SCENARIO_TASKS} are allowed",
-                         file, "schedules", top, "schedules")
-        schedules = tuple(_parse_schedules(schedule_items, file, {r.name for r in robots},
-                                           options.max_sim_time_s))
+    robot_names = {r.name for r in robots}
+    tasks = tuple(_parse_tasks(_entries(top, "tasks", TASK_KEYS, file), file, robot_names,
+                               options.max_sim_time_s))
+    schedules = tuple(_parse_schedules(_entries(top, "schedules", SCHEDULE_KEYS, file), file, robot_names,
+                                       options.max_sim_time_s))
     return Scenario(name=name, map=map_spec, base_dir=base_dir, stations=stations, robots=robots,
                     tasks=tasks, options=options, source=file, field_lines=_field_lines(top),
                     schedules=schedules)
@@ -213,20 +202,39 @@ def _error(problem: str, file: str, field_name: str, container: Any, key: Any = 
     return config_error(problem, file=file, field=field_name, container=container, key=key)
 
 
-def _parse_tasks(items: Sequence[Any], file: str, robot_names: set[str],
+def _entries(top: Mapping[str, Any], section: str, keys: Sequence[str],
+             file: str) -> list[tuple[str, Mapping[str, Any]]]:
+    """The items of the list `section` (absent or null: none), each a mapping of only `keys`, with
+    its field path ("tasks[2]"); at most MAX_SCENARIO_TASKS of them."""
+    if top.get(section) is None:
+        return []
+    items = expect_list(top[section], file=file, field=section)
+    if len(items) > MAX_SCENARIO_TASKS:
+        raise _error(f"lists {len(items)} {section}; at most {MAX_SCENARIO_TASKS} are allowed",
+                     file, section, top, section)
+    out = []
+    for i, item in enumerate(items):
+        ctx = field_path(section, i)
+        entry = expect_mapping(item, file=file, field=ctx,
+                               line=items.item_line(i) if hasattr(items, "item_line") else None)
+        reject_unknown_keys(entry, keys, file, ctx)
+        out.append((ctx, entry))
+    return out
+
+
+def _goal_line(entry: Mapping[str, Any]) -> int | None:
+    return entry.key_line("goal") if hasattr(entry, "key_line") else None
+
+
+def _parse_tasks(entries: list[tuple[str, Mapping[str, Any]]], file: str, robot_names: set[str],
                  max_sim_time_s: float) -> list[ScheduledTask]:
     task_types = set(bundled_task_types())
     out = []
-    for i, item in enumerate(items):
-        ctx = field_path("tasks", i)
-        entry = expect_mapping(item, file=file, field=ctx,
-                               line=items.item_line(i) if hasattr(items, "item_line") else None)
-        reject_unknown_keys(entry, TASK_KEYS, file, ctx)
+    for ctx, entry in entries:
         robot, goal, priority, task_type, wait = _task_fields(entry, file, ctx, robot_names, task_types)
         at = _start_time(entry, "at", file, ctx, max_sim_time_s)
         out.append(ScheduledTask(robot=robot, goal=goal, priority=priority, task_type=task_type,
-                                 wait_time_s=wait, at_s=at,
-                                 line=entry.key_line("goal") if hasattr(entry, "key_line") else None))
+                                 wait_time_s=wait, at_s=at, line=_goal_line(entry)))
     return out
 
 
@@ -258,15 +266,11 @@ def _task_fields(entry: Mapping[str, Any], file: str, ctx: str, robot_names: set
     return robot, goal, priority, task_type, wait
 
 
-def _parse_schedules(items: Sequence[Any], file: str, robot_names: set[str],
+def _parse_schedules(entries: list[tuple[str, Mapping[str, Any]]], file: str, robot_names: set[str],
                      max_sim_time_s: float) -> list[ScenarioSchedule]:
     task_types = set(bundled_task_types())
     out = []
-    for i, item in enumerate(items):
-        ctx = field_path("schedules", i)
-        entry = expect_mapping(item, file=file, field=ctx,
-                               line=items.item_line(i) if hasattr(items, "item_line") else None)
-        reject_unknown_keys(entry, SCHEDULE_KEYS, file, ctx)
+    for ctx, entry in entries:
         every = require_number(entry, "every_s", file, ctx, minimum=MIN_EVERY_S, maximum=MAX_SIM_TIME_S)
         robot, goal, priority, task_type, wait = _task_fields(entry, file, ctx, robot_names, task_types)
         start = _start_time(entry, "from_s", file, ctx, max_sim_time_s)
@@ -279,7 +283,7 @@ def _parse_schedules(items: Sequence[Any], file: str, robot_names: set[str],
                          file, field_path(ctx, "until_s"), entry, "until_s")
         out.append(ScenarioSchedule(robot=robot, goal=goal, priority=priority, task_type=task_type,
                                     wait_time_s=wait, every_s=every, from_s=start, until_s=until,
-                                    line=entry.key_line("goal") if hasattr(entry, "key_line") else None))
+                                    line=_goal_line(entry)))
     return out
 
 
