@@ -84,12 +84,16 @@ _SCHEDULE_VERBS = {K.SCHEDULE_ADDED: "added", K.SCHEDULE_PAUSED: "paused", K.SCH
 
 
 def schedule_notice(event: ScheduleEvent) -> Notice:
-    """"Schedule 2 paused" (a skipped run is a warning, with its reason)."""
+    """"Schedule 2 added: every 120 s from 0 s, any -> ward_a, ...", "Schedule 2 paused" (a
+    skipped run is a warning, with its reason)."""
     if event.change == K.SCHEDULE_SKIPPED:
         detail = event.detail or f"schedule {event.schedule_id}: a run was skipped"
         return Notice(event.t_s, NoticeKind.WARNING, detail[:1].upper() + detail[1:])
     verb = _SCHEDULE_VERBS.get(K(event.change), event.change)
-    return Notice(event.t_s, NoticeKind.INFO, f"Schedule {event.schedule_id} {verb}")
+    prefix = f"schedule {event.schedule_id}: "
+    what = event.detail[len(prefix):] if event.detail and event.detail.startswith(prefix) else ""
+    text = f"Schedule {event.schedule_id} {verb}"
+    return Notice(event.t_s, NoticeKind.INFO, f"{text}: {what}" if what and verb == "added" else text)
 
 
 def out_of_service_robots(snapshot: Snapshot) -> frozenset[str]:
