@@ -324,6 +324,8 @@ class MainWindow(QMainWindow):
         self._clock.record(snap.sim_time_s, self.toolbar.is_paused())
         schedules = snap.extra.get("schedules", ())
         self.model.set_schedules(schedules)  # before the tasks, so a new run's Reason names its schedule
+        for tab in self.robot_tabs.values():
+            tab.finished_model.set_schedules(schedules)
         self.schedule_dialog.set_schedules(schedules)
         self.model.upsert(snap.task_updates)
         if snap.task_updates:

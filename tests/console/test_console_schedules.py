@@ -42,6 +42,15 @@ def test_the_form_sends_an_add_schedule_command_with_every_field(qtbot, dialog):
                                        wait_time_s=5.0, from_s=30.0, until_s=3600.0)
 
 
+def test_enter_in_a_time_field_adds_the_schedule_and_keeps_the_dialog_open(qtbot, dialog):
+    from PySide6.QtCore import Qt
+
+    dialog.every_edit.setText("60")
+    with qtbot.waitSignal(dialog.command_requested) as sent:
+        qtbot.keyClick(dialog.every_edit, Qt.Key.Key_Return)
+    assert sent.args[0].every_s == 60.0 and sent.args[0].robot is None and dialog.isVisible()
+
+
 @pytest.mark.parametrize(("every", "start", "until", "error"), [
     ("", "", "", "Every is needed."),
     ("0.5", "", "", "Every must be at least 1 s."),
@@ -98,6 +107,8 @@ def test_add_pause_resume_and_delete_through_the_worker(qtbot, make_console, fak
     qtbot.waitUntil(lambda: len(made()) >= 1, timeout=10_000)  # the first run is now
     task = made()[0]
     assert task.goal_id == "S4" and window.model.reason(task.id).startswith("every 30 s (schedule 1)")
+    finished_model = window.robot_tab(task.robot_name).finished_model  # the robot tab names it too
+    assert finished_model.schedule_text(task) == "every 30 s (schedule 1)"
     engine = fake_factory.engines[0]
     assert engine.owner != __import__("threading").get_ident()  # the engine lives in the worker thread
 
