@@ -22,6 +22,7 @@ from dataclasses import dataclass
 from fsm.command_checks import ReachCheck
 from fsm.config.fleet_config import FleetConfig
 from fsm.robot_fsm import RobotStateMachine
+from fsm.roles import Roles
 from fsm.state_change import StateChange
 from fsm.task_manager import TaskManager
 from fsm.task_store import TaskStore
@@ -43,13 +44,15 @@ class Fleet:
     store: the task store (None: in memory); the manager owns it and `close()` closes it
     preempt: whether a more urgent pending task preempts a robot's ongoing one
     reach_check: refuses a task whose station the robot cannot fit to (`fsm.command_checks`)
+    roles: who may do what (`fsm.roles`; None: everyone is a supervisor)
     """
 
     def __init__(self, config: FleetConfig, store: TaskStore | None = None, *,
-                 preempt: bool = True, reach_check: ReachCheck | None = None) -> None:
+                 preempt: bool = True, reach_check: ReachCheck | None = None,
+                 roles: Roles | None = None) -> None:
         self._now_s = 0.0
         self.manager = TaskManager(config, store, clock=self._clock, preempt=preempt,
-                                   reach_check=reach_check)
+                                   reach_check=reach_check, roles=roles)
         self.robots: dict[str, RobotStateMachine] = {}
         self._changes: list[RobotStateChange] = []
         for name in config.robots:

@@ -18,9 +18,10 @@ __all__ = ["TaskChange", "copy_fields"]
 class TaskChange:
     """One transaction being planned: task versions to write, events, and in-memory steps."""
 
-    def __init__(self, time_s: float, operator: str | None) -> None:
+    def __init__(self, time_s: float, operator: str | None, role: str | None = None) -> None:
         self.time_s = time_s
         self.operator = operator
+        self.role = role  # the operator's role, written with each audit row the operator caused
         self.inserts: dict[int, tuple[Task, int | None]] = {}
         self.updates: dict[int, tuple[Task, int | None]] = {}
         self.events: list[FleetEvent] = []
@@ -41,7 +42,8 @@ class TaskChange:
         self.operators.append(self.operator)
 
     def audit(self) -> list[AuditEntry]:
-        return [AuditEntry(e.kind, e.time_s, e.task.id if e.task else None, e.robot, op, e.detail)
+        return [AuditEntry(e.kind, e.time_s, e.task.id if e.task else None, e.robot, op, e.detail,
+                           self.role if op is not None and op == self.operator else None)
                 for e, op in zip(self.events, self.operators, strict=True)]
 
 

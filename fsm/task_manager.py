@@ -43,9 +43,11 @@ from fsm.command_checks import (
 )
 from fsm.config.errors import TaskRejected
 from fsm.config.fleet_config import FleetConfig
+from fsm.constants import PRIORITY_MAX
 from fsm.dispatch import DispatchChoice, TravelTime, choose_robot
 from fsm.event_outbox import EventOutbox, Observer
 from fsm.fleet_events import FleetEvent
+from fsm.roles import REFUSED, ROLES_CHANGED, Action, NotPermitted, Role, Roles, may
 from fsm.schedule_book import ScheduleBook
 from fsm.schedules import Schedule, every_problem, from_problem, until_problem
 from fsm.task import Task, TaskStatus
@@ -58,6 +60,10 @@ from fsm.task_store import AuditRow, TaskStore
 __all__ = ["TaskManager", "Observer"]
 
 logger = logging.getLogger(__name__)
+
+HELD_AFTER_RELEASE = "held after the emergency stop was released: resume it to go on"
+"""Why every robot is paused when the emergency stop is released (ISO 3691-4: nothing restarts by itself)."""
+
 
 def _default_operator() -> str:
     try:
@@ -75,15 +81,20 @@ class TaskManager:
     queues come back in their exact order; an unfinished task whose station is not in the
     configuration (the map changed) is kept and failed with that reason ("failed"). `clock`
     gives fleet time [s] (sim seconds in a simulation). `operator` is written into the audit
-    (default: the OS user name). `reach_check` (the simulator's geometry) refuses a task whose
-    station the robot cannot fit to, at assignment and at reassignment.
+    (default: the OS user name), with the role `roles` gives that user (`fsm.roles`; None: no
+    roles file, everyone is a supervisor). A supervisor-only command from an operator raises
+    `NotPermitted` (one line saying who may) and is audited as `refused`; nothing changes.
+    `reach_check` (the simulator's geometry) refuses a task whose station the robot cannot fit
+    to, at assignment and at reassignment.
     """
 
     def __init__(self, config: FleetConfig, store: TaskStore | None = None,
                  clock: Callable[[], float] = time.time, operator: str | None = None,
-                 preempt: bool = True, reach_check: ReachCheck | None = None) -> None:
+                 preempt: bool = True, reach_check: ReachCheck | None = None,
+                 roles: Roles | None = None) -> None:
         self._config = config
         self._reach_check = reach_check
+        self._roles = roles if roles is not None else Roles()
         self._store = store if store is not None else TaskStore()
         self._clock = clock
         self.operator = operator if operator is not None else _default_operator()
@@ -134,9 +145,50 @@ class TaskManager:
         self._write(change)
         self._outbox.emit(change.events)
 
+    def _command_change(self) -> TaskChange:
+        """A change made by the acting user, audited with their role."""
+        return TaskChange(self._clock(), self.operator, self.role.value)
+
     def subscribe(self, callback: Observer) -> Callable[[], None]:
         """Call `callback(event)` after every committed change; returns an unsubscribe function."""
         return self._outbox.subscribe(callback)
+
+    # ------------------------------------------------------------------------------ roles
+    @property
+    def role(self) -> Role:
+        """The acting user's role (`operator` in `roles`)."""
+        return self._roles.role_of(self.operator)
+
+    @property
+    def roles(self) -> Roles:
+        return self._roles
+
+    def _require(self, action: Action, *, task_id: int | None = None, robot: str | None = None) -> None:
+        """Refuse `action` unless the acting user's role may do it: audited (`refused`, with the
+        role), logged, and raised as `NotPermitted` with one line saying who may."""
+        role = self.role
+        if may(role, action):
+            return
+        message = self._roles.refusal(action, self.operator)
+        self._store.record(REFUSED, self._clock(), task_id=task_id, robot=robot, operator=self.operator,
+                           detail=message, role=role.value)
+        logger.warning("refused: %s", message)
+        raise NotPermitted(message)
+
+    def change_roles(self, roles: Roles) -> Roles:
+        """Replace the roles (supervisor only): saved to the roles file (`roles.path`, else the
+        current one's), audited `roles_changed`; returns the roles now in force."""
+        with self._lock:
+            self._require(Action.CHANGE_ROLES)
+            if roles.path is None:
+                roles = Roles(roles.supervisors, roles.operators, roles.configured, self._roles.path)
+            if roles.path is not None:
+                roles.save()
+            self._store.record(ROLES_CHANGED, self._clock(), operator=self.operator,
+                               detail=roles.summary(), role=self.role.value)
+            self._roles = roles
+            logger.info("roles changed by %s: %s", self.operator, roles.summary())
+            return roles
 
     # ------------------------------------------------------------------------------ validation
     # ------------------------------------------------------------------------------ commands
@@ -154,6 +206,8 @@ class TaskManager:
             priority = check_priority(priority)
             task_type = check_task_type(self._config, task_type)
             wait = check_wait_time(wait_time)
+            if priority == PRIORITY_MAX and schedule is None:
+                self._require(Action.SET_PRIORITY_9, robot=robot)
             detail = None
             if robot is None:
                 choice = self.choose_robot(station, priority, wait, travel_s)
@@ -161,7 +215,8 @@ class TaskManager:
                 logger.info("task for %s: %s", station, detail)
             robot = check_in_service(self._out_of_service, check_robot(self._config, robot))
             check_reachable(self._reach_check, robot, station)
-            change = TaskChange(self._clock(), self.operator if schedule is None else f"schedule {schedule.id}")
+            change = (self._command_change() if schedule is None  # a schedule's run: allowed when it was added
+                      else TaskChange(self._clock(), f"schedule {schedule.id}"))
             task = Task(id=self._next_id, goal_id=station, task_type=task_type, robot_name=robot,
                         priority=priority, wait_time=wait, assigned_at=change.time_s,
                         schedule_id=schedule.id if schedule is not None else None)
@@ -202,7 +257,7 @@ class TaskManager:
             if robot == task.robot_name:
                 raise TaskRejected(f"task {task.id} is already {robot}'s", field="robot")
             check_reachable(self._reach_check, robot, task.goal_id)
-            change = TaskChange(self._clock(), self.operator)
+            change = self._command_change()
             self._planner.reassign(change, task, robot, detail, self.preempt)
             self._commit(change)
             return task.copy()
@@ -211,12 +266,15 @@ class TaskManager:
         """Take a robot out of service (it gets no new task and starts none; its ongoing task
         goes on) or back. Going out, each of its pending tasks is offered to the other robots
         through `fsm.dispatch` and moves to the one that would finish it soonest; a task no
-        other robot can take stays queued. Returns copies of the tasks moved."""
+        other robot can take stays queued. Returns copies of the tasks moved. Taking a robot out
+        is for supervisors only; putting it back is not."""
         with self._lock:
             robot = check_robot(self._config, robot)
             if out == (robot in self._out_of_service):
                 return []
-            change = TaskChange(self._clock(), self.operator)
+            if out:
+                self._require(Action.TAKE_OUT_OF_SERVICE, robot=robot)
+            change = self._command_change()
             after = (self._out_of_service | {robot}) if out else (self._out_of_service - {robot})
             change.state = {STATE_OUT: sorted(after)}
             change.event("out_of_service" if out else "back_in_service", robot, None)
@@ -241,11 +299,11 @@ class TaskManager:
             if not isinstance(what, str) or not what.strip():
                 raise TaskRejected(f"must be a non-empty text, got {what!r}", field="alert")
             self._store.record("acknowledged", self._clock(), task_id=task_id, robot=robot,
-                               operator=self.operator, detail=what)
+                               operator=self.operator, detail=what, role=self.role.value)
             return self.operator
 
     def cancel(self, task_id: int, reason: str = "cancelled by operator") -> Task:
-        """Cancel a pending or ongoing task; returns a copy."""
+        """Cancel a pending or ongoing task; returns a copy. A secure task: supervisors only."""
         with self._lock:
             task = check_task_id(self._tasks, task_id)
             if not isinstance(reason, str) or not reason.strip():
@@ -253,7 +311,9 @@ class TaskManager:
             if task.status.is_final:
                 raise TaskRejected(f"task {task.id} is already {task.status.value}",
                                    field="task_id")
-            change = TaskChange(self._clock(), self.operator)
+            if task.secure:
+                self._require(Action.CANCEL_SECURE_TASK, task_id=task.id, robot=task.robot_name)
+            change = self._command_change()
             self._planner.cancel(change, task, reason)
             self._commit(change)
             return task.copy()
@@ -270,7 +330,9 @@ class TaskManager:
             if priority == task.priority:
                 raise TaskRejected(f"task {task.id} already has priority {priority}",
                                    field="priority")
-            change = TaskChange(self._clock(), self.operator)
+            if priority == PRIORITY_MAX:
+                self._require(Action.SET_PRIORITY_9, task_id=task.id, robot=task.robot_name)
+            change = self._command_change()
             self._planner.reprioritise(change, task, priority, self.preempt)
             self._commit(change)
             return task.copy()
@@ -292,7 +354,7 @@ class TaskManager:
             self._set_paused(name, False)
 
     def _set_paused(self, name: str, paused: bool) -> None:
-        change = TaskChange(self._clock(), self.operator)
+        change = self._command_change()
         after = (self._paused | {name}) if paused else (self._paused - {name})
         change.state = {STATE_PAUSED: sorted(after)}
         change.event("robot_paused" if paused else "robot_resumed", name, None)
@@ -302,21 +364,40 @@ class TaskManager:
     def emergency_stop(self) -> None:
         """Stop the whole fleet: `next_task` gives None for every robot until released."""
         with self._lock:
-            if not self._estop:
-                self._set_estop(True)
-
-    def release_emergency_stop(self) -> None:
-        """Release the emergency stop. No-op if not stopped."""
-        with self._lock:
             if self._estop:
-                self._set_estop(False)
+                return
+            change = self._command_change()
+            change.state = {STATE_ESTOP: True}
+            change.event("emergency_stop", None, None)
+            change.apply.append(lambda: setattr(self, "_estop", True))
+            self._commit(change)
 
-    def _set_estop(self, stopped: bool) -> None:
-        change = TaskChange(self._clock(), self.operator)
-        change.state = {STATE_ESTOP: stopped}
-        change.event("emergency_stop" if stopped else "emergency_released", None, None)
-        change.apply.append(lambda: setattr(self, "_estop", stopped))
-        self._commit(change)
+    def release_emergency_stop(self, reason: str) -> None:
+        """Release the emergency stop (supervisors only), saying why (`reason`: logged, and the
+        detail of the "emergency_released" event and audit row). No-op if not stopped.
+
+        Nothing restarts by itself (ISO 3691-4): every robot not already paused is paused in
+        the same change ("robot_paused", detail `HELD_AFTER_RELEASE`, before "emergency_released"),
+        so each stays where it stopped until `resume_robot`."""
+        with self._lock:
+            if not self._estop:
+                return
+            self._require(Action.RELEASE_EMERGENCY_STOP)
+            if not isinstance(reason, str) or not reason.strip():
+                raise TaskRejected(f"releasing the emergency stop needs a reason, got {reason!r}",
+                                   field="reason")
+            change = self._command_change()
+            held = [name for name in self._config.robots if name not in self._paused]
+            paused = self._paused | set(held)
+            change.state = {STATE_ESTOP: False, STATE_PAUSED: sorted(paused)}
+            for name in held:
+                change.event("robot_paused", name, None, HELD_AFTER_RELEASE)
+            change.event("emergency_released", None, None, reason.strip())
+            change.apply.append(lambda: setattr(self, "_paused", paused))
+            change.apply.append(lambda: setattr(self, "_estop", False))
+            self._commit(change)
+            logger.warning("emergency stop released by %s (%s): %s; %d robot(s) held until resumed",
+                           self.operator, self.role.value, reason.strip(), len(held))
 
     # ------------------------------------------------------------------------------ schedules
     def add_schedule(self, robot: str | None, station: str, priority: int, task_type: str,
@@ -338,7 +419,9 @@ class TaskManager:
                                   ("until_s", None if from_problem(start) else until_problem(until_s, start))):
                 if problem:
                     raise TaskRejected(problem, field=name)
-            change = TaskChange(now, self.operator)
+            if priority == PRIORITY_MAX:  # its runs are priority 9 too: decided here, once
+                self._require(Action.SET_PRIORITY_9, robot=robot)
+            change = TaskChange(now, self.operator, self.role.value)
             draft = Schedule(id=0, every_s=float(every_s), from_s=float(start),
                              until_s=None if until_s is None else float(until_s), robot=robot,
                              goal_id=station, priority=priority, task_type=task_type, wait_time=wait)
@@ -359,7 +442,7 @@ class TaskManager:
             schedule = self._schedules.get(schedule_id)
             if schedule.paused == paused:
                 return schedule
-            change = TaskChange(self._clock(), self.operator)
+            change = self._command_change()
             version = self._schedules.plan_pause(change, schedule, paused)
             self._commit(change)
             return version
@@ -368,7 +451,7 @@ class TaskManager:
         """Remove a schedule (the tasks it made stay as they are); returns it as it was."""
         with self._lock:
             schedule = self._schedules.get(schedule_id)
-            change = TaskChange(self._clock(), self.operator)
+            change = self._command_change()
             self._schedules.plan_delete(change, schedule)
             self._commit(change)
             return schedule

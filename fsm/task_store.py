@@ -368,9 +368,9 @@ class TaskStore:
 
     def record(self, action: str, fleet_time_s: float | None = None, *, task_id: int | None = None,
                robot: str | None = None, operator: str | None = None, detail: str | None = None,
-               state: dict[str, Any] | None = None) -> None:
+               state: dict[str, Any] | None = None, role: str | None = None) -> None:
         """Add one audit row (a command that changes no task), optionally with fleet state."""
-        self.write(audit=[AuditEntry(action, fleet_time_s, task_id, robot, operator, detail)],
+        self.write(audit=[AuditEntry(action, fleet_time_s, task_id, robot, operator, detail, role)],
                    state=state)
 
     # -- reads -----------------------------------------------------------------------------------

@@ -67,7 +67,17 @@ class EmergencyStop:
 
 @dataclass(frozen=True)
 class ReleaseEmergencyStop:
-    pass
+    """Release the emergency stop (supervisors only); every robot stays paused until resumed."""
+
+    reason: str  # why it is safe to go on: logged and audited
+
+
+@dataclass(frozen=True)
+class ChangeRoles:
+    """Replace the roles and save the roles file (supervisors only); the result is the new `fsm.roles.Roles`."""
+
+    supervisors: tuple[str, ...]
+    operators: tuple[str, ...]
 
 
 @dataclass(frozen=True)
@@ -102,4 +112,4 @@ class DeleteSchedule:
 
 Command = (AssignTask | CancelTask | Reprioritise | ReassignTask | PauseRobot | ResumeRobot | SetOutOfService
            | AcknowledgeAlert | EmergencyStop | ReleaseEmergencyStop | AddSchedule | SetSchedulePaused
-           | DeleteSchedule)
+           | DeleteSchedule | ChangeRoles)

@@ -9,6 +9,7 @@ from typing import Any
 
 from fsm.config.errors import TaskRejected
 from fsm.dispatch import TravelTime
+from fsm.roles import Roles
 from fsm.schedules import Schedule
 from fsm.task import Task
 from fsm.task_manager import TaskManager
@@ -18,10 +19,10 @@ log = logging.getLogger(__name__)
 
 
 def apply_command(manager: TaskManager, command: cmds.Command,
-                  travel_s: TravelTime | None = None) -> Task | Schedule | str | None:
+                  travel_s: TravelTime | None = None) -> Task | Schedule | str | Roles | None:
     """Carry out one command on the task manager; the Task for assign/cancel/reprioritise/
     reassign, the Schedule for a schedule command, the operator's name for an acknowledged
-    alert. `travel_s` serves "any robot"."""
+    alert, the new roles for ChangeRoles. `travel_s` serves "any robot"."""
     if isinstance(command, cmds.AssignTask):
         return manager.assign(command.robot, command.station, command.priority, command.task_type,
                               command.wait_time_s, travel_s=travel_s)
@@ -41,6 +42,12 @@ def apply_command(manager: TaskManager, command: cmds.Command,
         return manager.delete_schedule(command.schedule_id)
     if isinstance(command, cmds.AcknowledgeAlert):
         return manager.acknowledge(command.reason, robot=command.robot, task_id=command.task_id)
+    if isinstance(command, cmds.ChangeRoles):
+        try:
+            roles = Roles.of(command.supervisors, command.operators)
+        except ValueError as exc:
+            raise TaskRejected(str(exc), field="roles") from None
+        return manager.change_roles(roles)
     if isinstance(command, cmds.SetOutOfService):
         manager.set_out_of_service(command.robot, command.out_of_service, travel_s=travel_s)
     elif isinstance(command, cmds.PauseRobot):
@@ -50,7 +57,7 @@ def apply_command(manager: TaskManager, command: cmds.Command,
     elif isinstance(command, cmds.EmergencyStop):
         manager.emergency_stop()
     elif isinstance(command, cmds.ReleaseEmergencyStop):
-        manager.release_emergency_stop()
+        manager.release_emergency_stop(command.reason)
     else:
         raise TypeError(f"unknown command {command!r}")
     return None

@@ -26,6 +26,7 @@ from typing import Any
 import numpy as np
 
 from fsm.fleet import Fleet
+from fsm.roles import Roles
 from fsm.state_change import StateChange
 from fsm.task import Task
 from fsm.task_store import TaskStore
@@ -64,7 +65,8 @@ class Engine:
     """A deterministic simulation of one scenario. Construct and step it in one thread."""
 
     def __init__(self, scenario: Scenario, *, store: TaskStore | None = None, seed: int | None = None,
-                 traffic_rules: bool | None = None, max_sim_time_s: float | None = None) -> None:
+                 traffic_rules: bool | None = None, max_sim_time_s: float | None = None,
+                 roles: Roles | None = None) -> None:
         overrides = {k: v for k, v in (("seed", seed), ("traffic_rules", traffic_rules),
                                          ("max_sim_time_s", max_sim_time_s)) if v is not None}
         self.scenario = scenario.with_options(**overrides) if overrides else scenario
@@ -76,7 +78,7 @@ class Engine:
         self.step_index = 0
 
         self.fleet = Fleet(world.fleet_config(self.scenario.robots), store, preempt=opts.preempt,
-                           reach_check=lambda robot, station: self._fit_problem(robot, station))
+                           reach_check=lambda robot, station: self._fit_problem(robot, station), roles=roles)
         manager = self.fleet.manager
         graph = next(iter(self.fleet.robots.values())).graph()
         self.world = WorldInfo(**{**world.__dict__, "start_poses": starts, "physics_dt_s": PHYSICS_DT_S,

@@ -161,7 +161,10 @@ def test_pause_and_estop_return_to_the_exact_state(fleet: Fleet, leaf: str) -> N
     assert fsm.state == leaf
     fleet.manager.emergency_stop()
     assert set(fleet.states().values()) == {EMERGENCY_STOP}
-    fleet.manager.release_emergency_stop()
+    fleet.manager.release_emergency_stop("test")
+    assert set(fleet.states().values()) == {PAUSED}  # nothing restarts by itself (ISO 3691-4)
+    fleet.manager.resume_robot("ridgeback")
+    fleet.manager.resume_robot("tiago_1")
     assert fsm.state == leaf
     assert fleet.states()["tiago_1"] == WAIT_FOR_GOAL
 
@@ -172,7 +175,11 @@ def test_no_task_starts_during_an_emergency_stop(fleet: Fleet) -> None:
     fleet.tick(1.0)
     assert fleet.robots["tiago_1"].state == EMERGENCY_STOP
     assert fleet.manager.task(tid).status is TaskStatus.PENDING
-    fleet.manager.release_emergency_stop()
+    fleet.manager.release_emergency_stop("test")
+    fleet.tick(2.0)
+    assert fleet.robots["tiago_1"].state == PAUSED
+    assert fleet.manager.task(tid).status is TaskStatus.PENDING
+    fleet.manager.resume_robot("tiago_1")
     assert fleet.robots["tiago_1"].state == NAVIGATE_TO_GOAL
 
 
@@ -276,12 +283,12 @@ def test_random_commands_lose_or_duplicate_no_task(config: FleetConfig, seed: in
             elif op < 0.68:
                 (m.pause_robot if rng.random() < 0.5 else m.resume_robot)(name)
             elif op < 0.71:
-                m.emergency_stop() if rng.random() < 0.4 else m.release_emergency_stop()
+                m.emergency_stop() if rng.random() < 0.4 else m.release_emergency_stop("random release")
             else:
                 now += rng.choice([0.1, 0.5, 1.0])
                 fleet.tick(now)
             _check_invariants(fleet)
-        m.release_emergency_stop()
+        m.release_emergency_stop("end of the random walk")
         for name in ROBOTS:
             m.resume_robot(name)
         for _ in range(200):

@@ -376,13 +376,16 @@ def test_emergency_stop(manager) -> None:
     manager.emergency_stop()
     assert manager.emergency_stopped and manager.next_task("r2") is None
     manager.assign("r2", "lab", 6, "delivery")  # commands are still accepted
-    manager.release_emergency_stop()
-    manager.release_emergency_stop()
-    assert not manager.emergency_stopped and manager.next_task("r2").id == 2
-    assert [e.kind for e in events] == ["assigned", "emergency_stop", "assigned",
-                                        "emergency_released"]
-    assert [(r.action, r.operator) for r in manager.audit_rows() if r.task_id is None] == [
-        ("emergency_stop", "alice"), ("emergency_released", "alice")]
+    manager.release_emergency_stop("drill over")
+    manager.release_emergency_stop("drill over")
+    assert not manager.emergency_stopped and manager.next_task("r2") is None  # held until resumed
+    manager.resume_robot("r2")
+    assert manager.next_task("r2").id == 2
+    assert [e.kind for e in events] == ["assigned", "emergency_stop", "assigned", "robot_paused",
+                                        "robot_paused", "emergency_released", "robot_resumed"]
+    assert [(r.action, r.operator, r.detail) for r in manager.audit_rows()
+            if r.task_id is None and r.robot is None] == [
+        ("emergency_stop", "alice", None), ("emergency_released", "alice", "drill over")]
 
 
 def test_pause_and_estop_survive_restart(tmp_path, make_manager) -> None:

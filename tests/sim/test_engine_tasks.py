@@ -55,7 +55,10 @@ def test_operator_commands_through_the_queue(tmp_path):
     assert snap.emergency_stop and snap.robot("r").state == "EMERGENCY_STOP"
     x0 = snap.robot("r").x_m
     assert abs(e.step(2.0).robot("r").x_m - x0) < 1e-6  # halted
-    e.submit(cmds.ReleaseEmergencyStop())
+    e.submit(cmds.ReleaseEmergencyStop("corridor checked"))
+    snap = e.step(1.0)
+    assert snap.robot("r").state == "PAUSED" and abs(snap.robot("r").x_m - x0) < 1e-6  # held
+    e.submit(cmds.ResumeRobot("r"))
     assert e.step(1.0).robot("r").state == "NAVIGATE_TO_GOAL"
     e.submit(cmds.CancelTask(t1.id))
     snap = e.step(0.5)
