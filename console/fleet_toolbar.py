@@ -68,12 +68,17 @@ class FleetToolbar(QToolBar):
         self.alerts_button = QToolButton(self)
         self.alerts_button.setObjectName("alertCountButton")
         self.alerts_button.setToolTip("Unacknowledged alerts: click to show them")
+        self.roles_button = QToolButton(self)
+        self.roles_button.setObjectName("rolesButton")
+        self.roles_button.setText("Roles…")
+        self.roles_button.setToolTip("Who is a supervisor and who an operator (only a supervisor may change it)")
 
         self.addWidget(self.play_pause)
         self.addWidget(QLabel("  Speed: ", self))
         self.addWidget(self.speed_combo)
         self.addWidget(QLabel("   ", self))
         self.addWidget(self.alerts_button)
+        self.addWidget(self.roles_button)
         spacer = QWidget(self)
         spacer.setSizePolicy(QSizePolicy.Policy.Expanding, QSizePolicy.Policy.Preferred)
         self.addWidget(spacer)
@@ -130,5 +135,6 @@ class FleetToolbar(QToolBar):
 
     def _show_estop(self, engaged: bool) -> None:
         self.emergency_stop.setText("Release" if engaged else "EMERGENCY STOP")
-        self.emergency_stop.setToolTip("Release the emergency stop: robots resume where they were" if engaged
+        self.emergency_stop.setToolTip("Release the emergency stop (supervisors only, with a reason): "
+                                       "every robot stays paused until you resume it" if engaged
                                        else "Halt every robot at the next step")

@@ -37,6 +37,7 @@ from console.map_panel import MapPanel
 from console.notifications import NoticeKind, NotificationLog
 from console.pending_commands import PendingCommands
 from console.robot_tab import RobotTab
+from console.roles_dialog import RolesDialog
 from console.schedule_dialog import ScheduleDialog
 from console.sim_worker import SimController
 from console.status_labels import StatusLabels
@@ -54,8 +55,16 @@ from console.window_layout import (
     restore_splitters,
     save_layout,
 )
+from fsm.roles import Roles
 from fsm.task import Task
-from sim.contract.commands import AcknowledgeAlert, AssignTask, Command, EmergencyStop, ReleaseEmergencyStop
+from sim.contract.commands import (
+    AcknowledgeAlert,
+    AssignTask,
+    ChangeRoles,
+    Command,
+    EmergencyStop,
+    ReleaseEmergencyStop,
+)
 from sim.contract.engine_api import EngineAPI
 from sim.contract.snapshot import Snapshot
 from sim.world.world_info import WorldInfo
@@ -77,8 +86,15 @@ class MainWindow(QMainWindow):
     """The simulation could not start or stopped with an error."""
 
     def __init__(self, engine_factory: Callable[[], EngineAPI], *, title: str = "hospital-fleet console",
-                 worker_options: dict[str, Any] | None = None) -> None:
+                 worker_options: dict[str, Any] | None = None, roles: Roles | None = None,
+                 user: str | None = None) -> None:
         super().__init__()
+        self.roles = roles if roles is not None else Roles()
+        """The roles as last loaded or saved (the engine's task manager decides; this is for the dialog)."""
+        self.user = user or _os_user()
+        self.roles_dialog: RolesDialog | None = None
+        self.release_reason: Callable[[], str | None] = self._ask_release_reason
+        """Asks why the emergency stop may be released; None: the operator changed their mind."""
         self.setObjectName("mainWindow")
         self.setWindowTitle(title)
         self.world: WorldInfo | None = None
@@ -173,6 +189,7 @@ class MainWindow(QMainWindow):
         self.toolbar.speed_changed.connect(self.controller.set_speed)
         self.toolbar.emergency_stop_changed.connect(self._on_estop_toggled)
         self.toolbar.alerts_button.clicked.connect(lambda: self.side_tabs.setCurrentWidget(self.alerts))
+        self.toolbar.roles_button.clicked.connect(self.open_roles_dialog)
         self.alerts.count_changed.connect(self._on_alert_count)
         self.alerts.acknowledge_requested.connect(self._acknowledge)
         self.map.station_clicked.connect(self._on_station_clicked)
@@ -366,6 +383,11 @@ class MainWindow(QMainWindow):
             self.alerts.mark_acknowledged(key, str(result))
         if origin is self.schedule_dialog:
             self.schedule_dialog.show_applied(command, result)
+        if isinstance(command, ChangeRoles) and isinstance(result, Roles):
+            self.roles = result
+            self.notifications.add(NoticeKind.INFO, f"Roles saved: {result.summary()}", self._now_s(), datetime.now())
+            if isinstance(origin, RolesDialog):
+                origin.show_saved()
 
     def _on_command_failed(self, command: Command, message: str) -> None:
         origin, key = self._pending.settle(command)
@@ -377,6 +399,8 @@ class MainWindow(QMainWindow):
             origin.show_command_error(message)
         elif origin is self.schedule_dialog:
             self.schedule_dialog.show_rejection(command, message)
+        elif isinstance(origin, RolesDialog):
+            origin.show_error(message)
         self.statusBar().showMessage(f"Refused: {message}", 8000)
         self.notifications.add(NoticeKind.ERROR, f"Refused: {message}", self._now_s(), datetime.now())
 
@@ -391,9 +415,34 @@ class MainWindow(QMainWindow):
 
     # --- widget signals ------------------------------------------------------------------------------
     def _on_estop_toggled(self, engaged: bool) -> None:
+        command: Command = EmergencyStop()
+        if not engaged:
+            reason = self.release_reason()
+            if reason is None or not reason.strip():  # changed their mind: still stopped
+                self.toolbar.set_emergency_stop_shown(True)
+                return
+            command = ReleaseEmergencyStop(reason.strip())
         self._pending.add_emergency_stop_request()
-        self.submit(EmergencyStop() if engaged else ReleaseEmergencyStop(), self.toolbar)
+        self.submit(command, self.toolbar)
         self._show_emergency_stop(engaged)
+
+    def _ask_release_reason(self) -> str | None:
+        from PySide6.QtWidgets import QInputDialog
+
+        text, ok = QInputDialog.getText(self, "Release the emergency stop",
+                                        "Why is it safe to go on? (logged and audited; supervisors only)\n"
+                                        "Every robot stays paused until you resume it.")
+        return text if ok else None
+
+    def open_roles_dialog(self) -> RolesDialog:
+        """Show the roles dialog (non-modal); Save sends ChangeRoles, whose answer comes back to it."""
+        if self.roles_dialog is not None:
+            self.roles_dialog.close()
+        dialog = RolesDialog(self.roles, self.user, self)
+        dialog.change_requested.connect(lambda cmd: self.submit(cmd, dialog))
+        self.roles_dialog = dialog
+        dialog.show()
+        return dialog
 
     def _show_emergency_stop(self, engaged: bool) -> None:
         """The red banner stays while the fleet is stopped; the table and the form say so too."""
@@ -436,14 +485,24 @@ class MainWindow(QMainWindow):
         self.status_labels.show_rates(rtf, self.map.frame_rate())
 
 
+def _os_user() -> str:
+    import getpass
+
+    try:
+        return getpass.getuser()
+    except Exception:  # no USER/LOGNAME and no passwd entry (as fsm.task_manager)
+        return "unknown"
+
+
 def create_main_window(scenario_path: str | Path | None = None, db_path: str | Path | None = None, *,
                        engine_factory: Callable[[], EngineAPI] | None = None,
-                       worker_options: dict[str, Any] | None = None) -> MainWindow:
+                       worker_options: dict[str, Any] | None = None, roles: Roles | None = None) -> MainWindow:
     """Build, show and start the console on a scenario (None: the bundled hospital) and a task
-    database (None: whatever the engine does without one). Returns once the world is shown (or
-    the start failed: see `window.failure`); the caller owns closing it."""
-    factory = engine_factory or engine_factory_for(scenario_path, db_path)
-    window = MainWindow(factory, worker_options=worker_options)
+    database (None: whatever the engine does without one), with `roles` (None: everyone is a
+    supervisor). Returns once the world is shown (or the start failed: see `window.failure`);
+    the caller owns closing it."""
+    factory = engine_factory or engine_factory_for(scenario_path, db_path, roles)
+    window = MainWindow(factory, worker_options=worker_options, roles=roles)
     window.fit_to_screen()
     window.show()
     window.start()

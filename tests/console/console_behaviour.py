@@ -13,7 +13,7 @@ import time
 from PySide6.QtCore import Qt
 
 from fsm.task import TaskStatus
-from sim.contract.commands import AssignTask
+from sim.contract.commands import AssignTask, ResumeRobot
 
 REQUIRED_NAMES = ("taskRobotCombo", "taskStationCombo", "taskPriorityCombo", "taskTypeCombo", "taskWaitTimeEdit",
                   "taskSendButton", "allTasksView", "robotTabs", "mapView", "playPauseButton", "speedCombo",
@@ -153,7 +153,7 @@ class ConsoleBehaviour:
         qtbot.waitUntil(lambda: self.status(window, ids[2]) is TaskStatus.CANCELLED, timeout=self.timeout_ms)
         qtbot.waitUntil(lambda: self.robot(window, robot).task_id == ids[8], timeout=self.timeout_ms)
 
-    def test_emergency_stop_halts_every_robot_and_release_resumes(self, qtbot, open_console):
+    def test_emergency_stop_halts_every_robot_and_release_holds_them_until_resumed(self, qtbot, open_console):
         window = open_console()
         self.fast(window)
         robots = self.robots(window)
@@ -176,12 +176,16 @@ class ConsoleBehaviour:
         for n in robots:
             r = self.robot(window, n)
             assert math.hypot(r.x_m - before[n][0], r.y_m - before[n][1]) < 0.02, n
+        window.release_reason = lambda: "corridor checked"  # what the release dialog asks
         qtbot.mouseClick(button, Qt.MouseButton.LeftButton)
         assert button.text() != "Release"
         qtbot.waitUntil(lambda: not window.latest_snapshot.emergency_stop
-                        and all(self.robot(window, n).state != "EMERGENCY_STOP" for n in robots),
+                        and all(self.robot(window, n).state == "PAUSED" for n in robots),
+                        timeout=self.timeout_ms)  # nothing restarts by itself (ISO 3691-4)
+        for n in robots:
+            window.submit(ResumeRobot(n))
+        qtbot.waitUntil(lambda: all(self.robot(window, n).state in TASK_STATES for n in robots),
                         timeout=self.timeout_ms)
-        assert all(self.robot(window, n).state in TASK_STATES for n in robots)
 
     def test_any_robot_and_out_of_service_through_the_engine(self, qtbot, open_console):
         window = open_console()

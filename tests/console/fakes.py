@@ -27,6 +27,7 @@ import numpy as np
 from fsm.config.fleet_config import RobotSpec, StartPose, Station
 from fsm.fleet import Fleet
 from fsm.robot_states import RobotState
+from fsm.roles import Roles
 from fsm.state_change import StateChange
 from fsm.task import Task, TaskStatus
 from fsm.task_store import TaskStore
@@ -78,10 +79,10 @@ def make_world(robot_names: tuple[str, ...] = ("tiago_1", "tiago_2", "ridgeback"
         return replace(world, state_graph=fleet.robots[robot_names[0]].graph())
 
 
-def _fleet(world: WorldInfo, store: TaskStore | None) -> Fleet:
+def _fleet(world: WorldInfo, store: TaskStore | None, roles: Roles | None = None) -> Fleet:
     specs = tuple(RobotSpec(name, world.robot_models[name].name, StartPose(*pose))
                   for name, pose in world.start_poses.items())
-    return Fleet(world.fleet_config(specs), store)
+    return Fleet(world.fleet_config(specs), store, roles=roles)
 
 
 STATE_GRAPH: dict[str, Any] = make_world(("tiago_1",)).state_graph  # the real machine's, for widget tests
@@ -99,9 +100,9 @@ class FakeEngine:
     """See the module docstring. `store_path`: the task database (None: in memory)."""
 
     def __init__(self, world: WorldInfo | None = None, *, store_path: Path | None = None, speed_mps: float = 2.0,
-                 lidar_rays: int = 36) -> None:
+                 lidar_rays: int = 36, roles: Roles | None = None) -> None:
         self.world = world or make_world()
-        self.fleet = _fleet(self.world, TaskStore(store_path) if store_path is not None else None)
+        self.fleet = _fleet(self.world, TaskStore(store_path) if store_path is not None else None, roles)
         self.speed_mps = speed_mps
         self.lidar_rays = lidar_rays
         self.owner = threading.get_ident()

@@ -114,6 +114,7 @@ def test_emergency_stop_banner_notifications_table_and_form(qtbot, window):
     assert window.form.stopped_note.isVisibleTo(window.form)
     message = next(m for m in window.notifications.messages("estop") if "engaged" in m)
     assert message.startswith("[0:") and " · " in message.split("]")[0]  # sim time · time of day
+    window.release_reason = lambda: "test over"  # what the release dialog asks
     qtbot.mouseClick(window.toolbar.emergency_stop, Qt.MouseButton.LeftButton)
     wait_for(qtbot, lambda: any("released" in m for m in window.notifications.messages("estop")))
     wait_for(qtbot, lambda: not banner.isVisibleTo(window))
