@@ -23,6 +23,7 @@ SUBCOMMANDS: dict[str, str] = {
     "console": "console.cli",
     "simulate": "sim.engine.simulate_cli",
     "experiment": "sim.experiment.cli",
+    "report": "sim.shift_report.cli",
 }
 
 

@@ -38,7 +38,7 @@ REQUIRED_FILES = [
 DATA_PATTERNS = ["*.yaml", "*.yml", "*.pgm", "*.png", "*.svg", "*.desktop", "LICENSE", "NOTICE"]
 
 # hospital_fleet/cli.py imports its subcommands by name (importlib), which PyInstaller cannot see.
-SUBCOMMAND_MODULES = ["console.cli", "sim.engine.simulate_cli", "sim.experiment.cli"]
+SUBCOMMAND_MODULES = ["console.cli", "sim.engine.simulate_cli", "sim.experiment.cli", "sim.shift_report.cli"]
 OUR_PACKAGES = ["hospital_fleet", "fsm", "sim", "console", "resources"]
 
 datas = []
