@@ -88,8 +88,8 @@ def write_markdown(summary: ShiftSummary, data: ShiftData, path: Path, plots: di
         "## On time",
         "",
         (f"**{on_time:.1f}% on time**: {summary.on_time} of {summary.on_time_counted} tasks with a deadline "
-         "were completed by it." if on_time is not None else "No task with a deadline ended in the window."),
-        " Counted: tasks with a deadline that completed, failed or were returned; a cancelled task and a task "
+         "were completed by it." if on_time is not None else "No task with a deadline ended in the window.")
+        + " Counted: tasks with a deadline that completed, failed or were returned; a cancelled task and a task "
         "without a deadline are not counted.",
         "",
         "## Delivery and waiting times",

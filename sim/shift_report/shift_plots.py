@@ -25,7 +25,7 @@ def _figure(width_in: float, height_in: float) -> Figure:
 
 def plot_deliveries(summary: ShiftSummary, path: Path) -> None:
     """Completed tasks per task type, stacked by priority (most urgent on top)."""
-    fig = _figure(7.0, 3.8)
+    fig = _figure(8.0, 3.8)
     ax = fig.add_subplot()
     types = sorted({t for t, _ in summary.deliveries}) or ["(none)"]
     priorities = sorted({p for _, p in summary.deliveries})
@@ -41,7 +41,8 @@ def plot_deliveries(summary: ShiftSummary, path: Path) -> None:
     ax.set_ylabel("deliveries (completed tasks)")
     ax.set_title("Deliveries by task type and priority")
     if priorities:
-        ax.legend(fontsize=8, loc="upper right")
+        handles, labels = ax.get_legend_handles_labels()  # most urgent on top, beside the bars
+        ax.legend(handles[::-1], labels[::-1], fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0))
     fig.tight_layout()
     fig.savefig(path)
 
