@@ -70,8 +70,9 @@ class FleetToolbar(QToolBar):
         self.alerts_button.setToolTip("Unacknowledged alerts: click to show them")
         self.roles_button = QToolButton(self)
         self.roles_button.setObjectName("rolesButton")
-        self.roles_button.setText("Roles…")
-        self.roles_button.setToolTip("Who is a supervisor and who an operator (only a supervisor may change it)")
+        self.roles_button.setText("Roles…")  # the window shows "<user> · <role>" here
+        self.roles_button.setToolTip("You and your role; click for the roles: who is a supervisor and who an "
+                                     "operator (only a supervisor may change them)")
 
         self.addWidget(self.play_pause)
         self.addWidget(QLabel("  Speed: ", self))

@@ -55,7 +55,7 @@ from console.window_layout import (
     restore_splitters,
     save_layout,
 )
-from fsm.roles import Roles
+from fsm.roles import Role, Roles
 from fsm.task import Task
 from sim.contract.commands import (
     AcknowledgeAlert,
@@ -190,6 +190,7 @@ class MainWindow(QMainWindow):
         self.toolbar.emergency_stop_changed.connect(self._on_estop_toggled)
         self.toolbar.alerts_button.clicked.connect(lambda: self.side_tabs.setCurrentWidget(self.alerts))
         self.toolbar.roles_button.clicked.connect(self.open_roles_dialog)
+        self._show_role()
         self.alerts.count_changed.connect(self._on_alert_count)
         self.alerts.acknowledge_requested.connect(self._acknowledge)
         self.map.station_clicked.connect(self._on_station_clicked)
@@ -384,7 +385,7 @@ class MainWindow(QMainWindow):
         if origin is self.schedule_dialog:
             self.schedule_dialog.show_applied(command, result)
         if isinstance(command, ChangeRoles) and isinstance(result, Roles):
-            self.roles = result
+            self.set_roles(result)
             self.notifications.add(NoticeKind.INFO, f"Roles saved: {result.summary()}", self._now_s(), datetime.now())
             if isinstance(origin, RolesDialog):
                 origin.show_saved()
@@ -417,9 +418,10 @@ class MainWindow(QMainWindow):
     def _on_estop_toggled(self, engaged: bool) -> None:
         command: Command = EmergencyStop()
         if not engaged:
-            reason = self.release_reason()
-            if reason is None or not reason.strip():  # changed their mind: still stopped
-                self.toolbar.set_emergency_stop_shown(True)
+            # An operator is not asked why: the task manager refuses (and audits) the request at once.
+            reason = "" if self.roles.role_of(self.user) is Role.OPERATOR else self.release_reason()
+            if reason is None or (not reason.strip() and self.roles.role_of(self.user) is Role.SUPERVISOR):
+                self.toolbar.set_emergency_stop_shown(True)  # changed their mind: still stopped
                 return
             command = ReleaseEmergencyStop(reason.strip())
         self._pending.add_emergency_stop_request()
@@ -433,6 +435,15 @@ class MainWindow(QMainWindow):
                                         "Why is it safe to go on? (logged and audited; supervisors only)\n"
                                         "Every robot stays paused until you resume it.")
         return text if ok else None
+
+    def set_roles(self, roles: Roles) -> None:
+        """The roles as the engine now holds them (shown as "<user> · <role>" on the toolbar)."""
+        self.roles = roles
+        self._show_role()
+
+    def _show_role(self) -> None:
+        role = self.roles.role_of(self.user)
+        self.toolbar.roles_button.setText(f"{self.user} · {role.value}")
 
     def open_roles_dialog(self) -> RolesDialog:
         """Show the roles dialog (non-modal); Save sends ChangeRoles, whose answer comes back to it."""

@@ -26,7 +26,7 @@ def console_as(make_console, fake_factory, tmp_path):
         roles.save()
         fake_factory.kwargs = {"roles": load_roles(path)}
         window = make_console(fake_factory)
-        window.roles = load_roles(path)
+        window.set_roles(load_roles(path))  # what `console --roles` passes to create_main_window
         window.toolbar.set_speed(20.0)
         return window
     return open_as
@@ -40,8 +40,9 @@ def engage_stop(qtbot, window) -> None:
 
 def test_operator_release_is_refused_with_one_line_and_the_fleet_stays_stopped(qtbot, console_as, fake_factory):
     window = console_as("operator")
+    assert window.toolbar.roles_button.text() == f"{USER} · operator"
     engage_stop(qtbot, window)
-    window.release_reason = lambda: "corridor clear"
+    window.release_reason = lambda: pytest.fail("an operator is not asked for a reason")
     qtbot.mouseClick(window.toolbar.emergency_stop, Qt.MouseButton.LeftButton)
     line = f"only a supervisor may release the emergency stop (you are {USER}, an operator; supervisors: bob)"
     qtbot.waitUntil(lambda: any(m.endswith(line) for m in window.notifications.messages()), timeout=TIMEOUT_MS)
@@ -100,7 +101,7 @@ def test_roles_dialog_saves_the_file_for_a_supervisor(qtbot, console_as, tmp_pat
     qtbot.waitUntil(lambda: not dialog.isVisible(), timeout=TIMEOUT_MS)
     saved = load_roles(tmp_path / "roles.yaml")
     assert saved.operators == {"alice", "dave"} and saved.supervisors == {"bob", USER}
-    assert window.roles == saved
+    assert window.roles == saved and window.toolbar.roles_button.text() == f"{USER} · supervisor"
     assert any("Roles saved: supervisors:" in m for m in window.notifications.messages())
 
 
