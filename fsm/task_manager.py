@@ -22,12 +22,13 @@ Robot notifications with a wrong status are programming errors and raise `ValueE
 
 from __future__ import annotations
 
+import contextlib
 import getpass
 import logging
 import math
 import threading
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 
 from fsm.command_checks import (
     ReachCheck,
@@ -95,6 +96,7 @@ class TaskManager:
         self._config = config
         self._reach_check = reach_check
         self._roles = roles if roles is not None else Roles()
+        self._acting_role: Role | None = None  # set inside `acting_as`
         self._store = store if store is not None else TaskStore()
         self._clock = clock
         self.operator = operator if operator is not None else _default_operator()
@@ -156,8 +158,20 @@ class TaskManager:
     # ------------------------------------------------------------------------------ roles
     @property
     def role(self) -> Role:
-        """The acting user's role (`operator` in `roles`)."""
-        return self._roles.role_of(self.operator)
+        """The acting user's role (`operator` in `roles`, or the one `acting_as` gives)."""
+        return self._acting_role if self._acting_role is not None else self._roles.role_of(self.operator)
+
+    @contextlib.contextmanager
+    def acting_as(self, actor: str, role: Role) -> Iterator[None]:
+        """Run the commands inside as `actor` with `role` (audited so), not as the console's user:
+        for tasks a timetable makes (a scenario's `tasks`, a recurring schedule)."""
+        with self._lock:
+            saved = self.operator, self._acting_role
+            self.operator, self._acting_role = actor, role
+            try:
+                yield
+            finally:
+                self.operator, self._acting_role = saved
 
     @property
     def roles(self) -> Roles:

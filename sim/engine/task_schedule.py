@@ -9,6 +9,7 @@ import numpy as np
 
 from fsm.config.errors import ConfigError, TaskRejected
 from fsm.dispatch import TravelTime
+from fsm.roles import Role
 from fsm.task_manager import TaskManager
 from sim.world.scenario import Scenario, ScheduledTask
 
@@ -17,6 +18,8 @@ log = logging.getLogger(__name__)
 # Seeded variation (ours, for repeated experiments): any seed but 0 delays each scheduled task's
 # release by up to this much.
 RELEASE_JITTER_S = 0.5
+SCENARIO_ACTOR = "scenario"
+"""Who the audit names for the tasks of a scenario's `tasks` list (with the supervisor role)."""
 
 
 class TaskSchedule:
@@ -62,8 +65,9 @@ class TaskSchedule:
         refused = []
         while self._due and self._due[0][0] <= now_s + 1e-9:
             _, _, t = self._due.pop(0)
-            try:
-                manager.assign(t.robot, t.goal, t.priority, t.task_type, t.wait_time_s, travel_s=travel_s)
+            try:  # the scenario's timetable, not the console's user, makes these (a priority 9 is allowed)
+                with manager.acting_as(SCENARIO_ACTOR, Role.SUPERVISOR):
+                    manager.assign(t.robot, t.goal, t.priority, t.task_type, t.wait_time_s, travel_s=travel_s)
             except TaskRejected as exc:
                 log.warning("scheduled task to %s (line %s) rejected: %s", t.goal, t.line, exc.problem)
                 refused.append((t, exc.problem))
