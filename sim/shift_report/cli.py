@@ -3,8 +3,10 @@
     hospital-fleet report --db PATH --out DIR [--from T] [--to T] [--no-plots] [--quiet]
 
 T is fleet seconds (what the task table stores: sim seconds for a simulated run) or an ISO time
-(compared with the audit rows' wall time). The database is only read, as one consistent snapshot,
-so it may be the one a running console or `simulate --db` holds.
+(compared with the audit rows' wall time). A console database holds several runs, each starting
+the sim clock at 0: give it ISO times (without --from / --to its window is on the wall clock).
+The database is only read, as one consistent snapshot, so it may be the one a running console or
+`simulate --db` holds.
 """
 
 from __future__ import annotations
@@ -29,9 +31,9 @@ def configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--quiet", action="store_true", help="no progress lines")
 
 
-def _bounds(args: argparse.Namespace) -> tuple[float | None, float | None, str]:
+def _bounds(args: argparse.Namespace) -> tuple[float | None, float | None, str | None]:
     from fsm.config.errors import ConfigError
-    from sim.shift_report.shift_metrics import FLEET, parse_time
+    from sim.shift_report.shift_metrics import parse_time
 
     values: dict[str, tuple[float, str]] = {}
     for option, text in (("--from", args.from_t), ("--to", args.to_t)):
@@ -46,7 +48,7 @@ def _bounds(args: argparse.Namespace) -> tuple[float | None, float | None, str]:
     start, end = values.get("--from"), values.get("--to")
     if start and end and end[0] < start[0]:
         raise ConfigError(f"is before --from ({args.from_t})", field="--to")
-    return (start[0] if start else None, end[0] if end else None, bases.pop() if bases else FLEET)
+    return (start[0] if start else None, end[0] if end else None, bases.pop() if bases else None)
 
 
 def run(args: argparse.Namespace) -> int:

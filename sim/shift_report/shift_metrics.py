@@ -13,6 +13,9 @@ Pure: data in, numbers out. Definitions (each also stated in report.md):
 * **Assignment to completion**: `finished - assigned` of completed tasks [fleet s]; **waiting**:
   `first start - assigned` of tasks that started [fleet s]. p50 / p95 are percentiles with linear
   interpolation between ranks (numpy's default): of 10, 20, 30, 40, 50 they are 30 and 48.
+* **Clock.** Without `--from` / `--to` the window is on the fleet clock, unless that clock went
+  back in the audit (a console database holds several runs, each starting its sim clock at 0):
+  then it is on the wall clock, where the runs follow one another.
 * **Utilisation** of a robot: the share of the window during which it had an ongoing task (from
   each "started" to the task's next completed / failed / cancelled / returned / preempted /
   restored row, cut to the window; a task still ongoing counts to the window's end).
@@ -20,6 +23,7 @@ Pure: data in, numbers out. Definitions (each also stated in report.md):
 
 from __future__ import annotations
 
+import itertools
 import math
 from collections import Counter
 from collections.abc import Iterable, Sequence
@@ -31,7 +35,8 @@ import numpy as np
 from fsm.task import Task, TaskStatus
 from sim.shift_report.task_db import AuditEvent, ShiftData
 
-__all__ = ["Window", "TaskLine", "ShiftSummary", "summarise", "percentile", "parse_time", "wall_seconds"]
+__all__ = ["Window", "TaskLine", "ShiftSummary", "summarise", "clock_restarted", "percentile", "parse_time",
+           "wall_seconds"]
 
 FLEET = "fleet"  # times on the fleet clock [s]
 WALL = "wall"  # wall-clock times (POSIX seconds), from the audit rows
@@ -171,9 +176,18 @@ def _default_window(data: ShiftData, base: str, from_t: float | None, to_t: floa
     return Window(lo if from_t is None else from_t, hi if to_t is None else to_t, base)
 
 
+def clock_restarted(data: ShiftData) -> bool:
+    """The fleet clock went back somewhere in the audit (several runs, each from sim time 0)."""
+    times = [e.fleet_time_s for e in data.events if e.fleet_time_s is not None]
+    return any(b < a for a, b in itertools.pairwise(times))
+
+
 def summarise(data: ShiftData, from_t: float | None = None, to_t: float | None = None,
-              base: str = FLEET) -> ShiftSummary:
-    """The report's numbers for the tasks assigned in [from_t, to_t] (on clock `base`)."""
+              base: str | None = None) -> ShiftSummary:
+    """The report's numbers for the tasks assigned in [from_t, to_t] (on clock `base`; None: the
+    fleet clock, or the wall clock if the fleet clock restarted, see `clock_restarted`)."""
+    if base is None:
+        base = WALL if clock_restarted(data) else FLEET
     window = _default_window(data, base, from_t, to_t)
     robots = sorted({t.robot_name for t in data.tasks})
     events = _by_task(data.events)

@@ -178,3 +178,17 @@ def test_bad_input_is_one_line_and_exit_2(db, tmp_path, capsys, argv, expected):
     assert main(["report", *argv, "--out", str(tmp_path / "o")]) == 2
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1 and expected in err, err
+
+
+def test_a_database_of_several_runs_is_reported_on_the_wall_clock(db):
+    clock = Clock()
+    stations = {s: Station(s, float(i), 0.0, None, s.title()) for i, s in enumerate(("pharmacy", "lab", "ward_a"))}
+    config = FleetConfig(stations, {r: RobotSpec(r, "tiago_base", "pharmacy") for r in ("r1", "r2")},
+                         ("delivery", "medication", "lab_sample"))
+    with TaskManager(config, TaskStore(db), clock=clock, operator="bob") as m:  # a second run: sim time 0 again
+        clock.now = 3.0
+        m.assign("r2", "lab", 5, "delivery")
+    s = summarise(read_task_db(db))
+    assert s.window.base == "wall" and len(s.lines) == 7
+    assert s.deliveries_by_type() == {"delivery": 2, "medication": 1}  # durations stay on the fleet clock
+    assert summarise(read_task_db(db), 0.0, 10.0, base="fleet").window.base == "fleet"
