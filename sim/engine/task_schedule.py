@@ -19,7 +19,7 @@ log = logging.getLogger(__name__)
 # release by up to this much.
 RELEASE_JITTER_S = 0.5
 SCENARIO_ACTOR = "scenario"
-"""Who the audit names for the tasks of a scenario's `tasks` list (with the supervisor role)."""
+"""Who the audit names for a scenario's own `tasks` and `schedules` (with the supervisor role)."""
 
 
 class TaskSchedule:
@@ -49,9 +49,10 @@ class TaskSchedule:
         if not self._enabled or manager.schedules():
             return
         for i, s in enumerate(self._scenario.schedules):
-            try:
-                manager.add_schedule(s.robot, s.goal, s.priority, s.task_type, s.wait_time_s,
-                                     every_s=s.every_s, from_s=s.from_s, until_s=s.until_s)
+            try:  # the scenario's, like its tasks (a priority-9 schedule is allowed)
+                with manager.acting_as(SCENARIO_ACTOR, Role.SUPERVISOR):
+                    manager.add_schedule(s.robot, s.goal, s.priority, s.task_type, s.wait_time_s,
+                                         every_s=s.every_s, from_s=s.from_s, until_s=s.until_s)
             except TaskRejected as exc:
                 raise ConfigError(exc.problem, file=self._scenario.source, line=s.line,
                                   field=f"schedules[{i}].{exc.field}") from None

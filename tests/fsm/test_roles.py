@@ -226,3 +226,21 @@ def test_bad_roles_file_is_one_line_naming_file_line_and_field(tmp_path, text, e
         load_roles(path)
     message = str(info.value)
     assert "\n" not in message and message.startswith(str(path) + ":") and expected in message, message
+
+
+# --- schedules (recurring runs) --------------------------------------------------------------------------
+def test_a_priority_9_schedule_is_a_supervisors_and_its_runs_need_nobody(managers) -> None:
+    m = managers("alice")
+    with pytest.raises(NotPermitted, match="only a supervisor may set a task to priority 9"):
+        m.add_schedule("r1", "lab", 9, "delivery", every_s=60.0)
+    assert m.schedules() == []
+    m.add_schedule("r2", "lab", 5, "delivery", every_s=60.0)  # below 9: an operator may
+    m.operator = "bob"
+    m.add_schedule("r1", "lab", 9, "delivery", every_s=60.0)
+    m.operator = "alice"  # the runs are the schedule's, whoever sits at the console
+    made = m.run_due_schedules()
+    assert sorted((t.robot_name, t.priority) for t in made) == [("r1", 9), ("r2", 5)]
+    rows = [(r.action, r.operator, r.role) for r in m.audit_rows() if r.action in ("schedule_added", "assigned")]
+    assert ("assigned", "schedule 2", None) in rows and ("assigned", "schedule 1", None) in rows
+    assert [r for r in rows if r[0] == "schedule_added"] == [("schedule_added", "alice", "operator"),
+                                                             ("schedule_added", "bob", "supervisor")]
