@@ -23,6 +23,25 @@ def distance_to_polyline(x: float, y: float, pts: np.ndarray) -> float:
     return float(np.hypot(a[:, 0] + t * ab[:, 0] - x, a[:, 1] + t * ab[:, 1] - y).min())
 
 
+def distances_to_polyline(xs: np.ndarray, ys: np.ndarray, pts: np.ndarray) -> np.ndarray:
+    """`distance_to_polyline` for many points at once: (P,) distances [m] (inf for an empty polyline)."""
+    xs, ys = np.asarray(xs, dtype=float), np.asarray(ys, dtype=float)
+    d: np.ndarray
+    if len(pts) == 0:
+        d = np.full(xs.shape, math.inf)
+        return d
+    if len(pts) == 1:
+        d = np.hypot(xs - pts[0][0], ys - pts[0][1])
+        return d
+    a, b = pts[:-1], pts[1:]
+    ab = b - a
+    l2 = np.maximum(np.einsum("ij,ij->i", ab, ab), 1e-18)
+    px, py = xs[:, None], ys[:, None]
+    t = np.clip(((px - a[:, 0]) * ab[:, 0] + (py - a[:, 1]) * ab[:, 1]) / l2, 0.0, 1.0)
+    d = np.hypot(a[:, 0] + t * ab[:, 0] - px, a[:, 1] + t * ab[:, 1] - py).min(axis=1)
+    return d
+
+
 def disc_clear_of(x: float, y: float, radius_m: float, others: Iterable[tuple[float, float, float]]) -> bool:
     """Whether a disc of `radius_m` at (x, y) stays off every (x, y, radius) disc in `others`."""
     return all(math.hypot(ox - x, oy - y) >= radius_m + r for ox, oy, r in others)

@@ -16,7 +16,7 @@ import numpy as np
 
 from sim.maps.occupancy_grid import OccupancyGrid
 from sim.motion.path_planner import GridPlanner
-from sim.traffic.geometry import distance_to_polyline
+from sim.traffic.geometry import distances_to_polyline
 
 REFUGE_GAP_M = 0.25  # room between the refuge's footprint and other robots' [m]
 REFUGE_ARRIVAL_M = 0.1  # a robot stops within this of its refuge (the followers' arrival tolerance) [m]
@@ -48,17 +48,7 @@ def find_refuge(grid: OccupancyGrid, planner: GridPlanner, start_xy: tuple[float
     REFUGE_FAR_M."""
     spot_r = radius_m if spot_radius_m is None else spot_radius_m
     sx, sy = start_xy
-    ring_angles = [j * math.pi / 12.0 for j in range(24)]
-    candidates: list[tuple[float, float, float]] = []
-    k = 1
-    while k * REFUGE_RING_STEP_M <= REFUGE_FAR_M + 1e-9:
-        r = k * REFUGE_RING_STEP_M
-        for a in ring_angles:
-            x, y = sx + r * math.cos(a), sy + r * math.sin(a)
-            if _acceptable(grid, x, y, spot_r, keepouts, robots) and \
-                    all(math.hypot(x - fx, y - fy) > REFUGE_FAILED_M for fx, fy in failed):
-                candidates.append((r, x, y))
-        k += 1
+    candidates = _candidates(grid, sx, sy, spot_r, keepouts, robots, failed)
     planned = 0
     for r, x, y in candidates:
         if r <= REFUGE_NEAR_M and _straight_free(grid, sx, sy, x, y, radius_m, avoid):
@@ -87,14 +77,26 @@ def _approaches(route: np.ndarray, avoid: tuple[float, float, float] | None, rad
     return bool(d.min() < d[0] - 0.3 or d[1:].min(initial=np.inf) < min(d[0], avoid[2] + radius_m))
 
 
-def _acceptable(grid: OccupancyGrid, x: float, y: float, radius_m: float, keepouts: Sequence[Keepout],
-                robots: Sequence[tuple[float, float, float]]) -> bool:
-    if not grid.footprint_free(x, y, radius_m):
-        return False
+def _candidates(grid: OccupancyGrid, sx: float, sy: float, radius_m: float, keepouts: Sequence[Keepout],
+                robots: Sequence[tuple[float, float, float]],
+                failed: Sequence[tuple[float, float]]) -> list[tuple[float, float, float]]:
+    """(ring radius, x, y) of the spots on rings REFUGE_RING_STEP_M apart around (sx, sy), nearest
+    ring first, where a disc of `radius_m` is free on the map, clear of every keep-out corridor and
+    of the discs `robots`, and not near a `failed` spot: all rings at once (one numpy pass)."""
+    rings = REFUGE_RING_STEP_M * np.arange(1, int(REFUGE_FAR_M / REFUGE_RING_STEP_M + 1e-9) + 1)
+    r, a = np.meshgrid(rings, np.arange(24) * (math.pi / 12.0), indexing="ij")
+    r, a = r.ravel(), a.ravel()
+    xs, ys = sx + r * np.cos(a), sy + r * np.sin(a)
+    ix, iy = grid.world_to_cell_many(xs, ys)
+    ok = grid.in_bounds_many(ix, iy)
+    ok[ok] = ~grid.inflated(radius_m)[iy[ok], ix[ok]]
     for ko in keepouts:
-        if distance_to_polyline(x, y, ko.path_xy) < ko.clearance_m + REFUGE_ARRIVAL_M:
-            return False
-    return all(math.hypot(ox - x, oy - y) >= radius_m + orr + REFUGE_GAP_M for ox, oy, orr in robots)
+        ok[ok] = distances_to_polyline(xs[ok], ys[ok], ko.path_xy) >= ko.clearance_m + REFUGE_ARRIVAL_M
+    for ox, oy, orr in robots:
+        ok &= np.hypot(ox - xs, oy - ys) >= radius_m + orr + REFUGE_GAP_M
+    for fx, fy in failed:
+        ok &= np.hypot(xs - fx, ys - fy) > REFUGE_FAILED_M
+    return list(zip(r[ok].tolist(), xs[ok].tolist(), ys[ok].tolist(), strict=True))
 
 
 def _straight_free(grid: OccupancyGrid, x0: float, y0: float, x1: float, y1: float, radius_m: float,

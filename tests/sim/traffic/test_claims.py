@@ -82,3 +82,14 @@ def test_resolving_leaves_the_reused_grid_clean_for_the_next_tick() -> None:
     assert (GRID.owner == -1).all() and not GRID.mark.any()
     (res,) = resolve_claims(GRID, [request("c", 9.0, 5.0, 20.0, 0)]).values()
     assert res.complete and res.blocked_by is None
+
+
+def test_distances_to_polyline_agree_with_the_one_point_form() -> None:
+    from sim.traffic.geometry import distance_to_polyline, distances_to_polyline
+    rng = np.random.default_rng(3)
+    pts = np.array([[0.0, 0.0], [2.0, 0.0], [2.0, 3.0], [2.0, 3.0], [-1.0, 4.0]])
+    xs, ys = rng.uniform(-3, 5, 200), rng.uniform(-3, 6, 200)
+    for poly in (pts, pts[:1], pts[:0]):
+        many = distances_to_polyline(xs, ys, poly)
+        one = [distance_to_polyline(x, y, poly) for x, y in zip(xs, ys, strict=True)]
+        assert np.allclose(many, one, rtol=0, atol=1e-12) or (len(poly) == 0 and np.isinf(many).all())
