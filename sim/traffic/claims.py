@@ -68,8 +68,15 @@ class ClaimGrid:
     def cells_of_points(self, xy: np.ndarray, radius_m: float) -> np.ndarray:
         """(K, S) flat cell ids of a disc of `radius_m` around each of the K points; -1 off the grid."""
         dx, dy = _disc_stencil(round(radius_m, 3))
-        ix = np.floor((xy[:, 0] - self.x0_m) / CLAIM_CELL_M).astype(np.int64)[:, None] + dx[None, :]
-        iy = np.floor((xy[:, 1] - self.y0_m) / CLAIM_CELL_M).astype(np.int64)[:, None] + dy[None, :]
+        cx = np.floor((xy[:, 0] - self.x0_m) / CLAIM_CELL_M).astype(np.int64)
+        cy = np.floor((xy[:, 1] - self.y0_m) / CLAIM_CELL_M).astype(np.int64)
+        n = int(dx.max(initial=0))
+        if len(cx) and cx.min() >= n and cy.min() >= n and cx.max() < self.nx - n and cy.max() < self.ny - n:
+            # every disc lies on the grid (nearly always): flat ids are the centre's plus offsets
+            flat: np.ndarray = (cy * self.nx + cx)[:, None] + (dy * self.nx + dx)[None, :]
+            return flat
+        ix = cx[:, None] + dx[None, :]
+        iy = cy[:, None] + dy[None, :]
         ok = (ix >= 0) & (ix < self.nx) & (iy >= 0) & (iy < self.ny)
         return np.where(ok, iy * self.nx + ix, -1)
 
