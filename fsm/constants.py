@@ -29,3 +29,8 @@ CROSSING_ANGLE_MAX_RAD = 2.87
 # the PASS rule, in m^2 (a cross product of two lengths). Segments that merely touch count as
 # intersecting; this only absorbs floating-point noise, far below any physical distance.
 SEGMENT_TOUCH_TOLERANCE_M2 = 1e-9
+
+# Ours (issue 13, not in the paper): the paper's strict priority order lets a stream of urgent tasks
+# starve a low one for ever. A task below PRIORITY_MAX that has waited this long to start goes ahead
+# of every task below PRIORITY_MAX in its robot's queue (`fsm.queue_promotion`); 0 turns it off.
+DEFAULT_MAX_WAIT_S = 900.0

@@ -11,15 +11,13 @@ listed first.
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 
+from fsm.eta import TravelTime, finish_times_s
 from fsm.task import Task
 
 __all__ = ["DispatchChoice", "TravelTime", "choose_robot", "estimate_finish_s"]
-
-TravelTime = Callable[[str, str | None, str], float]
-"""(robot, from station or None for its current position, to station) -> seconds (inf: no path)."""
 
 
 @dataclass(frozen=True)
@@ -51,18 +49,8 @@ def tasks_ahead(ongoing: Task | None, queue: Sequence[Task], priority: int) -> l
 def estimate_finish_s(robot: str, ahead: Sequence[Task], station: str, wait_s: float | None,
                       travel_s: TravelTime) -> float:
     """Seconds until `robot` would finish a new task at `station` after the tasks `ahead`."""
-    total = 0.0
-    here: str | None = None
-    stops: list[Task | None] = [*ahead, None]  # None: the new task itself
-    for task in stops:
-        goal = station if task is None else task.goal_id
-        trip = travel_s(robot, here, goal)
-        if not math.isfinite(trip) and task is not None:
-            continue  # a task ahead that cannot be reached will fail; it does not delay this one
-        total += trip
-        total += (wait_s if task is None else task.wait_time) or 0.0
-        here = goal
-    return total
+    stops = [*((t.goal_id, t.wait_time) for t in ahead), (station, wait_s)]
+    return finish_times_s(robot, stops, travel_s)[-1]
 
 
 def choose_robot(candidates: Mapping[str, tuple[Task | None, Sequence[Task]]], station: str, priority: int,

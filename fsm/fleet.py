@@ -21,6 +21,7 @@ from dataclasses import dataclass
 
 from fsm.command_checks import ReachCheck
 from fsm.config.fleet_config import FleetConfig
+from fsm.constants import DEFAULT_MAX_WAIT_S
 from fsm.robot_fsm import RobotStateMachine
 from fsm.roles import Roles
 from fsm.state_change import StateChange
@@ -45,14 +46,15 @@ class Fleet:
     preempt: whether a more urgent pending task preempts a robot's ongoing one
     reach_check: refuses a task whose station the robot cannot fit to (`fsm.command_checks`)
     roles: who may do what (`fsm.roles`; None: everyone is a supervisor)
+    max_wait_s: a task below priority 9 waiting this long to start goes ahead (0: strict order)
     """
 
     def __init__(self, config: FleetConfig, store: TaskStore | None = None, *,
                  preempt: bool = True, reach_check: ReachCheck | None = None,
-                 roles: Roles | None = None) -> None:
+                 roles: Roles | None = None, max_wait_s: float = DEFAULT_MAX_WAIT_S) -> None:
         self._now_s = 0.0
         self.manager = TaskManager(config, store, clock=self._clock, preempt=preempt,
-                                   reach_check=reach_check, roles=roles)
+                                   reach_check=reach_check, roles=roles, max_wait_s=max_wait_s)
         self.robots: dict[str, RobotStateMachine] = {}
         self._changes: list[RobotStateChange] = []
         for name in config.robots:
@@ -74,10 +76,12 @@ class Fleet:
         return self._now_s
 
     def tick(self, now_s: float) -> None:
-        """Set the clock to `now_s` [s] and tick every robot's machine, in config order."""
+        """Set the clock to `now_s` [s], announce tasks that waited too long (promoted), and tick
+        every robot's machine, in config order."""
         if now_s < self._now_s:
             raise ValueError(f"fleet time went backwards ({now_s} < {self._now_s})")
         self._now_s = now_s
+        self.manager.promote_waiting()
         for fsm in self.robots.values():
             fsm.tick(now_s)
 

@@ -39,6 +39,7 @@ class FleetEventKind(enum.StrEnum):
     REPRIORITISED = "reprioritised"  # operator changed a task's priority (`detail`: "old -> new")
     RESTORED = "restored"  # on startup, a task that was ongoing when the manager stopped is pending again
     REASSIGNED = "reassigned"  # a pending task moved to another robot (`robot`: the new one; `detail`: why)
+    PROMOTED = "promoted"  # a pending task waited max_wait_s: it now runs ahead of every task below 9 (issue 13)
     # About one robot (`robot` set, `task` None).
     ROBOT_PAUSED = "robot_paused"
     ROBOT_RESUMED = "robot_resumed"
@@ -57,7 +58,8 @@ class FleetEventKind(enum.StrEnum):
 
 K = FleetEventKind
 TASK_EVENT_KINDS: frozenset[str] = frozenset({K.ASSIGNED, K.STARTED, K.ARRIVED, K.COMPLETED, K.CANCELLED, K.FAILED,
-                                             K.PREEMPTED, K.REPRIORITISED, K.RESTORED, K.REASSIGNED})
+                                             K.PREEMPTED, K.REPRIORITISED, K.RESTORED, K.REASSIGNED,
+                                             K.PROMOTED})
 ROBOT_EVENT_KINDS: frozenset[str] = frozenset({K.ROBOT_PAUSED, K.ROBOT_RESUMED, K.OUT_OF_SERVICE, K.BACK_IN_SERVICE})
 FLEET_EVENT_KINDS: frozenset[str] = frozenset({K.EMERGENCY_STOP, K.EMERGENCY_RELEASED})
 SCHEDULE_EVENT_KINDS: frozenset[str] = frozenset({K.SCHEDULE_ADDED, K.SCHEDULE_PAUSED, K.SCHEDULE_RESUMED,

@@ -44,10 +44,12 @@ from fsm.command_checks import (
 )
 from fsm.config.errors import TaskRejected
 from fsm.config.fleet_config import FleetConfig
-from fsm.constants import PRIORITY_MAX
+from fsm.constants import DEFAULT_MAX_WAIT_S, PRIORITY_MAX
+from fsm.deadlines import check_deadline
 from fsm.dispatch import DispatchChoice, TravelTime, choose_robot
 from fsm.event_outbox import EventOutbox, Observer
-from fsm.fleet_events import FleetEvent
+from fsm.fleet_events import FleetEvent, FleetEventKind
+from fsm.queue_promotion import execution_order, is_promoted, next_promotion_s, promotion_note
 from fsm.roles import REFUSED, ROLES_CHANGED, Action, NotPermitted, Role, Roles, may
 from fsm.schedule_book import ScheduleBook
 from fsm.schedules import Schedule, every_problem, from_problem, until_problem
@@ -87,12 +89,20 @@ class TaskManager:
     `NotPermitted` (one line saying who may) and is audited as `refused`; nothing changes.
     `reach_check` (the simulator's geometry) refuses a task whose station the robot cannot fit
     to, at assignment and at reassignment.
+    `max_wait_s`: a task below priority 9 that has waited this long to start runs ahead of every
+    task below 9 (`fsm.queue_promotion`; 0: the paper's strict order); `promote_waiting()`
+    announces each such task once ("promoted").
     """
 
     def __init__(self, config: FleetConfig, store: TaskStore | None = None,
                  clock: Callable[[], float] = time.time, operator: str | None = None,
                  preempt: bool = True, reach_check: ReachCheck | None = None,
-                 roles: Roles | None = None) -> None:
+                 roles: Roles | None = None, max_wait_s: float = DEFAULT_MAX_WAIT_S) -> None:
+        if not (isinstance(max_wait_s, int | float) and math.isfinite(max_wait_s) and max_wait_s >= 0):
+            raise ValueError(f"max_wait_s must be a number of seconds >= 0 (0: off), got {max_wait_s!r}")
+        self.max_wait_s = float(max_wait_s)
+        self._promoted: set[int] = set()  # tasks whose promotion was announced
+        self._promotion_due_s = -math.inf  # promote_waiting() looks again from this fleet time
         self._config = config
         self._reach_check = reach_check
         self._roles = roles if roles is not None else Roles()
@@ -127,6 +137,9 @@ class TaskManager:
         if change.updates:
             self._write(change)
             self._restored = tuple(change.events)
+        self._promoted = {t.id for q in self._queues.values() for t in q.ordered()
+                          if is_promoted(t, self._clock(), self.max_wait_s)
+                          and any(r.action == FleetEventKind.PROMOTED for r in self._store.audit_rows(t.id))}
 
     @property
     def restored_events(self) -> tuple[FleetEvent, ...]:
@@ -145,6 +158,7 @@ class TaskManager:
 
     def _commit(self, change: TaskChange) -> None:
         self._write(change)
+        self._promotion_due_s = -math.inf  # a queue may have changed: look again at the next promote_waiting()
         self._outbox.emit(change.events)
 
     def _command_change(self) -> TaskChange:
@@ -208,18 +222,20 @@ class TaskManager:
     # ------------------------------------------------------------------------------ commands
     def assign(self, robot: str | None, station: str, priority: int, task_type: str,
                wait_time: float | None = None, *, travel_s: TravelTime | None = None,
-               schedule: Schedule | None = None) -> Task:
+               schedule: Schedule | None = None, deadline_s: float | None = None) -> Task:
         """Create a pending task for `robot` to go to `station` (paper Sect. 3); returns a copy.
 
         `robot=None` is "any robot": the in-service robot that would finish it soonest
         (`fsm.dispatch`, with trips from `travel_s`); the "assigned" event's detail says why.
         `schedule`: the schedule whose due run this task is (`run_due_schedules`): the task is
-        tagged with it, and its next run is stored in the same transaction."""
+        tagged with it, and its next run is stored in the same transaction.
+        `deadline_s`: the fleet time [s] it is due by (must be later than now), None: none."""
         with self._lock:
             station = check_station(self._config, station)
             priority = check_priority(priority)
             task_type = check_task_type(self._config, task_type)
             wait = check_wait_time(wait_time)
+            deadline = check_deadline(deadline_s, self._clock())
             if priority == PRIORITY_MAX and schedule is None:
                 self._require(Action.SET_PRIORITY_9, robot=robot)
             detail = None
@@ -232,7 +248,7 @@ class TaskManager:
             change = (self._command_change() if schedule is None  # a schedule's run: allowed when it was added
                       else TaskChange(self._clock(), f"schedule {schedule.id}"))
             task = Task(id=self._next_id, goal_id=station, task_type=task_type, robot_name=robot,
-                        priority=priority, wait_time=wait, assigned_at=change.time_s,
+                        priority=priority, wait_time=wait, assigned_at=change.time_s, deadline_s=deadline,
                         schedule_id=schedule.id if schedule is not None else None)
             if schedule is not None:
                 self._schedules.plan_run(change, schedule)
@@ -515,8 +531,45 @@ class TaskManager:
                 raise ValueError(f"unknown robot {robot!r}")
             if self._estop or robot in self._paused or robot in self._out_of_service:
                 return None
-            top = self._queues[robot].peek()
-            return top.copy() if top is not None else None
+            order = self._order(robot)
+            return order[0].copy() if order else None
+
+    def _order(self, robot: str) -> list[Task]:
+        """The robot's queued tasks in the order it runs them (waiting ones promoted)."""
+        return execution_order(self._queues[robot].ordered(), self._clock(), self.max_wait_s)
+
+    def promote_waiting(self) -> list[Task]:
+        """Announce every queued task that has now waited `max_wait_s` to start: a "promoted" event
+        and audit row each (once per task), and a log line. Returns copies of those tasks. Cheap
+        to call often: it looks at the queues only when a promotion may be due."""
+        with self._lock:
+            now = self._clock()
+            if self.max_wait_s <= 0.0 or now < self._promotion_due_s:
+                return []
+            note = promotion_note(self.max_wait_s)
+            change = TaskChange(now, None)
+            newly: list[Task] = []
+            waiting: list[Task] = []
+            for queue in self._queues.values():
+                for task in queue.ordered():
+                    if task.id in self._promoted:
+                        continue
+                    (newly if is_promoted(task, now, self.max_wait_s) else waiting).append(task)
+            for task in newly:
+                logger.info("task %d (priority %d) of %s promoted: %s", task.id, task.priority,
+                            task.robot_name, note)
+                change.event(FleetEventKind.PROMOTED, task.robot_name, task, note)
+            if newly:
+                change.apply.append(lambda: self._promoted.update(t.id for t in newly))
+                self._commit(change)
+            self._promotion_due_s = next_promotion_s(waiting, self.max_wait_s)
+            return [t.copy() for t in newly]
+
+    def is_promoted(self, task_id: int) -> bool:
+        """Whether a queued task now runs ahead of its priority because it waited `max_wait_s`."""
+        with self._lock:
+            task = check_task_id(self._tasks, task_id)
+            return task.status is TaskStatus.PENDING and is_promoted(task, self._clock(), self.max_wait_s)
 
     def notify_started(self, task_id: int) -> Task:
         """The robot began `task_id`: pending -> ongoing, started_at set, out of the queue."""
@@ -573,9 +626,9 @@ class TaskManager:
             return check_task_id(self._tasks, task_id).copy()
 
     def queue(self, robot: str) -> list[Task]:
-        """Copies of the robot's pending tasks, in execution order."""
+        """Copies of the robot's pending tasks, in execution order (waiting ones promoted)."""
         with self._lock:
-            return [t.copy() for t in self._queues[check_robot(self._config, robot)].ordered()]
+            return [t.copy() for t in self._order(check_robot(self._config, robot))]
 
     def queue_sequence(self, task_id: int) -> int | None:
         """A pending task's sequence number in its queue (None if not queued)."""
@@ -618,6 +671,11 @@ class TaskManager:
     @property
     def emergency_stopped(self) -> bool:
         return self._estop
+
+    @property
+    def now_s(self) -> float:
+        """The fleet clock now [s]."""
+        return self._clock()
 
     @property
     def robots(self) -> tuple[str, ...]:
