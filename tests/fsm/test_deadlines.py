@@ -46,8 +46,8 @@ def test_assign_stores_an_absolute_deadline_and_refuses_one_not_in_the_future(co
                 manager.assign("r1", "lab", 5, "delivery", deadline_s=bad)
             assert info.value.field == "deadline_s"
             assert "\n" not in str(info.value)
-        assert "later than now (100.0 s)" in str(pytest.raises(TaskRejected, manager.assign, "r1", "lab", 5,
-                                                               "delivery", deadline_s=50.0).value)
+        with pytest.raises(TaskRejected, match=r"later than now \(100.0 s\)"):
+            manager.assign("r1", "lab", 5, "delivery", deadline_s=50.0)
         assert len(manager.tasks()) == 1  # a refused task changes nothing
 
 
