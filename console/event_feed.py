@@ -23,6 +23,7 @@ from sim.contract.events import (
     DeadlockEvent,
     EngineEvent,
     FleetChangeEvent,
+    LateWarningEvent,
     MakeWayEvent,
     RejectedEvent,
     ScheduleEvent,
@@ -134,6 +135,8 @@ class EventFeed:
                                             None if event.robot == "any" else event.robot))
             elif isinstance(event, ScheduleEvent):
                 batch.notices.append(schedule_notice(event))
+            elif isinstance(event, LateWarningEvent):
+                self._late(event, tasks, batch)
             else:  # a kind added to the contract: mypy says so here
                 assert_never(event)
         return batch
@@ -147,6 +150,15 @@ class EventFeed:
         batch.alerts.append(Alert(event.t_s, by, None, f"deadlock resolved: {robots} waited for each other; "
                                                        f"{by} {how}", key=f"deadlock:{by}:{event.t_s:.3f}"))
         batch.notices.append(Notice(event.t_s, NoticeKind.WARNING, f"Deadlock between {robots}: {by} {how}", by))
+
+    def _late(self, event: LateWarningEvent, tasks: TaskLookup, batch: FeedBatch) -> None:
+        task = tasks(event.task_id)
+        where = f"{event.robot} → {task.goal_id}" if task is not None else event.robot
+        when = f"ETA {format_time_s(event.eta_s)}, due {format_time_s(event.deadline_s)}"
+        batch.alerts.append(Alert(event.t_s, event.robot, event.task_id, f"task {event.task_id} will be late: {when}",
+                                  key=f"late:{event.task_id}"))
+        batch.notices.append(Notice(event.t_s, NoticeKind.WARNING,
+                                    f"Task {event.task_id} ({where}) will be late: {when}", event.robot, event.task_id))
 
     def _task(self, event: TaskEvent, tasks: TaskLookup, batch: FeedBatch) -> None:
         task_id, t = event.task_id, event.t_s
@@ -186,6 +198,10 @@ class EventFeed:
         elif kind == K.RESTORED:
             colour, text = NoticeKind.WARNING, f"Task {task_id} pending again after a restart ({where})"
             batch.reasons[task_id] = detail or "was ongoing when the console stopped"
+        elif kind == K.PROMOTED:
+            note = f"promoted: {detail or 'waited too long'}"
+            colour, text = NoticeKind.WARNING, f"Task {task_id} {note}; it now goes ahead ({where})"
+            batch.reasons[task_id] = note
         elif kind == K.REASSIGNED:
             colour, text = NoticeKind.WARNING, f"Task {task_id} moved to {robot}" + (f": {detail}" if detail else "")
         else:

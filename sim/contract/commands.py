@@ -12,6 +12,7 @@ class AssignTask:
     priority: int
     task_type: str
     wait_time_s: float | None = None
+    deadline_in_s: float | None = None  # due this many seconds after the engine applies it; None: no deadline
 
 
 @dataclass(frozen=True)

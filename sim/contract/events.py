@@ -25,6 +25,7 @@ class EventKind(enum.StrEnum):
     REJECTED = "task_rejected"  # a scenario's task was refused at assignment (the run goes on)
     FLEET = "fleet"  # a robot paused/resumed or out of/back in service, the emergency stop engaged/released
     SCHEDULE = "schedule"  # a recurring schedule added, paused, resumed or deleted, or one of its runs skipped
+    LATE_WARNING = "late_warning"  # a task's ETA passed its deadline while the deadline was still ahead
 
 
 def _t(t_s: float) -> float:
@@ -186,8 +187,25 @@ class ScheduleEvent:
         return record
 
 
+@dataclass(frozen=True)
+class LateWarningEvent:
+    """Task `task_id` of `robot` will be late: its ETA `eta_s` is past its deadline `deadline_s`
+    (both absolute sim time [s]), which is still ahead at `t_s`. Raised once per task."""
+
+    kind: ClassVar[EventKind] = EventKind.LATE_WARNING
+    t_s: float
+    robot: str
+    task_id: int
+    eta_s: float
+    deadline_s: float
+
+    def to_record(self) -> dict[str, Any]:
+        return {"t": _t(self.t_s), "robot": self.robot, "event": self.kind.value, "task": self.task_id,
+                "eta_s": _t(self.eta_s), "deadline_s": _t(self.deadline_s)}
+
+
 EngineEvent = (DeadlockEvent | StateEvent | TaskEvent | CollisionEvent | MakeWayEvent | YieldBlockedEvent
-               | FleetChangeEvent | RejectedEvent | ScheduleEvent)
+               | FleetChangeEvent | RejectedEvent | ScheduleEvent | LateWarningEvent)
 
 
 def write_jsonl(events: Iterable[EngineEvent], fh: TextIO) -> None:

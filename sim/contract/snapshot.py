@@ -7,6 +7,7 @@ wants both in one object (the console's worker) attaches them with `Snapshot.wit
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field, replace
 from typing import Any
 
@@ -37,6 +38,15 @@ class RobotSnapshot:
     lidar_ranges_m: tuple[float, ...] | None = None  # only when asked for
     lidar_angles_rad: tuple[float, ...] | None = None  # robot frame, same length as ranges
     waiting_reason: str | None = None  # why it waits, e.g. "waiting for tiago_2 (p8), which waits for ..."
+    task_eta_s: float | None = None  # when its ongoing task will be done, absolute sim time [s] (inf: cannot)
+    queue_etas_s: tuple[float, ...] = ()  # the same for each of `queue_ids` (nan: not estimated yet)
+
+    def etas_s(self) -> dict[int, float]:
+        """Task id -> ETA [s] of its ongoing and queued tasks (those estimated)."""
+        out = {i: eta for i, eta in zip(self.queue_ids, self.queue_etas_s, strict=False) if not math.isnan(eta)}
+        if self.task_id is not None and self.task_eta_s is not None:
+            out[self.task_id] = self.task_eta_s
+        return out
 
 
 @dataclass(frozen=True)

@@ -24,8 +24,9 @@ def apply_command(manager: TaskManager, command: cmds.Command,
     reassign, the Schedule for a schedule command, the operator's name for an acknowledged
     alert, the new roles for ChangeRoles. `travel_s` serves "any robot"."""
     if isinstance(command, cmds.AssignTask):
+        deadline = None if command.deadline_in_s is None else manager.now_s + command.deadline_in_s
         return manager.assign(command.robot, command.station, command.priority, command.task_type,
-                              command.wait_time_s, travel_s=travel_s)
+                              command.wait_time_s, travel_s=travel_s, deadline_s=deadline)
     if isinstance(command, cmds.CancelTask):
         return manager.cancel(command.task_id)
     if isinstance(command, cmds.Reprioritise):

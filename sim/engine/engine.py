@@ -7,10 +7,11 @@ and applied at the start of the next physics step, and each returns a Future.
 
 One physics step (`PHYSICS_DT_S`) is a pipeline of stages, each owning its state in its own module:
 commands in (`command_inbox`) → scheduled tasks released (`task_schedule`) → state machines ticked →
-drives follow their states (`navigation_stage`) → due lidar scans (`sensing`) → traffic rules every
-`RULES_EVERY_STEPS` (`sim.traffic.traffic_stage`) → velocity commands → physics step → metrics
-(`run_metrics`) and contacts → arrivals → progress watch. Events are collected as they happen
-(`event_log`); `snapshot()` describes the world (`snapshot_builder`), `drain_changes()` hands out
+ETAs and late warnings once a sim second (`eta_stage`) → drives follow their states
+(`navigation_stage`) → due lidar scans (`sensing`) → traffic rules every `RULES_EVERY_STEPS`
+(`sim.traffic.traffic_stage`) → velocity commands → physics step → metrics (`run_metrics`) and
+contacts → arrivals → progress watch. Events are collected as they happen (`event_log`);
+`snapshot()` describes the world (`snapshot_builder`), `drain_changes()` hands out
 what changed.
 """
 
@@ -35,6 +36,7 @@ from sim.contract.engine_api import EngineAPI
 from sim.contract.events import EngineEvent, RejectedEvent
 from sim.contract.snapshot import Changes, Snapshot
 from sim.engine.command_inbox import CommandInbox
+from sim.engine.eta_stage import EtaStage
 from sim.engine.event_log import EventLog
 from sim.engine.navigation_stage import NavigationStage
 from sim.engine.run_metrics import RunMetrics
@@ -78,7 +80,8 @@ class Engine:
         self.step_index = 0
 
         self.fleet = Fleet(world.fleet_config(self.scenario.robots), store, preempt=opts.preempt,
-                           reach_check=lambda robot, station: self._fit_problem(robot, station), roles=roles)
+                           reach_check=lambda robot, station: self._fit_problem(robot, station), roles=roles,
+                           max_wait_s=opts.max_wait_s)
         manager = self.fleet.manager
         graph = next(iter(self.fleet.robots.values())).graph()
         self.world = WorldInfo(**{**world.__dict__, "start_poses": starts, "physics_dt_s": PHYSICS_DT_S,
@@ -103,6 +106,7 @@ class Engine:
         self.sensing = ObstacleSensing(LidarScanner(self.physics), robots, list(body_ids.values()),
                                        max(list(body_ids.values()) + self.physics.wall_body_ids + [0]))
         stations = {sid: (st.x_m, st.y_m) for sid, st in world.stations.items()}
+        self.etas = EtaStage(robots, manager, stations, self.travel_time_s, self._events.emit)
         self.traffic = TrafficStage(robots, world.grid, stations, enabled=opts.traffic_rules,
                                     poses=self.physics.pose_array,
                                     emit=self._events.emit, count_decision=self._count_decision)
@@ -194,7 +198,8 @@ class Engine:
         """The world as it is now (pure: changes nothing; no task updates or events in it)."""
         robots = robot_snapshots(list(self.robots.values()), self.physics.pose_array(), self.fleet.manager,
                                  self.sensing, self.metrics,
-                                 self.traffic.reason if self.traffic.enabled else lambda _name: None)
+                                 self.traffic.reason if self.traffic.enabled else lambda _name: None,
+                                 self.etas.etas_s)
         return build_snapshot(sim_time_s=self.sim_time_s, step_index=self.step_index, robots=robots,
                               emergency_stop=self.emergency_stop, metrics=self.metrics, finished=self.finished,
                               out_of_service=self.fleet.manager.out_of_service_robots,
@@ -216,6 +221,7 @@ class Engine:
             self._events.emit(RejectedEvent(now, t.robot or "any", t.goal, t.priority, reason, t.line))
         self.fleet.tick(now)
         poses = self.physics.pose_array()
+        self.etas.update(now, poses)
         self._navigation.sync_all(poses, now)
         self.sensing.scan(poses, now, self._aside_bodies)
         if self.traffic.enabled and self.step_index % RULES_EVERY_STEPS == 0:

@@ -26,7 +26,7 @@ log = logging.getLogger(__name__)
 _TASK_RECORD_KINDS = frozenset({
     FleetEventKind.ASSIGNED, FleetEventKind.STARTED, FleetEventKind.COMPLETED, FleetEventKind.CANCELLED,
     FleetEventKind.FAILED, FleetEventKind.PREEMPTED, FleetEventKind.RESTORED, FleetEventKind.ARRIVED,
-    FleetEventKind.REPRIORITISED, FleetEventKind.REASSIGNED})
+    FleetEventKind.REPRIORITISED, FleetEventKind.REASSIGNED, FleetEventKind.PROMOTED})
 
 
 class EventLog:

@@ -8,6 +8,7 @@ from pathlib import Path
 from typing import Any
 
 from fsm.config.errors import ConfigError
+from fsm.deadlines import is_late
 from sim.contract.events import RejectedEvent, write_jsonl
 from sim.contract.real_time import real_time_factor
 from sim.engine.engine import Engine
@@ -36,6 +37,7 @@ def summary(engine: Engine, wall_time_s: float) -> dict[str, Any]:
             "priority": t.priority, "wait_time": t.wait_time, "status": t.status.value, "reason": t.reason,
             "assigned_s": t.assigned_at, "started_s": t.started_at, "arrived_s": t.arrived_at,
             "finished_s": t.finished_at, "path_length_m": round(m.task_path_length_m.get(t.id, 0.0), 4),
+            "deadline_s": t.deadline_s, "late": is_late(t, sim_time),
         })
     return {
         "scenario": engine.scenario.name,

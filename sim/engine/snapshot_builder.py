@@ -2,7 +2,8 @@
 
 from __future__ import annotations
 
-from collections.abc import Callable, Sequence
+import math
+from collections.abc import Callable, Mapping, Sequence
 
 import numpy as np
 
@@ -18,7 +19,9 @@ from sim.physics.lidar import angles as lidar_angles
 
 def robot_snapshots(robots: Sequence[SimRobot], poses: np.ndarray, manager: TaskManager,
                     sensing: ObstacleSensing, metrics: RunMetrics,
-                    reason: Callable[[str], str | None]) -> tuple[RobotSnapshot, ...]:
+                    reason: Callable[[str], str | None],
+                    etas_s: Mapping[int, float] | None = None) -> tuple[RobotSnapshot, ...]:
+    etas = etas_s or {}
     lidar_names = sensing.shown
     out = []
     for r in robots:
@@ -30,6 +33,7 @@ def robot_snapshots(robots: Sequence[SimRobot], poses: np.ndarray, manager: Task
         if nav.path is not None and nav.mode is not NavMode.HOLD:
             path = ((x, y), *tuple(map(tuple, nav.remaining_path(x, y).tolist())))
         ranges = angles = None
+        queue_ids = tuple(t.id for t in manager.queue(r.name))
         scan = sensing.state[r.name]
         if r.name in lidar_names and scan.ranges is not None:
             ranges = tuple(scan.ranges.tolist())
@@ -40,8 +44,10 @@ def robot_snapshots(robots: Sequence[SimRobot], poses: np.ndarray, manager: Task
             task_id=task.id if task else None, task_priority=task.priority if task else None,
             goal_id=task.goal_id if task else None, path_xy=path,
             giving_way_to=machine.giving_way_to, giving_way_priority=machine.giving_way_priority,
-            path_length_m=metrics.path_length_m[r.name], queue_ids=tuple(t.id for t in manager.queue(r.name)),
-            lidar_ranges_m=ranges, lidar_angles_rad=angles, waiting_reason=reason(r.name)))
+            path_length_m=metrics.path_length_m[r.name], queue_ids=queue_ids,
+            lidar_ranges_m=ranges, lidar_angles_rad=angles, waiting_reason=reason(r.name),
+            task_eta_s=etas.get(task.id) if task else None,
+            queue_etas_s=tuple(etas.get(i, math.nan) for i in queue_ids)))
     return tuple(out)
 
 

@@ -62,13 +62,16 @@ class TaskSchedule:
         """Assign every task whose release time has come (`robot: any` through `travel_s`); returns
         the ones refused (no robot can take it, or the robot does not fit to its station) and why.
         A refused task is not an invalid scenario: the run goes on. Then every schedule run due at
-        `now_s` is made (a run that cannot be assigned is skipped and audited by the manager)."""
+        `now_s` is made (a run that cannot be assigned is skipped and audited by the manager). A task's `deadline`
+        counts from its release."""
         refused = []
         while self._due and self._due[0][0] <= now_s + 1e-9:
             _, _, t = self._due.pop(0)
+            deadline = None if t.deadline_s is None else manager.now_s + t.deadline_s
             try:  # the scenario's timetable, not the console's user, makes these (a priority 9 is allowed)
                 with manager.acting_as(SCENARIO_ACTOR, Role.SUPERVISOR):
-                    manager.assign(t.robot, t.goal, t.priority, t.task_type, t.wait_time_s, travel_s=travel_s)
+                    manager.assign(t.robot, t.goal, t.priority, t.task_type, t.wait_time_s, travel_s=travel_s,
+                                   deadline_s=deadline)
             except TaskRejected as exc:
                 log.warning("scheduled task to %s (line %s) rejected: %s", t.goal, t.line, exc.problem)
                 refused.append((t, exc.problem))

@@ -10,10 +10,17 @@ The contract shared by the console, the headless CLI and the tests::
     tasks:                           # optional
       - {robot: tiago_1, goal: ward_a, priority: 5, task_type: delivery, wait_time: 3.0, at: 0.0}
       - {robot: any, goal: lab, priority: 7, task_type: delivery}   # the robot that would finish soonest
+      - {robot: tiago_1, goal: icu, priority: 9, task_type: delivery, at: 10, deadline: 120}  # due 120 s after release
     schedules:                       # optional: recurring runs (issue 13), each run an ordinary task
       - {every_s: 120, from_s: 0, until_s: 3600, robot: any, goal: ward_a, priority: 5,
          task_type: delivery, wait_time: 10}
-    options: {traffic_rules: true, preempt: true, seed: 0, max_sim_time: 900, lidar_rays: coarse}
+    options: {traffic_rules: true, preempt: true, seed: 0, max_sim_time: 900, lidar_rays: coarse, max_wait_s: 900}
+
+A task's `deadline` (seconds, > 0) is when it is due, counted from its release (`at`): it is stored
+as the absolute sim time `Task.deadline_s`; a task whose ETA passes it raises `late_warning`, and
+summary.json says whether it was `late`. `options.max_wait_s` (default 900 s): a task below priority
+9 that has waited that long to start goes ahead of every task below 9 in its robot's queue
+(`fsm.queue_promotion`); 0 is the paper's strict priority order.
 
 A schedule makes a task every `every_s` seconds (at least 1) from `from_s` (default 0) up to and
 including `until_s` (optional: no later than `max_sim_time`; absent, it runs to the end of the
@@ -54,13 +61,13 @@ from fsm.config.yaml_fields import (
     require_str,
 )
 from fsm.config.yaml_source import load_yaml
-from fsm.constants import PRIORITY_MAX, PRIORITY_MIN
+from fsm.constants import DEFAULT_MAX_WAIT_S, PRIORITY_MAX, PRIORITY_MIN
 from fsm.schedules import MIN_EVERY_S
 
 TOP_LEVEL_KEYS = ("name", "map", "stations", "robots", "tasks", "schedules", "options")
-TASK_KEYS = ("robot", "goal", "priority", "task_type", "wait_time", "at")
+TASK_KEYS = ("robot", "goal", "priority", "task_type", "wait_time", "at", "deadline")
 SCHEDULE_KEYS = ("every_s", "from_s", "until_s", "robot", "goal", "priority", "task_type", "wait_time")
-OPTION_KEYS = ("traffic_rules", "preempt", "seed", "max_sim_time", "lidar_rays")
+OPTION_KEYS = ("traffic_rules", "preempt", "seed", "max_sim_time", "lidar_rays", "max_wait_s")
 DEFAULT_MAX_SIM_TIME_S = 900.0
 LIDAR_RAY_MODES = ("coarse", "full")
 MAX_SEED = 2**63 - 1  # numpy's generators take any int; a CLI seed is an int64 elsewhere too
@@ -79,6 +86,7 @@ class ScheduledTask:
     wait_time_s: float | None
     at_s: float
     line: int | None = None  # where it was written, for error messages
+    deadline_s: float | None = None  # due this many seconds after its release; None: no deadline
 
 
 @dataclass(frozen=True)
@@ -108,6 +116,8 @@ class ScenarioOptions:
     """The run stops (unfinished) when sim time reaches this [s]."""
     lidar_rays: str | int = "coarse"
     """'coarse' (about one ray per 5 degrees, for speed), 'full' (the real sensor), or a count."""
+    max_wait_s: float = DEFAULT_MAX_WAIT_S
+    """A task below priority 9 waiting this long to start goes ahead of the tasks below 9 [s]; 0: off."""
 
 
 @dataclass(frozen=True)
@@ -233,8 +243,10 @@ def _parse_tasks(entries: list[tuple[str, Mapping[str, Any]]], file: str, robot_
     for ctx, entry in entries:
         robot, goal, priority, task_type, wait = _task_fields(entry, file, ctx, robot_names, task_types)
         at = _start_time(entry, "at", file, ctx, max_sim_time_s)
+        deadline = optional_number(entry, "deadline", file, ctx, minimum=0.0, exclusive_minimum=True,
+                                   maximum=MAX_SIM_TIME_S)
         out.append(ScheduledTask(robot=robot, goal=goal, priority=priority, task_type=task_type,
-                                 wait_time_s=wait, at_s=at, line=_goal_line(entry)))
+                                 wait_time_s=wait, at_s=at, line=_goal_line(entry), deadline_s=deadline))
     return out
 
 
@@ -305,6 +317,8 @@ def _parse_options(data: Any, file: str) -> ScenarioOptions:
                                        default=DEFAULT_MAX_SIM_TIME_S, exclusive_minimum=True, minimum=0.0,
                                        maximum=MAX_SIM_TIME_S),
         lidar_rays=rays,
+        max_wait_s=optional_number(opts, "max_wait_s", file, "options", default=DEFAULT_MAX_WAIT_S, minimum=0.0,
+                                   maximum=MAX_SIM_TIME_S),
     )
 
 
