@@ -346,6 +346,7 @@ class MainWindow(QMainWindow):
             tab.finished_model.set_schedules(schedules)
         self.schedule_dialog.set_schedules(schedules)
         self.model.upsert(snap.task_updates)
+        self.model.set_etas(snap.etas_s())
         if snap.task_updates:
             robot_tabs.track_tasks(self.robot_tabs, snap.task_updates)
         batch = self.feed.read(snap.events, self.model.task, snap.sim_time_s)

@@ -34,6 +34,7 @@ from console.state_timeline import StateTimeline
 from console.task_table_model import (
     TaskFilterProxy,
     TaskTableModel,
+    format_eta_s,
     format_time_s,
     format_wait_s,
 )
@@ -44,7 +45,7 @@ from fsm.task import Task, TaskStatus
 from sim.contract.commands import CancelTask, PauseRobot, Reprioritise, ResumeRobot, SetOutOfService
 from sim.contract.snapshot import RobotSnapshot
 
-QUEUE_COLUMNS = ("#", "ID", "Station", "Type", "Priority", "Wait (s)", "Assigned")
+QUEUE_COLUMNS = ("#", "ID", "Station", "Type", "Priority", "Wait (s)", "Assigned", "ETA")
 _FINAL = tuple(s for s in TaskStatus if s.is_final)
 _W = TypeVar("_W", bound=QWidget)
 
@@ -120,8 +121,11 @@ class RobotTab(QWidget):
         self.queue_view.setSelectionBehavior(QAbstractItemView.SelectionBehavior.SelectRows)
         self.queue_view.setSelectionMode(QAbstractItemView.SelectionMode.SingleSelection)
         self.queue_view.setEditTriggers(QAbstractItemView.EditTrigger.NoEditTriggers)
-        self.queue_view.horizontalHeader().setStretchLastSection(True)
+        self.queue_view.horizontalHeader().setStretchLastSection(False)
         self.queue_view.horizontalHeader().setSectionResizeMode(QHeaderView.ResizeMode.ResizeToContents)
+        # the station takes what width is left (elided when narrow): eight columns fit at 1280 x 720
+        self.queue_view.horizontalHeader().setSectionResizeMode(QUEUE_COLUMNS.index("Station"),
+                                                                QHeaderView.ResizeMode.Stretch)
         self.queue_view.verticalHeader().setSectionResizeMode(QHeaderView.ResizeMode.Fixed)
         self.queue_view.verticalHeader().setDefaultSectionSize(self.queue_view.fontMetrics().height() + 6)
         self.priority_combo = self._named(QComboBox(self), "robotPriorityCombo")
@@ -302,16 +306,20 @@ class RobotTab(QWidget):
             if task.wait_time is not None and task.arrived_at is not None:  # waiting at the station now
                 left_s = max(0.0, task.arrived_at + task.wait_time - self._sim_time_s)
                 wait = f", waiting: {left_s:.0f} s of {format_wait_s(task.wait_time)} s left"
+            eta = format_eta_s(robot.task_eta_s)
             text = (f"<b>task {task.id}</b> → station <b>{task.goal_id}</b>, {task.task_type}, "
-                    f"priority {task.priority}{wait}; started {format_time_s(task.started_at)}")
+                    f"priority {task.priority}{wait}; started {format_time_s(task.started_at)}"
+                    + (f"; ETA {eta}" if eta else ""))
         if self.ongoing_label.text() != text:
             self.ongoing_label.setText(text)
 
     def _refresh_queue(self, force: bool = False) -> None:
         ids = list(self._robot.queue_ids) if self._robot else []
         tasks = [self._model.task(i) for i in ids]
-        key = tuple((i, None if t is None else (t.priority, t.goal_id, t.task_type, t.wait_time, t.assigned_at))
-                    for i, t in zip(ids, tasks, strict=False))
+        etas = [format_eta_s(e) for e in self._robot.queue_etas_s] if self._robot else []
+        etas += [""] * (len(ids) - len(etas))
+        key = tuple((i, eta, None if t is None else (t.priority, t.goal_id, t.task_type, t.wait_time, t.assigned_at))
+                    for i, eta, t in zip(ids, etas, tasks, strict=False))
         if key == self._queue_key and not force:
             return
         self._queue_key = key
@@ -327,6 +335,7 @@ class RobotTab(QWidget):
             else:
                 values += [task.goal_id, task.task_type, str(task.priority), format_wait_s(task.wait_time),
                            format_time_s(task.assigned_at)]
+            values.append(etas[row])
             for col, value in enumerate(values):
                 item = view.item(row, col)
                 if item is None:

@@ -93,6 +93,7 @@ class ScheduleDialog(QDialog):
         self.form = TaskForm(self)  # robot (or any), station, priority, type, wait: as for one task
         self.form.title.setText("<b>New recurring run</b>")
         self.form.send_button.setText("&Add schedule")
+        self.form.set_deadline_shown(False)  # a schedule's runs carry no deadline
         self.form.send_button.setToolTip("Add the schedule (Enter); its first run is the first at or after now")
 
         times = QFormLayout()

@@ -1,4 +1,5 @@
-"""The task form of the main tab (paper Fig. 1, left): robot, station, priority, type, wait time, Send.
+"""The task form of the main tab (paper Fig. 1, left): robot, station, priority, type, wait time,
+an optional deadline (seconds from now, issue 13), Send.
 
 The form validates what it can (the wait time) and refuses inline, next to the field, without
 making a task; what only the engine can judge comes back as a `TaskRejected` message shown under
@@ -60,15 +61,22 @@ def parse_wait_time(text: str) -> tuple[float | None, str | None]:
     return parse_seconds(text, MAX_WAIT_TIME_S)
 
 
-def parse_seconds(text: str, maximum_s: float) -> tuple[float | None, str | None]:
-    """``(seconds or None, None)`` for blank or a plain decimal number of seconds from 0 to
-    `maximum_s`, ``(None, reason)`` otherwise (the wait time's rules, with another bound)."""
+def parse_deadline(text: str) -> tuple[float | None, str | None]:
+    """Like `parse_wait_time`, for a deadline in seconds from now: blank means none; else more
+    than 0 and at most 24 h."""
+    return parse_seconds(text, MAX_WAIT_TIME_S, positive=True)
+
+
+def parse_seconds(text: str, maximum_s: float, *, positive: bool = False) -> tuple[float | None, str | None]:
+    """``(seconds or None, None)`` for blank or a plain decimal number of seconds from 0 (more
+    than 0 when `positive`) to `maximum_s`, ``(None, reason)`` otherwise (the wait time's rules,
+    with another bound)."""
     text = text.strip()
     if not text:
         return None, None
     shown = clip(text, 20)
     if text.startswith("-") and _SECONDS.fullmatch(text[1:]):
-        return None, "must be 0 s or more"
+        return None, "must be more than 0 s" if positive else "must be 0 s or more"
     try:
         value = float(text)
     except ValueError:
@@ -79,6 +87,8 @@ def parse_seconds(text: str, maximum_s: float) -> tuple[float | None, str | None
         return None, f"“{shown}” is not a number of seconds"
     if value > maximum_s:
         return None, f"must be at most {maximum_s:g} s" + (" (24 h)" if maximum_s == MAX_WAIT_TIME_S else "")
+    if positive and value <= 0.0:
+        return None, "must be more than 0 s"
     return value, None
 
 
@@ -112,6 +122,11 @@ class TaskForm(QWidget):
         self.wait_error.setStyleSheet(_ERROR_STYLE)
         self.wait_error.setWordWrap(True)
         self.wait_error.hide()
+        self.deadline_edit = QLineEdit(self)
+        self.deadline_edit.setObjectName("taskDeadlineEdit")
+        self.deadline_edit.setPlaceholderText("blank: none")
+        self.deadline_edit.setToolTip("Seconds from now by which the task must be done (a late one raises an alert)")
+        self.deadline_edit.setClearButtonEnabled(True)
         self.send_button = QPushButton("Send", self)
         self.send_button.setObjectName("taskSendButton")
         self.send_button.setToolTip("Send the task (Enter)")
@@ -163,10 +178,11 @@ class TaskForm(QWidget):
         form.setRowWrapPolicy(QFormLayout.RowWrapPolicy.WrapAllRows)
         for text, widget in (("&Robot", self.robot_combo), ("S&tation", self.station_combo),
                              ("&Priority", self.priority_combo), ("Task t&ype", self.type_combo),
-                             ("&Wait time (s)", self.wait_edit)):
+                             ("&Wait time (s)", self.wait_edit), ("Dead&line in (s)", self.deadline_edit)):
             buddy = QLabel(text, self)
             buddy.setBuddy(widget)
             form.addRow(buddy, widget)
+        self._form_layout = form
         form.addRow("", self.wait_error)
         layout = QVBoxLayout(self)
         self.title = QLabel("<b>New task</b>", self)
@@ -183,6 +199,7 @@ class TaskForm(QWidget):
         self.confirm_button.clicked.connect(self._send_pending)
         self.confirm_cancel.clicked.connect(self._drop_pending)
         self.wait_edit.textEdited.connect(self._clear_wait_error)
+        self.deadline_edit.textEdited.connect(self._clear_wait_error)
         for key in (Qt.Key.Key_Return, Qt.Key.Key_Enter):  # Enter anywhere in the form sends
             shortcut = QShortcut(QKeySequence(key), self)
             shortcut.setContext(Qt.ShortcutContext.WidgetWithChildrenShortcut)
@@ -240,6 +257,12 @@ class TaskForm(QWidget):
                 if isinstance(model, QStandardItemModel):
                     model.item(i).setEnabled(name not in out)
 
+    def set_deadline_shown(self, shown: bool) -> None:
+        """Show or hide the deadline field (a recurring run has none); hidden, nothing is sent in it."""
+        self._form_layout.setRowVisible(self.deadline_edit, shown)
+        if not shown:
+            self.deadline_edit.clear()
+
     def set_fleet_stopped(self, stopped: bool) -> None:
         """Say, under Send, that a task sent now will wait for the emergency stop to be released."""
         self.stopped_note.setVisible(stopped)
@@ -255,6 +278,10 @@ class TaskForm(QWidget):
         if problem:
             self.show_wait_error(problem)
             return
+        deadline, problem = parse_deadline(self.deadline_edit.text())
+        if problem:
+            self.show_wait_error(problem, self.deadline_edit, "Deadline")
+            return
         self._clear_wait_error()
         missing = [what for what, combo in (("robot", self.robot_combo), ("station", self.station_combo),
                                             ("task type", self.type_combo)) if combo.currentData() is None]
@@ -264,7 +291,7 @@ class TaskForm(QWidget):
         robot = self.robot_combo.currentData()
         command = AssignTask(robot=None if robot == ANY_ROBOT else robot, station=self.station_combo.currentData(),
                              priority=int(self.priority_combo.currentData()), task_type=self.type_combo.currentData(),
-                             wait_time_s=wait)
+                             wait_time_s=wait, deadline_in_s=deadline)
         doubts = []
         last = self._last_sent
         if last is not None and last[0] == command and self.clock() - last[1] < DUPLICATE_WINDOW_S:
@@ -296,10 +323,11 @@ class TaskForm(QWidget):
         self._pending = None
         self.confirm_box.hide()
 
-    def show_wait_error(self, reason: str) -> None:
-        self.wait_error.setText(f"Wait time {reason}.")
+    def show_wait_error(self, reason: str, edit: QLineEdit | None = None, what: str = "Wait time") -> None:
+        """Say inline what is wrong with the wait time (or, with `edit`, another seconds field)."""
+        self.wait_error.setText(f"{what} {reason}.")
         self.wait_error.show()
-        self.wait_edit.setStyleSheet("QLineEdit { border: 1px solid #b71c1c; }")
+        (edit or self.wait_edit).setStyleSheet("QLineEdit { border: 1px solid #b71c1c; }")
         self.feedback.clear()
 
     def show_rejection(self, reason: str) -> None:
@@ -323,3 +351,4 @@ class TaskForm(QWidget):
         self.wait_error.clear()
         self.wait_error.hide()
         self.wait_edit.setStyleSheet("")
+        self.deadline_edit.setStyleSheet("")

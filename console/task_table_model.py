@@ -8,6 +8,7 @@ filters by robot and by status.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable, Iterable
 from typing import Any, cast
 
@@ -24,14 +25,14 @@ from fsm.schedules import Schedule
 from fsm.task import Task, TaskStatus
 
 COLUMNS: tuple[str, ...] = ("ID", "Robot", "Station", "Type", "Priority", "Wait (s)", "Status",
-                            "Assigned", "Started", "Finished", "Reason")
+                            "Assigned", "Started", "Finished", "Deadline", "ETA", "Reason")
 (COL_ID, COL_ROBOT, COL_STATION, COL_TYPE, COL_PRIORITY, COL_WAIT, COL_STATUS,
- COL_ASSIGNED, COL_STARTED, COL_FINISHED, COL_REASON) = range(len(COLUMNS))
+ COL_ASSIGNED, COL_STARTED, COL_FINISHED, COL_DEADLINE, COL_ETA, COL_REASON) = range(len(COLUMNS))
 EARLIER_RUN_MARK = "↶"
 """Prefix of a time from an earlier run: the sim clock restarts at 0:00 on every start."""
 EARLIER_RUN_OFFSET_S = -1e9
 """Times of an earlier run sort before every time of this one."""
-_TIME_FIELDS = ("assigned_at", "started_at", "finished_at")
+_TIME_FIELDS = ("assigned_at", "started_at", "finished_at", "deadline_s")  # columns COL_ASSIGNED..COL_DEADLINE
 HALTED_STATUS = "halted"
 """The Status cell of an ongoing task while the emergency stop holds the fleet."""
 
@@ -55,7 +56,7 @@ CELL_ROLE = Qt.ItemDataRole.UserRole + 3
 """(display text, background brush, alignment) of a cell in one query, for `TaskCellDelegate`."""
 """Role holding the row's task id (any column)."""
 
-_NUMERIC_COLUMNS = {COL_ID, COL_PRIORITY, COL_WAIT, COL_ASSIGNED, COL_STARTED, COL_FINISHED}
+_NUMERIC_COLUMNS = {COL_ID, COL_PRIORITY, COL_WAIT, COL_ASSIGNED, COL_STARTED, COL_FINISHED, COL_DEADLINE, COL_ETA}
 _BRUSHES = {status: QBrush(QColor(color)) for status, color in STATUS_COLORS.items()}
 _TEXT_BRUSH = QBrush(QColor("#212121"))
 
@@ -68,14 +69,23 @@ def format_time_s(t: float | None) -> str:
     return f"{int(minutes)}:{seconds:04.1f}"
 
 
+def format_eta_s(eta: float | None) -> str:
+    """An ETA like the other times (blank when not estimated; "no path" when it cannot be reached)."""
+    if eta is None or math.isnan(eta):
+        return ""
+    return "no path" if math.isinf(eta) else format_time_s(eta)
+
+
 def format_wait_s(wait: float | None) -> str:
     if wait is None:
         return ""
     return f"{wait:g}"
 
 
-def _key(t: Task, col: int, earlier: frozenset[str] = frozenset()) -> Any:
+def _key(t: Task, col: int, earlier: frozenset[str] = frozenset(), eta_s: float | None = None) -> Any:
     """Column `col`'s comparable value for a task (numbers as numbers; missing times sort last)."""
+    if col == COL_ETA:
+        return float("inf") if eta_s is None or math.isnan(eta_s) else eta_s
     if col == COL_ID:
         return t.id
     if col == COL_ROBOT:
@@ -123,6 +133,7 @@ class TaskTableModel(QAbstractTableModel):
         self._station_names = dict(station_names or {})
         self._earlier: dict[int, frozenset[str]] = {}  # task id -> time fields set in an earlier run
         self._reasons: dict[int, str] = {}  # task id -> why it was preempted/restored (not in the Task)
+        self._etas: dict[int, float] = {}  # task id -> ETA [sim s] of pending and ongoing tasks (from snapshots)
         self._fleet_stopped = False
         self._schedule_labels: dict[int, str] = {}  # schedule id -> "every 120 s (schedule 2)"
 
@@ -161,6 +172,10 @@ class TaskTableModel(QAbstractTableModel):
             return ""
         return self._schedule_labels.get(task.schedule_id, f"schedule {task.schedule_id}")
 
+    def eta_s(self, task_id: int) -> float | None:
+        """The task's latest ETA [sim s] (None: not pending or ongoing, or not estimated yet)."""
+        return self._etas.get(task_id)
+
     def is_earlier_run(self, task_id: int, field: str) -> bool:
         return field in self._earlier.get(task_id, ())
 
@@ -182,6 +197,21 @@ class TaskTableModel(QAbstractTableModel):
             if t.schedule_id is not None:
                 self._refresh_row(t.id)
 
+    def set_etas(self, etas_s: dict[int, float]) -> None:
+        """Every pending and ongoing task's ETA [sim s] (a snapshot's); others lose theirs. Only
+        the rows whose ETA changed are repainted (and re-sorted when sorted by ETA)."""
+        changed = {i for i in set(self._etas) | set(etas_s) if self._etas.get(i) != etas_s.get(i)}
+        if not changed:
+            return
+        self._etas = dict(etas_s)
+        for task_id in changed:
+            row = self._row_of.get(task_id)
+            if row is not None:
+                self._display_cache.pop(task_id, None)
+                self.dataChanged.emit(self.index(row, COL_ETA), self.index(row, COL_ETA))
+        if self._sort is not None and self._sort[0] == COL_ETA:
+            self.sort(*self._sort)
+
     def set_fleet_stopped(self, stopped: bool) -> None:
         """Show ongoing tasks as halted while the emergency stop holds the fleet."""
         if stopped == self._fleet_stopped:
@@ -198,9 +228,9 @@ class TaskTableModel(QAbstractTableModel):
             self.dataChanged.emit(self.index(row, 0), self.index(row, len(COLUMNS) - 1))
 
     def _sort_key_of(self, col: int) -> Callable[[Task], tuple[Any, int]]:
-        earlier = self._earlier
+        earlier, etas = self._earlier, self._etas
         empty: frozenset[str] = frozenset()
-        return lambda t: (_key(t, col, earlier.get(t.id, empty)), t.id)
+        return lambda t: (_key(t, col, earlier.get(t.id, empty), etas.get(t.id)), t.id)
 
     def set_tasks(self, tasks: Iterable[Task], earlier_run: bool = False) -> None:
         """Replace everything (start-up only: this is the one model reset). `earlier_run`: these
@@ -361,7 +391,7 @@ class TaskTableModel(QAbstractTableModel):
                 return f"{task.status.value}: {self.reason(task.id)}"
             if col == COL_STATION:
                 return self._station_names.get(task.goal_id) or None
-            if COL_ASSIGNED <= col <= COL_FINISHED and self.is_earlier_run(task.id, _TIME_FIELDS[col - COL_ASSIGNED]):
+            if COL_ASSIGNED <= col <= COL_DEADLINE and self.is_earlier_run(task.id, _TIME_FIELDS[col - COL_ASSIGNED]):
                 return "sim time of an earlier run (the sim clock restarts at 0:00 on every start)"
         return None
 
@@ -377,14 +407,14 @@ class TaskTableModel(QAbstractTableModel):
             if self._fleet_stopped and t.status is TaskStatus.ONGOING:
                 status = HALTED_STATUS
             cached = (str(t.id), t.robot_name, t.goal_id, t.task_type, str(t.priority), format_wait_s(t.wait_time),
-                      status, *times, self.reason(t.id))
+                      status, *times, format_eta_s(self._etas.get(t.id)), self.reason(t.id))
             self._display_cache[t.id] = cached
         return cached
 
     def sort_key(self, row: int, col: int) -> Any:
         """A column's raw, comparable value (numbers as numbers; missing times sort last)."""
         t = self._tasks[row]
-        return _key(t, col, self._earlier.get(t.id, frozenset()))
+        return _key(t, col, self._earlier.get(t.id, frozenset()), self._etas.get(t.id))
 
 
 class TaskFilterProxy(QSortFilterProxyModel):

@@ -23,7 +23,8 @@ from fsm.task import TaskStatus
 
 ALL = "All"
 _COLUMN_WIDTHS = {"ID": 40, "Robot": 90, "Station": 92, "Type": 72, "Priority": 52, "Wait (s)": 56,
-                  "Status": 100, "Assigned": 66, "Started": 66, "Finished": 66, "Reason": 200}
+                  "Status": 100, "Assigned": 66, "Started": 66, "Finished": 66, "Deadline": 66, "ETA": 66,
+                  "Reason": 200}
 
 
 class TaskCellDelegate(QStyledItemDelegate):

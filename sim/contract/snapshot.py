@@ -68,6 +68,10 @@ class Snapshot:
         rtf = self.real_time_factor if real_time_factor is None else real_time_factor
         return replace(self, task_updates=changes.task_updates, events=changes.events, real_time_factor=rtf)
 
+    def etas_s(self) -> dict[int, float]:
+        """Task id -> ETA [s] of every robot's ongoing and queued tasks (those estimated)."""
+        return {task_id: eta for r in self.robots for task_id, eta in r.etas_s().items()}
+
     def robot(self, name: str) -> RobotSnapshot:
         for r in self.robots:
             if r.name == name:

@@ -18,7 +18,7 @@ from fsm.task import TaskStatus
 
 def test_columns_are_exactly_the_issue_s():
     assert COLUMNS == ("ID", "Robot", "Station", "Type", "Priority", "Wait (s)", "Status", "Assigned", "Started",
-                       "Finished", "Reason")
+                       "Finished", "Deadline", "ETA", "Reason")  # Deadline and ETA: issue 13
     model = TaskTableModel()
     assert [model.headerData(i, Qt.Orientation.Horizontal) for i in range(model.columnCount())] == list(COLUMNS)
 
@@ -60,7 +60,7 @@ def test_display_values():
     model = TaskTableModel(station_names={"S1": "Reception"})
     model.upsert([task(7, wait_time=2.5, assigned_at=75.25)])
     row = [model.data(model.index(0, c)) for c in range(len(COLUMNS))]
-    assert row == ["7", "tiago_1", "S1", "delivery", "5", "2.5", "pending", "1:15.2", "", "", ""]
+    assert row == ["7", "tiago_1", "S1", "delivery", "5", "2.5", "pending", "1:15.2", "", "", "", "", ""]
     assert model.data(model.index(0, COLUMNS.index("Station")), Qt.ItemDataRole.ToolTipRole) == "Reception"
 
 
