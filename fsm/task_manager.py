@@ -102,7 +102,7 @@ class TaskManager:
             raise ValueError(f"max_wait_s must be a number of seconds >= 0 (0: off), got {max_wait_s!r}")
         self.max_wait_s = float(max_wait_s)
         self._promoted: set[int] = set()  # tasks whose promotion was announced
-        self._promotion_due_s = -math.inf  # promote_waiting() looks again from this fleet time
+        self._promotion_due_s = -math.inf if self.max_wait_s > 0.0 else math.inf  # promote_waiting() looks from then
         self._config = config
         self._reach_check = reach_check
         self._roles = roles if roles is not None else Roles()
@@ -158,7 +158,8 @@ class TaskManager:
 
     def _commit(self, change: TaskChange) -> None:
         self._write(change)
-        self._promotion_due_s = -math.inf  # a queue may have changed: look again at the next promote_waiting()
+        # a queue may have changed: look again at the next promote_waiting() (never when promotion is off)
+        self._promotion_due_s = -math.inf if self.max_wait_s > 0.0 else math.inf
         self._outbox.emit(change.events)
 
     def _command_change(self) -> TaskChange:
@@ -541,7 +542,9 @@ class TaskManager:
     def promote_waiting(self) -> list[Task]:
         """Announce every queued task that has now waited `max_wait_s` to start: a "promoted" event
         and audit row each (once per task), and a log line. Returns copies of those tasks. Cheap
-        to call often: it looks at the queues only when a promotion may be due."""
+        to call often (every physics step): it looks at the queues only when a promotion may be due."""
+        if self._clock() < self._promotion_due_s:  # the common case, without the lock (a float read)
+            return []
         with self._lock:
             now = self._clock()
             if self.max_wait_s <= 0.0 or now < self._promotion_due_s:
