@@ -21,6 +21,9 @@ def configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--no-rules", action="store_true", help="turn the traffic rules off (baseline)")
     parser.add_argument("--seed", type=int, default=None, help="seed (0: nominal; others jitter starts and releases)")
     parser.add_argument("--max-sim-time", type=float, default=None, metavar="S", help="stop after S sim seconds")
+    parser.add_argument("--max-wait-s", type=float, default=None, metavar="S",
+                        help="a task below priority 9 waiting S s to start goes ahead (0: the paper's strict "
+                             "order); default: the scenario's options.max_wait_s")
     parser.add_argument("--db", type=Path, metavar="PATH",
                         help="task database to run on (restores its tasks; refused while a console or "
                              "another run holds it); default: in memory")
@@ -41,10 +44,16 @@ def run(args: argparse.Namespace) -> int:
                                               and 0 < args.max_sim_time <= MAX_SIM_TIME_S):
         raise ConfigError(f"must be > 0 and at most {MAX_SIM_TIME_S:g} s, got {args.max_sim_time:g}",
                           field="--max-sim-time")
+    if args.max_wait_s is not None and not (math.isfinite(args.max_wait_s)
+                                            and 0 <= args.max_wait_s <= MAX_SIM_TIME_S):
+        raise ConfigError(f"must be >= 0 and at most {MAX_SIM_TIME_S:g} s, got {args.max_wait_s:g}",
+                          field="--max-wait-s")
     if args.db is not None and args.db.is_dir():
         raise ConfigError("is a directory, not a task database", file=str(args.db), field="--db")
     # Bad input fails here, in one line, before the engine's heavy imports (numpy, scipy, pybullet).
     scenario = load_scenario(args.scenario)
+    if args.max_wait_s is not None:
+        scenario = scenario.with_options(max_wait_s=args.max_wait_s)
     store = open_task_store(args.db) if args.db is not None else None  # locked, damaged: refused here
     try:
         from sim.contract.real_time import real_time_factor

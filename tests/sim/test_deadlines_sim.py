@@ -132,3 +132,12 @@ def test_under_a_stream_of_priority_5_tasks_a_priority_1_task_starts_within_max_
         assert not [e for e in engine.events if isinstance(e, LateWarningEvent)]
     finally:
         engine.close()
+
+
+def test_simulate_takes_max_wait_s_from_the_command_line(tmp_path, capsys) -> None:
+    path = write_scenario(tmp_path, "mw", [robot("r", "tiago_base", 14.0, NORTH_CORRIDOR_Y)],
+                          [task("r", "north_x20", 5)])
+    assert main(["simulate", str(path), "--out", str(tmp_path / "out"), "--quiet", "--max-wait-s", "-5"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.endswith("--max-wait-s: must be >= 0 and at most 604800 s, got -5") and len(err.splitlines()) == 1, err
+    assert main(["simulate", str(path), "--out", str(tmp_path / "out"), "--quiet", "--max-wait-s", "0"]) == 0
