@@ -6,15 +6,17 @@ waited `max_wait_s` since it was assigned (`assigned_at`) is *promoted*: it runs
 task below `PRIORITY_MAX`; among promoted tasks the one assigned first runs first. Priority 9
 (STAT) always comes first. Promotion never preempts the task under way (it changes no priority).
 
-Promotion is derived from `assigned_at` and the clock, never stored, so the persisted queue order
-(`RobotQueue`'s sequence numbers) stays the paper's order and a restart yields the same execution
-order at the same time. `max_wait_s` 0 turns promotion off: the paper's strict order.
+Promotion is derived from `assigned_at` and the clock, so the persisted queue order (`RobotQueue`'s
+sequence numbers) stays the paper's order and a restart yields the same execution order at the same
+time. A task whose promotion was announced (its "promoted" audit row) stays promoted after a
+restart even when the clock starts again (a simulator's clock restarts at 0 on every run).
+`max_wait_s` 0 turns promotion off: the paper's strict order.
 """
 
 from __future__ import annotations
 
 import math
-from collections.abc import Iterable, Sequence
+from collections.abc import Collection, Iterable, Sequence
 
 from fsm.constants import PRIORITY_MAX
 from fsm.task import Task
@@ -34,12 +36,15 @@ def is_promoted(task: Task, now_s: float, max_wait_s: float) -> bool:
     return now_s >= promotion_due_s(task, max_wait_s) - 1e-9
 
 
-def execution_order(strict: Sequence[Task], now_s: float, max_wait_s: float) -> list[Task]:
+def execution_order(strict: Sequence[Task], now_s: float, max_wait_s: float,
+                    announced: Collection[int] = frozenset()) -> list[Task]:
     """`strict` (a queue in the paper's order) reordered: priority 9 first (in order), then the
-    promoted tasks, assigned first first, then the rest in order."""
+    promoted tasks (waited `max_wait_s` by `now_s`, or already `announced` as promoted), assigned
+    first first, then the rest in order."""
     if max_wait_s <= 0.0:
         return list(strict)
-    promoted = [(t.assigned_at, i, t) for i, t in enumerate(strict) if is_promoted(t, now_s, max_wait_s)]
+    promoted = [(t.assigned_at or 0.0, i, t) for i, t in enumerate(strict)
+                if t.priority < PRIORITY_MAX and (t.id in announced or is_promoted(t, now_s, max_wait_s))]
     if not promoted:
         return list(strict)
     ids = {t.id for _, _, t in promoted}

@@ -137,9 +137,9 @@ class TaskManager:
         if change.updates:
             self._write(change)
             self._restored = tuple(change.events)
-        self._promoted = {t.id for q in self._queues.values() for t in q.ordered()
-                          if is_promoted(t, self._clock(), self.max_wait_s)
-                          and any(r.action == FleetEventKind.PROMOTED for r in self._store.audit_rows(t.id))}
+        # announced before the restart: stays promoted even if the clock started again (a new sim run)
+        self._promoted = self._store.task_ids_with_action(FleetEventKind.PROMOTED) & {
+            t.id for q in self._queues.values() for t in q.ordered()}
 
     @property
     def restored_events(self) -> tuple[FleetEvent, ...]:
@@ -537,7 +537,7 @@ class TaskManager:
 
     def _order(self, robot: str) -> list[Task]:
         """The robot's queued tasks in the order it runs them (waiting ones promoted)."""
-        return execution_order(self._queues[robot].ordered(), self._clock(), self.max_wait_s)
+        return execution_order(self._queues[robot].ordered(), self._clock(), self.max_wait_s, self._promoted)
 
     def promote_waiting(self) -> list[Task]:
         """Announce every queued task that has now waited `max_wait_s` to start: a "promoted" event
@@ -572,7 +572,8 @@ class TaskManager:
         """Whether a queued task now runs ahead of its priority because it waited `max_wait_s`."""
         with self._lock:
             task = check_task_id(self._tasks, task_id)
-            return task.status is TaskStatus.PENDING and is_promoted(task, self._clock(), self.max_wait_s)
+            return task.status is TaskStatus.PENDING and (task.id in self._promoted
+                                                          or is_promoted(task, self._clock(), self.max_wait_s))
 
     def notify_started(self, task_id: int) -> Task:
         """The robot began `task_id`: pending -> ongoing, started_at set, out of the queue."""

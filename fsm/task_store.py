@@ -458,6 +458,13 @@ class TaskStore:
                                      (f"state.{key}",)).fetchone()
         return default if row is None else json.loads(row[0])
 
+    def task_ids_with_action(self, action: str) -> set[int]:
+        """The ids of the tasks that have at least one audit row of `action` (one indexed query)."""
+        with self._lock:
+            rows = self._conn.execute("SELECT DISTINCT task_id FROM audit WHERE action = ? AND task_id IS NOT NULL",
+                                      (action,)).fetchall()
+        return {int(row[0]) for row in rows}
+
     def audit_rows(self, task_id: int | None = None) -> list[AuditRow]:
         """The audit trail in write order (only one task's rows if `task_id` is given)."""
         query = ("SELECT id, wall_time, fleet_time_s, action, task_id, robot, operator, detail, "

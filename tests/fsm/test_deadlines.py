@@ -193,3 +193,7 @@ def test_a_promoted_task_stays_promoted_after_a_restart(config: FleetConfig, tmp
         assert [t.id for t in again.queue("r1")] == before
         assert again.promote_waiting() == []  # already announced before the restart
         assert len([r for r in again.audit_rows(old.id) if r.action == "promoted"]) == 1
+    now[0] = 0.0  # a new simulator run on the same database: its clock starts at 0 again
+    with TaskManager(config, TaskStore(db), clock=lambda: now[0], max_wait_s=60.0) as third:
+        assert [t.id for t in third.queue("r1")] == before  # still promoted
+        assert third.is_promoted(old.id) and third.promote_waiting() == []
