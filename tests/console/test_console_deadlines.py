@@ -122,3 +122,12 @@ def test_a_promoted_task_says_so_in_the_reason_column(window) -> None:
     row = window.model.row_of(60)
     assert window.model.display_row(row)[COL_REASON] == "promoted: waited 900 s"
     assert any("Task 60 promoted: waited 900 s" in m for m in window.notifications.messages())
+
+
+def test_the_recurring_runs_dialog_has_no_deadline_field(qtbot) -> None:
+    from console.schedule_dialog import ScheduleDialog
+
+    dialog = ScheduleDialog()
+    qtbot.addWidget(dialog)
+    dialog.show()
+    assert not dialog.form.deadline_edit.isVisible() and dialog.form.wait_edit.isVisible()
