@@ -18,7 +18,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from fsm.traffic_rules import wrap_angle
-from sim.motion.local_obstacles import ObstacleView, may_turn, speed_limit_mps
+from sim.motion.local_obstacles import TIGHT_GAP_M, ObstacleView, may_turn, speed_limit_mps
 from sim.motion.path_follower import make_follower
 from sim.motion.path_planner import GridPlanner
 from sim.robots.footprint import Drive, Footprint
@@ -28,6 +28,10 @@ from sim.robots.robot_model import RobotModel
 PROGRESS_STEP_M = 0.25
 STUCK_REPLAN_S = 6.0
 STUCK_FAIL_S = 60.0
+
+
+HELD_AT_REST_S = 0.5  # held at rest by a wall ahead this long, with room around: set off along the path
+SET_OFF_DONE_MPS = 0.2  # ... until moving this fast
 
 
 class NavMode(enum.Enum):
@@ -65,6 +69,7 @@ class RobotNavigator:
         self._last_progress_s = 0.0
         self._last_replan_s = -math.inf
         self.sidestep_done = False
+        self._held_at_rest_s = 0.0  # how long a wall ahead has held it at rest with room around [s]
         self.traffic_cap_mps: float | None = None  # the traffic layer's speed limit (None: none)
         self.front_m = model.footprint.front_m
         self.half_width_m = model.footprint.half_width_m
@@ -164,6 +169,7 @@ class RobotNavigator:
             return self.velocity, False
         obstacles = obstacles or ObstacleView()
         limit = speed_limit_mps(obstacles, self.model)
+        self._watch_held_at_rest(obstacles, limit, dt_s)
         if self.traffic_cap_mps is not None:
             limit = min(limit, self.traffic_cap_mps)
         cmd = self.follower.command(pose[0], pose[1], pose[2], self.velocity.vx_mps, self.velocity.vy_mps,
@@ -181,6 +187,26 @@ class RobotNavigator:
             self.sidestep_done = True
             self.mode = NavMode.HOLD
         return self.velocity, bool(cmd.done)
+
+    def _watch_held_at_rest(self, obstacles: ObstacleView, obstacle_limit_mps: float, dt_s: float) -> None:
+        """Recovery for an omnidirectional robot that a wall 'ahead' holds at rest although it has
+        room around it (it stands off its path, and the way back onto it points at the wall the
+        path runs along, or at a door jamb): after HELD_AT_REST_S it sets off along its path (its
+        obstacle check then looks that way too), and steers as usual once it is moving."""
+        follower = self.follower
+        if self.model.drive is not Drive.OMNIDIRECTIONAL or self.mode is not NavMode.GOAL or \
+                self.velocity.speed_mps > SET_OFF_DONE_MPS:
+            follower.set_off_along_path = False
+            self._held_at_rest_s = 0.0
+            return
+        roomy = all(gap is None or gap >= TIGHT_GAP_M
+                    for gap in (obstacles.wall_clearance_m, obstacles.robot_clearance_m))
+        if obstacle_limit_mps == 0.0 and roomy and obstacles.ahead_m is not None:
+            self._held_at_rest_s += dt_s
+            if self._held_at_rest_s >= HELD_AT_REST_S:
+                follower.set_off_along_path = True
+        else:
+            self._held_at_rest_s = 0.0
 
     def _turn_towards_path(self, pose: tuple[float, float, float], dt_s: float) -> float:
         target = self.follower.lookahead_point(pose[0], pose[1])

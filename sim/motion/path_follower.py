@@ -80,6 +80,13 @@ ALIGN_STALL_RADPS = 0.05
 #: path, so it is back on the path within a few tens of centimetres (a door it fits with 5 cm to
 #: spare on each side needs it there) [-].
 CROSS_TRACK_GAIN = 2.0
+#: With `set_off_along_path` (the navigator's recovery for a robot held at rest by a wall ahead
+#: that is not in its way), the omnidirectional follower sets off from rest (below AT_REST_MPS)
+#: towards the point this far along its path, without the cross-track pull: a robot standing off
+#: its path beside a wall or a door jamb (after giving way) would otherwise head diagonally at the
+#: wall the path runs along, and its obstacle check, looking the same way, holds it there [m].
+REST_LOOKAHEAD_M = 1.0
+AT_REST_MPS = 0.05
 
 
 @dataclass(frozen=True)
@@ -108,6 +115,7 @@ class PathFollower(ABC):
         self._pts_list = [[0.0, 0.0]]
         self.final_yaw: float | None = None
         self.align_yaw_to_motion = True
+        self.set_off_along_path = False
         self.progress_m = 0.0
         self._reached = True
         self._active = False
@@ -205,7 +213,7 @@ class PathFollower(ABC):
         if not self._active:
             return None
         s, _ = self._project(x, y)
-        return self._point_at(s + self._lookahead(0.0))
+        return self._point_at(s + self._rest_lookahead_m())
 
     def remaining_points(self, x: float, y: float) -> np.ndarray:
         """The path still ahead of (x, y): its projection followed by the later vertices (M, 2) [m]."""
@@ -244,6 +252,10 @@ class PathFollower(ABC):
 
     def _lookahead(self, speed: float) -> float:
         return _clamp(LOOKAHEAD_MIN_M + LOOKAHEAD_GAIN_S * abs(speed), LOOKAHEAD_MIN_M, LOOKAHEAD_MAX_M)
+
+    def _rest_lookahead_m(self) -> float:
+        """How far along the path the controller steers from rest (and the obstacle check looks)."""
+        return self._lookahead(0.0)
 
     def _corner_speed(self, cap: float, lookahead_m: float) -> float:
         """Speed cap for the path's heading change between here and the lookahead point."""
@@ -368,6 +380,9 @@ class HolonomicFollower(PathFollower):
         self._align_stalled_s = 0.0
         self._align_given_up = False
 
+    def _rest_lookahead_m(self) -> float:
+        return REST_LOOKAHEAD_M if self.set_off_along_path else self._lookahead(0.0)
+
     def _brake_linear(self, yaw: float, vx: float, vy: float, dt: float) -> tuple[float, float]:
         return self._limit_vector(0.0, 0.0, vx, vy, dt)
 
@@ -399,10 +414,11 @@ class HolonomicFollower(PathFollower):
     def _track(self, x: float, y: float, yaw: float, vx: float, vy: float, wz: float, dt: float,
                remaining: float, cap: float) -> VelocityCommand:
         speed = math.hypot(vx, vy)
-        lookahead = self._lookahead(speed)
+        along = self.set_off_along_path and speed < AT_REST_MPS
+        lookahead = self._rest_lookahead_m() if along else self._lookahead(speed)
         lx, ly = self._point_at(self.progress_m + lookahead)
         dx, dy = lx - x, ly - y
-        if self.align_yaw_to_motion:  # steer back onto the path harder than the carrot alone does
+        if self.align_yaw_to_motion and not along:  # steer back onto the path harder than the carrot alone does
             px, py = self._point_at(self.progress_m)
             dx, dy = dx + CROSS_TRACK_GAIN * (px - x), dy + CROSS_TRACK_GAIN * (py - y)
         d = math.hypot(dx, dy)

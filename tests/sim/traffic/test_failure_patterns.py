@@ -114,3 +114,14 @@ def test_an_idle_ridgeback_beside_the_station_strafes_clear_and_the_urgent_robot
     assert t.finished_at - t.started_at < 1.25 * 27.5
     (made_way,) = events(e, "make_way")
     assert made_way["robot"] == "rb" and made_way["to"] is not None
+
+
+def test_a_ridgeback_standing_off_its_path_beside_a_wall_sets_off_along_the_path(tmp_path):
+    """Stuck, from an AWS soak (4 of its 5 stuck tasks): a Ridgeback left 0.35 m off its path
+    beside a wall. The way back onto the path points diagonally at the wall the path runs along;
+    its obstacle check looked the same way, saw the wall 'ahead' and held it for 60 s until the
+    task failed. Held at rest with room around, it now sets off along the path instead."""
+    robots = [robot("rb", "ridgeback", 8.844, 1.683, -1.531)]
+    e = run(write_scenario(tmp_path, "rb_side", robots, [task("rb", "ward_w2", 3)], map_name="aws_hospital",
+                           stations=[], max_sim_time=150))
+    assert_all_delivered_without_contact(e)
