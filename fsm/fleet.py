@@ -22,6 +22,7 @@ from dataclasses import dataclass
 from fsm.command_checks import ReachCheck
 from fsm.config.fleet_config import FleetConfig
 from fsm.constants import DEFAULT_MAX_WAIT_S
+from fsm.custody import DEFAULT_CUSTODY_TIMEOUT_S
 from fsm.robot_fsm import RobotStateMachine
 from fsm.roles import Roles
 from fsm.state_change import StateChange
@@ -47,18 +48,20 @@ class Fleet:
     reach_check: refuses a task whose station the robot cannot fit to (`fsm.command_checks`)
     roles: who may do what (`fsm.roles`; None: everyone is a supervisor)
     max_wait_s: a task below priority 9 waiting this long to start goes ahead (0: strict order)
+    custody_timeout_s: how long a robot waits at the station for a secure task's recipient [s]
     """
 
     def __init__(self, config: FleetConfig, store: TaskStore | None = None, *,
                  preempt: bool = True, reach_check: ReachCheck | None = None,
-                 roles: Roles | None = None, max_wait_s: float = DEFAULT_MAX_WAIT_S) -> None:
+                 roles: Roles | None = None, max_wait_s: float = DEFAULT_MAX_WAIT_S,
+                 custody_timeout_s: float = DEFAULT_CUSTODY_TIMEOUT_S) -> None:
         self._now_s = 0.0
         self.manager = TaskManager(config, store, clock=self._clock, preempt=preempt,
                                    reach_check=reach_check, roles=roles, max_wait_s=max_wait_s)
         self.robots: dict[str, RobotStateMachine] = {}
         self._changes: list[RobotStateChange] = []
         for name in config.robots:
-            fsm = RobotStateMachine(name, self.manager)
+            fsm = RobotStateMachine(name, self.manager, custody_timeout_s)
             fsm.add_listener(self._collector(name))
             self.robots[name] = fsm
 

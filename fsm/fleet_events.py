@@ -21,6 +21,7 @@ __all__ = [
     "ROBOT_EVENT_KINDS",
     "FLEET_EVENT_KINDS",
     "SCHEDULE_EVENT_KINDS",
+    "CUSTODY_EVENT_KINDS",
 ]
 
 
@@ -40,6 +41,15 @@ class FleetEventKind(enum.StrEnum):
     RESTORED = "restored"  # on startup, a task that was ongoing when the manager stopped is pending again
     REASSIGNED = "reassigned"  # a pending task moved to another robot (`robot`: the new one; `detail`: why)
     PROMOTED = "promoted"  # a pending task waited max_wait_s: it now runs ahead of every task below 9 (issue 13)
+    RETURNED = "returned"  # the returning task's item is back at its origin (ongoing -> returned)
+    RETURNING = "returning"  # a loaded secure task goes back to its origin (`detail`: why); see fsm.custody
+    # Chain of custody (fsm.custody.CustodyAction): one per step, `station` and `who` set.
+    CUSTODY_LOADED = "custody.loaded"
+    CUSTODY_AWAITING_RECIPIENT = "custody.awaiting_recipient"
+    CUSTODY_PIN_REJECTED = "custody.pin_rejected"
+    CUSTODY_AUTHENTICATED = "custody.authenticated"
+    CUSTODY_DELIVERED = "custody.delivered"
+    CUSTODY_RETURNED = "custody.returned"
     # About one robot (`robot` set, `task` None).
     ROBOT_PAUSED = "robot_paused"
     ROBOT_RESUMED = "robot_resumed"
@@ -59,13 +69,16 @@ class FleetEventKind(enum.StrEnum):
 K = FleetEventKind
 TASK_EVENT_KINDS: frozenset[str] = frozenset({K.ASSIGNED, K.STARTED, K.ARRIVED, K.COMPLETED, K.CANCELLED, K.FAILED,
                                              K.PREEMPTED, K.REPRIORITISED, K.RESTORED, K.REASSIGNED,
-                                             K.PROMOTED})
+                                             K.PROMOTED, K.RETURNING, K.RETURNED})
+CUSTODY_EVENT_KINDS: frozenset[str] = frozenset({K.CUSTODY_LOADED, K.CUSTODY_AWAITING_RECIPIENT, K.CUSTODY_PIN_REJECTED,
+                                                K.CUSTODY_AUTHENTICATED, K.CUSTODY_DELIVERED, K.CUSTODY_RETURNED})
 ROBOT_EVENT_KINDS: frozenset[str] = frozenset({K.ROBOT_PAUSED, K.ROBOT_RESUMED, K.OUT_OF_SERVICE, K.BACK_IN_SERVICE})
 FLEET_EVENT_KINDS: frozenset[str] = frozenset({K.EMERGENCY_STOP, K.EMERGENCY_RELEASED})
 SCHEDULE_EVENT_KINDS: frozenset[str] = frozenset({K.SCHEDULE_ADDED, K.SCHEDULE_PAUSED, K.SCHEDULE_RESUMED,
                                                  K.SCHEDULE_DELETED, K.SCHEDULE_SKIPPED})
 del K
-EVENT_KINDS: frozenset[str] = TASK_EVENT_KINDS | ROBOT_EVENT_KINDS | FLEET_EVENT_KINDS | SCHEDULE_EVENT_KINDS
+EVENT_KINDS: frozenset[str] = (TASK_EVENT_KINDS | CUSTODY_EVENT_KINDS | ROBOT_EVENT_KINDS | FLEET_EVENT_KINDS
+                              | SCHEDULE_EVENT_KINDS)
 
 
 @dataclass(frozen=True)
@@ -78,6 +91,8 @@ class FleetEvent:
     task: Task | None  # copy of the task after the change; None for robot/fleet events
     detail: str | None = None  # reason, "preempted by task 7", "5 -> 8", ...
     schedule: Schedule | None = None  # the schedule after the change, for schedule events
+    station: str | None = None  # custody records: the station where it happened
+    who: str | None = None  # custody records: the recipient, the operator or the robot
 
     def __post_init__(self) -> None:
         if self.kind not in EVENT_KINDS:

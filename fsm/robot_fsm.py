@@ -8,6 +8,7 @@ WAIT_FOR_GOAL --start_next--> TASK/NAVIGATE_TO_GOAL --arrived--> TASK/EXECUTING_
       |                       TASK/YIELD   TASK/PASS        next task: NAVIGATE_TO_GOAL
       +------------- complete / fail / drop_task (no next task) -------+
 PAUSED, EMERGENCY_STOP: entered from any of the above, left to exactly the state they came from.
+TASK --return_item--> TASK/NAVIGATE_TO_GOAL (to the origin of a loaded secure task, fsm.custody)
 ```
 
 States (leaf names are the paper's; `TASK` is the nested machine of Sect. 5):
@@ -19,6 +20,13 @@ States (leaf names are the paper's; `TASK` is the nested machine of Sect. 5):
   return to exactly that leaf, YIELD and PASS included (with the robot given way to). Paused and
   then e-stopped, release returns to PAUSED; e-stopped and then paused, release goes to PAUSED.
   The EXECUTING_GOAL wait is frozen while suspended: it resumes with the time it had left.
+
+Chain of custody (`fsm.custody`): at the station of a secure task the robot waits in
+EXECUTING_GOAL "awaiting recipient" (`custody_status`) until the manager records the right PIN
+(then its wait_time runs), or until `custody_timeout_s` has passed, when it tells the manager
+(`notify_return`). A task the manager sends back ("returning": the timeout, three wrong PINs, a
+cancel once loaded) makes the robot drive to the task's origin (`current_goal_id`); arriving
+there it reports `notify_returned` and goes on with its next task, the drawer still locked.
 
 The machine is built with `transitions.extensions.HierarchicalMachine` from the plain data
 `STATES` and `TRANSITIONS` of `fsm.robot_states`, `queued=True` (a trigger fired inside a
@@ -48,13 +56,16 @@ from transitions.core import EventData
 from transitions.extensions import HierarchicalMachine
 from transitions.extensions.nesting import NestedState
 
-from fsm.fleet_events import FleetEvent
+from fsm.custody import DEFAULT_CUSTODY_TIMEOUT_S, is_returning
+from fsm.fleet_events import FleetEvent, FleetEventKind
 from fsm.robot_states import (
     EMERGENCY_STOP,
     EXECUTING_GOAL,
+    NAVIGATE_TO_GOAL,
     PAUSED,
     SEPARATOR,
     STATES,
+    TASK,
     TRANSITIONS,
     VALID_TRIGGERS,
     WAIT_FOR_GOAL,
@@ -71,6 +82,7 @@ __all__ = ["RobotStateMachine", "TaskManagerPort"]
 _LOGGER = logging.getLogger(__name__)
 
 _EXEC = in_task(EXECUTING_GOAL)
+_NAV_FULL = in_task(NAVIGATE_TO_GOAL)
 
 
 class TaskManagerPort(Protocol):
@@ -85,6 +97,8 @@ class TaskManagerPort(Protocol):
     def notify_arrived(self, task_id: int) -> object: ...
     def notify_executed(self, task_id: int) -> object: ...
     def notify_failed(self, task_id: int, reason: str) -> object: ...
+    def notify_return(self, task_id: int, reason: str) -> object: ...
+    def notify_returned(self, task_id: int) -> object: ...
     def is_paused(self, robot: str) -> bool: ...
     def subscribe(self, callback: Callable[[FleetEvent], None]) -> object: ...
 
@@ -108,9 +122,12 @@ class _Machine(HierarchicalMachine):
 class RobotStateMachine:
     """The state machine of robot `name`, coupled to `manager` (see the module docstring)."""
 
-    def __init__(self, name: str, manager: TaskManagerPort) -> None:
+    def __init__(self, name: str, manager: TaskManagerPort,
+                 custody_timeout_s: float = DEFAULT_CUSTODY_TIMEOUT_S) -> None:
         self.name = name
         self.manager = manager
+        self.custody_timeout_s = custody_timeout_s
+        self._awaiting_since_s: float | None = None  # at the station of a secure task, no PIN yet
         self.full_state = WAIT_FOR_GOAL  # set by transitions (model_attribute)
         self.history: list[StateChange] = []
         self.state_since_s = 0.0
@@ -168,8 +185,29 @@ class RobotStateMachine:
 
     @property
     def current_goal_id(self) -> str | None:
-        """The ongoing task's station id; None when idle."""
-        return None if self._task is None else self._task.goal_id
+        """Where the ongoing task takes the robot: its station, or for a secure task going back,
+        its origin; None when idle."""
+        if self._task is None:
+            return None
+        return self._task.origin if is_returning(self._task) and self._task.origin else self._task.goal_id
+
+    @property
+    def awaiting_recipient(self) -> bool:
+        """At the station of its secure task, waiting for the recipient's PIN."""
+        return self._awaiting_since_s is not None
+
+    @property
+    def custody_status(self) -> str | None:
+        """What the robot's secure task waits for or does, for the operator; None: nothing."""
+        task = self._task
+        if task is None or not task.secure:
+            return None
+        if self._awaiting_since_s is not None:
+            left_s = max(0.0, self._awaiting_since_s + self.custody_timeout_s - self._now_s)
+            return f"awaiting recipient (task {task.id}, {left_s:.0f} s left)"
+        if is_returning(task):
+            return f"taking task {task.id} back, drawer locked ({task.reason})"
+        return None
 
     @property
     def priority(self) -> int | None:
@@ -194,7 +232,7 @@ class RobotStateMachine:
     @property
     def execution_remaining_s(self) -> float | None:
         """In EXECUTING_GOAL: sim seconds left to wait at the station; else None."""
-        if self.full_state != _EXEC:
+        if self.full_state != _EXEC or self._awaiting_since_s is not None:
             return None
         return max(0.0, self._exec_deadline_s - self._now_s)
 
@@ -225,6 +263,9 @@ class RobotStateMachine:
         if self.full_state == WAIT_FOR_GOAL:
             if self.manager.next_task(self.name) is not None:  # cheap check before the machine
                 self._fire("start_next")
+        elif self.full_state == _EXEC and self._awaiting_since_s is not None:
+            if now_s >= self._awaiting_since_s + self.custody_timeout_s and self._task is not None:
+                self.manager.notify_return(self._task.id, f"no recipient within {self.custody_timeout_s:g} s")
         elif self.full_state == _EXEC and now_s >= self._exec_deadline_s:
             self._fire("complete")
 
@@ -299,6 +340,12 @@ class RobotStateMachine:
                 and event.task.id == self._task.id)
         if event.kind in ("preempted", "cancelled") and mine:
             self._fire("drop_task", event.kind, event.detail)
+        elif event.kind == FleetEventKind.CUSTODY_AUTHENTICATED and mine:
+            self._authenticated()
+        elif event.kind == FleetEventKind.RETURNING and mine:
+            self._awaiting_since_s = None
+            self._task = self.manager.ongoing(self.name) or self._task
+            self._fire("return_item", event.detail)
         elif mine:  # started / arrived / reprioritised: keep the copy fresh
             live = self.manager.ongoing(self.name)
             if live is not None and self._task is not None and live.id == self._task.id:
@@ -356,7 +403,14 @@ class RobotStateMachine:
         started = f"task {task.id}"
         self._cause = f"{self._cause}; {started}" if self._cause else started
 
+    def _authenticated(self) -> None:
+        """The recipient entered the right PIN: the wait at the station starts now."""
+        self._awaiting_since_s = None
+        if self.full_state == _EXEC:
+            self._exec_deadline_s = self._now_s + self._exec_remaining_s
+
     def _release_task(self) -> Task | None:
+        self._awaiting_since_s = None
         task, self._task = self._task, None
         self._giving_way_to = None
         self._giving_way_priority = None
@@ -365,7 +419,10 @@ class RobotStateMachine:
 
     def _finish_executed(self, event: EventData) -> None:
         task = self._release_task()
-        if task is not None:
+        if task is not None and is_returning(task):
+            self.manager.notify_returned(task.id)
+            self._cause = f"task {task.id} returned to {task.origin}, drawer locked"
+        elif task is not None:
             self.manager.notify_executed(task.id)
             self._cause = f"task {task.id} completed"
 
@@ -396,17 +453,39 @@ class RobotStateMachine:
 
     def _on_arrived(self, event: EventData) -> None:
         assert self._task is not None
+        if is_returning(self._task):  # back at the origin: hand the task back at once
+            self._exec_remaining_s = 0.0
+            self._cause = f"task {self._task.id} back at {self._task.origin}"
+            return
         self.manager.notify_arrived(self._task.id)
         self._exec_remaining_s = float(self._task.wait_time or 0.0)
         self._cause = f"task {self._task.id} at {self._task.goal_id}"
+        if self._task.secure:
+            self._awaiting_since_s = self._now_s
+            self._cause += ", awaiting recipient"
 
     def _on_enter_executing(self, event: EventData) -> None:
+        if self._awaiting_since_s is not None:
+            return  # no wait until the recipient has entered the PIN
         self._exec_deadline_s = self._now_s + self._exec_remaining_s
         if self._exec_remaining_s <= 0.0:
             self._fire("complete")  # queued: runs right after this transition
 
     def _on_exit_executing(self, event: EventData) -> None:
-        self._exec_remaining_s = max(0.0, self._exec_deadline_s - self._now_s)
+        if self._awaiting_since_s is None:
+            self._exec_remaining_s = max(0.0, self._exec_deadline_s - self._now_s)
+
+    def _start_return(self, event: EventData) -> None:
+        self._awaiting_since_s = None
+        self._giving_way_to = None
+        self._giving_way_priority = None
+        task = self._task
+        self._cause = f"task {task.id} {task.reason}" if task is not None else "returning"
+
+    def _start_return_suspended(self, event: EventData) -> None:
+        self._start_return(event)
+        if self._resume_to.startswith(TASK + SEPARATOR):
+            self._resume_to = _NAV_FULL
 
     def _on_enter_wait_for_goal(self, event: EventData) -> None:
         self._fire("start_next")  # queued; back from a pause with a task waiting

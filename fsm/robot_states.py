@@ -115,6 +115,10 @@ TRANSITIONS: list[dict[str, Any]] = [
     {"trigger": "fail", "source": TASK, "dest": _NAV,
      "conditions": "_has_next", "before": ["_finish_failed", "_begin_next_task"]},
     {"trigger": "fail", "source": TASK, "dest": WAIT_FOR_GOAL, "before": "_finish_failed"},
+    # A loaded secure task goes back to where it was loaded (fsm.custody): drive to its origin.
+    {"trigger": "return_item", "source": TASK, "dest": _NAV, "before": "_start_return"},
+    {"trigger": "return_item", "source": [PAUSED, EMERGENCY_STOP], "dest": None,
+     "conditions": "_holds_task", "before": "_start_return_suspended"},
     # The manager took the ongoing task away (cancelled or preempted).
     {"trigger": "drop_task", "source": TASK, "dest": _NAV,
      "conditions": "_has_next", "before": ["_finish_dropped", "_begin_next_task"]},

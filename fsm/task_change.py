@@ -7,6 +7,7 @@ import dataclasses
 from collections.abc import Callable
 from typing import Any
 
+from fsm.custody import CustodyAction
 from fsm.fleet_events import FleetEvent
 from fsm.schedules import Schedule
 from fsm.task import Task
@@ -40,6 +41,15 @@ class TaskChange:
         """An event about `schedule` (added, paused, resumed, deleted, a run skipped)."""
         self.events.append(FleetEvent(kind, self.time_s, schedule.robot, None, detail, schedule=schedule))
         self.operators.append(self.operator)
+
+    def custody(self, action: CustodyAction, task: Task, station: str | None, who: str | None,
+                detail: str | None = None) -> None:
+        """A custody record: audit action "custody.<action>", `who` as its operator, the station
+        (and `detail`) in its detail; observers get `station` and `who` on the event."""
+        text = f"station {station}" + (f": {detail}" if detail else "")
+        self.events.append(FleetEvent(action.audit, self.time_s, task.robot_name, task.copy(), text,
+                                      station=station, who=who))
+        self.operators.append(who)
 
     def audit(self) -> list[AuditEntry]:
         return [AuditEntry(e.kind, e.time_s, e.task.id if e.task else None, e.robot, op, e.detail,

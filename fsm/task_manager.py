@@ -45,6 +45,8 @@ from fsm.command_checks import (
 from fsm.config.errors import TaskRejected
 from fsm.config.fleet_config import FleetConfig
 from fsm.constants import DEFAULT_MAX_WAIT_S, PRIORITY_MAX
+from fsm.custody import PinResult, check_pin
+from fsm.custody_desk import CustodyDesk, StationLocator
 from fsm.deadlines import check_deadline
 from fsm.dispatch import DispatchChoice, TravelTime, choose_robot
 from fsm.event_outbox import EventOutbox, Observer
@@ -116,6 +118,7 @@ class TaskManager:
         self._queues: dict[str, RobotQueue] = {name: RobotQueue(name) for name in config.robots}
         self._ongoing: dict[str, Task | None] = {name: None for name in config.robots}
         self._planner = TaskPlanner(self._tasks, self._queues, self._ongoing)
+        self._custody = CustodyDesk(config, self._tasks, self._planner)
         self._paused: set[str] = set()
         self._out_of_service: set[str] = set()
         self._estop = False
@@ -223,14 +226,19 @@ class TaskManager:
     # ------------------------------------------------------------------------------ commands
     def assign(self, robot: str | None, station: str, priority: int, task_type: str,
                wait_time: float | None = None, *, travel_s: TravelTime | None = None,
-               schedule: Schedule | None = None, deadline_s: float | None = None) -> Task:
+               schedule: Schedule | None = None, deadline_s: float | None = None,
+               secure: bool | None = None, pin: str | None = None) -> Task:
         """Create a pending task for `robot` to go to `station` (paper Sect. 3); returns a copy.
 
         `robot=None` is "any robot": the in-service robot that would finish it soonest
         (`fsm.dispatch`, with trips from `travel_s`); the "assigned" event's detail says why.
         `schedule`: the schedule whose due run this task is (`run_due_schedules`): the task is
         tagged with it, and its next run is stored in the same transaction.
-        `deadline_s`: the fleet time [s] it is due by (must be later than now), None: none."""
+        `deadline_s`: the fleet time [s] it is due by (must be later than now), None: none.
+
+
+        `secure` (None: as its task type says) hands the item over only for the recipient `pin`
+        (4-8 digits, set by the sender; only its salted hash is kept): see `fsm.custody`."""
         with self._lock:
             station = check_station(self._config, station)
             priority = check_priority(priority)
@@ -239,6 +247,7 @@ class TaskManager:
             deadline = check_deadline(deadline_s, self._clock())
             if priority == PRIORITY_MAX and schedule is None:
                 self._require(Action.SET_PRIORITY_9, robot=robot)
+            is_secure, pin_hash = self._custody.secure_fields(task_type, secure, pin)
             detail = None
             if robot is None:
                 choice = self.choose_robot(station, priority, wait, travel_s)
@@ -250,7 +259,8 @@ class TaskManager:
                       else TaskChange(self._clock(), f"schedule {schedule.id}"))
             task = Task(id=self._next_id, goal_id=station, task_type=task_type, robot_name=robot,
                         priority=priority, wait_time=wait, assigned_at=change.time_s, deadline_s=deadline,
-                        schedule_id=schedule.id if schedule is not None else None)
+                        schedule_id=schedule.id if schedule is not None else None,
+                        secure=is_secure, pin_hash=pin_hash)
             if schedule is not None:
                 self._schedules.plan_run(change, schedule)
                 detail = "; ".join(d for d in (schedule.run_detail(), detail) if d)
@@ -288,6 +298,9 @@ class TaskManager:
             if robot == task.robot_name:
                 raise TaskRejected(f"task {task.id} is already {robot}'s", field="robot")
             check_reachable(self._reach_check, robot, task.goal_id)
+            if task.secure and task.origin is not None:
+                raise TaskRejected(f"task {task.id}'s item is locked in {task.robot_name}'s drawer; "
+                                   "it cannot move to another robot", field="task_id")
             change = self._command_change()
             self._planner.reassign(change, task, robot, detail, self.preempt)
             self._commit(change)
@@ -334,7 +347,8 @@ class TaskManager:
             return self.operator
 
     def cancel(self, task_id: int, reason: str = "cancelled by operator") -> Task:
-        """Cancel a pending or ongoing task; returns a copy. A secure task: supervisors only."""
+        """Cancel a pending or ongoing task; returns a copy. A secure task: supervisors only; once
+        loaded it is not dropped: its item goes back to where it was loaded ("returning"; `fsm.custody`)."""
         with self._lock:
             task = check_task_id(self._tasks, task_id)
             if not isinstance(reason, str) or not reason.strip():
@@ -345,9 +359,46 @@ class TaskManager:
             if task.secure:
                 self._require(Action.CANCEL_SECURE_TASK, task_id=task.id, robot=task.robot_name)
             change = self._command_change()
-            self._planner.cancel(change, task, reason)
+            if task.secure and task.origin is not None:
+                self._custody.send_back(change, task, reason, self._queue_seq(task))
+            else:
+                self._planner.cancel(change, task, reason)
             self._commit(change)
             return task.copy()
+
+    def _queue_seq(self, task: Task) -> int | None:
+        queue = self._queues.get(task.robot_name)
+        return queue.sequence_of(task.id) if queue is not None and task.id in queue else None
+
+    # ------------------------------------------------------------------------------ custody
+    def enter_pin(self, robot: str, pin: str, who: str | None = None) -> PinResult:
+        """A recipient (`who`; default: the operator) enters `pin` on `robot`'s touch screen.
+        The robot must be awaiting a recipient for its secure task at the station: the right PIN
+        authenticates (the task completes after its wait_time), a wrong one is rejected, and the
+        last wrong one (`fsm.custody.MAX_PIN_TRIES`) sends the item back. A PIN that is not 4-8
+        digits is refused (`TaskRejected`) and not counted."""
+        with self._lock:
+            robot = check_robot(self._config, robot)
+            task = self._ongoing[robot]
+            if task is None or not self._custody.awaiting(task):
+                raise TaskRejected(f"{robot} is not awaiting a recipient", field="robot")
+            pin = check_pin(pin)
+            who = self.operator if who is None else who
+            if not isinstance(who, str) or not who.strip():
+                raise TaskRejected(f"must be a non-empty name, got {who!r}", field="who")
+            change = TaskChange(self._clock(), who)
+            result = self._custody.enter_pin(change, task, pin, who)
+            self._commit(change)
+            return result
+
+    def awaiting_recipient(self, robot: str) -> bool:
+        """Whether `robot` stands at the station of its secure task, waiting for the PIN."""
+        with self._lock:
+            return self._custody.awaiting(self._ongoing[check_robot(self._config, robot)])
+
+    def set_station_locator(self, locate: StationLocator | None) -> None:
+        """Where a robot is, as a station id: a secure task is loaded there when it starts."""
+        self._custody.locate = locate
 
     def reprioritise(self, task_id: int, priority: int) -> Task:
         """Change the priority of a pending task (it moves to the back of its new priority) or of
@@ -587,7 +638,8 @@ class TaskManager:
             if current is not None:
                 raise ValueError(f"robot {robot} is already running task {current.id}")
             change = TaskChange(self._clock(), None)
-            self._planner.started(change, task, queue)
+            self._planner.started(change, task, queue, self._custody.origin_for(task))
+            self._custody.loaded(change, task)
             self._commit(change)
             return task.copy()
 
@@ -597,6 +649,7 @@ class TaskManager:
             task = check_notified(self._tasks, task_id, TaskStatus.ONGOING)
             change = TaskChange(self._clock(), None)
             self._planner.arrived(change, task)
+            self._custody.arrived(change, task)
             self._commit(change)
             return task.copy()
 
@@ -605,7 +658,28 @@ class TaskManager:
         with self._lock:
             task = check_notified(self._tasks, task_id, TaskStatus.ONGOING)
             change = TaskChange(self._clock(), None)
+            self._custody.delivered(change, task)
             self._planner.executed(change, task)
+            self._commit(change)
+            return task.copy()
+
+    def notify_return(self, task_id: int, reason: str) -> Task:
+        """The robot gives up waiting for the recipient of its loaded secure task (`reason`):
+        it takes the item back to where it was loaded ("returning")."""
+        with self._lock:
+            task = check_notified(self._tasks, task_id, TaskStatus.ONGOING)
+            change = TaskChange(self._clock(), None)
+            self._custody.send_back(change, task, str(reason))
+            self._commit(change)
+            return task.copy()
+
+    def notify_returned(self, task_id: int) -> Task:
+        """The robot is back at the origin of its returning task: ongoing -> returned (the
+        drawer stays locked)."""
+        with self._lock:
+            task = check_notified(self._tasks, task_id, TaskStatus.ONGOING)
+            change = TaskChange(self._clock(), None)
+            self._custody.returned(change, task)
             self._commit(change)
             return task.copy()
 

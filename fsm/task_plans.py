@@ -48,6 +48,8 @@ class TaskPlanner:
         current = ongoing_version if ongoing_version is not None else ongoing
         if top_pending <= current.priority:
             return
+        if current.secure and current.origin is not None:
+            return  # a loaded secure task is never preempted: its item is in the robot's drawer
         version = dataclasses.replace(current, status=TaskStatus.PENDING, started_at=None,
                                       arrived_at=None)
         seq = self._queues[robot].next_front_seq()
@@ -130,11 +132,12 @@ class TaskPlanner:
                 self.preemption(change, robot, top.priority, version,
                                 f"preempted by task {top.id}", preempt)
 
-    def started(self, change: TaskChange, task: Task, queue: RobotQueue) -> None:
-        """The pending `task` leaves `queue` and becomes its robot's ongoing task."""
+    def started(self, change: TaskChange, task: Task, queue: RobotQueue, origin: str | None = None) -> None:
+        """The pending `task` leaves `queue` and becomes its robot's ongoing task (a secure one
+        loaded at `origin`, if given)."""
         robot = task.robot_name
-        version = dataclasses.replace(task, status=TaskStatus.ONGOING,
-                                      started_at=change.time_s, arrived_at=None)
+        version = dataclasses.replace(task, status=TaskStatus.ONGOING, started_at=change.time_s,
+                                      arrived_at=None, origin=origin or task.origin)
         change.updates[task.id] = (version, None)
         change.event("started", robot, version)
 

@@ -9,7 +9,7 @@ stations:                 # x, y in metres in the map frame; yaw in radians (opt
 robots:
   - {name: tiago_1, model: tiago_base, start: pharmacy}             # start at a station
   - {name: ridgeback, model: ridgeback, start: {x: 1.0, y: 2.0, yaw: 0.0}}
-task_types: [delivery, pickup, medication]
+task_types: [delivery, pickup, {name: medication, secure: true}]   # secure: chain of custody (fsm.custody)
 ```
 
 Every mistake raises `ConfigError` naming the file, the line and the field (`stations[2].x`,
@@ -22,9 +22,9 @@ from __future__ import annotations
 
 import importlib.resources
 import os
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, TypeVar
 
 from fsm.config.errors import clip, field_path
 from fsm.config.limits import MAX_SCENARIO_ROBOTS, MAX_STATIONS
@@ -56,10 +56,14 @@ __all__ = [
     "load_task_types",
     "load_fleet_config",
     "bundled_task_types",
+    "parse_secure_task_types",
+    "load_secure_task_types",
+    "bundled_secure_task_types",
     "BUNDLED_TASK_TYPES_RESOURCE",
 ]
 
 PathLike = str | os.PathLike[str]
+_T = TypeVar("_T")
 
 BUNDLED_TASK_TYPES_RESOURCE = ("resources.fleet", "task_types.yaml")
 
@@ -101,6 +105,7 @@ class FleetConfig:
     stations: dict[str, Station]
     robots: dict[str, RobotSpec]
     task_types: tuple[str, ...]
+    secure_task_types: frozenset[str] = frozenset()  # their tasks need a recipient PIN (fsm.custody)
 
     def start_pose(self, robot: str) -> StartPose:
         """The robot's start as a pose (a station start takes the station's position and yaw)."""
@@ -234,18 +239,38 @@ def parse_robots(data: Any, file: PathLike | None = None,
 
 
 def parse_task_types(data: Any, file: PathLike | None = None) -> tuple[str, ...]:
-    """Task types from loaded YAML: a list of unique non-empty strings (or `{task_types: [...]}`)."""
+    """Task type names from loaded YAML: a list of unique non-empty names, each a string or a
+    mapping `{name: ..., secure: true}` (or `{task_types: [...]}` around the list)."""
+    return tuple(name for name, _ in _task_type_entries(data, file))
+
+
+def parse_secure_task_types(data: Any, file: PathLike | None = None) -> frozenset[str]:
+    """The task types marked `secure: true` (see `parse_task_types`)."""
+    return frozenset(name for name, secure in _task_type_entries(data, file) if secure)
+
+
+def _task_type_entries(data: Any, file: PathLike | None) -> list[tuple[str, bool]]:
     items = data if isinstance(data, list) else _top_list(data, "task_types", file)
     if not items:
         raise config_error("must list at least one task type", file=file, field="task_types",
                            line=line_of(items))
     seen: dict[str, int | None] = {}
+    out = []
     for i, value in enumerate(items):
         field = field_path("task_types", i)
         line = line_of(items, i)
+        secure = False
+        if isinstance(value, Mapping):
+            reject_unknown_keys(value, ("name", "secure"), file, field)
+            secure_value = value.get("secure", False)
+            if not isinstance(secure_value, bool):
+                raise config_error(f"must be true or false, got {describe(secure_value)}", file=file,
+                                   field=field_path(field, "secure"), container=value, key="secure")
+            secure = secure_value
+            value = require_str(value, "name", file, field)
         if not isinstance(value, str):
-            raise config_error(f"must be a string, got {describe(value)}", file=file, field=field,
-                               line=line)
+            raise config_error(f"must be a string, got {describe(value)} (or {{name: ..., secure: true}})",
+                               file=file, field=field, line=line)
         if not value.strip() or value != value.strip():
             raise config_error(f"must be a non-empty name without surrounding spaces, got "
                                f"{describe(value)}", file=file, field=field, line=line)
@@ -253,7 +278,8 @@ def parse_task_types(data: Any, file: PathLike | None = None) -> tuple[str, ...]
             raise config_error(f"duplicate task type {value!r} (first on line {seen[value]})",
                                file=file, field=field, line=line)
         seen[value] = line
-    return tuple(items)
+        out.append((value, secure))
+    return out
 
 
 # --------------------------------------------------------------------------- files
@@ -274,12 +300,26 @@ def load_task_types(path: PathLike) -> tuple[str, ...]:
     return parse_task_types(load_yaml(path), os.fspath(path))
 
 
-def bundled_task_types() -> tuple[str, ...]:
-    """The task types shipped in `resources/fleet/task_types.yaml`."""
+def load_secure_task_types(path: PathLike) -> frozenset[str]:
+    """The secure task types of a task types YAML file."""
+    return parse_secure_task_types(load_yaml(path), os.fspath(path))
+
+
+def _bundled(load: Callable[[PathLike], _T]) -> _T:
     package, name = BUNDLED_TASK_TYPES_RESOURCE
     resource = importlib.resources.files(package).joinpath(name)
     with importlib.resources.as_file(resource) as path:
-        return load_task_types(path)
+        return load(path)
+
+
+def bundled_task_types() -> tuple[str, ...]:
+    """The task types shipped in `resources/fleet/task_types.yaml`."""
+    return _bundled(load_task_types)
+
+
+def bundled_secure_task_types() -> frozenset[str]:
+    """The secure ones of the task types shipped in `resources/fleet/task_types.yaml`."""
+    return _bundled(load_secure_task_types)
 
 
 def load_fleet_config(stations_path: PathLike, robots_path: PathLike,
@@ -287,6 +327,8 @@ def load_fleet_config(stations_path: PathLike, robots_path: PathLike,
     """Stations, robots (station starts checked) and task types (None: the bundled list)."""
     stations = load_stations(stations_path)
     robots = load_robots(robots_path, stations)
-    task_types = bundled_task_types() if task_types_path is None else load_task_types(task_types_path)
-    return FleetConfig(stations=stations, robots=robots, task_types=task_types)
-
+    if task_types_path is None:
+        return FleetConfig(stations=stations, robots=robots, task_types=bundled_task_types(),
+                           secure_task_types=bundled_secure_task_types())
+    return FleetConfig(stations=stations, robots=robots, task_types=load_task_types(task_types_path),
+                       secure_task_types=load_secure_task_types(task_types_path))

@@ -13,7 +13,14 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from fsm.config.errors import ConfigError
-from fsm.config.fleet_config import FleetConfig, RobotSpec, StartPose, Station, bundled_task_types
+from fsm.config.fleet_config import (
+    FleetConfig,
+    RobotSpec,
+    StartPose,
+    Station,
+    bundled_secure_task_types,
+    bundled_task_types,
+)
 from sim.maps.map_loader import LoadedMap, load_map
 from sim.maps.occupancy_grid import OccupancyGrid
 from sim.robots.robot_model import RobotModel, load_robot_model
@@ -35,6 +42,7 @@ class WorldInfo:
     robot_models: dict[str, RobotModel]  # robot name -> its model
     start_poses: dict[str, tuple[float, float, float]]  # robot name -> (x_m, y_m, yaw_rad)
     task_types: tuple[str, ...]
+    secure_task_types: frozenset[str] = frozenset()  # their tasks need a recipient PIN (fsm.custody)
     physics_dt_s: float = 0.0
     state_graph: dict[str, Any] = field(default_factory=dict)
     parking: dict[str, Station] = field(default_factory=dict)  # the map's parking spots
@@ -46,7 +54,7 @@ class WorldInfo:
 
     def fleet_config(self, robots: tuple[RobotSpec, ...]) -> FleetConfig:
         return FleetConfig(stations=dict(self.stations), robots={r.name: r for r in robots},
-                           task_types=self.task_types)
+                           task_types=self.task_types, secure_task_types=self.secure_task_types)
 
 
 def _rooms_of(loaded: LoadedMap) -> tuple[tuple[str, float, float, float, float], ...]:
@@ -119,6 +127,7 @@ def resolve_world(scenario: Scenario) -> WorldInfo:
     homes = _homes(scenario, stations, loaded.parking, starts)
     return WorldInfo(name=scenario.name, grid=grid, rooms=_rooms_of(loaded), stations=stations,
                      robot_models=models, start_poses=starts, task_types=bundled_task_types(),
+                     secure_task_types=bundled_secure_task_types(),
                      parking=dict(loaded.parking), homes=homes)
 
 
