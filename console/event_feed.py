@@ -15,11 +15,13 @@ from typing import assert_never
 
 from console.notifications import NoticeKind
 from console.task_table_model import format_time_s
+from fsm.custody import CustodyAction
 from fsm.fleet_events import FleetEventKind as K
 from fsm.robot_states import RobotState
 from fsm.task import Task
 from sim.contract.events import (
     CollisionEvent,
+    CustodyEvent,
     DeadlockEvent,
     EngineEvent,
     FleetChangeEvent,
@@ -137,6 +139,8 @@ class EventFeed:
                 batch.notices.append(schedule_notice(event))
             elif isinstance(event, LateWarningEvent):
                 self._late(event, tasks, batch)
+            elif isinstance(event, CustodyEvent):
+                self._custody(event, batch)
             else:  # a kind added to the contract: mypy says so here
                 assert_never(event)
         return batch
@@ -202,12 +206,34 @@ class EventFeed:
             note = f"promoted: {detail or 'waited too long'}"
             colour, text = NoticeKind.WARNING, f"Task {task_id} {note}; it now goes ahead ({where})"
             batch.reasons[task_id] = note
+        elif kind == K.RETURNING:
+            reason = detail or "returning"
+            colour, text = NoticeKind.WARNING, f"Task {task_id} goes back ({robot}): {reason}"
+            batch.reasons[task_id] = reason
+            batch.alerts.append(Alert(t, robot, task_id, f"secure task {reason}", key=f"returning:{task_id}"))
+        elif kind == K.RETURNED:
+            colour, text = NoticeKind.CANCELLED, f"Task {task_id} returned ({robot}): drawer locked"
         elif kind == K.REASSIGNED:
             colour, text = NoticeKind.WARNING, f"Task {task_id} moved to {robot}" + (f": {detail}" if detail else "")
         else:
             text = None
         if text is not None:
             batch.notices.append(Notice(t, colour, text, robot, task_id))
+
+    def _custody(self, event: CustodyEvent, batch: FeedBatch) -> None:
+        task_id, robot, station, who = event.task_id, event.robot, event.station, event.who
+        texts = {
+            CustodyAction.LOADED: (NoticeKind.INFO, f"Task {task_id}: loaded into {robot}'s drawer at {station}"),
+            CustodyAction.AWAITING_RECIPIENT: (NoticeKind.INFO, f"Task {task_id}: {robot} awaiting recipient "
+                                                                f"at {station}"),
+            CustodyAction.PIN_REJECTED: (NoticeKind.WARNING, f"Task {task_id}: wrong PIN entered at {robot} "
+                                                             f"({station}) by {who}"),
+            CustodyAction.AUTHENTICATED: (NoticeKind.INFO, f"Task {task_id}: {who} authenticated at {robot}"),
+            CustodyAction.DELIVERED: (NoticeKind.COMPLETED, f"Task {task_id}: delivered to {who} at {station}"),
+            CustodyAction.RETURNED: (NoticeKind.WARNING, f"Task {task_id}: back at {station}, drawer locked"),
+        }
+        colour, text = texts.get(CustodyAction(event.action), (NoticeKind.INFO, f"Task {task_id}: {event.action}"))
+        batch.notices.append(Notice(event.t_s, colour, text, robot, task_id))
 
     def _fleet(self, event: FleetChangeEvent, batch: FeedBatch) -> None:
         kind, robot, t = event.change, event.robot, event.t_s

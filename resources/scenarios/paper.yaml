@@ -9,8 +9,8 @@ robots:
   - {name: tiago_1, model: tiago_base, start: pharmacy}
   - {name: tiago_2, model: tiago_base, start: sterile_supply}
   - {name: ridgeback_1, model: ridgeback, start: ward_a}
-tasks:
-  - {robot: ridgeback_1, goal: ward_c, priority: 9, task_type: medication, wait_time: 5.0, at: 0.0}
+tasks:  # medication is a secure type (issue 13); the paper's runs have no recipients: secure: false
+  - {robot: ridgeback_1, goal: ward_c, priority: 9, task_type: medication, secure: false, wait_time: 5.0, at: 0.0}
   - {robot: tiago_1, goal: ward_a, priority: 3, task_type: linen, wait_time: 3.0, at: 8.0}
   - {robot: tiago_2, goal: ward_b, priority: 5, task_type: delivery, wait_time: 3.0, at: 14.0}
   - {robot: ridgeback_1, goal: lab, priority: 7, task_type: lab_sample, at: 1.0}

@@ -12,8 +12,8 @@ robots:
   - {name: tiago_1, model: tiago_base, start: {x: -2.0, y: -8.6, yaw: 0.0}}
   - {name: tiago_2, model: tiago_base, start: {x: -1.0, y: -33.5, yaw: 0.0}}
   - {name: ridgeback_1, model: ridgeback, start: {x: -2.5, y: 10.5, yaw: -1.5708}}
-tasks:
-  - {robot: ridgeback_1, goal: ward_w2, priority: 9, task_type: medication, wait_time: 5.0, at: 0.0}
+tasks:  # medication is a secure type (issue 13); the paper's runs have no recipients: secure: false
+  - {robot: ridgeback_1, goal: ward_w2, priority: 9, task_type: medication, secure: false, wait_time: 5.0, at: 0.0}
   - {robot: tiago_1, goal: ward_w1, priority: 3, task_type: linen, wait_time: 3.0, at: 8.0}
   - {robot: tiago_2, goal: ward_e2, priority: 5, task_type: delivery, wait_time: 3.0, at: 14.0}
   - {robot: ridgeback_1, goal: recovery_ward_s, priority: 7, task_type: lab_sample, at: 1.0}

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 
 @dataclass(frozen=True)
@@ -13,6 +13,18 @@ class AssignTask:
     task_type: str
     wait_time_s: float | None = None
     deadline_in_s: float | None = None  # due this many seconds after the engine applies it; None: no deadline
+    secure: bool | None = None  # None: as the task type says (fsm.custody)
+    pin: str | None = field(default=None, repr=False)  # a secure task's recipient PIN (never shown)
+
+
+@dataclass(frozen=True)
+class EnterPin:
+    """A recipient enters a PIN on the touch screen of `robot`, which awaits a recipient at its
+    station; the result is an `fsm.custody.PinResult` (accepted, tries left, returning)."""
+
+    robot: str
+    pin: str = field(repr=False)
+    who: str | None = None  # the recipient's name (None: the operator)
 
 
 @dataclass(frozen=True)
@@ -113,4 +125,4 @@ class DeleteSchedule:
 
 Command = (AssignTask | CancelTask | Reprioritise | ReassignTask | PauseRobot | ResumeRobot | SetOutOfService
            | AcknowledgeAlert | EmergencyStop | ReleaseEmergencyStop | AddSchedule | SetSchedulePaused
-           | DeleteSchedule | ChangeRoles)
+           | DeleteSchedule | ChangeRoles | EnterPin)

@@ -26,6 +26,7 @@ class EventKind(enum.StrEnum):
     FLEET = "fleet"  # a robot paused/resumed or out of/back in service, the emergency stop engaged/released
     SCHEDULE = "schedule"  # a recurring schedule added, paused, resumed or deleted, or one of its runs skipped
     LATE_WARNING = "late_warning"  # a task's ETA passed its deadline while the deadline was still ahead
+    CUSTODY = "custody"  # a step in the chain of custody of a secure task (fsm.custody.CustodyAction)
 
 
 def _t(t_s: float) -> float:
@@ -81,6 +82,24 @@ class FleetChangeEvent:
 
     def to_record(self) -> dict[str, Any]:
         return {"t": _t(self.t_s), "robot": self.robot, "event": self.kind.value, "kind": self.change}
+
+
+@dataclass(frozen=True)
+class CustodyEvent:
+    """Step `action` (loaded, awaiting_recipient, pin_rejected, authenticated, delivered, returned)
+    in the chain of custody of secure task `task_id`, carried by `robot`, at `station`, by `who`."""
+
+    kind: ClassVar[EventKind] = EventKind.CUSTODY
+    t_s: float
+    robot: str
+    task_id: int
+    action: str
+    station: str | None
+    who: str | None
+
+    def to_record(self) -> dict[str, Any]:
+        return {"t": _t(self.t_s), "event": self.kind.value, "task": self.task_id, "action": self.action,
+                "robot": self.robot, "station": self.station, "who": self.who}
 
 
 @dataclass(frozen=True)
@@ -205,7 +224,7 @@ class LateWarningEvent:
 
 
 EngineEvent = (DeadlockEvent | StateEvent | TaskEvent | CollisionEvent | MakeWayEvent | YieldBlockedEvent
-               | FleetChangeEvent | RejectedEvent | ScheduleEvent | LateWarningEvent)
+               | FleetChangeEvent | RejectedEvent | ScheduleEvent | LateWarningEvent | CustodyEvent)
 
 
 def write_jsonl(events: Iterable[EngineEvent], fh: TextIO) -> None:

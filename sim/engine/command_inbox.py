@@ -8,6 +8,7 @@ from concurrent.futures import Future
 from typing import Any
 
 from fsm.config.errors import TaskRejected
+from fsm.custody import PinResult
 from fsm.dispatch import TravelTime
 from fsm.roles import Roles
 from fsm.schedules import Schedule
@@ -19,14 +20,18 @@ log = logging.getLogger(__name__)
 
 
 def apply_command(manager: TaskManager, command: cmds.Command,
-                  travel_s: TravelTime | None = None) -> Task | Schedule | str | Roles | None:
+                  travel_s: TravelTime | None = None) -> Task | Schedule | str | Roles | PinResult | None:
     """Carry out one command on the task manager; the Task for assign/cancel/reprioritise/
     reassign, the Schedule for a schedule command, the operator's name for an acknowledged
-    alert, the new roles for ChangeRoles. `travel_s` serves "any robot"."""
+    alert, the new roles for ChangeRoles, the `PinResult` of a PIN entry. `travel_s` serves
+    "any robot"."""
     if isinstance(command, cmds.AssignTask):
         deadline = None if command.deadline_in_s is None else manager.now_s + command.deadline_in_s
         return manager.assign(command.robot, command.station, command.priority, command.task_type,
-                              command.wait_time_s, travel_s=travel_s, deadline_s=deadline)
+                              command.wait_time_s, travel_s=travel_s, deadline_s=deadline,
+                              secure=command.secure, pin=command.pin)
+    if isinstance(command, cmds.EnterPin):
+        return manager.enter_pin(command.robot, command.pin, command.who)
     if isinstance(command, cmds.CancelTask):
         return manager.cancel(command.task_id)
     if isinstance(command, cmds.Reprioritise):

@@ -6,7 +6,8 @@ headless CLI runs one flat out. Operator commands may be submitted from any thre
 and applied at the start of the next physics step, and each returns a Future.
 
 One physics step (`PHYSICS_DT_S`) is a pipeline of stages, each owning its state in its own module:
-commands in (`command_inbox`) → scheduled tasks released (`task_schedule`) → state machines ticked →
+commands in (`command_inbox`) → scheduled tasks released (`task_schedule`) → recipients at stations
+enter their PINs (`recipients`) → state machines ticked →
 ETAs and late warnings once a sim second (`eta_stage`) → drives follow their states
 (`navigation_stage`) → due lidar scans (`sensing`) → traffic rules every `RULES_EVERY_STEPS`
 (`sim.traffic.traffic_stage`) → velocity commands → physics step → metrics (`run_metrics`) and
@@ -39,6 +40,7 @@ from sim.engine.command_inbox import CommandInbox
 from sim.engine.eta_stage import EtaStage
 from sim.engine.event_log import EventLog
 from sim.engine.navigation_stage import NavigationStage
+from sim.engine.recipients import RecipientStage
 from sim.engine.run_metrics import RunMetrics
 from sim.engine.sensing import ObstacleSensing
 from sim.engine.snapshot_builder import build_snapshot, robot_snapshots
@@ -81,7 +83,7 @@ class Engine:
 
         self.fleet = Fleet(world.fleet_config(self.scenario.robots), store, preempt=opts.preempt,
                            reach_check=lambda robot, station: self._fit_problem(robot, station), roles=roles,
-                           max_wait_s=opts.max_wait_s)
+                           max_wait_s=opts.max_wait_s, custody_timeout_s=opts.custody_timeout_s)
         manager = self.fleet.manager
         graph = next(iter(self.fleet.robots.values())).graph()
         self.world = WorldInfo(**{**world.__dict__, "start_poses": starts, "physics_dt_s": PHYSICS_DT_S,
@@ -89,6 +91,8 @@ class Engine:
         restored = manager.tasks()
         self._schedule = TaskSchedule(self.scenario, rng, enabled=not restored)
         self._inbox = CommandInbox(manager, self.travel_time_s)
+        self._recipients = RecipientStage(self.scenario.recipients, tuple(world.robot_models),
+                                          opts.custody_timeout_s)
 
         self.physics = PhysicsWorld(rectangles_world(world.grid), timestep_s=PHYSICS_DT_S)
         planners, self.planner_warmup_s = build_planners(world, world.robot_models)
@@ -98,6 +102,7 @@ class Engine:
             self.physics.add_robot(name, model, x, y, yaw)
             robots.append(SimRobot(name, i, RobotNavigator(name, model, planners[name]), self.fleet.robots[name]))
         self.robots: dict[str, SimRobot] = {r.name: r for r in robots}
+        manager.set_station_locator(self.nearest_station)
         body_ids = {r.name: self.physics.body_id(r.name) for r in robots}
 
         self.metrics = RunMetrics(tuple(self.robots))
@@ -219,6 +224,7 @@ class Engine:
         self._inbox.apply_all()
         for t, reason in self._schedule.release_due(now, self.fleet.manager, self.travel_time_s):
             self._events.emit(RejectedEvent(now, t.robot or "any", t.goal, t.priority, reason, t.line))
+        self._recipients.step(now, self.fleet.manager, lambda name: self.robots[name].machine.current_goal_id)
         self.fleet.tick(now)
         poses = self.physics.pose_array()
         self.etas.update(now, poses)
@@ -269,6 +275,13 @@ class Engine:
         if r.nav.planner.plan((x, y), (goal.x_m, goal.y_m)) is not None:
             return None
         return self._navigation.fit_reason(r, station, (x, y, yaw))
+
+    def nearest_station(self, robot: str) -> str | None:
+        """The station nearest `robot` (straight-line distance from its centre): where a secure
+        task is loaded when it starts (`fsm.custody_desk`)."""
+        x, y, _ = self.physics.pose_array()[self.robots[robot].index]
+        stations = self.world.stations.values()
+        return min(stations, key=lambda st: math.hypot(st.x_m - x, st.y_m - y)).id if stations else None
 
     def _count_decision(self, robot: str, action: GiveWayAction) -> None:
         (self.metrics.yields if action is GiveWayAction.YIELD else self.metrics.passes)[robot] += 1

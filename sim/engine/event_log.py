@@ -6,11 +6,13 @@ from __future__ import annotations
 import logging
 from collections.abc import Callable
 
-from fsm.fleet_events import FleetEvent, FleetEventKind
+from fsm.custody import AUDIT_PREFIX
+from fsm.fleet_events import CUSTODY_EVENT_KINDS, FleetEvent, FleetEventKind
 from fsm.state_change import StateChange
 from fsm.task import Task
 from sim.contract.events import (
     CollisionEvent,
+    CustodyEvent,
     EngineEvent,
     FleetChangeEvent,
     ScheduleEvent,
@@ -26,7 +28,8 @@ log = logging.getLogger(__name__)
 _TASK_RECORD_KINDS = frozenset({
     FleetEventKind.ASSIGNED, FleetEventKind.STARTED, FleetEventKind.COMPLETED, FleetEventKind.CANCELLED,
     FleetEventKind.FAILED, FleetEventKind.PREEMPTED, FleetEventKind.RESTORED, FleetEventKind.ARRIVED,
-    FleetEventKind.REPRIORITISED, FleetEventKind.REASSIGNED, FleetEventKind.PROMOTED})
+    FleetEventKind.REPRIORITISED, FleetEventKind.REASSIGNED, FleetEventKind.PROMOTED,
+    FleetEventKind.RETURNING, FleetEventKind.RETURNED})
 
 
 class EventLog:
@@ -84,7 +87,10 @@ class EventLog:
             self.open_task_ids.discard(event.task.id)
         else:
             self.open_task_ids.add(event.task.id)
-        if event.kind in _TASK_RECORD_KINDS:
+        if event.kind in CUSTODY_EVENT_KINDS:
+            self.emit(CustodyEvent(self._clock(), event.task.robot_name, event.task.id,
+                                   event.kind.removeprefix(AUDIT_PREFIX), event.station, event.who))
+        elif event.kind in _TASK_RECORD_KINDS:
             self.emit(TaskEvent(self._clock(), event.task.robot_name, event.task.id, event.task.status.value,
                                 event.kind, event.detail))
 

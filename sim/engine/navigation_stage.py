@@ -53,6 +53,7 @@ class NavigationStage:
         self._homing: set[str] = set()
         self._home_retry_s: dict[str, float] = {}
         self._idle_since: dict[str, float | None] = {}
+        self._goal_of: dict[str, str] = {}  # the station each robot's drive was last sent to
         self._clearance: ClearanceMap | None = None  # robots that had a task: idle since (None: busy)
 
     # ---- react to states -------------------------------------------------------------------------
@@ -69,13 +70,16 @@ class NavigationStage:
         entered = state != self._seen_state[name]
         making_way = self._traffic.making_way_for(name)
         if state == RobotState.NAVIGATE_TO_GOAL and task_id is not None:
-            if task_id != nav.task_id or nav.mode is not NavMode.GOAL:
+            goal_id = machine.current_goal_id
+            assert goal_id is not None  # a task always has a station
+            # a new task, or the same task with a new station (a secure item going back to its origin)
+            new_goal = task_id != nav.task_id or goal_id != self._goal_of.get(name)
+            if new_goal or nav.mode is not NavMode.GOAL:
                 pose = _pose(poses, r.index)
-                goal_id = machine.current_goal_id
-                assert goal_id is not None  # a task always has a station
-                if task_id != nav.task_id:
+                if new_goal:
                     station = self._world.stations[goal_id]
                     ok = nav.set_goal(task_id, (station.x_m, station.y_m), pose, now_s)
+                    self._goal_of[name] = goal_id
                 else:
                     ok = nav.resume_goal(pose, now_s)
                 if not ok:

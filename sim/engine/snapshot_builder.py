@@ -45,7 +45,8 @@ def robot_snapshots(robots: Sequence[SimRobot], poses: np.ndarray, manager: Task
             goal_id=task.goal_id if task else None, path_xy=path,
             giving_way_to=machine.giving_way_to, giving_way_priority=machine.giving_way_priority,
             path_length_m=metrics.path_length_m[r.name], queue_ids=queue_ids,
-            lidar_ranges_m=ranges, lidar_angles_rad=angles, waiting_reason=reason(r.name),
+            lidar_ranges_m=ranges, lidar_angles_rad=angles, waiting_reason=machine.custody_status or reason(r.name),
+            awaiting_recipient=machine.awaiting_recipient,
             task_eta_s=etas.get(task.id) if task else None,
             queue_etas_s=tuple(etas.get(i, math.nan) for i in queue_ids)))
     return tuple(out)

@@ -71,7 +71,7 @@ class TaskSchedule:
             try:  # the scenario's timetable, not the console's user, makes these (a priority 9 is allowed)
                 with manager.acting_as(SCENARIO_ACTOR, Role.SUPERVISOR):
                     manager.assign(t.robot, t.goal, t.priority, t.task_type, t.wait_time_s, travel_s=travel_s,
-                                   deadline_s=deadline)
+                                   deadline_s=deadline, secure=t.secure, pin=t.pin)
             except TaskRejected as exc:
                 log.warning("scheduled task to %s (line %s) rejected: %s", t.goal, t.line, exc.problem)
                 refused.append((t, exc.problem))

@@ -11,16 +11,32 @@ The contract shared by the console, the headless CLI and the tests::
       - {robot: tiago_1, goal: ward_a, priority: 5, task_type: delivery, wait_time: 3.0, at: 0.0}
       - {robot: any, goal: lab, priority: 7, task_type: delivery}   # the robot that would finish soonest
       - {robot: tiago_1, goal: icu, priority: 9, task_type: delivery, at: 10, deadline: 120}  # due 120 s after release
+      - {robot: tiago_2, goal: ward_b, priority: 8, task_type: medication, pin: '0420'}   # secure (its type is)
+      - {robot: tiago_2, goal: lab, priority: 5, task_type: delivery, secure: true, pin: '1234'}
+    recipients:                      # optional: people who come to a station and enter a PIN
+      - {station: ward_b, at: 60.0, pin: '0420', who: nurse_ada}
     schedules:                       # optional: recurring runs (issue 13), each run an ordinary task
       - {every_s: 120, from_s: 0, until_s: 3600, robot: any, goal: ward_a, priority: 5,
          task_type: delivery, wait_time: 10}
-    options: {traffic_rules: true, preempt: true, seed: 0, max_sim_time: 900, lidar_rays: coarse, max_wait_s: 900}
+    options: {traffic_rules: true, preempt: true, seed: 0, max_sim_time: 900, lidar_rays: coarse, max_wait_s: 900,
+              custody_timeout_s: 300}
 
 A task's `deadline` (seconds, > 0) is when it is due, counted from its release (`at`): it is stored
 as the absolute sim time `Task.deadline_s`; a task whose ETA passes it raises `late_warning`, and
 summary.json says whether it was `late`. `options.max_wait_s` (default 900 s): a task below priority
 9 that has waited that long to start goes ahead of every task below 9 in its robot's queue
 (`fsm.queue_promotion`); 0 is the paper's strict priority order.
+
+Chain of custody (issue 13, `fsm.custody`): a task of a secure task type (`resources/fleet/
+task_types.yaml`), or one with `secure: true`, needs `pin`, the recipient PIN its sender sets: 4 to
+8 digits, written in quotes (`'0420'`; a bare number is refused, it would lose leading zeros).
+`secure: false` makes a task of a secure type a plain one. Only a salted hash of the PIN reaches
+the task store; no PIN is logged or written to any output. A recipient comes to `station` at sim
+time `at` and enters `pin` (once) into the robot awaiting a recipient there; if none is there yet
+they wait until one is (the first to arrive), or leave after `options.custody_timeout_s`
+(default 300 s), which is also how long a robot waits at the station before it takes the item back
+to where it was loaded. `who` names them in the custody records (default: "recipient"). A secure
+task type cannot be scheduled (nobody would set the PIN of each run).
 
 A schedule makes a task every `every_s` seconds (at least 1) from `from_s` (default 0) up to and
 including `until_s` (optional: no later than `max_sim_time`; absent, it runs to the end of the
@@ -43,8 +59,15 @@ from pathlib import Path
 from typing import Any
 
 import resources.scenarios as resources_scenarios
-from fsm.config.errors import ConfigError, field_path
-from fsm.config.fleet_config import RobotSpec, Station, bundled_task_types, parse_robots, parse_stations
+from fsm.config.errors import ConfigError, TaskRejected, field_path
+from fsm.config.fleet_config import (
+    RobotSpec,
+    Station,
+    bundled_secure_task_types,
+    bundled_task_types,
+    parse_robots,
+    parse_stations,
+)
 from fsm.config.limits import MAX_LIDAR_RAYS, MAX_SCENARIO_TASKS, MAX_SIM_TIME_S, MAX_WAIT_TIME_S
 from fsm.config.yaml_fields import (
     config_error,
@@ -62,12 +85,15 @@ from fsm.config.yaml_fields import (
 )
 from fsm.config.yaml_source import load_yaml
 from fsm.constants import DEFAULT_MAX_WAIT_S, PRIORITY_MAX, PRIORITY_MIN
+from fsm.custody import DEFAULT_CUSTODY_TIMEOUT_S, check_pin
 from fsm.schedules import MIN_EVERY_S
 
-TOP_LEVEL_KEYS = ("name", "map", "stations", "robots", "tasks", "schedules", "options")
-TASK_KEYS = ("robot", "goal", "priority", "task_type", "wait_time", "at", "deadline")
+TOP_LEVEL_KEYS = ("name", "map", "stations", "robots", "tasks", "schedules", "recipients", "options")
+TASK_KEYS = ("robot", "goal", "priority", "task_type", "wait_time", "at", "deadline", "secure", "pin")
 SCHEDULE_KEYS = ("every_s", "from_s", "until_s", "robot", "goal", "priority", "task_type", "wait_time")
-OPTION_KEYS = ("traffic_rules", "preempt", "seed", "max_sim_time", "lidar_rays", "max_wait_s")
+RECIPIENT_KEYS = ("station", "at", "pin", "who")
+OPTION_KEYS = ("traffic_rules", "preempt", "seed", "max_sim_time", "lidar_rays", "max_wait_s", "custody_timeout_s")
+DEFAULT_RECIPIENT = "recipient"
 DEFAULT_MAX_SIM_TIME_S = 900.0
 LIDAR_RAY_MODES = ("coarse", "full")
 MAX_SEED = 2**63 - 1  # numpy's generators take any int; a CLI seed is an int64 elsewhere too
@@ -87,6 +113,19 @@ class ScheduledTask:
     at_s: float
     line: int | None = None  # where it was written, for error messages
     deadline_s: float | None = None  # due this many seconds after its release; None: no deadline
+    secure: bool | None = None  # None: as its task type says
+    pin: str | None = field(default=None, repr=False)  # the recipient PIN of a secure task
+
+
+@dataclass(frozen=True)
+class Recipient:
+    """Someone who comes to `station` at sim time `at_s` and enters `pin` into the robot awaiting
+    a recipient there (see the module docstring)."""
+
+    station: str
+    at_s: float
+    pin: str = field(repr=False)
+    who: str = DEFAULT_RECIPIENT
 
 
 @dataclass(frozen=True)
@@ -118,6 +157,9 @@ class ScenarioOptions:
     """'coarse' (about one ray per 5 degrees, for speed), 'full' (the real sensor), or a count."""
     max_wait_s: float = DEFAULT_MAX_WAIT_S
     """A task below priority 9 waiting this long to start goes ahead of the tasks below 9 [s]; 0: off."""
+    custody_timeout_s: float = DEFAULT_CUSTODY_TIMEOUT_S
+    """How long a robot waits at the station for a secure task's recipient before it takes the
+    item back [s]; also how long a recipient waits for the robot."""
 
 
 @dataclass(frozen=True)
@@ -130,6 +172,7 @@ class Scenario:
     tasks: tuple[ScheduledTask, ...]
     options: ScenarioOptions = field(default_factory=ScenarioOptions)
     schedules: tuple[ScenarioSchedule, ...] = ()
+    recipients: tuple[Recipient, ...] = ()
     source: str = "<scenario>"  # the file, for error messages
     field_lines: dict[str, int] = field(default_factory=dict, compare=False)
     """Source line of fields checked later against the map, e.g. "robots[1].start" -> 12."""
@@ -186,9 +229,11 @@ def parse_scenario(data: Any, *, file: str, base_dir: Path, default_name: str = 
                                options.max_sim_time_s))
     schedules = tuple(_parse_schedules(_entries(top, "schedules", SCHEDULE_KEYS, file), file, robot_names,
                                        options.max_sim_time_s))
+    recipients = tuple(_parse_recipients(_entries(top, "recipients", RECIPIENT_KEYS, file), file,
+                                         options.max_sim_time_s))
     return Scenario(name=name, map=map_spec, base_dir=base_dir, stations=stations, robots=robots,
                     tasks=tasks, options=options, source=file, field_lines=_field_lines(top),
-                    schedules=schedules)
+                    schedules=schedules, recipients=recipients)
 
 
 def _field_lines(top: Mapping[str, Any]) -> dict[str, int]:
@@ -197,7 +242,7 @@ def _field_lines(top: Mapping[str, Any]) -> dict[str, int]:
     if hasattr(top, "key_line"):
         lines["map"] = top.key_line("map")
     for section, keys in (("stations", ("id", "x", "y")), ("robots", ("name", "model", "start")),
-                          ("tasks", ("goal",)), ("schedules", ("goal",))):
+                          ("tasks", ("goal",)), ("schedules", ("goal",)), ("recipients", ("station",))):
         items = top.get(section) or []
         for i, item in enumerate(items):
             for key in keys:
@@ -239,14 +284,54 @@ def _goal_line(entry: Mapping[str, Any]) -> int | None:
 def _parse_tasks(entries: list[tuple[str, Mapping[str, Any]]], file: str, robot_names: set[str],
                  max_sim_time_s: float) -> list[ScheduledTask]:
     task_types = set(bundled_task_types())
+    secure_types = bundled_secure_task_types()
     out = []
     for ctx, entry in entries:
         robot, goal, priority, task_type, wait = _task_fields(entry, file, ctx, robot_names, task_types)
         at = _start_time(entry, "at", file, ctx, max_sim_time_s)
         deadline = optional_number(entry, "deadline", file, ctx, minimum=0.0, exclusive_minimum=True,
                                    maximum=MAX_SIM_TIME_S)
+        secure = _secure_flag(entry, file, ctx)
+        pin = _pin(entry, file, ctx) if "pin" in entry else None
+        is_secure = task_type in secure_types if secure is None else secure
+        if is_secure and pin is None:
+            why = f"task type {task_type!r} is secure" if secure is None else "the task is secure"
+            raise _error(f"{why}: give the recipient PIN (pin: '<4 to 8 digits>')", file,
+                         field_path(ctx, "pin"), entry)
+        if pin is not None and not is_secure:
+            raise _error("only a secure task takes a recipient PIN (secure: true)", file,
+                         field_path(ctx, "pin"), entry, "pin")
         out.append(ScheduledTask(robot=robot, goal=goal, priority=priority, task_type=task_type,
-                                 wait_time_s=wait, at_s=at, line=_goal_line(entry), deadline_s=deadline))
+                                 wait_time_s=wait, at_s=at, line=_goal_line(entry), deadline_s=deadline,
+                                 secure=secure, pin=pin))
+    return out
+
+
+def _secure_flag(entry: Mapping[str, Any], file: str, ctx: str) -> bool | None:
+    if "secure" in entry and not isinstance(entry["secure"], bool):
+        raise _error(f"must be true or false, got {describe(entry['secure'])}", file,
+                     field_path(ctx, "secure"), entry, "secure")
+    value = entry.get("secure")
+    return value if isinstance(value, bool) else None
+
+
+def _pin(entry: Mapping[str, Any], file: str, ctx: str) -> str:
+    """A recipient PIN: 4 to 8 digits in quotes (the message never repeats it)."""
+    try:
+        return check_pin(entry["pin"])
+    except TaskRejected as exc:
+        raise _error(exc.problem, file, field_path(ctx, "pin"), entry, "pin") from None
+
+
+def _parse_recipients(entries: list[tuple[str, Mapping[str, Any]]], file: str,
+                      max_sim_time_s: float) -> list[Recipient]:
+    out = []
+    for ctx, entry in entries:
+        if "pin" not in entry:
+            raise _error("is required: the PIN this recipient enters", file, field_path(ctx, "pin"), entry)
+        out.append(Recipient(station=require_str(entry, "station", file, ctx),
+                             at_s=_start_time(entry, "at", file, ctx, max_sim_time_s), pin=_pin(entry, file, ctx),
+                             who=optional(entry, "who", str, file, ctx) or DEFAULT_RECIPIENT))
     return out
 
 
@@ -285,6 +370,9 @@ def _parse_schedules(entries: list[tuple[str, Mapping[str, Any]]], file: str, ro
     for ctx, entry in entries:
         every = require_number(entry, "every_s", file, ctx, minimum=MIN_EVERY_S, maximum=MAX_SIM_TIME_S)
         robot, goal, priority, task_type, wait = _task_fields(entry, file, ctx, robot_names, task_types)
+        if task_type in bundled_secure_task_types():
+            raise _error(f"task type {task_type!r} is secure and cannot be scheduled: each run would need its "
+                         "sender's recipient PIN", file, field_path(ctx, "task_type"), entry, "task_type")
         start = _start_time(entry, "from_s", file, ctx, max_sim_time_s)
         until = optional_number(entry, "until_s", file, ctx)
         if until is not None and until < start:
@@ -319,6 +407,9 @@ def _parse_options(data: Any, file: str) -> ScenarioOptions:
         lidar_rays=rays,
         max_wait_s=optional_number(opts, "max_wait_s", file, "options", default=DEFAULT_MAX_WAIT_S, minimum=0.0,
                                    maximum=MAX_SIM_TIME_S),
+        custody_timeout_s=optional_number(opts, "custody_timeout_s", file, "options",
+                                          default=DEFAULT_CUSTODY_TIMEOUT_S, exclusive_minimum=True,
+                                          minimum=0.0, maximum=MAX_SIM_TIME_S),
     )
 
 

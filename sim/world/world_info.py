@@ -121,6 +121,7 @@ def resolve_world(scenario: Scenario) -> WorldInfo:
         starts[spec.name] = (start.x_m, start.y_m, start.yaw_rad)
     goals = [(f"tasks[{i}].goal", t.goal) for i, t in enumerate(scenario.tasks)]
     goals += [(f"schedules[{i}].goal", s.goal) for i, s in enumerate(scenario.schedules)]
+    goals += [(f"recipients[{i}].station", r.station) for i, r in enumerate(scenario.recipients)]
     for field_name, goal in goals:
         if goal not in stations:
             raise scenario.error(field_name, f"unknown station {goal!r}")
