@@ -30,6 +30,11 @@ def footprint_scale(footprint: tuple[str, float, float], px_per_m: float) -> flo
     return max(1.0, MIN_ROBOT_PX / across_px) if across_px > 0 else 1.0
 
 
+def robot_label(robot: RobotSnapshot) -> str:
+    """A robot's name on the map, with "awaiting recipient" while its secure task waits for the PIN."""
+    return f"{robot.name} · awaiting recipient" if robot.awaiting_recipient else robot.name
+
+
 class FleetItem(pg.GraphicsObject):  # type: ignore[misc]  # pyqtgraph is untyped (as in map_view)
     """Every robot as its true footprint (rectangle or circle) with a heading nose, coloured by state."""
 
@@ -107,12 +112,12 @@ class FleetItem(pg.GraphicsObject):  # type: ignore[misc]  # pyqtgraph is untype
             anchors = [t.map(QPointF(r.x_m, r.y_m)) for r in robots]
             view = self.plot_area_px() if self.plot_area_px is not None else (
                 QRectF(widget.rect()) if widget is not None else QRectF(-1e6, -1e6, 2e6, 2e6))
-            sizes = [label_size_px(metrics, r.name) for r in robots]
+            sizes = [label_size_px(metrics, robot_label(r)) for r in robots]
             spots = place_labels([(p, w, h) for p, (w, h) in zip(anchors, sizes, strict=False)], view, gap=LABEL_GAP_PX)
             self._name_spots = {r.name: None if spot is None else spot.translated(-p)
                                 for r, spot, p in zip(robots, spots, anchors, strict=False)}
             self.placed_names = [r.name for r, spot in zip(robots, spots, strict=False) if spot is not None]
-        draw_placed_labels(painter, [(r.x_m, r.y_m, r.name, None) for r in robots],
+        draw_placed_labels(painter, [(r.x_m, r.y_m, robot_label(r), None) for r in robots],
                      [self._name_spots.get(r.name) for r in robots],
                      self._font, QColor("#102027"), QColor(255, 255, 255, 225))
 

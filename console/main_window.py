@@ -36,6 +36,7 @@ from console.fleet_toolbar import FleetToolbar
 from console.map_panel import MapPanel
 from console.notifications import NoticeKind, NotificationLog
 from console.pending_commands import PendingCommands
+from console.pin_dialog import PIN_ACTION_TEXT, PinDialog
 from console.robot_tab import RobotTab
 from console.roles_dialog import RolesDialog
 from console.schedule_dialog import ScheduleDialog
@@ -55,6 +56,7 @@ from console.window_layout import (
     restore_splitters,
     save_layout,
 )
+from fsm.custody import PinResult
 from fsm.roles import Role, Roles
 from fsm.task import Task
 from sim.contract.commands import (
@@ -63,6 +65,7 @@ from sim.contract.commands import (
     ChangeRoles,
     Command,
     EmergencyStop,
+    EnterPin,
     ReleaseEmergencyStop,
 )
 from sim.contract.engine_api import EngineAPI
@@ -185,6 +188,12 @@ class MainWindow(QMainWindow):
         self.form.task_requested.connect(lambda cmd: self.submit(cmd, self.form))
         self.schedule_dialog.command_requested.connect(self._sender_for(self.schedule_dialog))
         self.schedules_action.triggered.connect(self.show_schedules)
+        self.pin_dialog = PinDialog(self)
+        self.pin_dialog.pin_entered.connect(lambda cmd: self.submit(cmd, self.pin_dialog))
+        self.pin_action = self.toolbar.addAction(PIN_ACTION_TEXT.replace("&", ""))
+        self.pin_action.setObjectName("pinAction")
+        self.pin_action.setToolTip("A robot's touch screen: the recipient of a secure task enters its PIN")
+        self.pin_action.triggered.connect(lambda: self.open_pin_dialog())
         self.toolbar.paused_changed.connect(self.controller.set_paused)
         self.toolbar.speed_changed.connect(self.controller.set_speed)
         self.toolbar.emergency_stop_changed.connect(self._on_estop_toggled)
@@ -275,6 +284,17 @@ class MainWindow(QMainWindow):
         self.schedule_dialog.raise_()
         self.schedule_dialog.activateWindow()
 
+    def open_pin_dialog(self, robot: str | None = None) -> PinDialog:
+        """Show the recipient's PIN dialog (with `robot` chosen, when it awaits a recipient)."""
+        if self.latest_snapshot is not None:
+            self.pin_dialog.set_robots(self.latest_snapshot.robots)
+        if robot is not None:
+            self.pin_dialog.choose_robot(robot)
+        self.pin_dialog.show()
+        self.pin_dialog.activateWindow()  # a dialog already open behind the window comes to the front
+        self.pin_dialog.pin_edit.setFocus()
+        return self.pin_dialog
+
     def robot_tab(self, name: str) -> RobotTab:
         return self.robot_tabs[name]
 
@@ -305,12 +325,14 @@ class MainWindow(QMainWindow):
         self.model.set_station_names({s.id: s.name for s in world.stations.values()})
         self.form.set_choices(robots, world.stations.values(), world.task_types)
         self.schedule_dialog.set_choices(robots, world.stations.values(), world.task_types)
+        self.form.set_secure_types(world.secure_task_types)
         self.tasks_view.set_robots(robots)
         graph = world.state_graph
         for name in robots:
             tab = RobotTab(name, self.model, graph, self)
             send = self._sender_for(tab)
             tab.command_requested.connect(send)
+            tab.pin_requested.connect(self.open_pin_dialog)
             for view in tab.task_views():
                 attach_task_menu(view, self._robot_names, send, self.model.task)
             self.robot_tabs[name] = tab
@@ -364,6 +386,7 @@ class MainWindow(QMainWindow):
             robot_tabs.set_out_of_service(self.robot_tabs, out)
             self.form.set_unavailable_robots(out)
         robot_tabs.show_robots(self.robot_tabs, snap.robots, snap.sim_time_s, self.tabs.currentWidget())
+        self.pin_dialog.set_robots(snap.robots)
         self.map.set_snapshot(snap)
         # the engine's state, unless the operator's request is on its way
         if not self._pending.emergency_stop_in_flight():
@@ -390,6 +413,8 @@ class MainWindow(QMainWindow):
             self.notifications.add(NoticeKind.INFO, f"Roles saved: {result.summary()}", self._now_s(), datetime.now())
             if isinstance(origin, RolesDialog):
                 origin.show_saved()
+        if isinstance(command, EnterPin) and isinstance(result, PinResult) and origin is self.pin_dialog:
+            self.pin_dialog.show_result(result)
 
     def _on_command_failed(self, command: Command, message: str) -> None:
         origin, key = self._pending.settle(command)
@@ -397,6 +422,8 @@ class MainWindow(QMainWindow):
             self.alerts.mark_failed(key)
         if origin is self.form:
             self.form.show_rejection(message)
+        elif origin is self.pin_dialog:
+            self.pin_dialog.show_error(message)
         elif isinstance(origin, RobotTab):
             origin.show_command_error(message)
         elif origin is self.schedule_dialog:

@@ -63,6 +63,8 @@ class RobotTab(QWidget):
 
     command_requested = Signal(object)
     """The operator asked for a command (PauseRobot, ResumeRobot, CancelTask, Reprioritise)."""
+    pin_requested = Signal(str)
+    """The recipient wants this robot's touch screen (the PIN dialog) for its secure task."""
 
     def __init__(self, name: str, model: TaskTableModel, state_graph: dict[str, Any],
                  parent: QWidget | None = None) -> None:
@@ -95,6 +97,13 @@ class RobotTab(QWidget):
         self.service_button.setCheckable(True)
         self.service_button.setToolTip(f"{name} takes no new task; its queued tasks are offered to the other robots")
         self._out_of_service = False
+        self.custody_label = self._named(QLabel(self), "robotCustodyLabel")
+        self.custody_label.setWordWrap(True)
+        self.custody_label.setStyleSheet("color: #6a1b9a; font-weight: bold;")
+        self.pin_button = self._named(QPushButton("Recipient PIN…", self), "robotPinButton")
+        self.pin_button.setToolTip(f"Open {name}'s touch screen: the recipient enters the PIN of its secure task")
+        self.pin_button.setEnabled(False)
+        self.pin_button.clicked.connect(lambda: self.pin_requested.emit(self.name))
 
         status_box = QGroupBox("State", self)
         grid = QGridLayout(status_box)
@@ -102,6 +111,7 @@ class RobotTab(QWidget):
         grid.addWidget(self.state_time_label, 1, 0)
         grid.addWidget(self.motion_label, 1, 1)
         grid.addWidget(self.giving_way_label, 2, 0, 1, 2)
+        grid.addWidget(self.custody_label, 3, 0, 1, 2)
         grid.setColumnStretch(1, 1)
         ongoing_box = QGroupBox("Ongoing task", self)
         ongoing_layout = QVBoxLayout(ongoing_box)
@@ -109,6 +119,7 @@ class RobotTab(QWidget):
         buttons = QHBoxLayout()
         buttons.addWidget(self.pause_button)
         buttons.addWidget(self.cancel_ongoing_button)
+        buttons.addWidget(self.pin_button)
         buttons.addStretch(1)
         ongoing_layout.addLayout(buttons)
         ongoing_layout.addWidget(self.service_button)
@@ -240,8 +251,17 @@ class RobotTab(QWidget):
             self.giving_way_label.setText(f"{verb} <b>{robot.giving_way_to}</b>{prio}")
         else:
             self.giving_way_label.setText("")
+        self._show_custody(robot)
         self._show_ongoing()
         self._refresh_queue()
+
+    def _show_custody(self, robot: RobotSnapshot) -> None:
+        """A secure task: awaiting its recipient (the PIN button is live), or going back locked."""
+        text = robot.waiting_reason if robot.waiting_reason and (
+            robot.awaiting_recipient or "drawer locked" in robot.waiting_reason) else ""
+        if self.custody_label.text() != text:
+            self.custody_label.setText(text)
+        self.pin_button.setEnabled(robot.awaiting_recipient)
 
     def track_tasks(self, tasks: Iterable[Task]) -> None:
         """Pick this robot's finished tasks out of a batch of task records."""

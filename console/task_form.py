@@ -1,5 +1,6 @@
 """The task form of the main tab (paper Fig. 1, left): robot, station, priority, type, wait time,
-an optional deadline (seconds from now, issue 13), Send.
+an optional deadline (seconds from now, issue 13), secure + recipient PIN (issue 13: ticked by
+itself for a secure task type; the PIN is masked and cleared once sent), Send.
 
 The form validates what it can (the wait time) and refuses inline, next to the field, without
 making a task; what only the engine can judge comes back as a `TaskRejected` message shown under
@@ -13,9 +14,10 @@ import re
 import time
 from collections.abc import Callable, Iterable, Sequence
 
-from PySide6.QtCore import Qt, Signal
-from PySide6.QtGui import QKeySequence, QShortcut, QStandardItemModel
+from PySide6.QtCore import QRegularExpression, Qt, Signal
+from PySide6.QtGui import QKeySequence, QRegularExpressionValidator, QShortcut, QStandardItemModel
 from PySide6.QtWidgets import (
+    QCheckBox,
     QComboBox,
     QFormLayout,
     QHBoxLayout,
@@ -31,6 +33,7 @@ from fsm.config.errors import clip
 from fsm.config.fleet_config import Station
 from fsm.config.limits import MAX_WAIT_TIME_S
 from fsm.constants import PRIORITY_MAX, PRIORITY_MIN
+from fsm.custody import PIN_MAX_DIGITS, PIN_MIN_DIGITS
 from fsm.task import Task
 from sim.contract.commands import AssignTask
 
@@ -127,6 +130,18 @@ class TaskForm(QWidget):
         self.deadline_edit.setPlaceholderText("blank: none")
         self.deadline_edit.setToolTip("Seconds from now by which the task must be done (a late one raises an alert)")
         self.deadline_edit.setClearButtonEnabled(True)
+        self.secure_check = QCheckBox("Secure: locked drawer, recipient PIN", self)
+        self.secure_check.setObjectName("taskSecureCheck")
+        self.secure_check.setToolTip("The drawer opens only for the PIN you set here (chain of custody)")
+        self.pin_edit = QLineEdit(self)
+        self.pin_edit.setObjectName("taskPinEdit")
+        self.pin_edit.setEchoMode(QLineEdit.EchoMode.Password)
+        self.pin_edit.setMaxLength(PIN_MAX_DIGITS)
+        self.pin_edit.setValidator(QRegularExpressionValidator(QRegularExpression(f"[0-9]{{0,{PIN_MAX_DIGITS}}}"),
+                                                               self.pin_edit))
+        self.pin_edit.setPlaceholderText(f"recipient PIN, {PIN_MIN_DIGITS}-{PIN_MAX_DIGITS} digits")
+        self.pin_edit.setEnabled(False)
+        self._secure_types: frozenset[str] = frozenset()
         self.send_button = QPushButton("Send", self)
         self.send_button.setObjectName("taskSendButton")
         self.send_button.setToolTip("Send the task (Enter)")
@@ -184,6 +199,10 @@ class TaskForm(QWidget):
             form.addRow(buddy, widget)
         self._form_layout = form
         form.addRow("", self.wait_error)
+        form.addRow(self.secure_check)
+        pin_buddy = QLabel("Recipient P&IN", self)
+        pin_buddy.setBuddy(self.pin_edit)
+        form.addRow(pin_buddy, self.pin_edit)
         layout = QVBoxLayout(self)
         self.title = QLabel("<b>New task</b>", self)
         self.title.setObjectName("taskFormTitle")
@@ -200,6 +219,8 @@ class TaskForm(QWidget):
         self.confirm_cancel.clicked.connect(self._drop_pending)
         self.wait_edit.textEdited.connect(self._clear_wait_error)
         self.deadline_edit.textEdited.connect(self._clear_wait_error)
+        self.secure_check.toggled.connect(self.pin_edit.setEnabled)
+        self.type_combo.currentIndexChanged.connect(self._type_changed)
         for key in (Qt.Key.Key_Return, Qt.Key.Key_Enter):  # Enter anywhere in the form sends
             shortcut = QShortcut(QKeySequence(key), self)
             shortcut.setContext(Qt.ShortcutContext.WidgetWithChildrenShortcut)
@@ -225,6 +246,14 @@ class TaskForm(QWidget):
         for t in task_types:
             self.type_combo.addItem(t, t)
         self.priority_combo.setCurrentIndex(self.priority_combo.findData(5))
+
+    def set_secure_types(self, task_types: Iterable[str]) -> None:
+        """The task types that are secure: choosing one ticks "Secure" (the sender may untick it)."""
+        self._secure_types = frozenset(task_types)
+        self._type_changed()
+
+    def _type_changed(self, _index: int = 0) -> None:
+        self.secure_check.setChecked(self.type_combo.currentData() in self._secure_types)
 
     def set_station(self, station_id: str) -> bool:
         """Select a station (e.g. clicked on the map); False when unknown."""
@@ -289,9 +318,17 @@ class TaskForm(QWidget):
             self.show_rejection(f"choose a {', '.join(missing)}")
             return
         robot = self.robot_combo.currentData()
+        secure = self.secure_check.isChecked()
+        pin = self.pin_edit.text() if secure else None
+        if secure and not (PIN_MIN_DIGITS <= len(pin or "") <= PIN_MAX_DIGITS):
+            self.show_rejection(f"a secure task needs the recipient PIN: {PIN_MIN_DIGITS} to {PIN_MAX_DIGITS} digits")
+            self.pin_edit.setFocus()
+            return
+        task_type = self.type_combo.currentData()
         command = AssignTask(robot=None if robot == ANY_ROBOT else robot, station=self.station_combo.currentData(),
-                             priority=int(self.priority_combo.currentData()), task_type=self.type_combo.currentData(),
-                             wait_time_s=wait, deadline_in_s=deadline)
+                             priority=int(self.priority_combo.currentData()), task_type=task_type,
+                             wait_time_s=wait, secure=None if secure == (task_type in self._secure_types) else secure,
+                             pin=pin, deadline_in_s=deadline)
         doubts = []
         last = self._last_sent
         if last is not None and last[0] == command and self.clock() - last[1] < DUPLICATE_WINDOW_S:
@@ -310,6 +347,7 @@ class TaskForm(QWidget):
 
     def _emit(self, command: AssignTask) -> None:
         self._drop_pending()
+        self.pin_edit.clear()  # the form never keeps a PIN once it is sent
         self._last_sent = (command, self.clock())
         self.feedback.setStyleSheet("")
         self.feedback.setText("Sending…")

@@ -285,6 +285,36 @@ class ConsoleBehaviour:
         assert after[queued].status in (TaskStatus.PENDING, TaskStatus.ONGOING)
         assert after[queued].wait_time == 4.0 and after[queued].priority == 3
 
+    def test_secure_task_pin_through_the_robot_tab_and_the_dialog(self, qtbot, open_console):
+        """A secure task waits for its recipient; the dialog from the robot tab takes a wrong PIN
+        (2 of 3 tries left), then the right one, and the task completes."""
+        window = open_console()
+        robot = self.robots(window)[0]
+        station = self.nearby_station(window, robot)
+        form = window.form
+        form.secure_check.setChecked(True)
+        form.pin_edit.setText("2580")
+        task_id = self.send(qtbot, window, robot, station, 5, wait="1")
+        assert form.pin_edit.text() == ""  # the form keeps no PIN
+        assert window.model.task(task_id).secure
+        self.fast(window)
+        tab = self.show_tab(window, robot)
+        qtbot.waitUntil(lambda: tab.pin_button.isEnabled(), timeout=self.timeout_ms)
+        assert "awaiting recipient" in tab.custody_label.text()
+        assert self.robot(window, robot).state == "EXECUTING_GOAL"
+        tab.pin_button.click()
+        dialog = window.pin_dialog
+        assert dialog.isVisible() and dialog.robot_combo.currentData() == robot
+        dialog.pin_edit.setText("0000")
+        qtbot.mouseClick(dialog.enter_button, Qt.MouseButton.LeftButton)
+        qtbot.waitUntil(lambda: "tries left" in dialog.result_text(), timeout=self.timeout_ms)
+        assert "2 of 3 tries left" in dialog.result_text()
+        dialog.pin_edit.setText("2580")
+        dialog.enter()
+        qtbot.waitUntil(lambda: "accepted" in dialog.result_text(), timeout=self.timeout_ms)
+        qtbot.waitUntil(lambda: self.status(window, task_id) is TaskStatus.COMPLETED, timeout=self.timeout_ms)
+        dialog.close()
+
     def test_closing_stops_the_worker_quickly_and_cleanly(self, qtbot, open_console):
         window = open_console()
         self.fast(window)

@@ -113,6 +113,7 @@ class FakeEngine:
         self.lidar_robots: frozenset[str] = frozenset()
         self._poses = {name: _Pose(*pose) for name, pose in self.world.start_poses.items()}
         manager = self.fleet.manager
+        manager.set_station_locator(self._nearest_station)
         self._inbox = CommandInbox(manager, self._travel_s)
         self._forced: list[ForceGiveWay] = []
         self._lock = threading.Lock()
@@ -188,6 +189,10 @@ class FakeEngine:
         station = self.world.stations[goal]
         return math.hypot(station.x_m - start.x_m, station.y_m - start.y_m) / self.speed_mps
 
+    def _nearest_station(self, robot: str) -> str | None:
+        pose = self._poses[robot]
+        return min(self.world.stations.values(), key=lambda st: math.hypot(st.x_m - pose.x_m, st.y_m - pose.y_m)).id
+
     def _force_give_ways(self) -> None:
         """Carry out the forced give-ways of robots that drive; the others wait until they do."""
         with self._lock:
@@ -249,7 +254,8 @@ class FakeEngine:
             goal_id=task.goal_id if task else None, path_xy=path, giving_way_to=machine.giving_way_to,
             giving_way_priority=machine.giving_way_priority, path_length_m=pose.driven_m,
             queue_ids=tuple(t.id for t in self.fleet.manager.queue(name)), lidar_ranges_m=ranges,
-            lidar_angles_rad=angles)
+            lidar_angles_rad=angles, waiting_reason=machine.custody_status,
+            awaiting_recipient=machine.awaiting_recipient)
 
 
 def _check(e: FakeEngine) -> EngineAPI:
