@@ -55,7 +55,7 @@ import yaml
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
-from fsm.config.fleet_config import bundled_task_types  # noqa: E402
+from fsm.config.fleet_config import bundled_secure_task_types, bundled_task_types  # noqa: E402
 from sim.engine.world_setup import PLANNING_MARGIN_M, planning_radius_m  # noqa: E402
 from sim.experiment.progress_bar import ProgressBar  # noqa: E402
 from sim.experiment.records import RunRecord, RunStatus  # noqa: E402
@@ -101,6 +101,7 @@ class ScenarioMaker:
         self.free_cells = {m: np.argwhere(clearance >= model.bounding_radius_m + START_WALL_GAP_M)
                            for m, model in self.models.items()}
         self.task_types = bundled_task_types()
+        self.secure_types = bundled_secure_task_types()  # sent plain: the soak drives, nobody enters a PIN
 
     def _cell_xy(self, iy: int, ix: int) -> tuple[float, float]:
         g = self.loaded.grid
@@ -133,11 +134,13 @@ class ScenarioMaker:
             taken.append((x, y, self.models[model].bounding_radius_m))
             robots.append({"name": name, "model": model, "start": {"x": x, "y": y, "yaw": yaw}})
             for _ in range(int(rng.integers(self.tasks_per_robot[0], self.tasks_per_robot[1] + 1))):
+                task_type = self.task_types[int(rng.integers(len(self.task_types)))]
                 tasks.append({"robot": name, "goal": self.stations[int(rng.integers(len(self.stations)))],
                               "priority": int(rng.integers(PRIORITIES[0], PRIORITIES[1] + 1)),
-                              "task_type": self.task_types[int(rng.integers(len(self.task_types)))],
+                              "task_type": task_type,
                               "wait_time": round(float(rng.uniform(*WAIT_S)), 2),
-                              "at": round(float(rng.uniform(*RELEASE_S)), 2)})
+                              "at": round(float(rng.uniform(*RELEASE_S)), 2),
+                              **({"secure": False} if task_type in self.secure_types else {})})
         return {"name": f"soak_{self.map_name}_{seed}_{index}", "map": self.map_name, "robots": robots,
                 "tasks": tasks, "options": {"traffic_rules": traffic_rules, "preempt": True, "seed": 0,
                                             "max_sim_time": MAX_SIM_TIME_S}}
