@@ -82,7 +82,7 @@ class FleetToolbar(QToolBar):
         self.addWidget(self.roles_button)
         spacer = QWidget(self)
         spacer.setSizePolicy(QSizePolicy.Policy.Expanding, QSizePolicy.Policy.Preferred)
-        self.addWidget(spacer)
+        self.spacer_action = self.addWidget(spacer)  # insertAction(spacer_action, ...) adds before the stop
         self.addWidget(self.emergency_stop)
 
         self.play_pause.toggled.connect(self._on_play_pause)

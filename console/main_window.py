@@ -190,8 +190,9 @@ class MainWindow(QMainWindow):
         self.schedules_action.triggered.connect(self.show_schedules)
         self.pin_dialog = PinDialog(self)
         self.pin_dialog.pin_entered.connect(lambda cmd: self.submit(cmd, self.pin_dialog))
-        self.pin_action = self.toolbar.addAction(PIN_ACTION_TEXT.replace("&", ""))
+        self.pin_action = QAction(PIN_ACTION_TEXT.replace("&", ""), self)
         self.pin_action.setObjectName("pinAction")
+        self.toolbar.insertAction(self.toolbar.spacer_action, self.pin_action)  # well away from the stop
         self.pin_action.setToolTip("A robot's touch screen: the recipient of a secure task enters its PIN")
         self.pin_action.triggered.connect(lambda: self.open_pin_dialog())
         self.toolbar.paused_changed.connect(self.controller.set_paused)

@@ -119,9 +119,9 @@ class RobotTab(QWidget):
         buttons = QHBoxLayout()
         buttons.addWidget(self.pause_button)
         buttons.addWidget(self.cancel_ongoing_button)
-        buttons.addWidget(self.pin_button)
         buttons.addStretch(1)
         ongoing_layout.addLayout(buttons)
+        ongoing_layout.addWidget(self.pin_button)
         ongoing_layout.addWidget(self.service_button)
         ongoing_layout.addWidget(self.feedback_label)
 
