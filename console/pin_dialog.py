@@ -32,12 +32,23 @@ from fsm.custody import PIN_MAX_DIGITS, PIN_MIN_DIGITS, PinResult
 from sim.contract.commands import EnterPin
 from sim.contract.snapshot import RobotSnapshot
 
-__all__ = ["PinDialog", "PIN_ACTION_TEXT"]
+__all__ = ["PinDialog", "PIN_ACTION_TEXT", "pin_line_edit"]
 
 PIN_ACTION_TEXT = "Recipient &PIN…"
 _OK_STYLE = "color: #1b5e20; font-weight: bold;"
 _ERROR_STYLE = "color: #b71c1c; font-weight: bold;"
 _WARN_STYLE = "color: #e65100; font-weight: bold;"
+
+
+def pin_line_edit(object_name: str, placeholder: str, parent: QWidget) -> QLineEdit:
+    """A masked field that takes only digits, at most PIN_MAX_DIGITS of them."""
+    edit = QLineEdit(parent)
+    edit.setObjectName(object_name)
+    edit.setEchoMode(QLineEdit.EchoMode.Password)
+    edit.setMaxLength(PIN_MAX_DIGITS)
+    edit.setValidator(QRegularExpressionValidator(QRegularExpression(f"[0-9]{{0,{PIN_MAX_DIGITS}}}"), edit))
+    edit.setPlaceholderText(placeholder)
+    return edit
 
 
 def _who_default() -> str:
@@ -66,13 +77,7 @@ class PinDialog(QDialog):
         self.who_edit = QLineEdit(_who_default(), self)
         self.who_edit.setObjectName("pinWhoEdit")
         self.who_edit.setPlaceholderText("your name")
-        self.pin_edit = QLineEdit(self)
-        self.pin_edit.setObjectName("pinEdit")
-        self.pin_edit.setEchoMode(QLineEdit.EchoMode.Password)
-        self.pin_edit.setMaxLength(PIN_MAX_DIGITS)
-        self.pin_edit.setValidator(QRegularExpressionValidator(QRegularExpression(f"[0-9]{{0,{PIN_MAX_DIGITS}}}"),
-                                                               self.pin_edit))
-        self.pin_edit.setPlaceholderText(f"{PIN_MIN_DIGITS} to {PIN_MAX_DIGITS} digits")
+        self.pin_edit = pin_line_edit("pinEdit", f"{PIN_MIN_DIGITS} to {PIN_MAX_DIGITS} digits", self)
         self.enter_button = QPushButton("&Enter PIN", self)
         self.enter_button.setObjectName("pinEnterButton")
         self.enter_button.setDefault(True)

@@ -14,8 +14,8 @@ import re
 import time
 from collections.abc import Callable, Iterable, Sequence
 
-from PySide6.QtCore import QRegularExpression, Qt, Signal
-from PySide6.QtGui import QKeySequence, QRegularExpressionValidator, QShortcut, QStandardItemModel
+from PySide6.QtCore import Qt, Signal
+from PySide6.QtGui import QKeySequence, QShortcut, QStandardItemModel
 from PySide6.QtWidgets import (
     QCheckBox,
     QComboBox,
@@ -29,6 +29,7 @@ from PySide6.QtWidgets import (
     QWidget,
 )
 
+from console.pin_dialog import pin_line_edit
 from fsm.config.errors import clip
 from fsm.config.fleet_config import Station
 from fsm.config.limits import MAX_WAIT_TIME_S
@@ -133,13 +134,7 @@ class TaskForm(QWidget):
         self.secure_check = QCheckBox("Secure: locked drawer, recipient PIN", self)
         self.secure_check.setObjectName("taskSecureCheck")
         self.secure_check.setToolTip("The drawer opens only for the PIN you set here (chain of custody)")
-        self.pin_edit = QLineEdit(self)
-        self.pin_edit.setObjectName("taskPinEdit")
-        self.pin_edit.setEchoMode(QLineEdit.EchoMode.Password)
-        self.pin_edit.setMaxLength(PIN_MAX_DIGITS)
-        self.pin_edit.setValidator(QRegularExpressionValidator(QRegularExpression(f"[0-9]{{0,{PIN_MAX_DIGITS}}}"),
-                                                               self.pin_edit))
-        self.pin_edit.setPlaceholderText(f"recipient PIN, {PIN_MIN_DIGITS}-{PIN_MAX_DIGITS} digits")
+        self.pin_edit = pin_line_edit("taskPinEdit", f"recipient PIN, {PIN_MIN_DIGITS}-{PIN_MAX_DIGITS} digits", self)
         self.pin_edit.setEnabled(False)
         self._secure_types: frozenset[str] = frozenset()
         self.send_button = QPushButton("Send", self)

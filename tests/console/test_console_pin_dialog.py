@@ -76,17 +76,18 @@ def test_the_engines_answer_is_shown(dialog, result, shown):
 
 
 @pytest.fixture
-def form(qtbot):
-    world = make_world()
+def secure_form(qtbot):
+    """The task form on the fake world, whose task type "sample" is made secure."""
     form = TaskForm()
     qtbot.addWidget(form)
+    world = make_world()
     form.set_choices(list(world.robot_names), world.stations.values(), list(world.task_types))
     form.set_secure_types({"sample"})
-    form.show()
     return form
 
 
-def test_a_secure_type_ticks_secure_and_needs_a_pin(qtbot, form):
+def test_a_secure_type_ticks_secure_and_needs_a_pin(secure_form):
+    form = secure_form
     assert not form.secure_check.isChecked() and not form.pin_edit.isEnabled()
     form.type_combo.setCurrentIndex(form.type_combo.findData("sample"))
     assert form.secure_check.isChecked() and form.pin_edit.isEnabled()
@@ -102,7 +103,8 @@ def test_a_secure_type_ticks_secure_and_needs_a_pin(qtbot, form):
     assert form.pin_edit.text() == ""
 
 
-def test_a_plain_type_marked_secure_sends_secure_true(form):
+def test_a_plain_type_marked_secure_sends_secure_true(secure_form):
+    form = secure_form
     sent = []
     form.task_requested.connect(sent.append)
     form.secure_check.setChecked(True)
