@@ -26,7 +26,8 @@ EXECUTING_GOAL "awaiting recipient" (`custody_status`) until the manager records
 (then its wait_time runs), or until `custody_timeout_s` has passed, when it tells the manager
 (`notify_return`). A task the manager sends back ("returning": the timeout, three wrong PINs, a
 cancel once loaded) makes the robot drive to the task's origin (`current_goal_id`); arriving
-there it reports `notify_returned` and goes on with its next task, the drawer still locked.
+there it reports `notify_returned`; it stays there (`holds_returned_item`, the drawer still
+locked; the simulator does not send it home) until its next task.
 
 The machine is built with `transitions.extensions.HierarchicalMachine` from the plain data
 `STATES` and `TRANSITIONS` of `fsm.robot_states`, `queued=True` (a trigger fired inside a
@@ -128,6 +129,7 @@ class RobotStateMachine:
         self.manager = manager
         self.custody_timeout_s = custody_timeout_s
         self._awaiting_since_s: float | None = None  # at the station of a secure task, no PIN yet
+        self._returned: Task | None = None  # the returned task whose item it holds (until its next task)
         self.full_state = WAIT_FOR_GOAL  # set by transitions (model_attribute)
         self.history: list[StateChange] = []
         self.state_since_s = 0.0
@@ -197,9 +199,16 @@ class RobotStateMachine:
         return self._awaiting_since_s is not None
 
     @property
+    def holds_returned_item(self) -> bool:
+        """Back at the origin of a returned task, drawer locked: it stays there until its next task."""
+        return self._returned is not None
+
+    @property
     def custody_status(self) -> str | None:
         """What the robot's secure task waits for or does, for the operator; None: nothing."""
         task = self._task
+        if task is None and self._returned is not None:
+            return f"task {self._returned.id} returned to {self._returned.origin}, drawer locked"
         if task is None or not task.secure:
             return None
         if self._awaiting_since_s is not None:
@@ -399,6 +408,7 @@ class RobotStateMachine:
         if task is None:  # guarded by _has_next
             raise RuntimeError(f"{self.name}: no next task to start")
         self.manager.notify_started(task.id)
+        self._returned = None  # the next task: whoever unloads the returned item has done so
         self._task = self.manager.ongoing(self.name) or task
         started = f"task {task.id}"
         self._cause = f"{self._cause}; {started}" if self._cause else started
@@ -421,6 +431,7 @@ class RobotStateMachine:
         task = self._release_task()
         if task is not None and is_returning(task):
             self.manager.notify_returned(task.id)
+            self._returned = task
             self._cause = f"task {task.id} returned to {task.origin}, drawer locked"
         elif task is not None:
             self.manager.notify_executed(task.id)

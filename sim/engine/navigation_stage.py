@@ -109,8 +109,8 @@ class NavigationStage:
     def _go_home(self, r: SimRobot, poses: np.ndarray, now_s: float) -> None:
         """An idle robot away from its home (parking spot) drives there."""
         home = self._homes.get(r.name)
-        if home is None or now_s < self._home_retry_s.get(r.name, 0.0):
-            return
+        if home is None or now_s < self._home_retry_s.get(r.name, 0.0) or r.machine.holds_returned_item:
+            return  # a robot back at the origin with a returned, locked item waits there
         # Only a robot whose task has ended goes home, and not between tasks that follow each
         # other: one that starts idle (a scenario's start at a station) stays until it has work.
         idle_since = self._idle_since.get(r.name)

@@ -160,6 +160,10 @@ def test_three_wrong_pins_send_the_item_back_to_its_origin(fleet: Fleet) -> None
     assert task.status is TaskStatus.RETURNED and task.reason == "returning to pharmacy: 3 wrong PINs"
     assert robot.state == WAIT_FOR_GOAL
     assert "drawer locked" in (robot.history[-1].cause or "")
+    assert robot.holds_returned_item and robot.custody_status == f"task {task_id} returned to pharmacy, drawer locked"
+    fleet.manager.assign(ROBOT, "lab", 5, "delivery")
+    fleet.tick(41.0)
+    assert not robot.holds_returned_item and robot.custody_status is None
     assert _custody(fleet, task_id) == ["loaded", "awaiting_recipient", "pin_rejected", "pin_rejected",
                                         "pin_rejected", "returned"]
 

@@ -156,3 +156,18 @@ def test_scenario_secure_task_errors_are_one_line(tmp_path: Path, entry: dict[st
     with pytest.raises(ConfigError) as info:
         load_scenario(path)
     assert message in str(info.value) and "\n" not in str(info.value)
+
+
+def test_the_bundled_custody_scenario_delivers_one_and_returns_two() -> None:
+    e = Engine(load_scenario("custody"))
+    e.run()
+    assert e.finished
+    by_robot = {t.robot_name: t for t in e.all_tasks()}
+    assert by_robot["tiago_1"].status is TaskStatus.COMPLETED
+    assert by_robot["tiago_2"].status is TaskStatus.RETURNED and "3 wrong PINs" in (by_robot["tiago_2"].reason or "")
+    assert by_robot["ridgeback_1"].status is TaskStatus.RETURNED
+    assert "no recipient within 60 s" in (by_robot["ridgeback_1"].reason or "")
+    for name, t in by_robot.items():
+        if t.status is TaskStatus.RETURNED:
+            snap, origin = e.snapshot().robot(name), e.world.stations[t.origin or ""]
+            assert math.hypot(snap.x_m - origin.x_m, snap.y_m - origin.y_m) <= ARRIVAL_TOLERANCE_M + 0.05
