@@ -21,6 +21,7 @@ from PySide6.QtCore import (
 )
 from PySide6.QtGui import QBrush, QColor
 
+from fsm.custody import is_returning
 from fsm.schedules import Schedule
 from fsm.task import Task, TaskStatus
 
@@ -35,6 +36,10 @@ EARLIER_RUN_OFFSET_S = -1e9
 _TIME_FIELDS = ("assigned_at", "started_at", "finished_at", "deadline_s")  # columns COL_ASSIGNED..COL_DEADLINE
 HALTED_STATUS = "halted"
 """The Status cell of an ongoing task while the emergency stop holds the fleet."""
+RETURNING_STATUS = "returning"
+"""The Status cell of a secure task whose item goes back to where it was loaded (fsm.custody)."""
+SECURE_MARK = "(secure)"
+"""After the Type of a secure task (its item travels locked, for the recipient's PIN)."""
 
 STATUS_COLORS: dict[TaskStatus, str] = {
     TaskStatus.PENDING: "#fff1c2",  # light amber
@@ -403,10 +408,11 @@ class TaskTableModel(QAbstractTableModel):
             earlier = self._earlier.get(t.id, ())
             times = tuple(("" if f not in earlier or getattr(t, f) is None else EARLIER_RUN_MARK)
                           + format_time_s(getattr(t, f)) for f in _TIME_FIELDS)
-            status = t.status.value
+            status = RETURNING_STATUS if is_returning(t) else t.status.value
             if self._fleet_stopped and t.status is TaskStatus.ONGOING:
                 status = HALTED_STATUS
-            cached = (str(t.id), t.robot_name, t.goal_id, t.task_type, str(t.priority), format_wait_s(t.wait_time),
+            task_type = f"{t.task_type} {SECURE_MARK}" if t.secure else t.task_type
+            cached = (str(t.id), t.robot_name, t.goal_id, task_type, str(t.priority), format_wait_s(t.wait_time),
                       status, *times, format_eta_s(self._etas.get(t.id)), self.reason(t.id))
             self._display_cache[t.id] = cached
         return cached

@@ -10,6 +10,7 @@ from PySide6.QtWidgets import QLineEdit
 from console.pin_dialog import PinDialog
 from console.task_form import TaskForm
 from fsm.custody import PinResult
+from fsm.task import TaskStatus
 from sim.contract.commands import AssignTask, EnterPin
 
 
@@ -116,3 +117,17 @@ def test_a_plain_type_marked_secure_sends_secure_true(secure_form):
     form.clock = lambda: 1e9  # not a double click
     form.send()
     assert sent[-1].secure is None and sent[-1].pin is None
+
+
+def test_the_task_table_marks_secure_and_returning_tasks(qtbot):
+    from fakes import task
+
+    from console.task_table_model import COL_STATUS, COL_TYPE, TaskTableModel
+
+    model = TaskTableModel()
+    model.set_tasks([task(1, secure=True, task_type="medication", status=TaskStatus.ONGOING, origin="S1",
+                          reason="returning to S1: 3 wrong PINs"),
+                     task(2)])
+    cell = lambda row, col: model.data(model.index(row, col))  # noqa: E731 - a short accessor
+    assert cell(0, COL_TYPE) == "medication (secure)" and cell(0, COL_STATUS) == "returning"
+    assert cell(1, COL_TYPE) == "delivery" and cell(1, COL_STATUS) == "pending"
