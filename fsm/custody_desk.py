@@ -57,6 +57,13 @@ class CustodyDesk:
             raise TaskRejected(f"{why}: the sender must set a recipient PIN (4 to 8 digits)", field="pin")
         return True, hash_pin(check_pin(pin))
 
+    def check_schedulable(self, task_type: str) -> str:
+        """`task_type`, unless it is secure: a schedule's runs have no sender to set their PIN."""
+        if task_type in self._config.secure_task_types:
+            raise TaskRejected(f"task type {task_type!r} is secure and cannot be scheduled: each run would need "
+                               "its sender's recipient PIN", field="task_type")
+        return task_type
+
     # ---- robot notifications ------------------------------------------------------------------
     def origin_for(self, task: Task) -> str | None:
         """Where a secure task that starts now is loaded (None: not secure, or already loaded)."""

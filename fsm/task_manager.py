@@ -491,7 +491,7 @@ class TaskManager:
         with self._lock:
             station = check_station(self._config, station)
             priority = check_priority(priority)
-            task_type = check_task_type(self._config, task_type)
+            task_type = self._custody.check_schedulable(check_task_type(self._config, task_type))
             wait = check_wait_time(wait_time)
             if robot is not None:
                 robot = check_robot(self._config, robot)

@@ -96,6 +96,13 @@ def test_a_secure_task_needs_a_pin_and_a_plain_one_takes_none(fleet: Fleet) -> N
     assert manager.tasks() == [plain]
 
 
+def test_a_secure_task_type_cannot_be_scheduled(fleet: Fleet) -> None:
+    with pytest.raises(TaskRejected, match="'medication' is secure and cannot be scheduled") as info:
+        fleet.manager.add_schedule(None, "ward_a", 5, "medication", every_s=60.0)
+    assert info.value.field == "task_type"
+    assert fleet.manager.add_schedule(None, "ward_a", 5, "delivery", every_s=60.0).task_type == "delivery"
+
+
 def test_task_types_file_marks_secure_types() -> None:
     data = ["delivery", {"name": "medication", "secure": True}, {"name": "lab_sample"}]
     assert parse_task_types(data) == ("delivery", "medication", "lab_sample")

@@ -142,6 +142,15 @@ def test_no_pin_in_the_database_events_or_logs(tmp_path: Path, caplog: pytest.Lo
         "loaded", "awaiting_recipient", "pin_rejected", "authenticated"]
 
 
+def test_a_scenario_schedule_of_a_secure_type_is_refused(tmp_path: Path) -> None:
+    path = write_scenario(tmp_path, "sched", [robot("r", "tiago_base", 13.5, NORTH_CORRIDOR_Y)])
+    path.write_text(path.read_text(encoding="utf-8") + "schedules:\n  - {every_s: 60, robot: r, goal: north_x20, "
+                    "priority: 5, task_type: medication}\n", encoding="utf-8")
+    with pytest.raises(ConfigError) as info:
+        load_scenario(path)
+    assert "schedules[0].task_type: task type 'medication' is secure and cannot be scheduled" in str(info.value)
+
+
 @pytest.mark.parametrize(("entry", "message"), [
     ({"pin": 1234}, "tasks[0].pin: a recipient PIN must be 4 to 8 digits, got a number"),
     ({}, "tasks[0].pin: task type 'medication' is secure: give the recipient PIN"),
