@@ -67,5 +67,5 @@ def test_missing_scenario_is_a_one_line_error(tmp_path):
                           "--smoke-test"], capture_output=True, text=True, timeout=60, cwd=ROOT)
     assert out.returncode == 2
     last_line = out.stderr.strip().splitlines()[-1]
-    assert ("nope.yaml: no such scenario file (bundled scenarios: hospital, hospital_rounds, paper, paper_aws)"
+    assert ("nope.yaml: no such scenario file (bundled scenarios: custody, hospital, hospital_rounds, paper, paper_aws)"
             in last_line)

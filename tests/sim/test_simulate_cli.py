@@ -139,8 +139,8 @@ def test_bundled_scenario_by_name_and_a_clean_stdout(tmp_path):
 def test_unknown_scenario_name_lists_the_bundled_ones(capsys, tmp_path):
     assert main(["simulate", "no_such_scenario", "--out", str(tmp_path)]) == 2
     err = capsys.readouterr().err
-    assert ("no_such_scenario: no such scenario file (bundled scenarios: hospital, hospital_rounds, paper, "
-            "paper_aws)") in err
+    assert ("no_such_scenario: no such scenario file (bundled scenarios: custody, hospital, hospital_rounds, "
+            "paper, paper_aws)") in err
 
 
 @pytest.mark.parametrize("command", ["simulate", "experiment"])
