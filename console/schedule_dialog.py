@@ -94,6 +94,7 @@ class ScheduleDialog(QDialog):
         self.form.title.setText("<b>New recurring run</b>")
         self.form.send_button.setText("&Add schedule")
         self.form.set_deadline_shown(False)  # a schedule's runs carry no deadline
+        self.form.set_secure_shown(False)  # nor a recipient PIN (a secure task type is refused)
         self.form.send_button.setToolTip("Add the schedule (Enter); its first run is the first at or after now")
 
         times = QFormLayout()

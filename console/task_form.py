@@ -137,6 +137,7 @@ class TaskForm(QWidget):
         self.pin_edit = pin_line_edit("taskPinEdit", f"recipient PIN, {PIN_MIN_DIGITS}-{PIN_MAX_DIGITS} digits", self)
         self.pin_edit.setEnabled(False)
         self._secure_types: frozenset[str] = frozenset()
+        self._secure_shown = True
         self.send_button = QPushButton("Send", self)
         self.send_button.setObjectName("taskSendButton")
         self.send_button.setToolTip("Send the task (Enter)")
@@ -248,7 +249,9 @@ class TaskForm(QWidget):
         self._type_changed()
 
     def _type_changed(self, _index: int = 0) -> None:
-        self.secure_check.setChecked(self.type_combo.currentData() in self._secure_types)
+        self.secure_check.setChecked(self._secure_shown and self.type_combo.currentData() in self._secure_types)
+        if not self._secure_shown:
+            self.pin_edit.clear()
 
     def set_station(self, station_id: str) -> bool:
         """Select a station (e.g. clicked on the map); False when unknown."""
@@ -286,6 +289,14 @@ class TaskForm(QWidget):
         self._form_layout.setRowVisible(self.deadline_edit, shown)
         if not shown:
             self.deadline_edit.clear()
+
+    def set_secure_shown(self, shown: bool) -> None:
+        """Show or hide Secure and the PIN (a recurring run cannot be secure); hidden, the form
+        sends plain tasks only and keeps no PIN."""
+        self._secure_shown = shown
+        self._form_layout.setRowVisible(self.secure_check, shown)
+        self._form_layout.setRowVisible(self.pin_edit, shown)
+        self._type_changed()
 
     def set_fleet_stopped(self, stopped: bool) -> None:
         """Say, under Send, that a task sent now will wait for the emergency stop to be released."""

@@ -104,6 +104,15 @@ def test_a_secure_type_ticks_secure_and_needs_a_pin(secure_form):
     assert form.pin_edit.text() == ""
 
 
+def test_the_schedule_form_has_no_secure_fields(secure_form):
+    form = secure_form
+    form.show()
+    form.set_secure_shown(False)
+    form.type_combo.setCurrentIndex(form.type_combo.findData("sample"))
+    assert not form.secure_check.isVisible() and not form.pin_edit.isVisible()
+    assert not form.secure_check.isChecked()
+
+
 def test_a_plain_type_marked_secure_sends_secure_true(secure_form):
     form = secure_form
     sent = []
