@@ -78,7 +78,8 @@ class EtaStage:
         waiting = r.machine.execution_remaining_s
         if waiting is not None:
             return waiting
-        return self._drive_s(r, xy, task.goal_id) + (task.wait_time or 0.0)
+        goal = r.machine.current_goal_id or task.goal_id  # a secure item going back: its origin
+        return self._drive_s(r, xy, goal) + (task.wait_time or 0.0)
 
     def _drive_s(self, r: SimRobot, xy: tuple[float, float], goal: str) -> float:
         cost = r.nav.planner.cost_to_go(xy, self._stations_xy[goal])
