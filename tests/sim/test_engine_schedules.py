@@ -2,13 +2,15 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import pytest
 import yaml
 
 from fsm.config.errors import ConfigError
 from sim.contract import commands as cmds
 from sim.engine.engine import Engine
-from sim.world.scenario import load_scenario
+from sim.world.scenario import bundled_scenario_names, load_scenario
 from tests.sim.scenario_factory import NORTH_CORRIDOR_Y, robot, write_scenario
 
 
@@ -94,3 +96,15 @@ def test_a_bad_schedule_is_one_line_naming_file_line_and_field(tmp_path, entry, 
     assert "\n" not in text and text.startswith(f"{path}:") and text.endswith(message)
     line = int(text.split(":")[1])
     assert path.read_text().splitlines()[line - 1].lstrip(" -").split(":")[0] in {*entry, "goal"}
+
+
+@pytest.mark.parametrize("name", bundled_scenario_names())
+def test_every_bundled_and_documented_scenario_loads(name) -> None:
+    """A bundled scenario that a later rule refuses (a secure task type in a schedule) is a broken
+    product: each one must load."""
+    assert load_scenario(name).name
+
+
+@pytest.mark.parametrize("path", sorted(Path(__file__).resolve().parents[2].glob("docs/**/*.yaml")))
+def test_every_scenario_in_the_docs_loads(path) -> None:
+    assert load_scenario(path).name
