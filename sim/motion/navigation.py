@@ -71,6 +71,7 @@ class RobotNavigator:
         self.sidestep_done = False
         self._held_at_rest_s = 0.0  # how long a wall ahead has held it at rest with room around [s]
         self.traffic_cap_mps: float | None = None  # the traffic layer's speed limit (None: none)
+        self.turn_blocked = False  # the traffic layer: another robot is within its turning circle
         self.front_m = model.footprint.front_m
         self.half_width_m = model.footprint.half_width_m
 
@@ -180,7 +181,7 @@ class RobotNavigator:
             # in place towards the path (a round robot sweeps nothing) is what lets it find a
             # free direction on a re-planned path, as move_base's rotate recovery does.
             wz = self._turn_towards_path(pose, dt_s)
-        if not may_turn(obstacles, self.model):
+        if self.turn_blocked or not may_turn(obstacles, self.model):
             wz = 0.0  # turning would swing a corner into what is beside the robot
         self.velocity = Velocity(cmd.vx_world, cmd.vy_world, wz)
         if cmd.done and self.mode is NavMode.SIDESTEP:

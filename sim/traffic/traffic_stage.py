@@ -94,14 +94,24 @@ class TrafficStage:
         widest = max((r.nav.footprint.bounding_radius_m for r in robots), default=0.0)
         # two claims of CLAIM_HORIZON_M ahead, each as wide as the widest footprint (+ margin, cells)
         self._reach_m = 2.0 * (CLAIM_HORIZON_M + widest + CLAIM_MARGIN_M) + 0.5
+        by_row = sorted(robots, key=lambda r: r.index)
+        self._bounding_m = np.array([r.nav.footprint.bounding_radius_m for r in by_row])
+        self._turn_reach_m = np.array([0.0 if r.nav.footprint.is_circle else r.nav.footprint.bounding_radius_m
+                                       for r in by_row])
         self._on_decided: Callable[[str], None] = lambda _name: None
 
     def _with_neighbours(self, poses: np.ndarray) -> set[int]:
-        """Physics rows of the robots that have another robot within claim reach."""
+        """Physics rows of the robots that have another robot within claim reach; on the way, a
+        rectangular robot with another robot within its turning circle may not turn on the spot."""
         if len(poses) < 2:
             return set()
         d = np.hypot(poses[:, None, 0] - poses[None, :, 0], poses[:, None, 1] - poses[None, :, 1])
         np.fill_diagonal(d, np.inf)
+        # Claims hold a robot's body as it stands; turning on the spot sweeps a rectangle's
+        # corners round its bounding circle, which no claim covers: not with a robot in it.
+        swing = d < self._turn_reach_m[:, None] + self._bounding_m[None, :] + CLAIM_MARGIN_M
+        for r, blocked in zip(self._order, swing[[r.index for r in self._order]].any(axis=1).tolist(), strict=True):
+            r.nav.turn_blocked = blocked and not r.nav.footprint.is_circle
         return set(np.flatnonzero((d < self._reach_m).any(axis=1)).tolist())
 
     # ---- the rules tick ------------------------------------------------------------------------

@@ -115,3 +115,20 @@ def test_an_idle_robot_in_the_corridor_makes_way_for_a_busy_one(tmp_path, parked
     assert states_entered(e, "parked") == set()  # it has no task: it stays in WAIT_FOR_GOAL
     assert e.robot_robot_collisions == 0
     assert e.metrics.task_path_length_m[t.id] <= 1.05 * (46.5 - 14.0)  # the busy robot kept its course
+
+
+@pytest.mark.parametrize("gap_m, blocked", [(1.1, True), (1.4, False)])
+def test_a_ridgeback_does_not_turn_on_the_spot_with_a_robot_inside_its_turning_circle(tmp_path, gap_m, blocked):
+    """An AWS soak's contacts: a Ridgeback turning on the spot swung a corner into the Ridgeback
+    1.1 m away (their turning circles are 0.62 m each); no claim covers a turn, so the traffic
+    layer forbids it while another robot is inside the circle. A TIAGo (round) may always turn."""
+    robots = [robot("a", "ridgeback", 14.0, NORTH_CORRIDOR_Y, 0.0),
+              robot("b", "ridgeback", 14.0 + gap_m, NORTH_CORRIDOR_Y),
+              robot("t", "tiago_base", 14.0 - 0.7, NORTH_CORRIDOR_Y)]
+    e = Engine(load_scenario(write_scenario(tmp_path, "turning", robots)))
+    try:
+        e.step(0.2)
+        assert (e.robots["a"].nav.turn_blocked, e.robots["b"].nav.turn_blocked) == (True, blocked)
+        assert e.robots["t"].nav.turn_blocked is False
+    finally:
+        e.close()
