@@ -111,17 +111,17 @@ class RobotNavigator:
     def start_sidestep(self, pose: tuple[float, float, float], target_xy: tuple[float, float]) -> None:
         self.start_route(np.array([[pose[0], pose[1]], [target_xy[0], target_xy[1]]]))
 
-    def start_route(self, points: np.ndarray) -> None:
+    def start_route(self, points: np.ndarray, *, strafe: bool = False) -> None:
         """A manoeuvre along `points` (N, 2) [m] that is not the task's path: out of another
         robot's way, or home. It ends in HOLD with `sidestep_done`.
 
-        An omnidirectional robot strafes a straight manoeuvre (one leg) without turning: turning a
-        rectangle on the spot needs room it may not have, and costs seconds when it must get out
-        of the way now. A planned route (several legs, maybe through a door) it drives aligned."""
+        `strafe` (an omnidirectional robot): drive it without turning. Turning a rectangle on the
+        spot needs room it may not have, and costs seconds when it must get out of the way now;
+        the caller knows whether its corners stay off the walls (`sim.traffic.way_out.may_strafe`)."""
         self.mode = NavMode.SIDESTEP
         self.sidestep_done = False
         self.path = np.asarray(points, dtype=float)
-        strafe = self.model.drive is Drive.OMNIDIRECTIONAL and len(self.path) == 2
+        strafe = strafe and self.model.drive is Drive.OMNIDIRECTIONAL
         self.follower.reset(self.path, align_yaw_to_motion=not strafe)
 
     def hold(self) -> None:

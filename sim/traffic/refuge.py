@@ -99,6 +99,39 @@ def _candidates(grid: OccupancyGrid, sx: float, sy: float, radius_m: float, keep
     return list(zip(r[ok].tolist(), xs[ok].tolist(), ys[ok].tolist(), strict=True))
 
 
+@dataclass(frozen=True)
+class StrafingRect:
+    """A rectangular footprint that keeps its heading while it strafes a straight line."""
+
+    length_m: float
+    width_m: float
+    yaw_rad: float
+    margin_m: float = 0.03  # its outline keeps this off the walls [m]
+
+    def outline(self) -> np.ndarray:
+        """(P, 2) points every ~0.1 m round the outline, relative to the centre, in the world frame [m]."""
+        hl, hw = 0.5 * self.length_m, 0.5 * self.width_m
+        nl, nw = max(2, math.ceil(self.length_m / 0.1) + 1), max(2, math.ceil(self.width_m / 0.1) + 1)
+        xs, ys = np.linspace(-hl, hl, nl), np.linspace(-hw, hw, nw)
+        local = np.vstack([np.column_stack([xs, np.full(nl, -hw)]), np.column_stack([xs, np.full(nl, hw)]),
+                           np.column_stack([np.full(nw, -hl), ys]), np.column_stack([np.full(nw, hl), ys])])
+        c, s = math.cos(self.yaw_rad), math.sin(self.yaw_rad)
+        world: np.ndarray = local @ np.array([[c, s], [-s, c]])
+        return world
+
+    def free(self, grid: OccupancyGrid, x0: float, y0: float, x1: float, y1: float) -> bool:
+        """Whether the outline stays off the walls (grown by `margin_m`) from (x0, y0) to (x1, y1)."""
+        n = max(2, int(math.hypot(x1 - x0, y1 - y0) / 0.1) + 1)
+        f = np.linspace(0.0, 1.0, n)[1:, None]
+        centres = np.column_stack([x0 + f[:, 0] * (x1 - x0), y0 + f[:, 0] * (y1 - y0)])
+        pts = (centres[:, None, :] + self.outline()[None, :, :]).reshape(-1, 2)
+        ix, iy = grid.world_to_cell_many(pts[:, 0], pts[:, 1])
+        ok = grid.in_bounds_many(ix, iy)
+        if not ok.all():
+            return False
+        return not bool(grid.inflated(self.margin_m)[iy, ix].any())
+
+
 def _straight_free(grid: OccupancyGrid, x0: float, y0: float, x1: float, y1: float, radius_m: float,
                    avoid: tuple[float, float, float] | None) -> bool:
     n = max(2, int(math.hypot(x1 - x0, y1 - y0) / 0.1) + 1)

@@ -42,7 +42,7 @@ from sim.traffic.refuge import Keepout
 from sim.traffic.robot_claims import claim_request, speed_cap_mps
 from sim.traffic.station_queue import StationQueues
 from sim.traffic.wait_for import chain, cycles
-from sim.traffic.way_out import KEEPOUT_QUANTUM_M, corridor_keepout, in_corridor, refuge_route
+from sim.traffic.way_out import KEEPOUT_QUANTUM_M, corridor_keepout, in_corridor, may_strafe, refuge_route
 
 log = logging.getLogger(__name__)
 
@@ -223,7 +223,7 @@ class TrafficStage:
             self._emit(MakeWayEvent(now_s, b, a, (float(route[-1][0]), float(route[-1][1]))))
             self.giving[b] = GivingWay(a, GiveWayAction.MAKE_WAY, now_s, keepouts, precedence,
                                        (rows[rb.index][0], rows[rb.index][1]))
-            rb.nav.start_route(route)
+            rb.nav.start_route(route, strafe=may_strafe(self._grid, rb, rows[rb.index], route))
             return True
         action = GiveWayAction.YIELD if station is None else GiveWayAction.QUEUE
         self.giving[b] = GivingWay(a, action, now_s, keepouts, precedence, (rows[rb.index][0], rows[rb.index][1]),
@@ -256,7 +256,7 @@ class TrafficStage:
             self._make_room_around(name, other, now_s, rows, on_decided=self._on_decided)
             return
         self.yield_blocked.discard(name)
-        r.nav.start_route(route)
+        r.nav.start_route(route, strafe=may_strafe(self._grid, r, rows[r.index], route))
 
     def _make_room_around(self, b: str, a: str, now_s: float, rows: Rows, on_decided: Callable[[str], None]) -> None:
         """`b` has nowhere to go out of `a`'s way: the less urgent robots around `b` that wait make

@@ -8,9 +8,10 @@ import numpy as np
 
 from sim.maps.occupancy_grid import OccupancyGrid
 from sim.motion.sim_robot import SimRobot
+from sim.robots.footprint import Drive
 from sim.traffic.claims import CLAIM_MARGIN_M, resample_path
 from sim.traffic.geometry import Rows, distance_to_polyline
-from sim.traffic.refuge import Keepout, find_refuge
+from sim.traffic.refuge import Keepout, StrafingRect, find_refuge
 
 KEEPOUT_AHEAD_M = 10.0  # a refuge keeps out of this much of the other robot's path [m]
 KEEPOUT_QUANTUM_M = 0.1  # claim cells are this coarse: refuges keep this much more away [m]
@@ -67,3 +68,16 @@ def refuge_route(grid: OccupancyGrid, rb: SimRobot, ra: SimRobot, robots: Sequen
     spot = radius if fp.is_circle else max(radius, fp.bounding_radius_m + RECT_TURN_ROOM_M)
     return find_refuge(grid, rb.nav.planner, (pb[0], pb[1]), radius, keepouts, others, avoid, failed,
                        spot_radius_m=spot)
+
+
+def may_strafe(grid: OccupancyGrid, rb: SimRobot, pose: Sequence[float], route: np.ndarray) -> bool:
+    """Whether `rb` may drive `route` strafing, without turning: an omnidirectional robot on a
+    straight route (one leg) whose outline, at its heading, stays off the walls all the way (a
+    Ridgeback strafing diagonally sticks its corners out past its planning disc)."""
+    fp = rb.nav.footprint
+    if rb.nav.model.drive is not Drive.OMNIDIRECTIONAL or len(route) != 2:
+        return False
+    if fp.is_circle:
+        return True
+    return StrafingRect(fp.length_m, fp.width_m, pose[2]).free(grid, route[0][0], route[0][1],
+                                                               route[1][0], route[1][1])

@@ -1,0 +1,32 @@
+"""Strafing a manoeuvre: an omnidirectional robot drives a straight route without turning only
+where its outline, at its heading, stays off the walls (soak: a Ridgeback strafing diagonally
+to a refuge touched a wall with a corner its planning disc did not cover)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from sim.engine.engine import Engine
+from sim.traffic.way_out import may_strafe
+from sim.world.scenario import load_scenario
+from tests.sim.scenario_factory import NORTH_CORRIDOR_Y, robot, write_scenario
+
+
+def test_a_ridgeback_strafes_only_where_its_corners_stay_off_the_walls(tmp_path) -> None:
+    robots = [robot("rb", "ridgeback", 14.0, NORTH_CORRIDOR_Y, 0.0),
+              robot("tb", "tiago_base", 20.0, NORTH_CORRIDOR_Y)]
+    e = Engine(load_scenario(write_scenario(tmp_path, "strafe", robots)))
+    try:
+        grid = e.traffic._grid
+        rb, tb = e.robots["rb"], e.robots["tb"]
+        along = np.array([[14.0, NORTH_CORRIDOR_Y], [16.0, NORTH_CORRIDOR_Y]])
+        assert may_strafe(grid, rb, (14.0, NORTH_CORRIDOR_Y, 0.0), along)
+        # a leg that takes its outline into the corridor's wall is refused ...
+        into_wall = np.array([[14.0, NORTH_CORRIDOR_Y], [14.0, NORTH_CORRIDOR_Y + 3.0]])
+        assert not may_strafe(grid, rb, (14.0, NORTH_CORRIDOR_Y, 0.0), into_wall)
+        # ... a planned route of several legs is driven aligned, and a differential robot never strafes
+        legs = np.array([[14.0, NORTH_CORRIDOR_Y], [15.0, NORTH_CORRIDOR_Y], [16.0, NORTH_CORRIDOR_Y]])
+        assert not may_strafe(grid, rb, (14.0, NORTH_CORRIDOR_Y, 0.0), legs)
+        assert not may_strafe(grid, tb, (20.0, NORTH_CORRIDOR_Y, 0.0), along + 6.0)
+    finally:
+        e.close()
