@@ -12,15 +12,7 @@ Rows = list[list[float]]  # robot poses by physics row: x [m], y [m], yaw [rad]
 
 def distance_to_polyline(x: float, y: float, pts: np.ndarray) -> float:
     """Distance from (x, y) to the polyline `pts` (M, 2) [m]; inf for an empty one."""
-    if len(pts) == 0:
-        return math.inf
-    if len(pts) == 1:
-        return math.hypot(x - pts[0][0], y - pts[0][1])
-    a, b = pts[:-1], pts[1:]
-    ab = b - a
-    l2 = np.maximum(np.einsum("ij,ij->i", ab, ab), 1e-18)
-    t = np.clip(((x - a[:, 0]) * ab[:, 0] + (y - a[:, 1]) * ab[:, 1]) / l2, 0.0, 1.0)
-    return float(np.hypot(a[:, 0] + t * ab[:, 0] - x, a[:, 1] + t * ab[:, 1] - y).min())
+    return float(distances_to_polyline(np.array([x]), np.array([y]), pts)[0])
 
 
 def distances_to_polyline(xs: np.ndarray, ys: np.ndarray, pts: np.ndarray) -> np.ndarray:

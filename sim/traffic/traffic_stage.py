@@ -96,23 +96,27 @@ class TrafficStage:
         self._reach_m = 2.0 * (CLAIM_HORIZON_M + widest + CLAIM_MARGIN_M) + 0.5
         by_row = sorted(robots, key=lambda r: r.index)
         self._bounding_m = np.array([r.nav.footprint.bounding_radius_m for r in by_row])
-        self._turn_reach_m = np.array([0.0 if r.nav.footprint.is_circle else r.nav.footprint.bounding_radius_m
-                                       for r in by_row])
+        self._rect = np.array([not r.nav.footprint.is_circle for r in by_row], dtype=bool)
         self._on_decided: Callable[[str], None] = lambda _name: None
 
-    def _with_neighbours(self, poses: np.ndarray) -> set[int]:
-        """Physics rows of the robots that have another robot within claim reach; on the way, a
-        rectangular robot with another robot within its turning circle may not turn on the spot."""
-        if len(poses) < 2:
-            return set()
-        d = np.hypot(poses[:, None, 0] - poses[None, :, 0], poses[:, None, 1] - poses[None, :, 1])
+    def _distances(self, poses: np.ndarray) -> np.ndarray:
+        """Centre distances between robots by physics row [m]; inf from a robot to itself."""
+        d: np.ndarray = np.hypot(poses[:, None, 0] - poses[None, :, 0], poses[:, None, 1] - poses[None, :, 1])
         np.fill_diagonal(d, np.inf)
-        # Claims hold a robot's body as it stands; turning on the spot sweeps a rectangle's
-        # corners round its bounding circle, which no claim covers: not with a robot in it.
-        swing = d < self._turn_reach_m[:, None] + self._bounding_m[None, :] + CLAIM_MARGIN_M
-        for r, blocked in zip(self._order, swing[[r.index for r in self._order]].any(axis=1).tolist(), strict=True):
-            r.nav.turn_blocked = blocked and not r.nav.footprint.is_circle
+        return d
+
+    def _with_neighbours(self, d: np.ndarray) -> set[int]:
+        """Physics rows of the robots that have another robot within claim reach (`d`: distances)."""
         return set(np.flatnonzero((d < self._reach_m).any(axis=1)).tolist())
+
+    def _block_turns(self, d: np.ndarray) -> None:
+        """A rectangular robot with another robot inside its turning circle may not turn on the
+        spot: claims hold a body as it stands, and turning sweeps a rectangle's corners round its
+        bounding circle, which no claim covers."""
+        swing = self._rect[:, None] & (d < self._bounding_m[:, None] + self._bounding_m[None, :] + CLAIM_MARGIN_M)
+        blocked = swing.any(axis=1).tolist()
+        for r in self._order:
+            r.nav.turn_blocked = blocked[r.index]
 
     # ---- the rules tick ------------------------------------------------------------------------
     def apply(self, poses: np.ndarray, now_s: float, on_decided: Callable[[str], None]) -> None:
@@ -129,7 +133,11 @@ class TrafficStage:
         ranks = self._ranks(rows)
         # Claims can meet only between robots within two horizons of each other: the others are
         # granted everything without building their claims (most of a run in a large hospital).
-        near = self._with_neighbours(poses)
+        near: set[int] = set()
+        if len(poses) > 1:
+            d = self._distances(poses)
+            near = self._with_neighbours(d)
+            self._block_turns(d)
         requests = [claim_request(self._claims, r, rows[r.index], ranks[r.name]) for r in self._order
                     if r.index in near]
         self.results = {r.name: ClaimResult(CLAIM_HORIZON_M, None, True) for r in self._order if r.index not in near}
