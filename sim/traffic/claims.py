@@ -80,6 +80,29 @@ class ClaimGrid:
         ok = (ix >= 0) & (ix < self.nx) & (iy >= 0) & (iy < self.ny)
         return np.where(ok, iy * self.nx + ix, -1)
 
+    def trim_behind(self, path_xy: np.ndarray, cells: np.ndarray, radius_m: float) -> np.ndarray:
+        """`cells` (K, S) of the discs round a path's samples without the cells behind its start
+        (against the path's first direction): the discs of the first samples reach back past the
+        robot, where its body is claimed anyway, and would stop a robot driving away from a
+        neighbour close behind it. Dropped cells become -1."""
+        k = min(len(path_xy), math.ceil(radius_m / CLAIM_SAMPLE_M) + 1)
+        if k < 2:
+            return cells
+        d = path_xy[k - 1] - path_xy[0]
+        n = float(np.hypot(d[0], d[1]))
+        if n < 1e-6:
+            return cells
+        head = cells[:k]
+        ok = head >= 0
+        cx = self.x0_m + (head % self.nx + 0.5) * CLAIM_CELL_M - path_xy[0, 0]
+        cy = self.y0_m + (head // self.nx + 0.5) * CLAIM_CELL_M - path_xy[0, 1]
+        behind = ok & ((cx * d[0] + cy * d[1]) / n < -0.5 * CLAIM_CELL_M)
+        if not behind.any():
+            return cells
+        out = cells.copy()
+        out[:k] = np.where(behind, -1, head)
+        return out
+
     def body_cells(self, footprint: Footprint, x_m: float, y_m: float, yaw_rad: float) -> np.ndarray:
         """Flat cell ids covered by `footprint` at the pose, grown by CLAIM_MARGIN_M (robots standing
         still ask for the same cells tick after tick: the last ones per footprint are kept)."""
@@ -141,8 +164,8 @@ def stopping_distance_m(speed_mps: float, decel_mps2: float) -> float:
 def resolve_claims(grid: ClaimGrid, requests: Sequence[ClaimRequest]) -> dict[str, ClaimResult]:
     """Grant the claims: bodies and committed stretches first, then the rest by rank."""
     owner = grid.owner
-    sample_cells = [grid.cells_of_points(r.path_xy, r.half_width_m) if len(r.path_xy) else
-                    np.zeros((0, 1), dtype=np.int64) for r in requests]
+    sample_cells = [grid.trim_behind(r.path_xy, grid.cells_of_points(r.path_xy, r.half_width_m), r.half_width_m)
+                    if len(r.path_xy) else np.zeros((0, 1), dtype=np.int64) for r in requests]
     try:
         return _resolve(requests, sample_cells, grid.mark, owner)
     finally:  # every cell written is a body or a sample cell of some request: clear just those
