@@ -25,9 +25,24 @@ def corridor_keepout(ra: SimRobot, rb: SimRobot, rows: Rows) -> Keepout:
     path = ra.nav.remaining_path(pa[0], pa[1]) if ra.nav.path is not None else np.zeros((0, 2))
     pts = np.vstack([[pa[0], pa[1]], path]) if len(path) else np.array([[pa[0], pa[1]]])
     pts = resample_path(pts, KEEPOUT_AHEAD_M) if len(pts) > 1 else pts
+    pts = _past_the_end(pts, ra.nav.footprint.front_m - ra.nav.footprint.half_width_m)
     clearance = ra.nav.footprint.half_width_m + _across_m(rb, rows[rb.index][2], pts) + \
         2.0 * CLAIM_MARGIN_M + KEEPOUT_QUANTUM_M
     return Keepout(pts, clearance)
+
+
+def _past_the_end(pts: np.ndarray, extra_m: float) -> np.ndarray:
+    """`pts` with its last point moved `extra_m` further on: the robot stops at the end of its
+    path with its front, longer than its half width, beyond it (where a refuge must not be)."""
+    if len(pts) < 2 or extra_m <= 0.0:
+        return pts
+    d = pts[-1] - pts[-2]
+    n = float(np.hypot(d[0], d[1]))
+    if n < 1e-9:
+        return pts
+    out = pts.copy()
+    out[-1] = pts[-1] + d * (extra_m / n)
+    return out
 
 
 def _across_m(rb: SimRobot, yaw_rad: float, pts: np.ndarray) -> float:
