@@ -93,13 +93,17 @@ class RobotNavigator:
         path = self.planner.plan((pose[0], pose[1]), self.goal_xy, blocked=blocked)
         if path is None:
             return False
-        self.replans += 1
-        self.path = path.points
-        self.follower.reset(path.points)
-        self.mode = NavMode.GOAL
+        self.follow(path.points)
         if reset_progress:
             self._last_progress_s = now_s
         return True
+
+    def follow(self, points: np.ndarray) -> None:
+        """Drive to the goal along `points` (N, 2) [m], a path planned for it elsewhere."""
+        self.replans += 1
+        self.path = points
+        self.follower.reset(points)
+        self.mode = NavMode.GOAL
 
     def resume_goal(self, pose: tuple[float, float, float], now_s: float) -> bool:
         """Back to the goal after YIELD/PASS/pause: re-plan from where the robot now is."""

@@ -71,6 +71,22 @@ class Footprint:
         hl, hw = 0.5 * self.length_m, 0.5 * self.width_m
         return s * hl + c * hw, c * hl + s * hw
 
+    def cover_circles(self, x_m: float, y_m: float, yaw_rad: float) -> list[tuple[float, float, float]]:
+        """Circles (x, y, radius) [m] that together cover the footprint standing at (x, y, yaw):
+        one for a circle; for a rectangle, one per width-sized stretch of its length, along its
+        axis (a rectangle beside a corridor then leaves the corridor as wide as it really does,
+        where its circumscribed circle would close it)."""
+        if self.is_circle:
+            return [(x_m, y_m, self.radius_m)]
+        long_m, short_m, axis = ((self.length_m, self.width_m, yaw_rad) if self.length_m >= self.width_m
+                                 else (self.width_m, self.length_m, yaw_rad + 0.5 * math.pi))
+        n = max(1, math.ceil(long_m / short_m - 1e-9))
+        step = long_m / n
+        r = math.hypot(0.5 * step, 0.5 * short_m)
+        c, s = math.cos(axis), math.sin(axis)
+        offsets = [(k + 0.5) * step - 0.5 * long_m for k in range(n)]
+        return [(x_m + o * c, y_m + o * s, r) for o in offsets]
+
     def as_tuple(self) -> tuple[str, float, float]:
         """("circle", radius, radius) or ("rect", length, width): the snapshot's wire form."""
         if self.is_circle:

@@ -30,3 +30,4 @@ class GivingWay:
     leave_xy: tuple[float, float]  # where it left its way (paper Sect. 4.2: released once passed)
     station: str | None = None  # QUEUE: the station it waits for
     stuck_since_s: float | None = None  # its way out has been blocked since
+    beside: bool = False  # pulled over beside the other's corridor: the other plans round it

@@ -26,6 +26,9 @@ REFUGE_FAR_M = 8.0  # ... those up to this far through the planner
 REFUGE_PLANNED_TRIES = 16
 REFUGE_FAILED_M = 0.6  # a spot this near one the robot just failed to reach is not tried again [m]
 REFUGE_DETOUR_FACTOR = 3.0  # a planned route to a spot may be this much longer than the straight line
+# A robot that already stands nearer the other than their two discs may get this much nearer on its
+# way out (claims keep the bodies apart; without it, two robots side by side could never part) [m]
+REFUGE_APPROACH_SLACK_M = 0.1
 
 
 @dataclass(frozen=True)
@@ -48,10 +51,10 @@ def find_refuge(grid: OccupancyGrid, planner: GridPlanner, start_xy: tuple[float
     REFUGE_FAR_M."""
     spot_r = radius_m if spot_radius_m is None else spot_radius_m
     sx, sy = start_xy
-    candidates = _candidates(grid, sx, sy, spot_r, keepouts, robots, failed)
+    candidates = spot_candidates(grid, sx, sy, spot_r, keepouts, robots, failed)
     planned = 0
     for r, x, y in candidates:
-        if r <= REFUGE_NEAR_M and _straight_free(grid, sx, sy, x, y, radius_m, avoid):
+        if r <= REFUGE_NEAR_M and straight_free(grid, sx, sy, x, y, radius_m, avoid):
             return np.array([[sx, sy], [x, y]])
         if planned < REFUGE_PLANNED_TRIES and r > REFUGE_RING_STEP_M:
             planned += 1
@@ -74,12 +77,18 @@ def _approaches(route: np.ndarray, avoid: tuple[float, float, float] | None, rad
     ts = np.arange(0.0, s[-1], 0.2)
     xs, ys = np.interp(ts, s, route[:, 0]), np.interp(ts, s, route[:, 1])
     d = np.hypot(xs - avoid[0], ys - avoid[1])
-    return bool(d.min() < d[0] - 0.3 or d[1:].min(initial=np.inf) < min(d[0], avoid[2] + radius_m))
+    return bool(d.min() < d[0] - 0.3 or d[1:].min(initial=np.inf) < _keep_off_m(float(d[0]), avoid, radius_m))
 
 
-def _candidates(grid: OccupancyGrid, sx: float, sy: float, radius_m: float, keepouts: Sequence[Keepout],
-                robots: Sequence[tuple[float, float, float]],
-                failed: Sequence[tuple[float, float]]) -> list[tuple[float, float, float]]:
+def _keep_off_m(start_d_m: float, avoid: tuple[float, float, float], radius_m: float) -> float:
+    """How near `avoid`'s centre a route out may come: their two discs apart, or, for a robot that
+    already stands nearer, a little nearer than it starts."""
+    return min(avoid[2] + radius_m, start_d_m - REFUGE_APPROACH_SLACK_M)
+
+
+def spot_candidates(grid: OccupancyGrid, sx: float, sy: float, radius_m: float, keepouts: Sequence[Keepout],
+                    robots: Sequence[tuple[float, float, float]],
+                    failed: Sequence[tuple[float, float]]) -> list[tuple[float, float, float]]:
     """(ring radius, x, y) of the spots on rings REFUGE_RING_STEP_M apart around (sx, sy), nearest
     ring first, where a disc of `radius_m` is free on the map, clear of every keep-out corridor and
     of the discs `robots`, and not near a `failed` spot: all rings at once (one numpy pass)."""
@@ -132,13 +141,16 @@ class StrafingRect:
         return not bool(grid.inflated(self.margin_m)[iy, ix].any())
 
 
-def _straight_free(grid: OccupancyGrid, x0: float, y0: float, x1: float, y1: float, radius_m: float,
-                   avoid: tuple[float, float, float] | None) -> bool:
+def straight_free(grid: OccupancyGrid, x0: float, y0: float, x1: float, y1: float, radius_m: float,
+                  avoid: tuple[float, float, float] | None) -> bool:
+    """Whether a disc of `radius_m` driven straight from (x0, y0) to (x1, y1) stays off the walls,
+    and off the disc `avoid` (x, y, r) as far as `_keep_off_m` asks."""
     n = max(2, int(math.hypot(x1 - x0, y1 - y0) / 0.1) + 1)
+    keep_off = math.inf if avoid is None else _keep_off_m(math.hypot(avoid[0] - x0, avoid[1] - y0), avoid, radius_m)
     for f in np.linspace(0.0, 1.0, n)[1:]:
         x, y = x0 + f * (x1 - x0), y0 + f * (y1 - y0)
         if not grid.footprint_free(x, y, radius_m):
             return False
-        if avoid is not None and math.hypot(avoid[0] - x, avoid[1] - y) < avoid[2] + radius_m:
+        if avoid is not None and math.hypot(avoid[0] - x, avoid[1] - y) < keep_off:
             return False
     return True

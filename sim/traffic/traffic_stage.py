@@ -38,6 +38,7 @@ from sim.traffic.claims import (
 from sim.traffic.explain import waiting_reason
 from sim.traffic.geometry import Rows, distance_to_polyline
 from sim.traffic.giving_way import GiveWayAction, GivingWay
+from sim.traffic.pull_over import PULL_OVER_REACH_M, PullOver, pass_by_circles, pull_over
 from sim.traffic.refuge import Keepout
 from sim.traffic.robot_claims import claim_request, speed_cap_mps
 from sim.traffic.station_queue import StationQueues
@@ -57,10 +58,16 @@ YIELD_RETRY_S = 2.0  # a robot that found no refuge looks again this often
 MAKE_WAY_RETRY_S = 0.5  # an idle robot that found no spot to make way to looks again this often
 MAKE_ROOM_RADIUS_M = 2.0  # ... and the waiting robots this near it move away to make it room
 MAKE_ROOM_GAP_M = 0.8  # ... this much farther than touching
+# A robot pulled over goes on once the other's path ahead passes it this much farther than its keep-out [m]
+PULLED_OVER_PASSED_M = 0.6
 REPLAN_AROUND_EVERY_S = 5.0  # planning around a robot that cannot move, at most this often
 # A robot in the way is planned around with this much room beyond its footprint.
 BLOCKED_ROBOT_MARGIN_M = 0.15
 BLOCKING_SEARCH_RADIUS_M = 3.0
+
+
+def _route_length_m(route: np.ndarray) -> float:
+    return float(np.hypot(*np.diff(route, axis=0).T).sum())
 
 
 class TrafficStage:
@@ -199,7 +206,10 @@ class TrafficStage:
         """`a` waits for the less urgent `b`: `b` gives way if it can move, else `a` goes around."""
         rb = self.robots[b]
         state = rb.machine.state
-        if b in self.giving:
+        gb = self.giving.get(b)
+        if gb is not None:
+            if gb.beside and rb.nav.mode is NavMode.HOLD:
+                self._plan_around(a, b, now_s, rows)  # it pulled over for `a` (or another): go round
             return
         if state in (RobotState.WAIT_FOR_GOAL, RobotState.NAVIGATE_TO_GOAL, RobotState.PASS):
             if state != RobotState.WAIT_FOR_GOAL and self.waits_for.get(b) is None and \
@@ -220,6 +230,12 @@ class TrafficStage:
                 return False
             route = self._refuge(b, a, rows, keepouts)
             if route is None:
+                po = self._pull_over(b, a, rows)
+                if po is not None:
+                    self.giving[b] = GivingWay(a, GiveWayAction.MAKE_WAY, now_s, keepouts, precedence,
+                                               (rows[rb.index][0], rows[rb.index][1]), beside=True)
+                    self._take_pull_over(b, a, po, rows)
+                    return True
                 # one event for the episode, not one per tick (a pair not asked about for a
                 # second starts a new one)
                 if now_s > self._no_spot.get((b, a), -math.inf) + 1.0:
@@ -254,6 +270,15 @@ class TrafficStage:
         rows = self._poses().tolist()
         keepouts = gw.keepouts if gw is not None else (self._keepout(other, name, rows),)
         route = self._refuge(name, other, rows, keepouts)
+        # a refuge farther than a pull-over reaches sends the robot back a long way: pulling over
+        # beside the other's path, where it can pass, is tried first then
+        far = route is None or _route_length_m(route) > PULL_OVER_REACH_M
+        po = self._pull_over(name, other, rows) if far and gw is not None else None
+        if po is not None and gw is not None:
+            self.yield_blocked.discard(name)
+            gw.beside = True
+            self._take_pull_over(name, other, po, rows)
+            return
         if route is None:
             if name not in self.yield_blocked:
                 self._emit(YieldBlockedEvent(now_s, name, other))
@@ -265,6 +290,21 @@ class TrafficStage:
             return
         self.yield_blocked.discard(name)
         r.nav.start_route(route, strafe=may_strafe(self._grid, r, rows[r.index], route))
+
+    def _pull_over(self, b: str, a: str, rows: Rows) -> PullOver | None:
+        failed = [xy for xy, until in self._failed_refuges.get(b, []) if until > self._now_s]
+        return pull_over(self._grid, self.robots[b], self.robots[a], self._order, rows, failed)
+
+    def _take_pull_over(self, b: str, a: str, po: PullOver, rows: Rows) -> None:
+        """`b` pulls over (or stays) beside `a`'s corridor, and `a` takes the path past it."""
+        rb, ra = self.robots[b], self.robots[a]
+        if po.route is None:
+            rb.nav.hold()
+        else:
+            rb.nav.start_route(po.route, strafe=may_strafe(self._grid, rb, rows[rb.index], po.route))
+        if ra.machine.state == RobotState.NAVIGATE_TO_GOAL and ra.nav.goal_xy is not None:
+            ra.nav.follow(po.path_past)
+            self._replanned_around[(a, b)] = self._now_s
 
     def _make_room_around(self, b: str, a: str, now_s: float, rows: Rows, on_decided: Callable[[str], None]) -> None:
         """`b` has nowhere to go out of `a`'s way: the less urgent robots around `b` that wait make
@@ -305,7 +345,7 @@ class TrafficStage:
             return
         pb = rows[rb.index]
         pa = rows[ra.index]
-        blocked = [(pb[0], pb[1], rb.nav.footprint.bounding_radius_m + BLOCKED_ROBOT_MARGIN_M)]
+        blocked = pass_by_circles(ra, rb, pb[0], pb[1], pb[2])
         ra.nav.replan((pa[0], pa[1], pa[2]), now_s, blocked, reset_progress=False)
 
     # ---- deadlocks -------------------------------------------------------------------------------
@@ -394,14 +434,20 @@ class TrafficStage:
         if now_s - gw.since_s >= GIVE_WAY_TIMEOUT_S:
             return True
         other = self.robots.get(gw.for_robot)
-        if other is None or other.machine.state not in (RobotState.NAVIGATE_TO_GOAL, RobotState.PASS,
-                                                        RobotState.YIELD, RobotState.PAUSED):
+        if other is None or (other.machine.state not in (RobotState.NAVIGATE_TO_GOAL, RobotState.PASS,
+                                                         RobotState.YIELD, RobotState.PAUSED)
+                             and gw.for_robot not in self.giving):  # (an idle robot making way still moves)
             return True
         r = self.robots[name]
         if r.nav.mode is NavMode.SIDESTEP:
             return False  # still on its way out
-        # the other has gone by the point where this one left its way (paper Sect. 4.2, rule 1)
         ko = self._keepout(gw.for_robot, name, rows)
+        if gw.beside:
+            # pulled over beside the other's path, which passes it closer than the keep-out: go
+            # on once the path still ahead of the other no longer comes by
+            p = rows[r.index]
+            return distance_to_polyline(p[0], p[1], ko.path_xy) >= ko.clearance_m + PULLED_OVER_PASSED_M
+        # the other has gone by the point where this one left its way (paper Sect. 4.2, rule 1)
         return distance_to_polyline(gw.leave_xy[0], gw.leave_xy[1], ko.path_xy) >= ko.clearance_m
 
     # ---- questions from the other stages ---------------------------------------------------------
@@ -457,6 +503,11 @@ class TrafficStage:
             if math.hypot(ox - pose[0], oy - pose[1]) > BLOCKING_SEARCH_RADIUS_M:
                 continue
             radius = o.nav.footprint.bounding_radius_m + BLOCKED_ROBOT_MARGIN_M
+            gw = self.giving.get(o.name)
+            if gw is not None and gw.beside and gw.for_robot == name:
+                if o.nav.mode is NavMode.HOLD:  # pulled over beside its path: go round it
+                    out.extend(pass_by_circles(self.robots[name], o, ox, oy, float(poses[o.index][2])))
+                continue
             if self.gives_way_to(o.name, name):
                 continue
             if distance_to_polyline(ox, oy, path) < radius + reach_m:

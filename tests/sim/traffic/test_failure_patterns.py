@@ -8,12 +8,13 @@ from __future__ import annotations
 
 import itertools
 import math
+from pathlib import Path
 
 import pytest
 
 from sim.engine.engine import Engine
 from sim.world.scenario import load_scenario
-from tests.sim.scenario_factory import robot, task, write_scenario
+from tests.sim.scenario_factory import CROSS_CORRIDOR_X, robot, task, write_scenario
 
 pytestmark = pytest.mark.slow
 
@@ -124,4 +125,33 @@ def test_a_ridgeback_standing_off_its_path_beside_a_wall_sets_off_along_the_path
     robots = [robot("rb", "ridgeback", 8.844, 1.683, -1.531)]
     e = run(write_scenario(tmp_path, "rb_side", robots, [task("rb", "ward_w2", 3)], map_name="aws_hospital",
                            stations=[], max_sim_time=150))
+    assert_all_delivered_without_contact(e)
+
+
+def test_two_ridgebacks_head_on_in_a_corridor_the_urgent_one_reaches_its_goal_at_the_corridor_end(tmp_path):
+    """Yield with no room, in a 2.5 m corridor (the hospital's cross corridor, walls on both sides
+    for 8 m) whose end is the urgent robot's goal: the less urgent Ridgeback backs out of it to a
+    spot that clears the urgent one's footprint where it stops, whose front reaches past the end
+    of its path (the refuge used to keep clear of the path's end by a half width only: the
+    urgent robot stopped 0.15 m short of its station and waited 55 s)."""
+    stations = [{"id": "cross_north", "x": CROSS_CORRIDOR_X, "y": 17.0, "name": "Cross corridor, north"},
+                {"id": "cross_far_south", "x": CROSS_CORRIDOR_X, "y": 10.6, "name": "Cross corridor, south end"}]
+    urgent = robot("urgent", "ridgeback", CROSS_CORRIDOR_X, 16.0, -math.pi / 2)
+    low = robot("low", "ridgeback", CROSS_CORRIDOR_X, 11.6, math.pi / 2)
+    tasks = [task("urgent", "cross_far_south", 8), task("low", "cross_north", 2)]
+    e = run(write_scenario(tmp_path, "corridor_head_on", [urgent, low], tasks, stations=stations, max_sim_time=200))
+    assert_all_delivered_without_contact(e)
+    ut = next(t for t in e.all_tasks() if t.robot_name == "urgent")
+    alone = run(write_scenario(tmp_path, "corridor_alone", [urgent], tasks[:1], stations=stations, max_sim_time=200))
+    at = alone.all_tasks()[0]
+    assert ut.finished_at - ut.started_at <= 1.25 * (at.finished_at - at.started_at)
+
+
+def test_a_ridgeback_with_no_refuge_pulls_over_and_the_urgent_one_drives_past_it():
+    """Yield with no room, from a hospital soak (seed 9001, #49): a p0 Ridgeback meets a p8 one
+    at the cross corridor's junction, with a TIAGo behind it; no spot keeps it out of the p8's
+    whole corridor, so it stood in YIELD and the run ran out of time with 4 of 10 tasks done. It
+    now pulls over where the p8 can plan a path past it (its footprint as two circles, not its
+    circumscribed disc), and every task arrives."""
+    e = run(Path(__file__).parent / "data" / "soak_hospital_9001_49.yaml")
     assert_all_delivered_without_contact(e)

@@ -1,0 +1,42 @@
+"""Pulling over: a footprint as circles that really cover it, and paths that keep off them."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from sim.robots.footprint import Footprint
+from sim.traffic.pull_over import _keeps_off
+
+
+@pytest.mark.parametrize("yaw", [0.0, 0.4, math.pi / 2, 2.5])
+def test_a_ridgeback_is_covered_by_two_circles_much_narrower_than_its_circumscribed_one(yaw):
+    fp = Footprint.rect(0.96, 0.79)
+    circles = fp.cover_circles(3.0, 4.0, yaw)
+    assert len(circles) == 2
+    # every point of the rectangle lies in some circle
+    u, v = np.meshgrid(np.linspace(-0.48, 0.48, 25), np.linspace(-0.395, 0.395, 21))
+    c, s = math.cos(yaw), math.sin(yaw)
+    xs, ys = 3.0 + c * u - s * v, 4.0 + s * u + c * v
+    inside = np.zeros(xs.shape, dtype=bool)
+    for cx, cy, r in circles:
+        inside |= np.hypot(xs - cx, ys - cy) <= r + 1e-9
+    assert inside.all()
+    # across its axis they reach barely farther than its half width (its bounding circle: 0.62 m)
+    across = max(abs(-s * (cx - 3.0) + c * (cy - 4.0)) + r for cx, cy, r in circles)
+    assert across < 0.47 < fp.bounding_radius_m
+
+
+def test_a_circle_footprint_is_its_own_cover():
+    assert Footprint.circle(0.54).cover_circles(1.0, 2.0, 0.3) == [(1.0, 2.0, 0.27)]
+
+
+def test_a_path_keeps_off_circles_it_passes_and_may_not_close_in_on_one_it_starts_near():
+    passing = np.array([[0.0, 0.0], [10.0, 0.0]])
+    assert _keeps_off(passing, [(5.0, 1.2, 0.6)], 0.5)
+    assert not _keeps_off(passing, [(5.0, 0.9, 0.6)], 0.5)
+    # starting 0.8 m from a circle (inside its reach): leading away is fine, passing closer is not
+    assert _keeps_off(passing, [(-0.8, 0.0, 0.6)], 0.5)
+    assert not _keeps_off(np.array([[0.0, 0.0], [-0.5, 1.0]]), [(-0.8, 0.0, 0.6)], 0.5)
