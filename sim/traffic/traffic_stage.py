@@ -10,6 +10,8 @@ into the same floor. The waits form a wait-for graph (`sim.traffic.wait_for`):
   Sect. 4.2), idle it makes way; either way it goes to a refuge out of the other's corridor
   (`sim.traffic.refuge`), borrowing that robot's precedence for the move, and goes on once the
   other has passed;
+- where no refuge is near, it pulls over beside the other's path (`sim.traffic.pull_over`), and
+  the other takes a path past it;
 - a cycle of waits is a deadlock: its least urgent robot backs out to a refuge off everyone's
   corridor, and the deadlock and its resolution are events;
 - a robot that cannot move (working at a station, paused, stopped) is planned around.
