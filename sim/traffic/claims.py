@@ -84,7 +84,8 @@ class ClaimGrid:
         """`cells` (K, S) of the discs round a path's samples without the cells behind its start
         (against the path's first direction): the discs of the first samples reach back past the
         robot, where its body is claimed anyway, and would stop a robot driving away from a
-        neighbour close behind it. Dropped cells become -1."""
+        neighbour close behind it. Dropped cells become -1. Only for a robot at rest (one that
+        moves may still be carried that way while it brakes)."""
         k = min(len(path_xy), math.ceil(radius_m / CLAIM_SAMPLE_M) + 1)
         if k < 2:
             return cells
@@ -164,8 +165,10 @@ def stopping_distance_m(speed_mps: float, decel_mps2: float) -> float:
 def resolve_claims(grid: ClaimGrid, requests: Sequence[ClaimRequest]) -> dict[str, ClaimResult]:
     """Grant the claims: bodies and committed stretches first, then the rest by rank."""
     owner = grid.owner
-    sample_cells = [grid.trim_behind(r.path_xy, grid.cells_of_points(r.path_xy, r.half_width_m), r.half_width_m)
-                    if len(r.path_xy) else np.zeros((0, 1), dtype=np.int64) for r in requests]
+    sample_cells = [np.zeros((0, 1), dtype=np.int64) if not len(r.path_xy) else
+                    grid.cells_of_points(r.path_xy, r.half_width_m) if r.committed_m > STOP_EXTRA_M + 1e-6 else
+                    grid.trim_behind(r.path_xy, grid.cells_of_points(r.path_xy, r.half_width_m), r.half_width_m)
+                    for r in requests]
     try:
         return _resolve(requests, sample_cells, grid.mark, owner)
     finally:  # every cell written is a body or a sample cell of some request: clear just those

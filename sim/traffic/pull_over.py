@@ -22,7 +22,7 @@ from sim.motion.sim_robot import SimRobot
 from sim.traffic.claims import CLAIM_MARGIN_M
 from sim.traffic.geometry import Rows, distances_to_polyline
 from sim.traffic.refuge import StrafingRect, spot_candidates, straight_free
-from sim.traffic.way_out import KEEPOUT_QUANTUM_M, corridor_keepout, may_strafe
+from sim.traffic.way_out import KEEPOUT_QUANTUM_M, RECT_TURN_ROOM_M, corridor_keepout, may_strafe
 
 PULL_OVER_REACH_M = 1.5  # spots up to this far from where the robot stands [m]
 PULL_OVER_TRIES = 6  # ... at most this many, each a planner search for the other robot
@@ -43,12 +43,18 @@ class PullOver:
 def pass_by_circles(ra: SimRobot, rb: SimRobot, x_m: float, y_m: float, yaw_rad: float) -> list[Circle]:
     """`rb`'s footprint at (x, y, yaw) as circles for `ra`'s planner: grown so that `ra`'s body,
     driving along a path that keeps its planning disc off them, stays as far from `rb` as their
-    claims need (each claim's margin, and one claim cell). `ra`'s claim is as wide as its
-    footprint across its motion, its length where it moves sideways (a jog in its path)."""
-    fa = ra.nav.footprint
-    across = max(fa.half_width_m, fa.front_m)
-    grow = across + 2.0 * CLAIM_MARGIN_M + KEEPOUT_QUANTUM_M - ra.nav.planner.robot_radius_m
+    claims need (each claim's margin, and one claim cell)."""
+    grow = ra.nav.footprint.half_width_m + 2.0 * CLAIM_MARGIN_M + KEEPOUT_QUANTUM_M - ra.nav.planner.robot_radius_m
     return [(cx, cy, r + max(0.0, grow)) for cx, cy, r in rb.nav.footprint.cover_circles(x_m, y_m, yaw_rad)]
+
+
+def for_planner(circles: Sequence[Circle], start_xy: tuple[float, float], reach_m: float) -> list[Circle] | None:
+    """`circles` as blocked circles for a planner whose disc of `reach_m` starts at `start_xy`:
+    the planner ignores a circle that holds its start, so one the robot already stands in (they
+    are that close) is shrunk to just leave the start out; its path then leads no nearer to it."""
+    out = [(cx, cy, min(cr, math.hypot(cx - start_xy[0], cy - start_xy[1]) - reach_m - 0.02))
+           for cx, cy, cr in circles]
+    return [c for c in out if c[2] > 0.0] or None
 
 
 def pull_over(grid: OccupancyGrid, rb: SimRobot, ra: SimRobot, robots: Sequence[SimRobot], rows: Rows,
@@ -63,12 +69,15 @@ def pull_over(grid: OccupancyGrid, rb: SimRobot, ra: SimRobot, robots: Sequence[
     reach_a = ra.nav.planner.robot_radius_m
     remaining = ra.nav.remaining_m((pa[0], pa[1], pa[2]))
     radius = rb.nav.planner.robot_radius_m + 0.5 * rb.nav.planner.margin_m
+    fb = rb.nav.footprint
+    # the spot keeps a rectangle room to turn: it turns there when it goes on
+    spot_r = radius if fb.is_circle else max(radius, fb.bounding_radius_m + RECT_TURN_ROOM_M)
     others = [(rows[o.index][0], rows[o.index][1], o.nav.footprint.bounding_radius_m)
               for o in robots if o.name not in (ra.name, rb.name)]
     avoid = (pa[0], pa[1], ra.nav.footprint.bounding_radius_m + 2.0 * CLAIM_MARGIN_M + KEEPOUT_QUANTUM_M)
-    near = [c for c in spot_candidates(grid, pb[0], pb[1], radius, (), others, failed) if c[0] <= PULL_OVER_REACH_M]
+    near = [c for c in spot_candidates(grid, pb[0], pb[1], spot_r, (), others, failed) if c[0] <= PULL_OVER_REACH_M]
+    ahead = corridor_keepout(ra, rb, rows).path_xy
     if near:  # the spots farthest to the side of the other's path first (the kerb), nearest on a tie
-        ahead = corridor_keepout(ra, rb, rows).path_xy
         side = distances_to_polyline(np.array([c[1] for c in near]), np.array([c[2] for c in near]), ahead)
         near = [near[i] for i in np.lexsort((np.array([c[0] for c in near]), -np.round(side, 1)))]
     spots = [(0.0, pb[0], pb[1]), *near]
@@ -83,17 +92,42 @@ def pull_over(grid: OccupancyGrid, rb: SimRobot, ra: SimRobot, robots: Sequence[
         circles = pass_by_circles(ra, rb, x, y, yaw)
         if any(math.hypot(cx - goal[0], cy - goal[1]) < cr + reach_a for cx, cy, cr in circles):
             continue  # it would stand on the other's goal
+        if not _gap_beside(grid, ahead, circles, reach_a):
+            continue  # no room to pass it at all: not worth a planner search
         tries += 1
         if tries > PULL_OVER_TRIES:
             break
-        # The planner ignores a circle that holds its start: one `ra` stands in (they are that
-        # close) is planned round shrunk, and the path must then lead no nearer to it.
-        shrunk = [(cx, cy, min(cr, math.hypot(cx - pa[0], cy - pa[1]) - reach_a - 0.02)) for cx, cy, cr in circles]
-        path = ra.nav.planner.plan((pa[0], pa[1]), goal, blocked=[c for c in shrunk if c[2] > 0.0] or None)
+        path = ra.nav.planner.plan((pa[0], pa[1]), goal, blocked=for_planner(circles, (pa[0], pa[1]), reach_a))
         if path is not None and path.length_m <= remaining + PULL_OVER_DETOUR_M and \
                 _keeps_off(path.points, circles, reach_a):
             return PullOver(route, circles, path.points)
     return None
+
+
+def _gap_beside(grid: OccupancyGrid, path: np.ndarray, circles: Sequence[Circle], reach_m: float) -> bool:
+    """Whether, across the point of `path` nearest the circles, some spot keeps a disc of `reach_m`
+    off them and off the walls (a quick look before a planner search: no such spot, no way past)."""
+    if len(path) < 2:
+        return True
+    cx = float(np.mean([c[0] for c in circles]))
+    cy = float(np.mean([c[1] for c in circles]))
+    k = int(np.argmin(np.hypot(path[:, 0] - cx, path[:, 1] - cy)))
+    a, b = path[max(0, k - 1)], path[min(len(path) - 1, k + 1)]
+    t = b - a
+    n = float(np.hypot(t[0], t[1]))
+    if n < 1e-9:
+        return True
+    nx, ny = -t[1] / n, t[0] / n
+    offsets = np.arange(-2.0, 2.0 + 1e-9, 0.05)
+    xs, ys = path[k][0] + offsets * nx, path[k][1] + offsets * ny
+    ok = np.ones(len(offsets), dtype=bool)
+    for ox, oy, r in circles:
+        ok &= np.hypot(xs - ox, ys - oy) >= r + reach_m
+    ix, iy = grid.world_to_cell_many(xs, ys)
+    inb = grid.in_bounds_many(ix, iy)
+    ok &= inb
+    ok[inb] &= ~grid.inflated(reach_m)[iy[inb], ix[inb]]
+    return bool(ok.any())
 
 
 def _keeps_off(path: np.ndarray, circles: Sequence[Circle], reach_m: float) -> bool:

@@ -40,7 +40,7 @@ from sim.traffic.claims import (
 from sim.traffic.explain import waiting_reason
 from sim.traffic.geometry import Rows, distance_to_polyline
 from sim.traffic.giving_way import GiveWayAction, GivingWay
-from sim.traffic.pull_over import PULL_OVER_REACH_M, PullOver, pass_by_circles, pull_over
+from sim.traffic.pull_over import PULL_OVER_REACH_M, PullOver, for_planner, pass_by_circles, pull_over
 from sim.traffic.refuge import Keepout
 from sim.traffic.robot_claims import claim_request, speed_cap_mps
 from sim.traffic.station_queue import StationQueues
@@ -62,6 +62,7 @@ MAKE_ROOM_RADIUS_M = 2.0  # ... and the waiting robots this near it move away to
 MAKE_ROOM_GAP_M = 0.8  # ... this much farther than touching
 # A robot pulled over goes on once the other's path ahead passes it this much farther than its keep-out [m]
 PULLED_OVER_PASSED_M = 0.6
+SEARCH_RETRY_S = 2.0  # a refuge or pull-over search that found nothing: again for the same places after [s]
 REPLAN_AROUND_EVERY_S = 5.0  # planning around a robot that cannot move, at most this often
 # A robot in the way is planned around with this much room beyond its footprint.
 BLOCKED_ROBOT_MARGIN_M = 0.15
@@ -100,6 +101,9 @@ class TrafficStage:
         self._now_s = 0.0
         self._retry_yield_s: dict[str, float] = {}
         self._no_spot: dict[tuple[str, str], float] = {}  # (idle robot, busy robot) -> look again at [s]
+        # A refuge or pull-over search that found nothing (each up to 16 or 6 planner searches of
+        # ~5 ms) is not repeated while the two robots stand where they stood: places, until [s]
+        self._found_nothing: dict[tuple[str, str, str, int], tuple[tuple[int, ...], float]] = {}
         widest = max((r.nav.footprint.bounding_radius_m for r in robots), default=0.0)
         # two claims of CLAIM_HORIZON_M ahead, each as wide as the widest footprint (+ margin, cells)
         self._reach_m = 2.0 * (CLAIM_HORIZON_M + widest + CLAIM_MARGIN_M) + 0.5
@@ -294,8 +298,28 @@ class TrafficStage:
         r.nav.start_route(route, strafe=may_strafe(self._grid, r, rows[r.index], route))
 
     def _pull_over(self, b: str, a: str, rows: Rows) -> PullOver | None:
+        """Where `b` pulls over for `a` (None: nowhere)."""
+        key = ("pull_over", b, a, 0)
+        if self._found_nothing_here(key, rows):
+            return None
         failed = [xy for xy, until in self._failed_refuges.get(b, []) if until > self._now_s]
-        return pull_over(self._grid, self.robots[b], self.robots[a], self._order, rows, failed)
+        po = pull_over(self._grid, self.robots[b], self.robots[a], self._order, rows, failed)
+        if po is None:
+            self._remember_nothing_here(key, rows)
+        return po
+
+    def _places(self, key: tuple[str, str, str, int], rows: Rows) -> tuple[int, ...]:
+        pa, pb = rows[self.robots[key[2]].index], rows[self.robots[key[1]].index]
+        return tuple(round(v / 0.2) for v in (pa[0], pa[1], pb[0], pb[1]))
+
+    def _found_nothing_here(self, key: tuple[str, str, str, int], rows: Rows) -> bool:
+        """Whether the same search (kind, robot, other, keep-outs) found nothing a moment ago with
+        the two robots where they are now (to 0.2 m)."""
+        memo = self._found_nothing.get(key)
+        return memo is not None and memo[0] == self._places(key, rows) and self._now_s < memo[1]
+
+    def _remember_nothing_here(self, key: tuple[str, str, str, int], rows: Rows) -> None:
+        self._found_nothing[key] = (self._places(key, rows), self._now_s + SEARCH_RETRY_S)
 
     def _take_pull_over(self, b: str, a: str, po: PullOver, rows: Rows) -> None:
         """`b` pulls over (or stays) beside `a`'s corridor, and `a` takes the path past it."""
@@ -327,8 +351,14 @@ class TrafficStage:
             self._give_way(c.name, a, now_s, rows, ranks, (self._keepout(a, c.name, rows), room), on_decided)
 
     def _refuge(self, b: str, a: str, rows: Rows, keepouts: tuple[Keepout, ...]) -> np.ndarray | None:
+        key = ("refuge", b, a, len(keepouts))
+        if self._found_nothing_here(key, rows):
+            return None
         failed = [xy for xy, until in self._failed_refuges.get(b, []) if until > self._now_s]
-        return refuge_route(self._grid, self.robots[b], self.robots[a], self._order, rows, keepouts, failed)
+        route = refuge_route(self._grid, self.robots[b], self.robots[a], self._order, rows, keepouts, failed)
+        if route is None:
+            self._remember_nothing_here(key, rows)
+        return route
 
     def _keepout(self, a: str, b: str, rows: Rows) -> Keepout:
         return corridor_keepout(self.robots[a], self.robots[b], rows)
@@ -347,7 +377,8 @@ class TrafficStage:
             return
         pb = rows[rb.index]
         pa = rows[ra.index]
-        blocked = pass_by_circles(ra, rb, pb[0], pb[1], pb[2])
+        circles = pass_by_circles(ra, rb, pb[0], pb[1], pb[2])
+        blocked = for_planner(circles, (pa[0], pa[1]), ra.nav.planner.robot_radius_m)
         ra.nav.replan((pa[0], pa[1], pa[2]), now_s, blocked, reset_progress=False)
 
     # ---- deadlocks -------------------------------------------------------------------------------
@@ -508,7 +539,9 @@ class TrafficStage:
             gw = self.giving.get(o.name)
             if gw is not None and gw.beside and gw.for_robot == name:
                 if o.nav.mode is NavMode.HOLD:  # pulled over beside its path: go round it
-                    out.extend(pass_by_circles(self.robots[name], o, ox, oy, float(poses[o.index][2])))
+                    me = self.robots[name]
+                    circles = pass_by_circles(me, o, ox, oy, float(poses[o.index][2]))
+                    out.extend(for_planner(circles, (pose[0], pose[1]), me.nav.planner.robot_radius_m) or [])
                 continue
             if self.gives_way_to(o.name, name):
                 continue
