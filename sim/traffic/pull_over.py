@@ -21,7 +21,7 @@ from sim.maps.occupancy_grid import OccupancyGrid
 from sim.motion.sim_robot import SimRobot
 from sim.traffic.claims import CLAIM_MARGIN_M
 from sim.traffic.geometry import Rows, distances_to_polyline
-from sim.traffic.refuge import StrafingRect, spot_candidates, straight_free
+from sim.traffic.refuge import REFUGE_FAILED_M, StrafingRect, spot_candidates, straight_free
 from sim.traffic.way_out import KEEPOUT_QUANTUM_M, RECT_TURN_ROOM_M, corridor_keepout, may_strafe
 
 PULL_OVER_REACH_M = 1.5  # spots up to this far from where the robot stands [m]
@@ -80,7 +80,9 @@ def pull_over(grid: OccupancyGrid, rb: SimRobot, ra: SimRobot, robots: Sequence[
     if near:  # the spots farthest to the side of the other's path first (the kerb), nearest on a tie
         side = distances_to_polyline(np.array([c[1] for c in near]), np.array([c[2] for c in near]), ahead)
         near = [near[i] for i in np.lexsort((np.array([c[0] for c in near]), -np.round(side, 1)))]
-    spots = [(0.0, pb[0], pb[1]), *near]
+    stay = [] if any(math.hypot(fx - pb[0], fy - pb[1]) <= REFUGE_FAILED_M for fx, fy in failed) else \
+        [(0.0, pb[0], pb[1])]
+    spots = [*stay, *near]
     tries = 0
     for ring, x, y in spots:
         route = None if ring == 0.0 else np.array([[pb[0], pb[1]], [x, y]])

@@ -425,13 +425,19 @@ class TrafficStage:
             if gw.action is GiveWayAction.MAKE_WAY and state != RobotState.WAIT_FOR_GOAL:
                 del self.giving[name]
                 continue
-            if r.nav.mode is NavMode.SIDESTEP and (name in self.waits_for or r.nav.velocity.speed_mps < 0.02):
+            on_the_way = r.nav.mode is NavMode.SIDESTEP and (name in self.waits_for or r.nav.velocity.speed_mps < 0.02)
+            # pulled over, yet the other still cannot get past: that spot does not work either
+            useless = gw.beside and r.nav.mode is NavMode.HOLD and self.waits_for.get(gw.for_robot) == name
+            if on_the_way or useless:
                 if gw.stuck_since_s is None:
                     gw.stuck_since_s = now_s
                 elif now_s - gw.stuck_since_s >= GIVE_WAY_STUCK_S:
                     # its way out is blocked: stop here; the next tick looks for another way out,
                     # not that one again; after a few, the robot it gives way to goes round it
-                    if r.nav.path is not None and len(r.nav.path):
+                    if useless:
+                        here = (rows[r.index][0], rows[r.index][1])
+                        self._failed_refuges.setdefault(name, []).append((here, now_s + FAILED_REFUGE_MEMORY_S))
+                    elif r.nav.path is not None and len(r.nav.path):
                         end = (float(r.nav.path[-1][0]), float(r.nav.path[-1][1]))
                         self._failed_refuges.setdefault(name, []).append((end, now_s + FAILED_REFUGE_MEMORY_S))
                     if len(self._failed_refuges.get(name, [])) >= 2:
