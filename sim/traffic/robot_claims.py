@@ -10,10 +10,20 @@ import numpy as np
 from fsm.robot_states import RobotState
 from sim.motion.navigation import NavMode
 from sim.motion.sim_robot import SimRobot
-from sim.traffic.claims import CLAIM_MARGIN_M, ClaimGrid, ClaimRequest, resample_path, stopping_distance_m
+from sim.traffic.claims import (
+    CLAIM_MARGIN_M,
+    STOP_EXTRA_M,
+    ClaimGrid,
+    ClaimRequest,
+    resample_path,
+    stopping_distance_m,
+)
 
 STOP_GAP_M = 0.05  # a robot stops this short of the end of its claim [m]
 BRAKING_FRACTION = 0.7  # of the deceleration limit, braking towards the end of a claim
+# A robot faster than this whose path leads elsewhere claims, with its body, the floor it rolls
+# over while it brakes (ours) [m/s]
+CARRY_MIN_SPEED_MPS = 0.1
 
 
 def speed_cap_mps(r: SimRobot, free_m: float) -> float:
@@ -36,6 +46,28 @@ def claim_request(grid: ClaimGrid, r: SimRobot, pose: Sequence[float], rank: tup
     fp = nav.footprint
     half = fp.half_width_m if fp.is_circle else \
         max(fp.half_width_m, fp.extent(nav.motion_yaw((x, y, yaw)) - yaw)[0])
-    return ClaimRequest(r.name, rank, grid.body_cells(fp, x, y, yaw), path, half + CLAIM_MARGIN_M,
-                        stopping_distance_m(nav.velocity.speed_mps, nav.model.max_decel_mps2))
+    stop_m = stopping_distance_m(nav.velocity.speed_mps, nav.model.max_decel_mps2)
+    body = grid.body_cells(fp, x, y, yaw)
+    carry = _carried_to(nav.velocity.vx_mps, nav.velocity.vy_mps, path, stop_m - STOP_EXTRA_M)
+    if carry is not None:
+        cells = grid.cells_of_points(np.array([[x + carry[0] * f, y + carry[1] * f] for f in (0.5, 1.0)]),
+                                     fp.bounding_radius_m + CLAIM_MARGIN_M)
+        body = np.unique(np.concatenate([body, cells[cells >= 0]]))
+    return ClaimRequest(r.name, rank, body, path, half + CLAIM_MARGIN_M, stop_m)
+
+
+def _carried_to(vx_mps: float, vy_mps: float, path: np.ndarray, braking_m: float) -> tuple[float, float] | None:
+    """Where (dx, dy) [m] a robot moving at (vx, vy) is carried while it brakes, when that is not
+    along its path (it has none, or a new one leads elsewhere: a robot told to YIELD back the way
+    it came still rolls on towards the other); None when its path covers it."""
+    speed = math.hypot(vx_mps, vy_mps)
+    if speed < CARRY_MIN_SPEED_MPS or braking_m <= 0.0:
+        return None
+    ux, uy = vx_mps / speed, vy_mps / speed
+    if len(path) > 1:
+        d = path[min(len(path) - 1, 3)] - path[0]
+        n = float(np.hypot(d[0], d[1]))
+        if n > 1e-6 and (d[0] * ux + d[1] * uy) / n > math.cos(math.radians(45.0)):
+            return None
+    return ux * braking_m, uy * braking_m
 

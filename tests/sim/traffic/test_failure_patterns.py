@@ -155,3 +155,13 @@ def test_a_ridgeback_with_no_refuge_pulls_over_and_the_urgent_one_drives_past_it
     circumscribed disc), and every task arrives."""
     e = run(Path(__file__).parent / "data" / "soak_hospital_9001_49.yaml")
     assert_all_delivered_without_contact(e)
+
+
+def test_a_robot_told_to_yield_while_driving_claims_the_floor_it_rolls_over_as_it_brakes():
+    """PASS/YIELD in the wrong place, from a hospital soak (seed 24680, #12): a TIAGo driving north
+    at 1 m/s is told to YIELD to a refuge behind it; it rolls on 0.45 m towards the Ridgeback
+    while it brakes and turns, and its claim (its new route, back) did not cover that floor, so
+    the Ridgeback braked too late and touched it. The floor it rolls over is now claimed with its
+    body: every task arrives, nobody touches."""
+    e = run(Path(__file__).parent / "data" / "soak_hospital_24680_12.yaml")
+    assert_all_delivered_without_contact(e)
