@@ -22,6 +22,7 @@ import numpy as np
 
 from fsm.constants import YIELD_TRIGGER_DISTANCE_M
 from sim.robots.footprint import Footprint
+from sim.traffic.geometry import unit
 
 CLAIM_CELL_M = 0.1  # claim grid resolution [m]
 CLAIM_MARGIN_M = 0.06  # a claim is this much wider than the footprint on every side [m]
@@ -87,17 +88,14 @@ class ClaimGrid:
         neighbour close behind it. Dropped cells become -1. Only for a robot at rest (one that
         moves may still be carried that way while it brakes)."""
         k = min(len(path_xy), math.ceil(radius_m / CLAIM_SAMPLE_M) + 1)
-        if k < 2:
-            return cells
-        d = path_xy[k - 1] - path_xy[0]
-        n = float(np.hypot(d[0], d[1]))
-        if n < 1e-6:
+        u = unit(*(path_xy[k - 1] - path_xy[0])) if k >= 2 else None
+        if u is None:
             return cells
         head = cells[:k]
         ok = head >= 0
         cx = self.x0_m + (head % self.nx + 0.5) * CLAIM_CELL_M - path_xy[0, 0]
         cy = self.y0_m + (head // self.nx + 0.5) * CLAIM_CELL_M - path_xy[0, 1]
-        behind = ok & ((cx * d[0] + cy * d[1]) / n < -0.5 * CLAIM_CELL_M)
+        behind = ok & (cx * u[0] + cy * u[1] < -0.5 * CLAIM_CELL_M)
         if not behind.any():
             return cells
         out = cells.copy()
@@ -165,16 +163,23 @@ def stopping_distance_m(speed_mps: float, decel_mps2: float) -> float:
 def resolve_claims(grid: ClaimGrid, requests: Sequence[ClaimRequest]) -> dict[str, ClaimResult]:
     """Grant the claims: bodies and committed stretches first, then the rest by rank."""
     owner = grid.owner
-    sample_cells = [np.zeros((0, 1), dtype=np.int64) if not len(r.path_xy) else
-                    grid.cells_of_points(r.path_xy, r.half_width_m) if r.committed_m > STOP_EXTRA_M + 1e-6 else
-                    grid.trim_behind(r.path_xy, grid.cells_of_points(r.path_xy, r.half_width_m), r.half_width_m)
-                    for r in requests]
+    sample_cells = [_sample_cells(grid, r) for r in requests]
     try:
         return _resolve(requests, sample_cells, grid.mark, owner)
     finally:  # every cell written is a body or a sample cell of some request: clear just those
         for req, cells in zip(requests, sample_cells, strict=True):
             owner[req.body_cells] = -1
             owner[cells.ravel()] = -1
+
+
+def _sample_cells(grid: ClaimGrid, req: ClaimRequest) -> np.ndarray:
+    """(K, S) cell ids of the discs round the request's path samples; a robot at rest (its
+    committed stretch is the control delay alone) without those behind it."""
+    if not len(req.path_xy):
+        return np.zeros((0, 1), dtype=np.int64)
+    cells = grid.cells_of_points(req.path_xy, req.half_width_m)
+    at_rest = req.committed_m <= STOP_EXTRA_M + 1e-6
+    return grid.trim_behind(req.path_xy, cells, req.half_width_m) if at_rest else cells
 
 
 def _resolve(requests: Sequence[ClaimRequest], sample_cells: list[np.ndarray], mark: np.ndarray,

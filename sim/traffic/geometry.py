@@ -34,6 +34,12 @@ def distances_to_polyline(xs: np.ndarray, ys: np.ndarray, pts: np.ndarray) -> np
     return d
 
 
+def unit(dx: float, dy: float) -> tuple[float, float] | None:
+    """(dx, dy) scaled to length 1; None for a (near) zero vector."""
+    n = math.hypot(dx, dy)
+    return None if n < 1e-6 else (dx / n, dy / n)
+
+
 def disc_clear_of(x: float, y: float, radius_m: float, others: Iterable[tuple[float, float, float]]) -> bool:
     """Whether a disc of `radius_m` at (x, y) stays off every (x, y, radius) disc in `others`."""
     return all(math.hypot(ox - x, oy - y) >= radius_m + r for ox, oy, r in others)

@@ -19,8 +19,8 @@ import numpy as np
 
 from sim.maps.occupancy_grid import OccupancyGrid
 from sim.motion.sim_robot import SimRobot
-from sim.traffic.claims import CLAIM_MARGIN_M
-from sim.traffic.geometry import Rows, distances_to_polyline
+from sim.traffic.claims import CLAIM_MARGIN_M, resample_path
+from sim.traffic.geometry import Rows, distances_to_polyline, unit
 from sim.traffic.refuge import REFUGE_FAILED_M, StrafingRect, spot_candidates, straight_free
 from sim.traffic.way_out import KEEPOUT_QUANTUM_M, RECT_TURN_ROOM_M, corridor_keepout, may_strafe
 
@@ -114,12 +114,10 @@ def _gap_beside(grid: OccupancyGrid, path: np.ndarray, circles: Sequence[Circle]
     cx = float(np.mean([c[0] for c in circles]))
     cy = float(np.mean([c[1] for c in circles]))
     k = int(np.argmin(np.hypot(path[:, 0] - cx, path[:, 1] - cy)))
-    a, b = path[max(0, k - 1)], path[min(len(path) - 1, k + 1)]
-    t = b - a
-    n = float(np.hypot(t[0], t[1]))
-    if n < 1e-9:
+    t = unit(*(path[min(len(path) - 1, k + 1)] - path[max(0, k - 1)]))
+    if t is None:
         return True
-    nx, ny = -t[1] / n, t[0] / n
+    nx, ny = -t[1], t[0]
     offsets = np.arange(-2.0, 2.0 + 1e-9, 0.05)
     xs, ys = path[k][0] + offsets * nx, path[k][1] + offsets * ny
     ok = np.ones(len(offsets), dtype=bool)
@@ -135,10 +133,8 @@ def _gap_beside(grid: OccupancyGrid, path: np.ndarray, circles: Sequence[Circle]
 def _keeps_off(path: np.ndarray, circles: Sequence[Circle], reach_m: float) -> bool:
     """Whether a disc of `reach_m` along `path` keeps off the circles, or, off one it starts
     nearer to, gets no nearer than it starts."""
-    seg = np.hypot(*np.diff(path, axis=0).T)
-    s = np.concatenate([[0.0], np.cumsum(seg)])
-    ts = np.arange(0.0, s[-1] + 1e-9, 0.1)
-    xs, ys = np.interp(ts, s, path[:, 0]), np.interp(ts, s, path[:, 1])
+    pts = resample_path(path, math.inf)
+    xs, ys = pts[:, 0], pts[:, 1]
     for cx, cy, cr in circles:
         d = np.hypot(xs - cx, ys - cy)
         if d.min() < min(cr + reach_m, float(d[0])) - 0.05:

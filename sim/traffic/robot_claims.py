@@ -18,6 +18,7 @@ from sim.traffic.claims import (
     resample_path,
     stopping_distance_m,
 )
+from sim.traffic.geometry import unit
 
 STOP_GAP_M = 0.05  # a robot stops this short of the end of its claim [m]
 BRAKING_FRACTION = 0.7  # of the deceleration limit, braking towards the end of a claim
@@ -60,14 +61,11 @@ def _carried_to(vx_mps: float, vy_mps: float, path: np.ndarray, braking_m: float
     """Where (dx, dy) [m] a robot moving at (vx, vy) is carried while it brakes, when that is not
     along its path (it has none, or a new one leads elsewhere: a robot told to YIELD back the way
     it came still rolls on towards the other); None when its path covers it."""
-    speed = math.hypot(vx_mps, vy_mps)
-    if speed < CARRY_MIN_SPEED_MPS or braking_m <= 0.0:
+    if math.hypot(vx_mps, vy_mps) < CARRY_MIN_SPEED_MPS or braking_m <= 0.0:
         return None
-    ux, uy = vx_mps / speed, vy_mps / speed
-    if len(path) > 1:
-        d = path[min(len(path) - 1, 3)] - path[0]
-        n = float(np.hypot(d[0], d[1]))
-        if n > 1e-6 and (d[0] * ux + d[1] * uy) / n > math.cos(math.radians(45.0)):
-            return None
+    ux, uy = unit(vx_mps, vy_mps) or (0.0, 0.0)
+    ahead = unit(*(path[min(len(path) - 1, 3)] - path[0])) if len(path) > 1 else None
+    if ahead is not None and ahead[0] * ux + ahead[1] * uy > math.cos(math.radians(45.0)):
+        return None
     return ux * braking_m, uy * braking_m
 

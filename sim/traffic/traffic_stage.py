@@ -308,18 +308,19 @@ class TrafficStage:
             self._remember_nothing_here(key, rows)
         return po
 
-    def _places(self, key: tuple[str, str, str, int], rows: Rows) -> tuple[int, ...]:
-        pa, pb = rows[self.robots[key[2]].index], rows[self.robots[key[1]].index]
+    def _places(self, b: str, a: str, rows: Rows) -> tuple[int, ...]:
+        """Where the two robots stand, to 0.2 m."""
+        pa, pb = rows[self.robots[a].index], rows[self.robots[b].index]
         return tuple(round(v / 0.2) for v in (pa[0], pa[1], pb[0], pb[1]))
 
     def _found_nothing_here(self, key: tuple[str, str, str, int], rows: Rows) -> bool:
         """Whether the same search (kind, robot, other, keep-outs) found nothing a moment ago with
         the two robots where they are now (to 0.2 m)."""
         memo = self._found_nothing.get(key)
-        return memo is not None and memo[0] == self._places(key, rows) and self._now_s < memo[1]
+        return memo is not None and memo[0] == self._places(key[1], key[2], rows) and self._now_s < memo[1]
 
     def _remember_nothing_here(self, key: tuple[str, str, str, int], rows: Rows) -> None:
-        self._found_nothing[key] = (self._places(key, rows), self._now_s + SEARCH_RETRY_S)
+        self._found_nothing[key] = (self._places(key[1], key[2], rows), self._now_s + SEARCH_RETRY_S)
 
     def _take_pull_over(self, b: str, a: str, po: PullOver, rows: Rows) -> None:
         """`b` pulls over (or stays) beside `a`'s corridor, and `a` takes the path past it."""

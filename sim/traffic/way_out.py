@@ -10,7 +10,7 @@ from sim.maps.occupancy_grid import OccupancyGrid
 from sim.motion.sim_robot import SimRobot
 from sim.robots.footprint import Drive
 from sim.traffic.claims import CLAIM_MARGIN_M, resample_path
-from sim.traffic.geometry import Rows, distance_to_polyline
+from sim.traffic.geometry import Rows, distance_to_polyline, unit
 from sim.traffic.refuge import Keepout, StrafingRect, find_refuge
 
 KEEPOUT_AHEAD_M = 10.0  # a refuge keeps out of this much of the other robot's path [m]
@@ -34,14 +34,11 @@ def corridor_keepout(ra: SimRobot, rb: SimRobot, rows: Rows) -> Keepout:
 def _past_the_end(pts: np.ndarray, extra_m: float) -> np.ndarray:
     """`pts` with its last point moved `extra_m` further on: the robot stops at the end of its
     path with its front, longer than its half width, beyond it (where a refuge must not be)."""
-    if len(pts) < 2 or extra_m <= 0.0:
-        return pts
-    d = pts[-1] - pts[-2]
-    n = float(np.hypot(d[0], d[1]))
-    if n < 1e-9:
+    u = unit(*(pts[-1] - pts[-2])) if len(pts) >= 2 and extra_m > 0.0 else None
+    if u is None:
         return pts
     out = pts.copy()
-    out[-1] = pts[-1] + d * (extra_m / n)
+    out[-1] = pts[-1] + np.array(u) * extra_m
     return out
 
 
