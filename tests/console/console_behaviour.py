@@ -157,8 +157,8 @@ class ConsoleBehaviour:
         window = open_console()
         self.fast(window)
         robots = self.robots(window)
-        for name in robots:
-            self.send(qtbot, window, name, self.nearby_station(window, name, min_m=8.0), 5)
+        task_of = {name: self.send(qtbot, window, name, self.nearby_station(window, name, min_m=8.0), 5)
+                   for name in robots}
         qtbot.waitUntil(lambda: all(self.robot(window, n).state in TASK_STATES for n in robots),
                         timeout=self.timeout_ms)
         window.toolbar.set_speed(1.0)
@@ -184,8 +184,21 @@ class ConsoleBehaviour:
                         timeout=self.timeout_ms)  # nothing restarts by itself (ISO 3691-4)
         for n in robots:
             window.submit(ResumeRobot(n))
-        qtbot.waitUntil(lambda: all(self.robot(window, n).state in TASK_STATES for n in robots),
-                        timeout=self.timeout_ms)
+        # Each robot takes its task up again. At 50x a robot near its station can finish its task
+        # between the check above and the stop taking hold (it is then stopped, held and resumed
+        # idle), and one can finish before the last one's resume shows: so "back" is remembered
+        # per robot, and a robot whose task is done is back once it is no longer held.
+        back: set[str] = set()
+
+        def all_back() -> bool:
+            for n in robots:
+                state = self.robot(window, n).state
+                done = self.status(window, task_of[n]) is TaskStatus.COMPLETED
+                if state in TASK_STATES or (done and state not in ("PAUSED", "EMERGENCY_STOP")):
+                    back.add(n)
+            return back == set(robots)
+
+        qtbot.waitUntil(all_back, timeout=self.timeout_ms)
 
     def test_any_robot_and_out_of_service_through_the_engine(self, qtbot, open_console):
         window = open_console()
