@@ -138,7 +138,7 @@ class ObstacleSensing:
             a = lidar_angles(model.lidar)
             unit = self._ray_units[model.name] = (np.cos(a), np.sin(a))
         cos_to_direction = unit[0] * math.cos(direction_rad) + unit[1] * math.sin(direction_rad)
-        return cos_to_direction >= math.cos(OBSTACLE_CONE_RAD) - 1e-9
+        return np.asarray(cos_to_direction >= math.cos(OBSTACLE_CONE_RAD) - 1e-9)
 
     @staticmethod
     def _motion_direction_robot_frame(robot: SimRobot, pose: tuple[float, float, float]) -> float:

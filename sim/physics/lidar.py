@@ -75,7 +75,7 @@ def _start_offsets(kind: str, radius_m: float, length_m: float, width_m: float, 
             tx = np.where(np.abs(dx) > 1e-12, (np.sign(dx) * hx - offset_x_m) / dx, np.inf)
             ty = np.where(np.abs(dy) > 1e-12, (np.sign(dy) * hy) / dy, np.inf)
         t = np.minimum(tx, ty)
-    t = np.clip(t + START_MARGIN_M, 0.0, range_m)
+    t = np.asarray(np.clip(t + START_MARGIN_M, 0.0, range_m))
     t.setflags(write=False)
     return t
 

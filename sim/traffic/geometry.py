@@ -23,14 +23,14 @@ def distances_to_polyline(xs: np.ndarray, ys: np.ndarray, pts: np.ndarray) -> np
         d = np.full(xs.shape, math.inf)
         return d
     if len(pts) == 1:
-        d = np.hypot(xs - pts[0][0], ys - pts[0][1])
+        d = np.asarray(np.hypot(xs - pts[0][0], ys - pts[0][1]))
         return d
     a, b = pts[:-1], pts[1:]
     ab = b - a
     l2 = np.maximum(np.einsum("ij,ij->i", ab, ab), 1e-18)
     px, py = xs[:, None], ys[:, None]
     t = np.clip(((px - a[:, 0]) * ab[:, 0] + (py - a[:, 1]) * ab[:, 1]) / l2, 0.0, 1.0)
-    d = np.hypot(a[:, 0] + t * ab[:, 0] - px, a[:, 1] + t * ab[:, 1] - py).min(axis=1)
+    d = np.asarray(np.hypot(a[:, 0] + t * ab[:, 0] - px, a[:, 1] + t * ab[:, 1] - py).min(axis=1))
     return d
 
 
