@@ -116,6 +116,7 @@ class PathFollower(ABC):
         self.final_yaw: float | None = None
         self.align_yaw_to_motion = True
         self.set_off_along_path = False
+        self.aligning = False  # turning on the spot into line with the path (rectangular footprints)
         self.progress_m = 0.0
         self._reached = True
         self._active = False

@@ -71,6 +71,15 @@ class Footprint:
         hl, hw = 0.5 * self.length_m, 0.5 * self.width_m
         return s * hl + c * hw, c * hl + s * hw
 
+    def gap_to_m(self, x_m: float, y_m: float, yaw_rad: float, px_m: float, py_m: float) -> float:
+        """Distance [m] from the point (px, py) to the footprint standing at (x, y, yaw); 0 inside."""
+        dx, dy = px_m - x_m, py_m - y_m
+        if self.is_circle:
+            return max(0.0, math.hypot(dx, dy) - self.radius_m)
+        c, s = math.cos(yaw_rad), math.sin(yaw_rad)
+        lx, ly = abs(c * dx + s * dy), abs(-s * dx + c * dy)
+        return math.hypot(max(0.0, lx - 0.5 * self.length_m), max(0.0, ly - 0.5 * self.width_m))
+
     def cover_circles(self, x_m: float, y_m: float, yaw_rad: float) -> list[tuple[float, float, float]]:
         """Circles (x, y, radius) [m] that together cover the footprint standing at (x, y, yaw):
         one for a circle; for a rectangle, one per width-sized stretch of its length, along its

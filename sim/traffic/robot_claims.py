@@ -25,6 +25,9 @@ BRAKING_FRACTION = 0.7  # of the deceleration limit, braking towards the end of 
 # A robot faster than this whose path leads elsewhere claims, with its body, the floor it rolls
 # over while it brakes (ours) [m/s]
 CARRY_MIN_SPEED_MPS = 0.1
+# A rectangular robot allowed to turn that turns faster than this, or is turning into line,
+# claims the circle its corners sweep (ours) [rad/s]
+TURNING_RADPS = 0.02
 
 
 def speed_cap_mps(r: SimRobot, free_m: float) -> float:
@@ -54,7 +57,19 @@ def claim_request(grid: ClaimGrid, r: SimRobot, pose: Sequence[float], rank: tup
         cells = grid.cells_of_points(np.array([[x + carry[0] * f, y + carry[1] * f] for f in (0.5, 1.0)]),
                                      fp.bounding_radius_m + CLAIM_MARGIN_M)
         body = np.unique(np.concatenate([body, cells[cells >= 0]]))
+    if _turning(r):
+        cells = grid.cells_of_points(np.array([[x, y]]), fp.bounding_radius_m + CLAIM_MARGIN_M)
+        body = np.unique(np.concatenate([body, cells[cells >= 0]]))
     return ClaimRequest(r.name, rank, body, path, half + CLAIM_MARGIN_M, stop_m)
+
+
+def _turning(r: SimRobot) -> bool:
+    """A rectangular robot that turns on the spot (or is about to, into line with its path) where
+    the traffic layer lets it: its corners sweep its bounding circle."""
+    nav = r.nav
+    if nav.footprint.is_circle or nav.turn_blocked or nav.mode is NavMode.HOLD:
+        return False
+    return abs(nav.velocity.wz_radps) > TURNING_RADPS or nav.follower.aligning
 
 
 def _carried_to(vx_mps: float, vy_mps: float, path: np.ndarray, braking_m: float) -> tuple[float, float] | None:

@@ -29,6 +29,7 @@ from fsm.robot_states import RobotState
 from sim.contract.events import DeadlockEvent, EngineEvent, MakeWayEvent, YieldBlockedEvent
 from sim.maps.occupancy_grid import OccupancyGrid
 from sim.motion.navigation import NavMode
+from sim.motion.path_follower import AT_REST_MPS
 from sim.motion.sim_robot import SimRobot
 from sim.traffic.claims import (
     CLAIM_HORIZON_M,
@@ -122,14 +123,29 @@ class TrafficStage:
         """Physics rows of the robots that have another robot within claim reach (`d`: distances)."""
         return set(np.flatnonzero((d < self._reach_m).any(axis=1)).tolist())
 
-    def _block_turns(self, d: np.ndarray) -> None:
-        """A rectangular robot with another robot inside its turning circle may not turn on the
-        spot: claims hold a body as it stands, and turning sweeps a rectangle's corners round its
-        bounding circle, which no claim covers."""
-        swing = self._rect[:, None] & (d < self._bounding_m[:, None] + self._bounding_m[None, :] + CLAIM_MARGIN_M)
-        blocked = swing.any(axis=1).tolist()
-        for r in self._order:
-            r.nav.turn_blocked = blocked[r.index]
+    def _block_turns(self, d: np.ndarray, rows: Rows, ranks: Ranks) -> None:
+        """A rectangular robot may not turn on the spot while another robot is inside the circle
+        its corners sweep (its bounding circle, plus the claim margin): that robot's body as it
+        stands if it is at rest, its own bounding circle if it moves or may itself turn. Robots
+        are asked in precedence order, so of two turning circles that overlap only the more
+        urgent robot's may sweep; a robot that turns claims its circle (`claim_request`)."""
+        near = self._rect[:, None] & (d < self._bounding_m[:, None] + self._bounding_m[None, :] + CLAIM_MARGIN_M)
+        by_row = {r.index: r for r in self._order}
+        swinging: set[int] = set()
+        for r in sorted(self._order, key=lambda r: ranks[r.name]):
+            i = r.index
+            x, y = rows[i][0], rows[i][1]
+            reach = self._bounding_m[i] + CLAIM_MARGIN_M
+            blocked = False
+            for j in np.flatnonzero(near[i]).tolist():
+                o = by_row[j]
+                if j in swinging or o.nav.velocity.speed_mps > AT_REST_MPS or \
+                        o.nav.footprint.gap_to_m(rows[j][0], rows[j][1], rows[j][2], x, y) < reach:
+                    blocked = True
+                    break
+            r.nav.turn_blocked = blocked
+            if self._rect[i] and not blocked:
+                swinging.add(i)
 
     # ---- the rules tick ------------------------------------------------------------------------
     def apply(self, poses: np.ndarray, now_s: float, on_decided: Callable[[str], None]) -> None:
@@ -150,7 +166,7 @@ class TrafficStage:
         if len(poses) > 1:
             d = self._distances(poses)
             near = self._with_neighbours(d)
-            self._block_turns(d)
+            self._block_turns(d, rows, ranks)
         requests = [claim_request(self._claims, r, rows[r.index], ranks[r.name]) for r in self._order
                     if r.index in near]
         self.results = {r.name: ClaimResult(CLAIM_HORIZON_M, None, True) for r in self._order if r.index not in near}
@@ -427,8 +443,10 @@ class TrafficStage:
                 del self.giving[name]
                 continue
             on_the_way = r.nav.mode is NavMode.SIDESTEP and (name in self.waits_for or r.nav.velocity.speed_mps < 0.02)
-            # pulled over, yet the other still cannot get past: that spot does not work either
-            useless = gw.beside and r.nav.mode is NavMode.HOLD and self.waits_for.get(gw.for_robot) == name
+            # pulled over, or in its refuge, yet the other still cannot get past (its path has
+            # changed since, or it goes round a third robot): that spot does not work either
+            useless = (gw.beside or r.nav.sidestep_done) and r.nav.mode is NavMode.HOLD and \
+                self.waits_for.get(gw.for_robot) == name
             if on_the_way or useless:
                 if gw.stuck_since_s is None:
                     gw.stuck_since_s = now_s

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
 import pytest
 
 from sim.engine.engine import Engine
@@ -115,6 +116,47 @@ def test_an_idle_robot_in_the_corridor_makes_way_for_a_busy_one(tmp_path, parked
     assert states_entered(e, "parked") == set()  # it has no task: it stays in WAIT_FOR_GOAL
     assert e.robot_robot_collisions == 0
     assert e.metrics.task_path_length_m[t.id] <= 1.05 * (46.5 - 14.0)  # the busy robot kept its course
+
+
+@pytest.mark.parametrize("gap_m, blocked", [(1.1, (True, True)), (1.2, (False, True))])
+def test_of_two_ridgebacks_at_rest_whose_turning_circles_overlap_only_the_first_may_turn(tmp_path, gap_m, blocked):
+    """A hospital soak's standstill (seed 86420, #20): a Ridgeback yielding in a doorway had to
+    turn into line with the door, and the Ridgeback it yielded to stood 1.25 m away, inside the
+    reach of their two turning circles (1.24 m, plus the margin), though 0.1 m clear of the
+    yielding one's circle: neither moved for 400 s. Turning is now held back by the other's body
+    where it stands at rest; of two circles that overlap, only the more urgent robot's sweeps."""
+    robots = [robot("a", "ridgeback", 14.0, NORTH_CORRIDOR_Y, 0.0),
+              robot("b", "ridgeback", 14.0 + gap_m, NORTH_CORRIDOR_Y)]
+    e = Engine(load_scenario(write_scenario(tmp_path, "turning_pair", robots)))
+    try:
+        e.step(0.2)
+        assert (e.robots["a"].nav.turn_blocked, e.robots["b"].nav.turn_blocked) == blocked
+    finally:
+        e.close()
+
+
+def test_a_ridgeback_turning_on_the_spot_claims_the_circle_its_corners_sweep(tmp_path):
+    """A Ridgeback allowed to turn sweeps its bounding circle, which its body claim does not
+    cover: while it turns that circle is claimed too, so nobody drives into a swinging corner."""
+    from sim.traffic.robot_claims import claim_request
+
+    e = Engine(load_scenario(write_scenario(tmp_path, "turn_back", [robot("a", "ridgeback", 20.0, Y, 0.0)],
+                                            [task("a", "north_west_end", 5)])))
+    try:
+        r = e.robots["a"]
+        grid = e.traffic._claims
+        beside = grid.cells_of_points(np.array([[20.0, Y + 0.58]]), 0.0).ravel()  # off the body, in the circle
+        for _ in range(40):
+            e.step(0.05)
+            if r.nav.follower.aligning:
+                break
+        assert r.nav.follower.aligning and not r.nav.turn_blocked  # it turns on the spot to face west
+        pose = e.physics.pose("a")
+        assert set(beside) <= set(claim_request(grid, r, pose, (0.0,)).body_cells.tolist())
+        r.nav.turn_blocked = True  # where it may not turn, it claims its body alone
+        assert not set(beside) & set(claim_request(grid, r, pose, (0.0,)).body_cells.tolist())
+    finally:
+        e.close()
 
 
 @pytest.mark.parametrize("gap_m, blocked", [(1.1, True), (1.4, False)])

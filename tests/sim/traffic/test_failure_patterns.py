@@ -165,3 +165,14 @@ def test_a_robot_told_to_yield_while_driving_claims_the_floor_it_rolls_over_as_i
     body: every task arrives, nobody touches."""
     e = run(Path(__file__).parent / "data" / "soak_hospital_24680_12.yaml")
     assert_all_delivered_without_contact(e)
+
+
+def test_a_ridgeback_yielding_in_a_doorway_turns_into_line_beside_the_robot_it_yields_to():
+    """A standstill from a hospital soak (seed 86420, #20; 8 robots, 22 tasks): a Ridgeback
+    yielding to the priority-9 Ridgeback stood askew in a 1.4 m door and had to turn into line
+    with it to back into the room. The priority-9 robot, at rest 1.25 m away, was inside the
+    reach of their two turning circles, so the yielding one might not turn, and it waited for
+    that robot, which waited for it: the run ran out of time with 6 tasks undone. Now every task
+    arrives, and nobody touches."""
+    e = run(Path(__file__).parent / "data" / "soak_hospital_86420_20.yaml")
+    assert_all_delivered_without_contact(e)
