@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import itertools
 from collections.abc import Sequence
 
 import numpy as np
@@ -83,13 +84,19 @@ def refuge_route(grid: OccupancyGrid, rb: SimRobot, ra: SimRobot, robots: Sequen
 
 
 def may_strafe(grid: OccupancyGrid, rb: SimRobot, pose: Sequence[float], route: np.ndarray) -> bool:
-    """Whether `rb` may drive `route` strafing, without turning: an omnidirectional robot on a
-    straight route (one leg) whose outline, at its heading, stays off the walls all the way (a
-    Ridgeback strafing diagonally sticks its corners out past its planning disc)."""
+    """Whether `rb` may drive `route` strafing, without turning: an omnidirectional robot whose
+    outline, at its heading, stays off the walls along the route (a Ridgeback strafing
+    diagonally sticks its corners out past its planning disc). A straight route (one leg) is
+    strafed wherever it fits; a route of several legs only by a robot that may not turn now
+    (another robot is inside its turning circle): a Ridgeback standing askew in a doorway, with
+    the robot it gives way to beside it, cannot turn into line with the door, but may well fit
+    through it as it stands (where it can turn, it does: strafing round a door jamb's corner
+    brings the wall close ahead, and its obstacle check stops it)."""
     fp = rb.nav.footprint
-    if rb.nav.model.drive is not Drive.OMNIDIRECTIONAL or len(route) != 2:
+    if rb.nav.model.drive is not Drive.OMNIDIRECTIONAL or len(route) < 2 or \
+            (len(route) > 2 and not rb.nav.turn_blocked):
         return False
     if fp.is_circle:
         return True
-    return StrafingRect(fp.length_m, fp.width_m, pose[2]).free(grid, route[0][0], route[0][1],
-                                                               route[1][0], route[1][1])
+    rect = StrafingRect(fp.length_m, fp.width_m, pose[2])
+    return all(rect.free(grid, a[0], a[1], b[0], b[1]) for a, b in itertools.pairwise(route))

@@ -24,9 +24,18 @@ def test_a_ridgeback_strafes_only_where_its_corners_stay_off_the_walls(tmp_path)
         # a leg that takes its outline into the corridor's wall is refused ...
         into_wall = np.array([[14.0, NORTH_CORRIDOR_Y], [14.0, NORTH_CORRIDOR_Y + 3.0]])
         assert not may_strafe(grid, rb, (14.0, NORTH_CORRIDOR_Y, 0.0), into_wall)
-        # ... a planned route of several legs is driven aligned, and a differential robot never strafes
+        # ... a planned route of several legs is driven aligned where the robot may turn, and a
+        # differential robot never strafes
         legs = np.array([[14.0, NORTH_CORRIDOR_Y], [15.0, NORTH_CORRIDOR_Y], [16.0, NORTH_CORRIDOR_Y]])
         assert not may_strafe(grid, rb, (14.0, NORTH_CORRIDOR_Y, 0.0), legs)
         assert not may_strafe(grid, tb, (20.0, NORTH_CORRIDOR_Y, 0.0), along + 6.0)
+        # a robot that may not turn (another inside its turning circle) strafes a route of several
+        # legs where its outline fits all along (a Ridgeback askew in a doorway, with the robot it
+        # makes way for beside it, may fit through the door as it stands) ...
+        rb.nav.turn_blocked = True
+        assert may_strafe(grid, rb, (14.0, NORTH_CORRIDOR_Y, 0.0), legs)
+        # ... and not where a leg takes its outline into a wall
+        bend = np.array([[14.0, NORTH_CORRIDOR_Y], [15.0, NORTH_CORRIDOR_Y], [15.0, NORTH_CORRIDOR_Y + 3.0]])
+        assert not may_strafe(grid, rb, (14.0, NORTH_CORRIDOR_Y, 0.0), bend)
     finally:
         e.close()
