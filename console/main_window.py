@@ -26,7 +26,7 @@ from PySide6.QtWidgets import (
     QWidget,
 )
 
-from console import robot_tabs
+from console import gui_thread_gc, robot_tabs
 from console.alerts import AlertsPanel, waiting_alerts
 from console.banners import EMERGENCY_BANNER_STYLE, EMERGENCY_STOP_TEXT, ERROR_BANNER_STYLE, make_banner
 from console.destinations import DestinationCheck
@@ -107,6 +107,7 @@ class MainWindow(QMainWindow):
         self._pending = PendingCommands()
         self._out_of_service: frozenset[str] = frozenset()
         self._closed = False
+        self._gc_held = False  # holds gui_thread_gc while its worker runs
 
         self.model = TaskTableModel(parent=self)
         self.toolbar = FleetToolbar(self)
@@ -218,6 +219,9 @@ class MainWindow(QMainWindow):
     def start(self) -> None:
         """Start the worker thread (the engine is built there) and the status timer."""
         self.controller.set_speed(self.toolbar.speed())
+        if not self._gc_held:  # before the worker exists: it must never run a collection
+            gui_thread_gc.hold()
+            self._gc_held = True
         self.controller.start()
         self._status_timer.start()
 
@@ -241,7 +245,11 @@ class MainWindow(QMainWindow):
         self._closed = True
         self.map.stop()
         self._status_timer.stop()
-        return self.controller.stop(SHUTDOWN_TIMEOUT_MS)
+        stopped = self.controller.stop(SHUTDOWN_TIMEOUT_MS)
+        if stopped and self._gc_held:  # (a worker still running keeps collection on this thread)
+            gui_thread_gc.release()
+            self._gc_held = False
+        return stopped
 
     def closeEvent(self, event: QCloseEvent) -> None:
         self.save_layout()
