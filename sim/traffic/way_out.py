@@ -8,6 +8,7 @@ from collections.abc import Sequence
 import numpy as np
 
 from sim.maps.occupancy_grid import OccupancyGrid
+from sim.motion.local_obstacles import STOP_GAP_M
 from sim.motion.sim_robot import SimRobot
 from sim.robots.footprint import Drive
 from sim.traffic.claims import CLAIM_MARGIN_M, resample_path
@@ -99,4 +100,12 @@ def may_strafe(grid: OccupancyGrid, rb: SimRobot, pose: Sequence[float], route: 
     if fp.is_circle:
         return True
     rect = StrafingRect(fp.length_m, fp.width_m, pose[2])
-    return all(rect.free(grid, a[0], a[1], b[0], b[1]) for a, b in itertools.pairwise(route))
+    legs = list(itertools.pairwise(route))
+    for k, (a, b) in enumerate(legs):
+        ux, uy = unit(b[0] - a[0], b[1] - a[1]) or (0.0, 0.0)
+        # past a bend the obstacle check still looks STOP_GAP_M on the way it came: a wall there
+        # stops the robot before it turns the corner
+        over = STOP_GAP_M if k < len(legs) - 1 else 0.0
+        if not rect.free(grid, a[0], a[1], b[0] + over * ux, b[1] + over * uy):
+            return False
+    return True

@@ -39,3 +39,21 @@ def test_a_ridgeback_strafes_only_where_its_corners_stay_off_the_walls(tmp_path)
         assert not may_strafe(grid, rb, (14.0, NORTH_CORRIDOR_Y, 0.0), bend)
     finally:
         e.close()
+
+
+def test_a_bend_of_a_strafed_route_leaves_room_for_the_obstacle_check_ahead(tmp_path) -> None:
+    """Strafing towards a wall and turning along it, the robot's obstacle check still looks
+    STOP_GAP_M on past the bend: a route whose bend leaves less room than that before the wall
+    is driven aligned, or the robot stops short of the bend and stays there."""
+    y = NORTH_CORRIDOR_Y  # the corridor's north wall runs at y 20.5 from x 12.0 to 15.4
+    e = Engine(load_scenario(write_scenario(tmp_path, "bend", [robot("rb", "ridgeback", 13.0, y, 0.0)])))
+    try:
+        grid, rb = e.traffic._grid, e.robots["rb"]
+        rb.nav.turn_blocked = True  # (where it may turn, a route of several legs is driven aligned anyway)
+        # its side ~0.15 m off the wall at the bend (its outline fits, with the 3 cm margin) ...
+        near_the_wall = np.array([[13.0, y], [13.0, 19.9], [14.5, 19.9]])
+        assert not may_strafe(grid, rb, (13.0, y, 0.0), near_the_wall)
+        room = np.array([[13.0, y], [13.0, 19.7], [14.5, 19.7]])  # ... 0.35 m off it
+        assert may_strafe(grid, rb, (13.0, y, 0.0), room)
+    finally:
+        e.close()
