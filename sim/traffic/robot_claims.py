@@ -52,13 +52,16 @@ def claim_request(grid: ClaimGrid, r: SimRobot, pose: Sequence[float], rank: tup
         max(fp.half_width_m, fp.extent(nav.motion_yaw((x, y, yaw)) - yaw)[0])
     stop_m = stopping_distance_m(nav.velocity.speed_mps, nav.model.max_decel_mps2)
     body = grid.body_cells(fp, x, y, yaw)
+    # discs of the bounding circle the body also covers: where it rolls while braking, and where
+    # its corners swing while it turns on the spot
+    discs = []
     carry = _carried_to(nav.velocity.vx_mps, nav.velocity.vy_mps, path, stop_m - STOP_EXTRA_M)
     if carry is not None:
-        cells = grid.cells_of_points(np.array([[x + carry[0] * f, y + carry[1] * f] for f in (0.5, 1.0)]),
-                                     fp.bounding_radius_m + CLAIM_MARGIN_M)
-        body = np.unique(np.concatenate([body, cells[cells >= 0]]))
+        discs += [(x + carry[0] * f, y + carry[1] * f) for f in (0.5, 1.0)]
     if _turning(r):
-        cells = grid.cells_of_points(np.array([[x, y]]), fp.bounding_radius_m + CLAIM_MARGIN_M)
+        discs.append((x, y))
+    if discs:
+        cells = grid.cells_of_points(np.array(discs), fp.bounding_radius_m + CLAIM_MARGIN_M)
         body = np.unique(np.concatenate([body, cells[cells >= 0]]))
     return ClaimRequest(r.name, rank, body, path, half + CLAIM_MARGIN_M, stop_m)
 

@@ -108,7 +108,7 @@ class TrafficStage:
         widest = max((r.nav.footprint.bounding_radius_m for r in robots), default=0.0)
         # two claims of CLAIM_HORIZON_M ahead, each as wide as the widest footprint (+ margin, cells)
         self._reach_m = 2.0 * (CLAIM_HORIZON_M + widest + CLAIM_MARGIN_M) + 0.5
-        by_row = sorted(robots, key=lambda r: r.index)
+        self._by_row = by_row = sorted(robots, key=lambda r: r.index)  # list index = physics row
         self._bounding_m = np.array([r.nav.footprint.bounding_radius_m for r in by_row])
         self._rect = np.array([not r.nav.footprint.is_circle for r in by_row], dtype=bool)
         self._on_decided: Callable[[str], None] = lambda _name: None
@@ -130,21 +130,23 @@ class TrafficStage:
         are asked in precedence order, so of two turning circles that overlap only the more
         urgent robot's may sweep; a robot that turns claims its circle (`claim_request`)."""
         near = self._rect[:, None] & (d < self._bounding_m[:, None] + self._bounding_m[None, :] + CLAIM_MARGIN_M)
-        by_row = {r.index: r for r in self._order}
+        crowded = near.any(axis=1).tolist()
+        for r in self._order:  # nobody within reach of their circles: free to turn (most robots, most ticks)
+            r.nav.turn_blocked = False
         swinging: set[int] = set()
-        for r in sorted(self._order, key=lambda r: ranks[r.name]):
+        for r in sorted((r for r in self._order if crowded[r.index]), key=lambda r: ranks[r.name]):
             i = r.index
             x, y = rows[i][0], rows[i][1]
             reach = self._bounding_m[i] + CLAIM_MARGIN_M
             blocked = False
             for j in np.flatnonzero(near[i]).tolist():
-                o = by_row[j]
+                o = self._by_row[j]
                 if j in swinging or o.nav.velocity.speed_mps > AT_REST_MPS or \
                         o.nav.footprint.gap_to_m(rows[j][0], rows[j][1], rows[j][2], x, y) < reach:
                     blocked = True
                     break
             r.nav.turn_blocked = blocked
-            if self._rect[i] and not blocked:
+            if not blocked:
                 swinging.add(i)
 
     # ---- the rules tick ------------------------------------------------------------------------
