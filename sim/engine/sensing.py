@@ -4,6 +4,8 @@ Each robot scans at its lidar's rate, at most OBSTACLE_CHECK_RATE_HZ off screen.
 still with nowhere to go is not scanned (rays set the simulator's pace), unless the console shows
 its rays. The obstacle check casts only
 the rays in the half-plane of motion out to `OBSTACLE_CHECK_RANGE_M`; shown robots cast them all.
+A rectangular robot's `ahead_m` also takes, from the map, how far it drives before it meets a wall
+(`sim.motion.wall_sweep`): the coarse scan can miss a door jamb's corner between two rays.
 """
 
 from __future__ import annotations
@@ -15,7 +17,14 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from sim.motion.local_obstacles import HIT_ROBOT, HIT_STANDING_ASIDE, ObstacleView, assess_scans
+from sim.motion.local_obstacles import (
+    HIT_ROBOT,
+    HIT_STANDING_ASIDE,
+    WALL_MARGIN_M,
+    ObstacleView,
+    assess_scans,
+    look_ahead_m,
+)
 from sim.motion.navigation import NavMode
 from sim.motion.sim_robot import SimRobot
 from sim.physics.lidar import LidarScanner, RayBatch, angles as lidar_angles
@@ -119,7 +128,13 @@ class ObstacleSensing:
                 seg[batch.bodies[a:b] == body] = HIT_STANDING_ASIDE
         views = assess_scans([r.nav.model for r in due], directions, batch.ranges, batch.angles, kinds,
                              [spec.range_m for spec in specs], batch.counts.tolist())
-        for r, view in zip(due, views, strict=True):
+        for r, view, direction in zip(due, views, directions, strict=True):
+            sweep = r.nav.wall_sweep
+            if sweep is not None:
+                pose = (rows[r.index][0], rows[r.index][1], rows[r.index][2])
+                mapped = sweep.swept_m(pose, pose[2] + direction, WALL_MARGIN_M, look_ahead_m(r.nav.model))
+                if mapped is not None and (view.ahead_m is None or mapped < view.ahead_m):
+                    view = dataclasses.replace(view, ahead_m=mapped)
             self.state[r.name].obstacles = view
 
     def _ray_cone(self, model: RobotModel, direction_rad: float) -> np.ndarray:

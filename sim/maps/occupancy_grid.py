@@ -30,6 +30,7 @@ class OccupancyGrid:
     """world y [m] of the lower-left corner of cell [0, 0]."""
     _edt_cache: np.ndarray | None = field(default=None, init=False, repr=False, compare=False)
     _inflation_cache: dict[float, np.ndarray] = field(default_factory=dict, init=False, repr=False, compare=False)
+    _surface_cache: np.ndarray | None = field(default=None, init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         occ = np.asarray(self.occupied)
@@ -131,6 +132,16 @@ class OccupancyGrid:
             edt.setflags(write=False)
             self._edt_cache = edt
         return self._edt_cache
+
+    def surface(self) -> np.ndarray:
+        """Bool array ``[iy, ix]``: the blocked cells beside a free one (4-neighbours), the only
+        ones a robot can touch; cached."""
+        if self._surface_cache is None:
+            inner = ndimage.binary_erosion(self.occupied, border_value=1)
+            surface = self.occupied & ~inner
+            surface.setflags(write=False)
+            self._surface_cache = surface
+        return self._surface_cache
 
     def inflated(self, radius_m: float) -> np.ndarray:
         """Bool array ``[iy, ix]``: the configuration-space obstacle of a disc robot of ``radius_m``

@@ -1,16 +1,18 @@
 """Local obstacle handling from the lidar: what one scan means for the next few control steps.
 
-A scan is turned into four distances, all in the frame of the robot's direction of motion:
+A scan is turned into these distances, all for the robot's direction of motion:
 
-- `ahead_m`: the gap in front of the footprint to the nearest return inside its swept corridor
-  (footprint half width + LOCAL_MARGIN_M for robots, + WALL_MARGIN_M for walls, so a doorway with
-  `sim.motion.clearance.MIN_SIDE_GAP_M` to spare on each side is not an obstacle ahead); another
-  robot counts ROBOT_STANDOFF_M nearer than a wall, so two robots that meet keep room to turn away;
-- `near_m`: the same for other robots in a wider corridor (+ NEAR_MARGIN_M), to slow down when
-  one closes in from the side;
-- `clearance_m`: the smallest gap between the footprint and any return on the side it moves to
-  (the contact guard: CONTACT_GUARD_M for robots, WALL_CONTACT_GUARD_M for walls; a wall within
-  TIGHT_GAP_M caps the speed at TIGHT_SPEED_MPS, slowly through a tight door);
+- `ahead_m`: how far the footprint drives before a return comes within LOCAL_MARGIN_M of it (a
+  robot) or WALL_MARGIN_M (a wall; so a doorway with `sim.motion.clearance.MIN_SIDE_GAP_M` to spare
+  on each side is not an obstacle ahead). A disc sweeps a corridor of its width; a rectangle is
+  swept exactly (keeping the margin all round), which matters when it moves aslant. Another
+  robot counts ROBOT_STANDOFF_M nearer than a wall, so two robots that meet keep room to turn
+  away;
+- `near_m`: the same for other robots and a wider margin (NEAR_MARGIN_M), to slow down when one
+  closes in from the side;
+- `clearance_m`: the smallest gap between the footprint and any return ahead or that the motion
+  closes in on (the contact guard: CONTACT_GUARD_M for robots, WALL_CONTACT_GUARD_M for walls; a
+  wall within TIGHT_GAP_M caps the speed at TIGHT_SPEED_MPS, slowly through a tight door);
 - `wall_clearance_m`, `robot_clearance_m`: the same for walls alone, for robots alone;
 - `swing_room_m`: for a rectangular footprint, the gap between the circle its corners sweep when
   turning and the returns on that side.
@@ -29,6 +31,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from sim.motion.sweep_geometry import ray_box_entry_m
 from sim.robots.robot_model import RobotModel
 
 # All ours (the paper delegates local behaviour to move_base/TEB).
@@ -104,6 +107,12 @@ def speed_limit_mps(view: ObstacleView, model: RobotModel) -> float:
     return 0.0 if limit < MIN_MOVING_SPEED_MPS else limit
 
 
+def look_ahead_m(model: RobotModel) -> float:
+    """How far ahead [m] a return can still lower `speed_limit_mps`: the stop gap and the braking
+    distance from top speed."""
+    return STOP_GAP_M + model.max_speed_mps ** 2 / (2.0 * BRAKING_FRACTION * model.max_decel_mps2)
+
+
 def _below(value: float | None, threshold: float) -> bool:
     return value is not None and value < threshold
 
@@ -161,19 +170,39 @@ def assess_scans(models: list[RobotModel], directions_rad: list[float], ranges: 
     is_robot = hit_kinds == HIT_ROBOT
     dist = np.hypot(px, py)
     circle_r = np.repeat(circle, counts_arr)
-    clear = np.where(circle_r, dist - rep(radius),
-                     np.hypot(np.maximum(np.abs(px) - rep(hl), 0.0), np.maximum(np.abs(py) - rep(hw), 0.0)))
+    # from the footprint's nearest point to the return (a circle's: along the radius)
+    ex = np.where(circle_r, px, np.sign(px) * np.maximum(np.abs(px) - rep(hl), 0.0))
+    ey = np.where(circle_r, py, np.sign(py) * np.maximum(np.abs(py) - rep(hw), 0.0))
+    clear = np.where(circle_r, dist - rep(radius), np.hypot(ex, ey))
+    # the gap to a return shrinks when the motion has a component along that vector: for a
+    # rectangle moving aslant, a return beside its leading side's far end is behind the centre
+    # yet in its way
+    closing = forward | (valid & (ex * cr + ey * sr > 0.0))
+    # How far the footprint drives before a return enters it grown by each margin: a disc's
+    # corridor is its sweep; a rectangle's is swept exactly (the ray from the return back along
+    # the motion against the grown outline). The rotated rectangle's bounding box in the frame of
+    # the motion, the corridor a disc would use, is far wider when it moves aslant: a jamb beside
+    # its side stood "ahead" of a Ridgeback strafing away from it, and held it there.
+    rect_r = ~circle_r
+    front_r = rep(front)
+    rhl, rhw = rep(hl), rep(hw)
+
+    def ahead_by(margin_m: float, in_disc_corridor: np.ndarray) -> np.ndarray:
+        box = ray_box_entry_m(px, py, -cr, -sr, rhl + margin_m, rhw + margin_m)
+        return np.where(rect_r, np.where(valid, box, np.inf),
+                        np.where(in_disc_corridor, along - front_r, np.inf))
+
     swing = dist - rep(bound)
     inf = np.inf
     columns = np.stack([
-        np.where(in_wall_corridor & is_wall, along, inf),
-        np.where(in_corridor & is_robot, along, inf),
-        np.where(forward & is_robot & (lateral <= rep(near_w)), along, inf),
-        np.where(forward, clear, inf),
+        np.where(is_wall, ahead_by(WALL_MARGIN_M, in_wall_corridor), inf),
+        np.where(is_robot, ahead_by(LOCAL_MARGIN_M, in_corridor), inf),
+        np.where(is_robot, ahead_by(NEAR_MARGIN_M, forward & (lateral <= rep(near_w))), inf),
+        np.where(closing, clear, inf),
         np.where(forward, swing, inf),
         np.where(valid, 0.0, inf),
-        np.where(forward & is_wall, clear, inf),
-        np.where(forward & ~is_wall, clear, inf),
+        np.where(closing & is_wall, clear, inf),
+        np.where(closing & ~is_wall, clear, inf),
     ])
     nonempty = counts_arr > 0
     starts = (np.cumsum(counts_arr) - counts_arr)[nonempty]
@@ -188,10 +217,11 @@ def assess_scans(models: list[RobotModel], directions_rad: list[float], ranges: 
             continue
         candidates = [v for v in (None if walls == inf else walls,
                                   None if robots == inf else robots - ROBOT_STANDOFF_M) if v is not None]
-        ahead = min(candidates) - front[i] if candidates else None
+        ahead = min(candidates) if candidates else None
         clearance_v = None if clearance == inf else clearance
         swing_v = None if circle[i] or clearance_v is None else swing_i
-        out.append(ObstacleView(ahead, None if near == inf else near - front[i], clearance_v, swing_v,
+        out.append(ObstacleView(ahead, None if near == inf else near, clearance_v, swing_v,
                                 None if wall_clear == inf else wall_clear,
                                 None if robot_clear == inf else robot_clear))
     return out
+

@@ -18,9 +18,10 @@ from dataclasses import dataclass
 import numpy as np
 
 from fsm.traffic_rules import wrap_angle
-from sim.motion.local_obstacles import TIGHT_GAP_M, ObstacleView, may_turn, speed_limit_mps
+from sim.motion.local_obstacles import TIGHT_GAP_M, WALL_CONTACT_GUARD_M, ObstacleView, may_turn, speed_limit_mps
 from sim.motion.path_follower import make_follower
 from sim.motion.path_planner import GridPlanner
+from sim.motion.wall_sweep import WallSweep
 from sim.robots.footprint import Drive, Footprint
 from sim.robots.robot_model import RobotModel
 
@@ -73,6 +74,8 @@ class RobotNavigator:
         self.traffic_cap_mps: float | None = None  # the traffic layer's speed limit (None: none)
         self.turn_blocked = False  # the traffic layer: another robot is within its turning circle
         self.front_m = model.footprint.front_m
+        # the map's walls round a rectangle's corners (the lidar does not see behind it)
+        self.wall_sweep = None if model.footprint.is_circle else WallSweep(planner.grid, model.footprint)
         self.half_width_m = model.footprint.half_width_m
 
     # ------------------------------------------------------------------ goals and modes
@@ -160,7 +163,7 @@ class RobotNavigator:
         """Direction of motion for the traffic rules: where the path leads, else the heading."""
         if self.velocity.speed_mps > 0.05:
             return math.atan2(self.velocity.vy_mps, self.velocity.vx_mps)
-        if self.mode is NavMode.GOAL and self.path is not None:
+        if self.mode is not NavMode.HOLD and self.path is not None:  # a sidestep too: it sets off that way
             target = self.follower.lookahead_point(pose[0], pose[1])
             if target is not None and math.hypot(target[0] - pose[0], target[1] - pose[1]) > 1e-3:
                 return math.atan2(target[1] - pose[1], target[0] - pose[0])
@@ -185,13 +188,23 @@ class RobotNavigator:
             # in place towards the path (a round robot sweeps nothing) is what lets it find a
             # free direction on a re-planned path, as move_base's rotate recovery does.
             wz = self._turn_towards_path(pose, dt_s)
-        if self.turn_blocked or not may_turn(obstacles, self.model):
+        if self.turn_blocked or not may_turn(obstacles, self.model) or \
+                (wz != 0.0 and self._turn_meets_wall(pose, cmd.vx_world, cmd.vy_world, wz)):
             wz = 0.0  # turning would swing a corner into what is beside the robot
         self.velocity = Velocity(cmd.vx_world, cmd.vy_world, wz)
         if cmd.done and self.mode is NavMode.SIDESTEP:
             self.sidestep_done = True
             self.mode = NavMode.HOLD
         return self.velocity, bool(cmd.done)
+
+    def _turn_meets_wall(self, pose: tuple[float, float, float], vx_mps: float, vy_mps: float,
+                         wz_radps: float) -> bool:
+        """Whether this motion swings a corner closer than the wall guard to a wall of the map
+        (and closer than it is now: turning away from a wall is always allowed)."""
+        if self.wall_sweep is None:
+            return False
+        gaps = self.wall_sweep.gaps_m(pose, vx_mps, vy_mps, wz_radps)
+        return gaps is not None and gaps[1] < WALL_CONTACT_GUARD_M and gaps[1] < gaps[0] - 1e-4
 
     def _watch_held_at_rest(self, obstacles: ObstacleView, obstacle_limit_mps: float, dt_s: float) -> None:
         """Recovery for an omnidirectional robot that a wall 'ahead' holds at rest although it has

@@ -165,9 +165,9 @@ def test_alone_through_doors(doorway_rule, map_name, model, start, goal) -> None
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(reason="a Ridgeback out of one 0.90 m door and into another (5.5 cm a side) still stalls "
-                          "at the first: it reaches it off the door's line", strict=False)
 def test_ridgeback_through_two_single_doors_alone(doorway_rule) -> None:
+    """Out of one 0.90 m door and into another, 5.5 cm a side: it stalled at the first when a turn
+    swung its rear corner onto the jamb behind it (`sim.motion.wall_sweep`)."""
     assert drive_alone("aws_hospital", "ridgeback", "storage_nw", "supply_ne") == ("completed", None, 0)
 
 

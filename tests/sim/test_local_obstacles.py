@@ -12,6 +12,7 @@ from sim.motion.local_obstacles import (
     HIT_ROBOT,
     HIT_STANDING_ASIDE,
     ROBOT_STANDOFF_M,
+    WALL_MARGIN_M,
     assess_scans,
     speed_limit_mps,
 )
@@ -38,8 +39,10 @@ def view(model, hits, direction_rad=0.0):
 
 @pytest.mark.parametrize("model", [TIAGO, RIDGEBACK], ids=lambda m: m.name)
 def test_a_wall_straight_ahead_is_its_distance_from_the_footprint_front(model):
+    """A disc's corridor ends at its front; a rectangle keeps the wall margin all round."""
     v = view(model, [(0.0, 2.0, HIT_NOTHING_OR_WALL)])
-    assert v.ahead_m == pytest.approx(model.lidar_offset_x_m + 2.0 - model.footprint.front_m)
+    margin = 0.0 if model.footprint.is_circle else WALL_MARGIN_M
+    assert v.ahead_m == pytest.approx(model.lidar_offset_x_m + 2.0 - model.footprint.front_m - margin)
 
 
 def test_a_robot_ahead_is_kept_a_standoff_further_away_than_a_wall():
@@ -71,3 +74,34 @@ def test_the_batch_gives_each_robot_what_it_alone_would_get():
     both = assess_scans([TIAGO, RIDGEBACK], [0.0, 0.3], np.concatenate([r1, r2]), np.concatenate([a1, a2]),
                         np.concatenate([k1, k2]), [RANGE_M, RANGE_M], [len(r1), len(r2)])
     assert both == [one, two]
+
+
+def robot_frame_hit(model, x_m: float, y_m: float, kind: int = HIT_NOTHING_OR_WALL) -> tuple[float, float, int]:
+    """The ray hit of a return at (x, y) in the robot's frame [m] (the sensor sits ahead of the centre)."""
+    dx = x_m - model.lidar_offset_x_m
+    return math.atan2(y_m, dx), math.hypot(dx, y_m), kind
+
+
+def test_a_rectangle_moving_aslant_is_swept_exactly_not_as_its_bounding_box():
+    """A Ridgeback strafing back and right at 137 degrees. A wall 6 cm beside its right side at
+    the front corner is behind the centre in the direction of motion, yet its right side closes
+    in on it: ahead, after the 3 cm it may close before the wall margin (a yielding Ridgeback ran
+    that corner into a jamb at 0.9 m/s). A jamb 2 cm off its front-left corner, which it moves
+    away from, is not ahead (inside the motion's bounding box, it held a Ridgeback in a door)."""
+    half_w, half_l = RIDGEBACK.width_m / 2, RIDGEBACK.length_m / 2
+    direction = math.radians(-137.0)
+    v = view(RIDGEBACK, [robot_frame_hit(RIDGEBACK, 0.46, -half_w - 0.06)], direction_rad=direction)
+    assert v.wall_clearance_m == pytest.approx(0.06, abs=1e-9)
+    assert v.ahead_m == pytest.approx((0.06 - WALL_MARGIN_M) / math.sin(-direction), abs=1e-9)
+    assert speed_limit_mps(v, RIDGEBACK) == 0.0  # well inside the stop gap
+    jamb = view(RIDGEBACK, [robot_frame_hit(RIDGEBACK, half_l + 0.014, half_w + 0.014)], direction_rad=direction)
+    assert jamb.ahead_m is None
+    assert jamb.wall_clearance_m is None  # nor closed in on
+    assert speed_limit_mps(jamb, RIDGEBACK) == RIDGEBACK.max_speed_mps
+
+
+def test_a_wall_alongside_the_motion_does_not_brake_the_robot():
+    half_w = RIDGEBACK.width_m / 2
+    v = view(RIDGEBACK, [robot_frame_hit(RIDGEBACK, 0.2, -half_w - 0.2)], direction_rad=0.0)
+    assert v.ahead_m is None
+    assert speed_limit_mps(v, RIDGEBACK) == RIDGEBACK.max_speed_mps
