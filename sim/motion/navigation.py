@@ -21,6 +21,7 @@ from fsm.traffic_rules import wrap_angle
 from sim.motion.local_obstacles import TIGHT_GAP_M, WALL_CONTACT_GUARD_M, ObstacleView, may_turn, speed_limit_mps
 from sim.motion.path_follower import make_follower
 from sim.motion.path_planner import GridPlanner
+from sim.motion.wall_escape import ESCAPE_SPEED_MPS, escape_route
 from sim.motion.wall_sweep import WallSweep
 from sim.robots.footprint import Drive, Footprint
 from sim.robots.robot_model import RobotModel
@@ -76,6 +77,7 @@ class RobotNavigator:
         self.front_m = model.footprint.front_m
         # the map's walls round a rectangle's corners (the lidar does not see behind it)
         self.wall_sweep = None if model.footprint.is_circle else WallSweep(planner.grid, model.footprint)
+        self._escape: tuple[float, float] | None = None  # (world direction [rad], distance left [m]) off a wall
         self.half_width_m = model.footprint.half_width_m
 
     # ------------------------------------------------------------------ goals and modes
@@ -107,6 +109,7 @@ class RobotNavigator:
         self.path = points
         self.follower.reset(points)
         self.mode = NavMode.GOAL
+        self._escape = None
 
     def resume_goal(self, pose: tuple[float, float, float], now_s: float) -> bool:
         """Back to the goal after YIELD/PASS/pause: re-plan from where the robot now is."""
@@ -176,8 +179,12 @@ class RobotNavigator:
             self.velocity = self._braked(dt_s)
             return self.velocity, False
         obstacles = obstacles or ObstacleView()
+        if self._escape is not None:
+            if self.mode is NavMode.GOAL:
+                return self._drive_escape(obstacles, dt_s), False
+            self._escape = None  # told to do something else
         limit = speed_limit_mps(obstacles, self.model)
-        self._watch_held_at_rest(obstacles, limit, dt_s)
+        self._watch_held_at_rest(pose, obstacles, limit, dt_s)
         if self.traffic_cap_mps is not None:
             limit = min(limit, self.traffic_cap_mps)
         cmd = self.follower.command(pose[0], pose[1], pose[2], self.velocity.vx_mps, self.velocity.vy_mps,
@@ -206,25 +213,46 @@ class RobotNavigator:
         gaps = self.wall_sweep.gaps_m(pose, vx_mps, vy_mps, wz_radps)
         return gaps is not None and gaps[1] < WALL_CONTACT_GUARD_M and gaps[1] < gaps[0] - 1e-4
 
-    def _watch_held_at_rest(self, obstacles: ObstacleView, obstacle_limit_mps: float, dt_s: float) -> None:
-        """Recovery for an omnidirectional robot that a wall 'ahead' holds at rest although it has
-        room around it (it stands off its path, and the way back onto it points at the wall the
-        path runs along, or at a door jamb): after HELD_AT_REST_S it sets off along its path (its
-        obstacle check then looks that way too), and steers as usual once it is moving."""
+    def _watch_held_at_rest(self, pose: tuple[float, float, float], obstacles: ObstacleView,
+                            obstacle_limit_mps: float, dt_s: float) -> None:
+        """Recovery for an omnidirectional robot that a wall 'ahead' holds at rest. With room
+        around it (it stands off its path, and the way back onto it points at the wall the path
+        runs along, or at a door jamb), after HELD_AT_REST_S it sets off along its path (its
+        obstacle check then looks that way too), and steers as usual once it is moving. Close
+        beside a wall (a rectangle whose path leads off into that side), it first drives a short
+        way off the wall (`sim.motion.wall_escape`)."""
         follower = self.follower
         if self.model.drive is not Drive.OMNIDIRECTIONAL or self.mode is not NavMode.GOAL or \
                 self.velocity.speed_mps > SET_OFF_DONE_MPS:
             follower.set_off_along_path = False
             self._held_at_rest_s = 0.0
             return
-        roomy = all(gap is None or gap >= TIGHT_GAP_M
-                    for gap in (obstacles.wall_clearance_m, obstacles.robot_clearance_m))
-        if obstacle_limit_mps == 0.0 and roomy and obstacles.ahead_m is not None:
+        robot_room = obstacles.robot_clearance_m is None or obstacles.robot_clearance_m >= TIGHT_GAP_M
+        wall_room = obstacles.wall_clearance_m is None or obstacles.wall_clearance_m >= TIGHT_GAP_M
+        if obstacle_limit_mps == 0.0 and robot_room and obstacles.ahead_m is not None:
             self._held_at_rest_s += dt_s
             if self._held_at_rest_s >= HELD_AT_REST_S:
-                follower.set_off_along_path = True
+                if wall_room:
+                    follower.set_off_along_path = True
+                elif self.wall_sweep is not None:
+                    self._escape = escape_route(self.wall_sweep, pose, self.motion_yaw(pose))
+                    self._held_at_rest_s = 0.0
         else:
             self._held_at_rest_s = 0.0
+
+    def _drive_escape(self, obstacles: ObstacleView, dt_s: float) -> Velocity:
+        """One step of the drive off a wall; it ends after its distance, or at a robot."""
+        assert self._escape is not None
+        yaw, left_m = self._escape
+        m = self.model
+        speed = min(ESCAPE_SPEED_MPS, self.velocity.speed_mps + m.max_accel_mps2 * dt_s, left_m / dt_s)
+        robot_gap = obstacles.robot_clearance_m
+        if robot_gap is not None and robot_gap < TIGHT_GAP_M:
+            speed = 0.0  # the traffic layer's business: it will plan round it
+        left_m -= speed * dt_s
+        self._escape = (yaw, left_m) if speed > 0.0 and left_m > 1e-3 else None
+        self.velocity = Velocity(speed * math.cos(yaw), speed * math.sin(yaw), 0.0)
+        return self.velocity
 
     def _turn_towards_path(self, pose: tuple[float, float, float], dt_s: float) -> float:
         target = self.follower.lookahead_point(pose[0], pose[1])

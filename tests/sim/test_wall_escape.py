@@ -1,0 +1,71 @@
+"""A Ridgeback that a wall holds at rest on its path drives a short way off it (`sim.motion.wall_escape`)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from sim.maps.occupancy_grid import OccupancyGrid
+from sim.motion.local_obstacles import (
+    WALL_CONTACT_GUARD_M,
+    WALL_MARGIN_M,
+    ObstacleView,
+    look_ahead_m,
+    speed_limit_mps,
+)
+from sim.motion.navigation import RobotNavigator
+from sim.motion.path_planner import GridPlanner
+from sim.motion.wall_escape import escape_route
+from sim.motion.wall_sweep import WallSweep
+from sim.robots.robot_model import load_robot_model
+
+RIDGEBACK = load_robot_model("ridgeback")
+RES_M = 0.05
+START = (1.5, 1.5, 0.0)  # facing +x, its bottom side 5.5 cm above the block below it
+GOAL = (3.0, 0.5)
+
+
+def room_with_block_below() -> OccupancyGrid:
+    """A 4 x 3 m room with a block [0, 1.6) x [0.9, 1.05) m below the robot's rear half."""
+    occupied = np.zeros((60, 80), dtype=bool)
+    occupied[18:21, 0:32] = True
+    return OccupancyGrid(occupied, RES_M)
+
+
+def map_view(sweep: WallSweep, nav: RobotNavigator, pose: tuple[float, float, float]) -> ObstacleView:
+    """What the obstacle check would see from the map alone, for the direction the robot moves."""
+    ahead = sweep.swept_m(pose, nav.motion_yaw(pose), WALL_MARGIN_M, look_ahead_m(RIDGEBACK))
+    gaps = sweep.gaps_m(pose, 0.0, 0.0, 0.0)
+    gap = None if gaps is None else gaps[0]
+    return ObstacleView(ahead_m=ahead, clearance_m=gap, wall_clearance_m=gap)
+
+
+def test_the_straight_drive_closest_to_the_path_that_is_free_is_chosen():
+    sweep = WallSweep(room_with_block_below(), RIDGEBACK.footprint)
+    path_yaw = math.atan2(GOAL[1] - START[1], GOAL[0] - START[0])
+    # the path's own direction closes the bottom side in on the block within the stop gap
+    assert speed_limit_mps(ObstacleView(ahead_m=sweep.swept_m(START, path_yaw, WALL_MARGIN_M, 1.0)), RIDGEBACK) == 0.0
+    yaw, distance = escape_route(sweep, START, path_yaw)
+    assert math.isclose(abs(yaw - path_yaw), math.radians(22.5))  # the least turn off the path ...
+    free = sweep.swept_m(START, yaw, WALL_MARGIN_M, 1.0)
+    assert free is None or free >= distance  # ... that is free as far as it drives
+
+
+def test_a_ridgeback_held_beside_a_wall_works_its_way_off_it_and_on_along_its_path():
+    grid = room_with_block_below()
+    sweep = WallSweep(grid, RIDGEBACK.footprint)
+    nav = RobotNavigator("rb", RIDGEBACK, GridPlanner(grid, RIDGEBACK.footprint.inscribed_radius_m))
+    nav.follow(np.array([START[:2], GOAL]))
+    x, y, yaw = START
+    dt = 0.05
+    gaps = []
+    for _ in range(int(20.0 / dt)):
+        pose = (x, y, yaw)
+        vel, done = nav.command(pose, dt, map_view(sweep, nav, pose))
+        x, y, yaw = x + vel.vx_mps * dt, y + vel.vy_mps * dt, yaw + vel.wz_radps * dt
+        gaps.append(sweep.gaps_m((x, y, yaw), 0.0, 0.0, 0.0))
+        if done:
+            break
+    assert done, f"held at {(x, y, yaw)}"
+    assert min(g[0] for g in gaps if g is not None) >= WALL_CONTACT_GUARD_M
