@@ -67,7 +67,10 @@ def pull_over(grid: OccupancyGrid, rb: SimRobot, ra: SimRobot, robots: Sequence[
         return None
     pa, pb = rows[ra.index], rows[rb.index]
     reach_a = ra.nav.planner.robot_radius_m
-    remaining = ra.nav.remaining_m((pa[0], pa[1], pa[2]))
+    # the other's path from where it stands, as the detour's yardstick: its remaining_m is the
+    # straight line while it stands in PASS, and every path round a corner came out too long
+    direct = ra.nav.planner.plan((pa[0], pa[1]), goal)
+    remaining = direct.length_m if direct is not None else ra.nav.remaining_m((pa[0], pa[1], pa[2]))
     radius = rb.nav.planner.robot_radius_m + 0.5 * rb.nav.planner.margin_m
     fb = rb.nav.footprint
     # the spot keeps a rectangle room to turn: it turns there when it goes on

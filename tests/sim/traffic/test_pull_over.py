@@ -7,8 +7,11 @@ import math
 import numpy as np
 import pytest
 
+from sim.engine.engine import Engine
 from sim.robots.footprint import Footprint
-from sim.traffic.pull_over import _keeps_off
+from sim.traffic.pull_over import _keeps_off, pull_over
+from sim.world.scenario import load_scenario
+from tests.sim.scenario_factory import robot, write_scenario
 
 
 @pytest.mark.parametrize("yaw", [0.0, 0.4, math.pi / 2, 2.5])
@@ -40,3 +43,28 @@ def test_a_path_keeps_off_circles_it_passes_and_may_not_close_in_on_one_it_start
     # starting 0.8 m from a circle (inside its reach): leading away is fine, passing closer is not
     assert _keeps_off(passing, [(-0.8, 0.0, 0.6)], 0.5)
     assert not _keeps_off(np.array([[0.0, 0.0], [-0.5, 1.0]]), [(-0.8, 0.0, 0.6)], 0.5)
+
+
+def test_a_robot_standing_in_pass_is_given_a_way_past_when_its_path_turns_a_corner(tmp_path):
+    """From a hospital soak (seed 271828, #56): a p9 TIAGo standing in PASS in the south corridor,
+    its goal round the corner to the south-east, a p8 Ridgeback head-on yielding to it. Every
+    spot's path past was refused as a detour: it was measured against the straight line to the
+    goal (what a robot at rest reports as its remaining distance), 3.3 m shorter than any path;
+    the fleet stood still for 480 s. Measured against its own path, the Ridgeback pulls over."""
+    path = write_scenario(tmp_path, "pass_round_a_corner", [
+        robot("tiago_7", "tiago_base", 25.58, 9.04, -0.59), robot("ridgeback_3", "ridgeback", 26.88, 8.71, 0.41)],
+        stations=[])
+    e = Engine(load_scenario(path))
+    try:
+        tiago, ridgeback = e.traffic.robots["tiago_7"], e.traffic.robots["ridgeback_3"]
+        pose = e.physics.pose("tiago_7")
+        assert tiago.nav.set_goal(1, (39.0, 3.5), pose, 0.0)
+        tiago.nav.hold()  # PASS: at rest, the goal kept
+        assert tiago.nav.remaining_m(pose) < tiago.nav.planner.plan(pose[:2], (39.0, 3.5)).length_m - 3.0
+        rows = e.traffic._poses().tolist()
+        over = pull_over(e.traffic._grid, ridgeback, tiago, e.traffic._order, rows, [])
+        assert over is not None
+        # the TIAGo's way past keeps off the Ridgeback where it will stand
+        assert _keeps_off(over.path_past, over.circles, tiago.nav.planner.robot_radius_m)
+    finally:
+        e.physics.close()
