@@ -219,8 +219,8 @@ class RobotNavigator:
         around it (it stands off its path, and the way back onto it points at the wall the path
         runs along, or at a door jamb), after HELD_AT_REST_S it sets off along its path (its
         obstacle check then looks that way too), and steers as usual once it is moving. Close
-        beside a wall (a rectangle whose path leads off into that side), it first drives a short
-        way off the wall (`sim.motion.wall_escape`)."""
+        beside a wall (a rectangle whose path leads off into that side), or when setting off did
+        not free it, it drives a short way off the wall (`sim.motion.wall_escape`)."""
         follower = self.follower
         if self.model.drive is not Drive.OMNIDIRECTIONAL or self.mode is not NavMode.GOAL or \
                 self.velocity.speed_mps > SET_OFF_DONE_MPS:
@@ -231,12 +231,14 @@ class RobotNavigator:
         wall_room = obstacles.wall_clearance_m is None or obstacles.wall_clearance_m >= TIGHT_GAP_M
         if obstacle_limit_mps == 0.0 and robot_room and obstacles.ahead_m is not None:
             self._held_at_rest_s += dt_s
-            if self._held_at_rest_s >= HELD_AT_REST_S:
-                if wall_room:
-                    follower.set_off_along_path = True
-                elif self.wall_sweep is not None:
-                    self._escape = escape_route(self.wall_sweep, pose, self.motion_yaw(pose))
-                    self._held_at_rest_s = 0.0
+            if self._held_at_rest_s < HELD_AT_REST_S:
+                return
+            if wall_room and not follower.set_off_along_path:
+                follower.set_off_along_path = True
+            elif self.wall_sweep is not None and \
+                    (not wall_room or self._held_at_rest_s >= 2.0 * HELD_AT_REST_S):  # setting off did not free it
+                self._escape = escape_route(self.wall_sweep, pose, self.motion_yaw(pose))
+                self._held_at_rest_s = 0.0
         else:
             self._held_at_rest_s = 0.0
 

@@ -26,13 +26,17 @@ ESCAPE_SPEED_MPS = 0.2
 def escape_route(sweep: WallSweep, pose: tuple[float, float, float],
                  path_yaw_rad: float) -> tuple[float, float] | None:
     """(world direction [rad], distance [m]) of the straight drive closest to `path_yaw_rad`
-    that keeps the footprint WALL_MARGIN_M off the walls for at least ESCAPE_MIN_M; None if none."""
+    that keeps the footprint WALL_MARGIN_M off the walls for ESCAPE_DISTANCE_M (else the one
+    with the most room, at least ESCAPE_MIN_M); None if none."""
     look = ESCAPE_DISTANCE_M + STOP_GAP_M
+    best: tuple[float, float] | None = None
     for k in range(1, ESCAPE_MAX_STEPS + 1):
         for sign in (1.0, -1.0):
             yaw = path_yaw_rad + sign * k * ESCAPE_STEP_RAD
             free = sweep.swept_m(pose, yaw, WALL_MARGIN_M, look)
-            room = look if free is None else free
-            if room >= ESCAPE_MIN_M:
-                return yaw, min(ESCAPE_DISTANCE_M, room)
-    return None
+            room = min(ESCAPE_DISTANCE_M, look if free is None else free)
+            if room >= ESCAPE_DISTANCE_M:
+                return yaw, room
+            if room >= ESCAPE_MIN_M and (best is None or room > best[1]):
+                best = (yaw, room)
+    return best
