@@ -183,21 +183,25 @@ def assess_scans(models: list[RobotModel], directions_rad: list[float], ranges: 
     # the motion against the grown outline). The rotated rectangle's bounding box in the frame of
     # the motion, the corridor a disc would use, is far wider when it moves aslant: a jamb beside
     # its side stood "ahead" of a Ridgeback strafing away from it, and held it there.
-    rect_r = ~circle_r
     front_r = rep(front)
-    rhl, rhw = rep(hl), rep(hw)
-
-    def ahead_by(margin_m: float, in_disc_corridor: np.ndarray) -> np.ndarray:
-        box = ray_box_entry_m(px, py, -cr, -sr, rhl + margin_m, rhw + margin_m)
-        return np.where(rect_r, np.where(valid, box, np.inf),
-                        np.where(in_disc_corridor, along - front_r, np.inf))
+    inf = np.inf
+    ahead_wall = np.where(in_wall_corridor, along - front_r, inf)
+    ahead_robot = np.where(in_corridor, along - front_r, inf)
+    ahead_near = np.where(forward & (lateral <= rep(near_w)), along - front_r, inf)
+    rect_rays = np.flatnonzero(~circle_r & valid)
+    if rect_rays.size:  # the three margins in one pass over the rectangles' rays
+        k = rect_rays.size
+        sel = np.tile(rect_rays, 3)
+        grow = np.repeat(np.array([WALL_MARGIN_M, LOCAL_MARGIN_M, NEAR_MARGIN_M]), k)
+        box = ray_box_entry_m(px[sel], py[sel], -cr[sel], -sr[sel], rep(hl)[sel] + grow,
+                              rep(hw)[sel] + grow).reshape(3, k)
+        ahead_wall[rect_rays], ahead_robot[rect_rays], ahead_near[rect_rays] = box
 
     swing = dist - rep(bound)
-    inf = np.inf
     columns = np.stack([
-        np.where(is_wall, ahead_by(WALL_MARGIN_M, in_wall_corridor), inf),
-        np.where(is_robot, ahead_by(LOCAL_MARGIN_M, in_corridor), inf),
-        np.where(is_robot, ahead_by(NEAR_MARGIN_M, forward & (lateral <= rep(near_w))), inf),
+        np.where(is_wall, ahead_wall, inf),
+        np.where(is_robot, ahead_robot, inf),
+        np.where(is_robot, ahead_near, inf),
         np.where(closing, clear, inf),
         np.where(forward, swing, inf),
         np.where(valid, 0.0, inf),

@@ -11,8 +11,6 @@ def ray_box_entry_m(px: np.ndarray, py: np.ndarray, dx: np.ndarray | float, dy: 
     """Distance [m] along the unit direction (dx, dy) from points (px, py), given relative to a
     box's centre in its axes, to where they enter the box of half sizes (half_x_m, half_y_m);
     inf where they never do or are inside already (slab by slab)."""
-    px, py = np.asarray(px, dtype=float), np.asarray(py, dtype=float)
-    dx, dy = np.broadcast_to(dx, px.shape), np.broadcast_to(dy, px.shape)
     still_x, still_y = np.abs(dx) < 1e-9, np.abs(dy) < 1e-9
     with np.errstate(divide="ignore", invalid="ignore"):
         tx1, tx2 = (-half_x_m - px) / dx, (half_x_m - px) / dx
