@@ -243,11 +243,14 @@ class RobotNavigator:
             self._held_at_rest_s = 0.0
 
     def _drive_escape(self, obstacles: ObstacleView, dt_s: float) -> Velocity:
-        """One step of the drive off a wall; it ends after its distance, or at a robot."""
+        """One step of the drive off a wall, within the traffic layer's speed cap; it ends after
+        its distance, or when it may not move (a robot close, or the cap at 0)."""
         assert self._escape is not None
         yaw, left_m = self._escape
         m = self.model
         speed = min(ESCAPE_SPEED_MPS, self.velocity.speed_mps + m.max_accel_mps2 * dt_s, left_m / dt_s)
+        if self.traffic_cap_mps is not None:
+            speed = min(speed, self.traffic_cap_mps)
         robot_gap = obstacles.robot_clearance_m
         if robot_gap is not None and robot_gap < TIGHT_GAP_M:
             speed = 0.0  # the traffic layer's business: it will plan round it
