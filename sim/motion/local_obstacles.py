@@ -228,4 +228,3 @@ def assess_scans(models: list[RobotModel], directions_rad: list[float], ranges: 
                                 None if wall_clear == inf else wall_clear,
                                 None if robot_clear == inf else robot_clear))
     return out
-
