@@ -15,7 +15,12 @@ A scan is turned into these distances, all for the robot's direction of motion:
   wall within TIGHT_GAP_M caps the speed at TIGHT_SPEED_MPS, slowly through a tight door);
 - `wall_clearance_m`, `robot_clearance_m`: the same for walls alone, for robots alone;
 - `swing_room_m`: for a rectangular footprint, the gap between the circle its corners sweep when
-  turning and the returns on that side.
+  turning and the returns on that side;
+- `robot_swept_m`: how far the footprint drives before it comes within CONTACT_GUARD_M of any
+  robot, standing aside or not: the last word on braking (at the full deceleration), whatever the
+  traffic layer's claims allow. A TIGHT_GAP_M-style guard alone cannot stop a robot: a TIAGo
+  making way at 0.8 m/s was inside the 6 cm guard of the Ridgeback it made way for before its
+  brakes took hold (soak 8675309 #65).
 
 Returns of robots standing aside for this robot (giving way to it in YIELD or PASS) are left out
 of `ahead_m` and `near_m`: braking for them would let the lower priority delay the higher (paper
@@ -75,6 +80,7 @@ class ObstacleView:
     swing_room_m: float | None = None
     wall_clearance_m: float | None = None
     robot_clearance_m: float | None = None
+    robot_swept_m: float | None = None
 
     def driven(self, distance_m: float) -> ObstacleView:
         """The view after driving `distance_m` since the scan (gaps shrink by as much)."""
@@ -83,7 +89,7 @@ class ObstacleView:
         def less(v: float | None) -> float | None:
             return None if v is None else v - distance_m
         return ObstacleView(less(self.ahead_m), less(self.near_m), less(self.clearance_m), self.swing_room_m,
-                            less(self.wall_clearance_m), less(self.robot_clearance_m))
+                            less(self.wall_clearance_m), less(self.robot_clearance_m), less(self.robot_swept_m))
 
 
 def footprint_extent(model: RobotModel, direction_rad: float) -> tuple[float, float]:
@@ -98,6 +104,9 @@ def speed_limit_mps(view: ObstacleView, model: RobotModel) -> float:
         gap = view.ahead_m - STOP_GAP_M
         limit = 0.0 if gap <= 0.0 else min(limit, math.sqrt(2.0 * BRAKING_FRACTION * model.max_decel_mps2 * gap),
                                            gap / APPROACH_TIME_S)
+    if view.robot_swept_m is not None:
+        gap = view.robot_swept_m
+        limit = 0.0 if gap <= 0.0 else min(limit, math.sqrt(2.0 * model.max_decel_mps2 * gap))
     if view.near_m is not None and view.near_m < NEAR_ZONE_M:
         limit = min(limit, NEAR_SPEED_MPS)
     if _below(view.wall_clearance_m, TIGHT_GAP_M):
@@ -188,14 +197,20 @@ def assess_scans(models: list[RobotModel], directions_rad: list[float], ranges: 
     ahead_wall = np.where(in_wall_corridor, along - front_r, inf)
     ahead_robot = np.where(in_corridor, along - front_r, inf)
     ahead_near = np.where(forward & (lateral <= rep(near_w)), along - front_r, inf)
+    # any robot's return, into the disc's sweep grown by the contact guard
+    guard_r = rep(radius) + CONTACT_GUARD_M
+    in_guard = forward & (lateral <= guard_r)
+    robot_swept = np.where(in_guard & ~is_wall,
+                           along - np.sqrt(np.maximum(guard_r * guard_r - lateral * lateral, 0.0)), inf)
     rect_rays = np.flatnonzero(~circle_r & valid)
-    if rect_rays.size:  # the three margins in one pass over the rectangles' rays
+    if rect_rays.size:  # the four margins in one pass over the rectangles' rays
         k = rect_rays.size
-        sel = np.tile(rect_rays, 3)
-        grow = np.repeat(np.array([WALL_MARGIN_M, LOCAL_MARGIN_M, NEAR_MARGIN_M]), k)
+        sel = np.tile(rect_rays, 4)
+        grow = np.repeat(np.array([WALL_MARGIN_M, LOCAL_MARGIN_M, NEAR_MARGIN_M, CONTACT_GUARD_M]), k)
         box = ray_box_entry_m(px[sel], py[sel], -cr[sel], -sr[sel], rep(hl)[sel] + grow,
-                              rep(hw)[sel] + grow).reshape(3, k)
-        ahead_wall[rect_rays], ahead_robot[rect_rays], ahead_near[rect_rays] = box
+                              rep(hw)[sel] + grow).reshape(4, k)
+        ahead_wall[rect_rays], ahead_robot[rect_rays], ahead_near[rect_rays], robot_swept[rect_rays] = box
+        robot_swept[rect_rays] = np.where(is_wall[rect_rays], inf, robot_swept[rect_rays])
 
     swing = dist - rep(bound)
     columns = np.stack([
@@ -207,14 +222,15 @@ def assess_scans(models: list[RobotModel], directions_rad: list[float], ranges: 
         np.where(valid, 0.0, inf),
         np.where(closing & is_wall, clear, inf),
         np.where(closing & ~is_wall, clear, inf),
+        robot_swept,
     ])
     nonempty = counts_arr > 0
     starts = (np.cumsum(counts_arr) - counts_arr)[nonempty]
-    mins = np.full((8, n), inf)
+    mins = np.full((9, n), inf)
     if starts.size:
         mins[:, nonempty] = np.minimum.reduceat(columns, starts, axis=1)
     out = []
-    for i, (walls, robots, near, clearance, swing_i, any_valid, wall_clear, robot_clear) in enumerate(
+    for i, (walls, robots, near, clearance, swing_i, any_valid, wall_clear, robot_clear, robot_swept_i) in enumerate(
             mins.T.tolist()):
         if any_valid == inf:
             out.append(ObstacleView())
@@ -226,5 +242,6 @@ def assess_scans(models: list[RobotModel], directions_rad: list[float], ranges: 
         swing_v = None if circle[i] or clearance_v is None else swing_i
         out.append(ObstacleView(ahead, None if near == inf else near, clearance_v, swing_v,
                                 None if wall_clear == inf else wall_clear,
-                                None if robot_clear == inf else robot_clear))
+                                None if robot_clear == inf else robot_clear,
+                                None if robot_swept_i == inf else robot_swept_i))
     return out

@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 from sim.motion.local_obstacles import (
+    CONTACT_GUARD_M,
     HIT_NOTHING_OR_WALL,
     HIT_ROBOT,
     HIT_STANDING_ASIDE,
@@ -105,3 +106,20 @@ def test_a_wall_alongside_the_motion_does_not_brake_the_robot():
     v = view(RIDGEBACK, [robot_frame_hit(RIDGEBACK, 0.2, -half_w - 0.2)], direction_rad=0.0)
     assert v.ahead_m is None
     assert speed_limit_mps(v, RIDGEBACK) == RIDGEBACK.max_speed_mps
+
+
+def test_any_robot_in_the_sweep_is_braked_for_at_the_full_deceleration_whatever_the_claims_say():
+    """A robot standing aside (the claims leave it out of `ahead_m`) 0.3 m to the side and 0.4 m
+    ahead of a TIAGo's centre is inside its sweep grown by the contact guard: the TIAGo is held
+    to a speed it can stop from before that guard (soak 8675309 #65: a TIAGo making way ran into
+    the Ridgeback it made way for at 0.7 m/s). One 0.4 m to the side is passed at full speed."""
+    r = TIAGO.radius_m + CONTACT_GUARD_M
+    dx = 0.4 - TIAGO.lidar_offset_x_m
+    inside = view(TIAGO, [(math.atan2(0.3, dx), math.hypot(dx, 0.3), HIT_STANDING_ASIDE)])
+    assert inside.ahead_m is None
+    assert inside.robot_swept_m == pytest.approx(0.4 - math.sqrt(r * r - 0.3 ** 2), abs=1e-9)
+    assert speed_limit_mps(inside, TIAGO) == pytest.approx(math.sqrt(2.0 * TIAGO.max_decel_mps2 * inside.robot_swept_m))
+    assert speed_limit_mps(inside, TIAGO) < TIAGO.max_speed_mps
+    beside = view(TIAGO, [(math.atan2(0.4, dx), math.hypot(dx, 0.4), HIT_STANDING_ASIDE)])
+    assert beside.robot_swept_m is None
+    assert speed_limit_mps(beside, TIAGO) == TIAGO.max_speed_mps
