@@ -18,7 +18,15 @@ from dataclasses import dataclass
 import numpy as np
 
 from fsm.traffic_rules import wrap_angle
-from sim.motion.local_obstacles import TIGHT_GAP_M, WALL_CONTACT_GUARD_M, ObstacleView, may_turn, speed_limit_mps
+from sim.motion.local_obstacles import (
+    STOP_GAP_M,
+    TIGHT_GAP_M,
+    WALL_CONTACT_GUARD_M,
+    WALL_MARGIN_M,
+    ObstacleView,
+    may_turn,
+    speed_limit_mps,
+)
 from sim.motion.path_follower import make_follower
 from sim.motion.path_planner import GridPlanner
 from sim.motion.wall_escape import ESCAPE_SPEED_MPS, escape_route
@@ -34,6 +42,7 @@ STUCK_FAIL_S = 60.0
 
 HELD_AT_REST_S = 0.5  # held at rest by a wall ahead this long, with room around: set off along the path
 SET_OFF_DONE_MPS = 0.2  # ... until moving this fast
+WALL_HOLD_SLACK_M = 0.05  # a wall this much beyond the stop gap still counts as what holds it
 
 
 class NavMode(enum.Enum):
@@ -237,7 +246,11 @@ class RobotNavigator:
                 follower.set_off_along_path = True
             elif self.wall_sweep is not None and \
                     (not wall_room or self._held_at_rest_s >= 2.0 * HELD_AT_REST_S):  # setting off did not free it
-                self._escape = escape_route(self.wall_sweep, pose, self.motion_yaw(pose))
+                yaw = self.motion_yaw(pose)
+                # only a wall's hold: a robot ahead is the traffic layer's (or, without it, the
+                # re-plan's) business, and driving off towards it helps nobody
+                if self.wall_sweep.swept_m(pose, yaw, WALL_MARGIN_M, STOP_GAP_M + WALL_HOLD_SLACK_M) is not None:
+                    self._escape = escape_route(self.wall_sweep, pose, yaw)
                 self._held_at_rest_s = 0.0
         else:
             self._held_at_rest_s = 0.0
@@ -251,8 +264,7 @@ class RobotNavigator:
         speed = min(ESCAPE_SPEED_MPS, self.velocity.speed_mps + m.max_accel_mps2 * dt_s, left_m / dt_s)
         if self.traffic_cap_mps is not None:
             speed = min(speed, self.traffic_cap_mps)
-        robot_gap = obstacles.robot_clearance_m
-        if robot_gap is not None and robot_gap < TIGHT_GAP_M:
+        if any(gap is not None and gap < TIGHT_GAP_M for gap in (obstacles.robot_clearance_m, obstacles.robot_swept_m)):
             speed = 0.0  # the traffic layer's business: it will plan round it
         left_m -= speed * dt_s
         self._escape = (yaw, left_m) if speed > 0.0 and left_m > 1e-3 else None

@@ -81,3 +81,16 @@ def test_a_ridgeback_held_beside_a_wall_works_its_way_off_it_and_on_along_its_pa
             break
     assert done, f"held at {(x, y, yaw)}"
     assert min(g[0] for g in gaps if g is not None) >= WALL_CONTACT_GUARD_M
+
+
+def test_a_robot_ahead_is_not_a_wall_to_drive_off():
+    """Held at rest by a robot ahead (its path runs along the block, clear of it), a Ridgeback
+    close beside a wall stays where it is: without traffic rules one drove off the wall towards
+    the TIAGo ahead of it and the two stood nose to nose 9 cm apart for good (paper.yaml, no rules)."""
+    grid = room_with_block_below()
+    nav = RobotNavigator("rb", RIDGEBACK, GridPlanner(grid, RIDGEBACK.footprint.inscribed_radius_m))
+    nav.follow(np.array([START[:2], (3.5, START[1])]))
+    robot_ahead = ObstacleView(ahead_m=0.1, clearance_m=0.055, wall_clearance_m=0.055, robot_clearance_m=0.5)
+    for _ in range(60):  # 3 s: well past the holds that lead to the drive off a wall
+        vel, _ = nav.command(START, 0.05, robot_ahead)
+        assert vel.speed_mps == 0.0
