@@ -19,7 +19,6 @@ import numpy as np
 
 from sim.maps.occupancy_grid import OccupancyGrid
 from sim.motion.sim_robot import SimRobot
-from sim.robots.footprint import Drive
 from sim.traffic.claims import CLAIM_MARGIN_M, resample_path
 from sim.traffic.geometry import Rows, distances_to_polyline, unit
 from sim.traffic.refuge import REFUGE_FAILED_M, StrafingRect, spot_candidates, straight_free
@@ -74,11 +73,8 @@ def pull_over(grid: OccupancyGrid, rb: SimRobot, ra: SimRobot, robots: Sequence[
     remaining = direct.length_m if direct is not None else ra.nav.remaining_m((pa[0], pa[1], pa[2]))
     radius = rb.nav.planner.robot_radius_m + 0.5 * rb.nav.planner.margin_m
     fb = rb.nav.footprint
-    # A rectangle that must turn to go on keeps room to turn at the spot. An omnidirectional one
-    # strafes there and back out, so it may stand at the kerb: two Ridgebacks head-on in a 2.5 m
-    # corridor found no spot otherwise (the path past left an 8 cm band), and stood there.
-    turns = not fb.is_circle and rb.nav.model.drive is not Drive.OMNIDIRECTIONAL
-    spot_r = max(radius, fb.bounding_radius_m + RECT_TURN_ROOM_M) if turns else radius
+    # the spot keeps a rectangle room to turn: it turns there when it goes on
+    spot_r = radius if fb.is_circle else max(radius, fb.bounding_radius_m + RECT_TURN_ROOM_M)
     others = [(rows[o.index][0], rows[o.index][1], o.nav.footprint.bounding_radius_m)
               for o in robots if o.name not in (ra.name, rb.name)]
     avoid = (pa[0], pa[1], ra.nav.footprint.bounding_radius_m + 2.0 * CLAIM_MARGIN_M + KEEPOUT_QUANTUM_M)
