@@ -79,6 +79,7 @@ class ObstacleSensing:
         self._obstacle_specs = {r.name: dataclasses.replace(
             r.nav.model.lidar, range_m=min(r.nav.model.lidar.range_m, OBSTACLE_CHECK_RANGE_M)) for r in robots}
         self._ray_units: dict[str, tuple[np.ndarray, np.ndarray]] = {}
+        self._look_ahead_m = {r.name: look_ahead_m(r.nav.model) for r in robots}  # the map sweep's reach
         self._forward_cones: dict[str, np.ndarray] = {}
         self.shown: frozenset[str] = frozenset()  # robots whose rays go into snapshots (any thread swaps it)
         # With the traffic layer on, its claims keep robots apart: the lidar then brakes for walls
@@ -132,7 +133,7 @@ class ObstacleSensing:
             sweep = r.nav.wall_sweep
             if sweep is not None:
                 pose = (rows[r.index][0], rows[r.index][1], rows[r.index][2])
-                mapped = sweep.swept_m(pose, pose[2] + direction, WALL_MARGIN_M, look_ahead_m(r.nav.model))
+                mapped = sweep.swept_m(pose, pose[2] + direction, WALL_MARGIN_M, self._look_ahead_m[r.name])
                 if mapped is not None and (view.ahead_m is None or mapped < view.ahead_m):
                     view = dataclasses.replace(view, ahead_m=mapped)
             self.state[r.name].obstacles = view

@@ -180,9 +180,10 @@ def assess_scans(models: list[RobotModel], directions_rad: list[float], ranges: 
     dist = np.hypot(px, py)
     circle_r = np.repeat(circle, counts_arr)
     # from the footprint's nearest point to the return (a circle's: along the radius)
-    ex = np.where(circle_r, px, np.sign(px) * np.maximum(np.abs(px) - rep(hl), 0.0))
-    ey = np.where(circle_r, py, np.sign(py) * np.maximum(np.abs(py) - rep(hw), 0.0))
-    clear = np.where(circle_r, dist - rep(radius), np.hypot(ex, ey))
+    hl_r, hw_r, radius_r = rep(hl), rep(hw), rep(radius)
+    ex = np.where(circle_r, px, np.sign(px) * np.maximum(np.abs(px) - hl_r, 0.0))
+    ey = np.where(circle_r, py, np.sign(py) * np.maximum(np.abs(py) - hw_r, 0.0))
+    clear = np.where(circle_r, dist - radius_r, np.hypot(ex, ey))
     # the gap to a return shrinks when the motion has a component along that vector: for a
     # rectangle moving aslant, a return beside its leading side's far end is behind the centre
     # yet in its way
@@ -198,7 +199,7 @@ def assess_scans(models: list[RobotModel], directions_rad: list[float], ranges: 
     ahead_robot = np.where(in_corridor, along - front_r, inf)
     ahead_near = np.where(forward & (lateral <= rep(near_w)), along - front_r, inf)
     # any robot's return, into the disc's sweep grown by the contact guard
-    guard_r = rep(radius) + CONTACT_GUARD_M
+    guard_r = radius_r + CONTACT_GUARD_M
     in_guard = forward & (lateral <= guard_r)
     robot_swept = np.where(in_guard & ~is_wall,
                            along - np.sqrt(np.maximum(guard_r * guard_r - lateral * lateral, 0.0)), inf)
@@ -207,8 +208,8 @@ def assess_scans(models: list[RobotModel], directions_rad: list[float], ranges: 
         k = rect_rays.size
         sel = np.tile(rect_rays, 4)
         grow = np.repeat(np.array([WALL_MARGIN_M, LOCAL_MARGIN_M, NEAR_MARGIN_M, CONTACT_GUARD_M]), k)
-        box = ray_box_entry_m(px[sel], py[sel], -cr[sel], -sr[sel], rep(hl)[sel] + grow,
-                              rep(hw)[sel] + grow).reshape(4, k)
+        box = ray_box_entry_m(px[sel], py[sel], -cr[sel], -sr[sel], hl_r[sel] + grow,
+                              hw_r[sel] + grow).reshape(4, k)
         ahead_wall[rect_rays], ahead_robot[rect_rays], ahead_near[rect_rays], robot_swept[rect_rays] = box
         robot_swept[rect_rays] = np.where(is_wall[rect_rays], inf, robot_swept[rect_rays])
 
