@@ -210,6 +210,19 @@ class TrafficStage:
         gw = self.giving.get(r.name)
         if gw is not None:  # just before the robot it gives way to while it moves out, just after it once out
             return gw.precedence if r.nav.mode is NavMode.SIDESTEP else (*gw.precedence[:2], 1.0, *gw.precedence[3:])
+        return self._own_rank(r, pose)
+
+    def _own_ranks(self, rows: Rows) -> Ranks:
+        """Every robot's precedence by its own task. A station goes by these: a robot giving way
+        borrows the precedence of the robot it gives way to, and took the station from that very
+        robot (hospital soak 1618033 #48: a p3 yielding to a p8 held the pharmacy, the p8 queued
+        for it, and the robots round them waited for the p8 to the end of the run); robots queueing
+        for the same holder all borrowed its precedence, and on that tie each waited for the other
+        (AWS soak 8675309 #38: two Ridgebacks queued for the elevator lobby from 265 s on)."""
+        return {r.name: self._own_rank(r, rows[r.index]) for r in self._order}
+
+    def _own_rank(self, r: SimRobot, pose: Sequence[float]) -> tuple[float, ...]:
+        """The robot's precedence by its own task, not the one it borrows while giving way."""
         prio = r.machine.priority
         urgency = -1.0 if prio is None else float(prio)
         remaining = r.nav.remaining_m((pose[0], pose[1], pose[2])) if prio is not None else 0.0
@@ -417,7 +430,7 @@ class TrafficStage:
 
     # ---- stations ---------------------------------------------------------------------------------
     def _queue_at_stations(self, now_s: float, rows: Rows, ranks: Ranks, on_decided: Callable[[str], None]) -> None:
-        for r, holder, station in self._queues.to_queue(rows, ranks, self.giving):
+        for r, holder, station in self._queues.to_queue(rows, self._own_ranks(rows), self.giving):
             sx, sy = self._stations[station]
             own = self._keepout(r.name, holder.name, rows)  # its own way in: the holder's way out
             at_station = Keepout(np.array([[sx, sy]]), holder.nav.footprint.bounding_radius_m +
@@ -425,8 +438,7 @@ class TrafficStage:
             self._give_way(r.name, holder.name, now_s, rows, ranks, (own, at_station), on_decided, station)
 
     def _station_free_for(self, name: str, station: str, rows: Rows) -> bool:
-        ranks = self._ranks(rows)
-        return self._queues.free_for(name, station, rows, ranks, self.giving)
+        return self._queues.free_for(name, station, rows, self._own_ranks(rows), self.giving)
 
     def reason(self, name: str) -> str | None:
         """Why the robot waits, in words (None: it does not)."""

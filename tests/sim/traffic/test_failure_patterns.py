@@ -52,6 +52,20 @@ def test_four_robots_sent_to_one_station_all_arrive_one_at_a_time(tmp_path):
     assert all(a[1] <= b[0] + 1e-6 for a, b in itertools.pairwise(spans))
 
 
+def test_two_robots_queueing_for_the_same_holder_go_in_by_priority_once_it_leaves(tmp_path):
+    """Occupied goal, from an AWS soak (seed 8675309, #38): two robots queued for a station while
+    the same robot worked there. Both borrowed that robot's precedence while giving way, so on
+    the tie each waited for the other to go first, from 265 s to the end of the run. The queue
+    goes by the robots' own priorities: the p7 works first, then the p5, then the p3."""
+    robots = [robot("h", "tiago_base", 24.0, 21.3, math.pi / 2), robot("a", "ridgeback", 21.6, 22.2, 0.0),
+              robot("b", "ridgeback", 26.4, 22.2, math.pi)]
+    tasks = [task("h", "ward_b", 5, wait_time=12.0), task("a", "ward_b", 3, at=1.0, wait_time=2.0),
+             task("b", "ward_b", 7, at=1.0, wait_time=2.0)]
+    e = run(write_scenario(tmp_path, "two_queue", robots, tasks, stations=[], max_sim_time=200))
+    assert_all_delivered_without_contact(e)
+    assert [t.robot_name for t in sorted(e.all_tasks(), key=lambda t: t.arrived_at)] == ["b", "h", "a"]
+
+
 def test_two_robots_swapping_wards_both_arrive(tmp_path):
     """Swap: one robot goes from ward A to ward C while the other goes from ward C to ward A."""
     robots = [robot("a", "tiago_base", 16.0, 23.5, -math.pi / 2), robot("c", "ridgeback", 38.0, 23.5, -math.pi / 2)]

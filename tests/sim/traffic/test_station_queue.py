@@ -1,0 +1,31 @@
+"""One robot at a station at a time: who the station is for, and who queues for it."""
+
+from __future__ import annotations
+
+import math
+
+from sim.engine.engine import Engine
+from sim.world.scenario import load_scenario
+from tests.sim.scenario_factory import robot, task, write_scenario
+
+
+def test_a_robot_giving_way_to_a_more_urgent_one_does_not_take_the_station_from_it(tmp_path):
+    """From a hospital soak (seed 1618033, #48): a p3 TIAGo yielding to a p8 Ridgeback in the
+    pharmacy's doorway, both bound for the pharmacy. Yielding, it borrowed the p8's precedence, so
+    the station was counted as the p3's and the p8 queued for it; the robots leaving the room
+    waited for the p8 and the p3 for them, to the end of the run. The station goes by the robots'
+    own priorities: the p8 holds it, and the p3 queues."""
+    robots = [robot("urgent", "ridgeback", 31.0, 21.2, math.pi / 2), robot("low", "tiago_base", 30.05, 21.47, 2.97)]
+    tasks = [task("urgent", "pharmacy", 8), task("low", "pharmacy", 3)]
+    e = Engine(load_scenario(write_scenario(tmp_path, "pharmacy_door", robots, tasks, stations=[])))
+    try:
+        e.step(0.1)
+        stage = e.traffic
+        rows = stage._poses().tolist()
+        assert stage._give_way("low", "urgent", e.sim_time_s, rows, stage._ranks(rows),
+                               (stage._keepout("urgent", "low", rows),), lambda _name: None)
+        e.step(1.0)  # the p8 drives on, 2.6 m from the station: the p3 still borrows its precedence
+        gw = stage.giving.get("urgent")
+        assert gw is None or gw.station is None, "the p8 queues for the robot yielding to it"
+    finally:
+        e.physics.close()
