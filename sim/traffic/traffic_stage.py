@@ -56,6 +56,9 @@ Ranks = dict[str, tuple[float, ...]]  # precedence by robot: the smallest claims
 WAIT_FREE_M = 0.35  # a robot that may drive less than this along its path is waiting [m]
 GIVE_WAY_TIMEOUT_S = 60.0  # a robot gives way at most this long, then tries again
 GIVE_WAY_STUCK_S = 2.0  # a robot whose way out is blocked this long looks for another
+# Two robots waiting for each other this long, the less urgent one not on its way out, are a deadlock [s]
+PAIR_DEADLOCK_S = 3.0
+PAIR_DEADLOCK_RETRY_S = 10.0  # ... resolved by the more urgent one backing out, at most this often
 FAILED_REFUGE_MEMORY_S = 30.0  # ... and does not try that one again for this long
 YIELD_RETRY_S = 2.0  # a robot that found no refuge looks again this often
 MAKE_WAY_RETRY_S = 0.5  # an idle robot that found no spot to make way to looks again this often
@@ -98,6 +101,8 @@ class TrafficStage:
         self.yield_blocked: set[str] = set()
         self._replanned_around: dict[tuple[str, str], float] = {}
         self._deadlocks_seen: set[tuple[str, ...]] = set()
+        self._pair_stuck_since: dict[tuple[str, ...], float] = {}
+        self._pair_resolved_s: dict[tuple[str, ...], float] = {}
         self._failed_refuges: dict[str, list[tuple[tuple[float, float], float]]] = {}  # spot, until when
         self._now_s = 0.0
         self._retry_yield_s: dict[str, float] = {}
@@ -415,18 +420,63 @@ class TrafficStage:
 
     # ---- deadlocks -------------------------------------------------------------------------------
     def _resolve_deadlocks(self, now_s: float, rows: Rows, ranks: Ranks, on_decided: Callable[[str], None]) -> None:
+        stuck_pairs: set[tuple[str, ...]] = set()
         for cycle in cycles(self.waits_for):
-            if len(cycle) < 2 or any(n in self.giving for n in cycle):
+            if len(cycle) < 2:
+                continue
+            key = tuple(cycle)
+            if len(cycle) == 2:
+                # a head-on pair: the urgent one's wait makes the other give way (below), unless
+                # that one has found no way out and they stand there
+                if not self._pair_stands(cycle):
+                    continue
+                stuck_pairs.add(key)
+                since = self._pair_stuck_since.setdefault(key, now_s)
+                if now_s - since < PAIR_DEADLOCK_S or \
+                        now_s - self._pair_resolved_s.get(key, -math.inf) < PAIR_DEADLOCK_RETRY_S:
+                    continue
+                self._pair_resolved_s[key] = now_s
+                self._back_out_for_the_less_urgent(cycle, now_s, rows, ranks, on_decided)
+                continue
+            if any(n in self.giving for n in cycle):
                 continue
             loser = max(cycle, key=lambda n: ranks[n])  # the least urgent
             waited = self.waits_for[loser]
             keepouts = tuple(self._keepout(n, loser, rows) for n in cycle if n != loser)
-            if len(cycle) == 2:
-                continue  # a head-on pair: the urgent one's wait makes the other YIELD (below)
-            key = tuple(cycle)
             self._deadlocks_seen.add(key)
             ok = self._give_way(loser, waited, now_s, rows, ranks, keepouts, on_decided)
-            self._emit(DeadlockEvent(now_s, tuple(cycle), loser, "backs out" if ok else "no refuge"))
+            self._emit(DeadlockEvent(now_s, key, loser, "backs out" if ok else "no refuge"))
+        for key in [k for k in self._pair_stuck_since if k not in stuck_pairs]:
+            del self._pair_stuck_since[key]
+
+    def _pair_stands(self, pair: Sequence[str]) -> bool:
+        """Whether two robots waiting for each other both stand still and neither is on its way out
+        of the other's way (one found no refuge, or, idle, no spot to make way to)."""
+        for n in pair:
+            r = self.robots[n]
+            if r.nav.velocity.speed_mps > AT_REST_MPS:
+                return False
+            if n in self.giving and n not in self.yield_blocked:
+                return False
+        return True
+
+    def _back_out_for_the_less_urgent(self, pair: Sequence[str], now_s: float, rows: Rows, ranks: Ranks,
+                                      on_decided: Callable[[str], None]) -> None:
+        """A head-on pair whose less urgent robot has nowhere to go (a doorway, a corridor's end):
+        the more urgent one backs out of the other's way instead, and the other drives on. Priority
+        gives way to liveness only here, where waiting would hold both for ever."""
+        winner, loser = sorted(pair, key=lambda n: ranks[n])
+        if winner in self.giving:
+            return
+        ok = self._give_way(winner, loser, now_s, rows, ranks, (self._keepout(loser, winner, rows),), on_decided)
+        self._deadlocks_seen.add(tuple(pair))
+        self._emit(DeadlockEvent(now_s, tuple(pair), winner, "backs out" if ok else "no refuge"))
+        if ok and loser in self.giving and self.giving[loser].action is not GiveWayAction.MAKE_WAY:
+            del self.giving[loser]  # it yielded with no refuge: it goes on now, the other makes it room
+            self.yield_blocked.discard(loser)
+            if self.robots[loser].machine.state == RobotState.YIELD:
+                self.robots[loser].machine.clear()
+                on_decided(loser)
 
     # ---- stations ---------------------------------------------------------------------------------
     def _queue_at_stations(self, now_s: float, rows: Rows, ranks: Ranks, on_decided: Callable[[str], None]) -> None:
@@ -508,7 +558,8 @@ class TrafficStage:
         other = self.robots.get(gw.for_robot)
         if other is None or (other.machine.state not in (RobotState.NAVIGATE_TO_GOAL, RobotState.PASS,
                                                          RobotState.YIELD, RobotState.PAUSED)
-                             and gw.for_robot not in self.giving):  # (an idle robot making way still moves)
+                             and gw.for_robot not in self.giving  # (an idle robot making way still moves,
+                             and other.nav.mode is NavMode.HOLD):  # and so does one going home)
             return True
         r = self.robots[name]
         if r.nav.mode is NavMode.SIDESTEP:

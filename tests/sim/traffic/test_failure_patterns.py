@@ -161,6 +161,25 @@ def test_two_ridgebacks_head_on_in_a_corridor_the_urgent_one_reaches_its_goal_at
     assert ut.finished_at - ut.started_at <= 1.25 * (at.finished_at - at.started_at)
 
 
+def test_a_robot_waiting_for_an_idle_one_that_has_no_room_backs_out_for_it(tmp_path):
+    """Swap at a corridor's mouth: an idle Ridgeback at the cross corridor's south end and a p2
+    Ridgeback just south of it in the south corridor, bound north. The idle one finds no spot to
+    make way to (the corridor's mouth leaves it no room past the other), and going home, east
+    along the south corridor, it waits for the p2, which waits for it: they stood there to the end
+    of the run. A pair that stands like this is a deadlock: the p2 backs out of the idle one's way
+    home (an event), and both get where they are going."""
+    stations = [{"id": "cross_north", "x": CROSS_CORRIDOR_X, "y": 17.0, "name": "Cross corridor, north"},
+                {"id": "cross_far_south", "x": CROSS_CORRIDOR_X, "y": 10.6, "name": "Cross corridor, south end"}]
+    idle = robot("idle", "ridgeback", CROSS_CORRIDOR_X, 11.6, -math.pi / 2)
+    low = robot("low", "ridgeback", 29.05, 9.14, math.pi / 2)
+    tasks = [task("idle", "cross_far_south", 8), task("low", "cross_north", 2, at=2.0)]
+    e = run(write_scenario(tmp_path, "mouth_swap", [idle, low], tasks, stations=stations, max_sim_time=150))
+    assert_all_delivered_without_contact(e)
+    assert [(d["robots"], d["robot"], d["resolution"]) for d in events(e, "deadlock")] == \
+        [(["idle", "low"], "low", "backs out")]
+    assert e.world.homes["idle"][0] > 39.0 and e.physics.pose("idle")[0] > 31.0  # on its way home, east
+
+
 def test_a_ridgeback_with_no_refuge_pulls_over_and_the_urgent_one_drives_past_it():
     """Yield with no room, from a hospital soak (seed 9001, #49): a p0 Ridgeback meets a p8 one
     at the cross corridor's junction, with a TIAGo behind it; no spot keeps it out of the p8's
