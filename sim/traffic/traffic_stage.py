@@ -193,6 +193,11 @@ class TrafficStage:
         for a in sorted(blocked, key=lambda n: ranks[n]):
             b = blocked[a]
             if a in self.giving:
+                # on its way out of another's way, a robot blocked by a less urgent one has it make
+                # way in turn (priority inheritance, after PIBT): hospital soak 1618033 #51, a p3
+                # yielding to a p9 into a store room stood behind a p0 in PASS for it, to the end
+                if self.robots[a].nav.mode is NavMode.SIDESTEP and ranks[b] > ranks[a] and b not in self.giving:
+                    self._clear_the_way(a, b, now_s, rows, ranks, on_decided)
                 continue
             if ranks[b] < ranks[a]:
                 gb = self.giving.get(b)

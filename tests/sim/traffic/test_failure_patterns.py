@@ -180,6 +180,22 @@ def test_a_robot_waiting_for_an_idle_one_that_has_no_room_backs_out_for_it(tmp_p
     assert e.world.homes["idle"][0] > 39.0 and e.physics.pose("idle")[0] > 31.0  # on its way home, east
 
 
+def test_a_robot_on_its_way_out_has_a_less_urgent_one_in_its_way_make_way_in_turn(tmp_path):
+    """Yield with no room, from a hospital soak (seed 1618033, #51; the same on every earlier
+    code): four robots in the south corridor by Storage B's door. A p3 Ridgeback yielding to the
+    p9 one heads for a refuge through the door, and a p0 TIAGo stands in its way, in PASS for it.
+    A robot giving way was never itself given way to, so the p0 waited for the p3, the p3 for the
+    p0, the p9 and a p8 behind them: 2 of 10 tasks done when the run ran out of time. The p0 now
+    makes way for the p3 (priority inheritance), and all four get through."""
+    robots = [robot("t1", "tiago_base", 39.29, 9.17, 3.05), robot("r2", "ridgeback", 37.23, 9.15, -0.03),
+              robot("r3", "ridgeback", 38.43, 8.75, -0.12), robot("r4", "ridgeback", 35.65, 8.96, -0.02)]
+    tasks = [task("t1", "nurses_station", 0), task("r2", "ward_f", 9), task("r3", "sterile_supply", 3),
+             task("r4", "storage_b", 8)]
+    e = run(write_scenario(tmp_path, "store_door", robots, tasks, stations=[], max_sim_time=300))
+    assert_all_delivered_without_contact(e)
+    assert min(e.all_tasks(), key=lambda t: t.finished_at).robot_name == "r2"  # the p9 is the first to arrive
+
+
 def test_a_ridgeback_with_no_refuge_pulls_over_and_the_urgent_one_drives_past_it():
     """Yield with no room, from a hospital soak (seed 9001, #49): a p0 Ridgeback meets a p8 one
     at the cross corridor's junction, with a TIAGo behind it; no spot keeps it out of the p8's
