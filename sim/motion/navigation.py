@@ -27,7 +27,7 @@ from sim.motion.local_obstacles import (
     may_turn,
     speed_limit_mps,
 )
-from sim.motion.path_follower import make_follower
+from sim.motion.path_follower import AT_REST_MPS, make_follower
 from sim.motion.path_planner import GridPlanner
 from sim.motion.wall_escape import ESCAPE_SPEED_MPS, escape_route
 from sim.motion.wall_sweep import WallSweep
@@ -81,6 +81,9 @@ class RobotNavigator:
         self._last_replan_s = -math.inf
         self.sidestep_done = False
         self._held_at_rest_s = 0.0  # how long a wall ahead has held it at rest with room around [s]
+        # how long a robot close by has held it at rest while the traffic layer let it go [s]: its
+        # claims, of discs along the path, can miss a corner beside it (the traffic stage asks why)
+        self.held_by_robot_s = 0.0
         self.traffic_cap_mps: float | None = None  # the traffic layer's speed limit (None: none)
         self.turn_blocked = False  # the traffic layer: another robot is within its turning circle
         self.front_m = model.footprint.front_m
@@ -185,6 +188,7 @@ class RobotNavigator:
                 obstacles: ObstacleView | None = None) -> tuple[Velocity, bool]:
         """The velocity to apply this step and whether the current goal/sidestep is reached."""
         if self.mode is NavMode.HOLD:
+            self.held_by_robot_s = 0.0
             self.velocity = self._braked(dt_s)
             return self.velocity, False
         obstacles = obstacles or ObstacleView()
@@ -194,6 +198,12 @@ class RobotNavigator:
             self._escape = None  # told to do something else
         limit = speed_limit_mps(obstacles, self.model)
         self._watch_held_at_rest(pose, obstacles, limit, dt_s)
+        robot_close = any(gap is not None and gap < TIGHT_GAP_M
+                          for gap in (obstacles.robot_clearance_m, obstacles.robot_swept_m))
+        if limit == 0.0 and robot_close and self.traffic_cap_mps != 0.0 and self.velocity.speed_mps < AT_REST_MPS:
+            self.held_by_robot_s += dt_s
+        else:
+            self.held_by_robot_s = 0.0
         if self.traffic_cap_mps is not None:
             limit = min(limit, self.traffic_cap_mps)
         cmd = self.follower.command(pose[0], pose[1], pose[2], self.velocity.vx_mps, self.velocity.vy_mps,

@@ -61,6 +61,7 @@ PAIR_DEADLOCK_S = 3.0
 PAIR_DEADLOCK_RETRY_S = 10.0  # ... resolved by the more urgent one backing out, at most this often
 FAILED_REFUGE_MEMORY_S = 30.0  # ... and does not try that one again for this long
 YIELD_RETRY_S = 2.0  # a robot that found no refuge looks again this often
+HELD_BY_ROBOT_S = 1.0  # a robot held at rest by another beside it this long waits for that one [s]
 MAKE_WAY_RETRY_S = 0.5  # an idle robot that found no spot to make way to looks again this often
 MAKE_ROOM_RADIUS_M = 2.0  # ... and the waiting robots this near it move away to make it room
 MAKE_ROOM_GAP_M = 0.8  # ... this much farther than touching
@@ -181,6 +182,10 @@ class TrafficStage:
         wanting = {q.name for q in requests if len(q.path_xy) > 1}
         blocked = {n: res.blocked_by for n, res in self.results.items()
                    if n in wanting and res.blocked_by is not None}
+        for name in sorted(wanting - blocked.keys()):
+            holder = self._held_by(self.robots[name], rows)
+            if holder is not None:
+                blocked[name] = holder
         self.waits_for = {n: b for n, b in blocked.items()
                           if self.results[n].free_m < WAIT_FREE_M or self.robots[n].nav.velocity.speed_mps < 0.05}
         for r in self._order:
@@ -211,6 +216,25 @@ class TrafficStage:
                     self._wait_for_more_urgent(a, b, on_decided)
             else:
                 self._clear_the_way(a, b, now_s, rows, ranks, on_decided)
+
+    def _held_by(self, r: SimRobot, rows: Rows) -> str | None:
+        """The robot that has held `r` at rest by its side for HELD_BY_ROBOT_S although their
+        claims allow `r` to go (claims are discs along the path, and a corner beside it can fall
+        outside them): the nearest by their footprints' cover circles (None: not held so)."""
+        if r.nav.held_by_robot_s < HELD_BY_ROBOT_S:
+            return None
+        p = rows[r.index]
+        mine = r.nav.footprint.cover_circles(p[0], p[1], p[2])
+        best, best_gap = None, math.inf
+        for o in self._order:
+            q = rows[o.index]
+            if o is r or math.hypot(q[0] - p[0], q[1] - p[1]) > self._bounding_m[r.index] + self._bounding_m[o.index] + 0.3:
+                continue
+            gap = min(math.hypot(ax - bx, ay - by) - ar - br for ax, ay, ar in mine
+                      for bx, by, br in o.nav.footprint.cover_circles(q[0], q[1], q[2]))
+            if gap < best_gap:
+                best, best_gap = o.name, gap
+        return best
 
     def _ranks(self, rows: Rows) -> Ranks:
         """Every robot's precedence now (it changes as robots start or stop giving way)."""

@@ -196,6 +196,20 @@ def test_a_robot_on_its_way_out_has_a_less_urgent_one_in_its_way_make_way_in_tur
     assert min(e.all_tasks(), key=lambda t: t.finished_at).robot_name == "r2"  # the p9 is the first to arrive
 
 
+def test_an_idle_robot_beside_the_station_makes_way_for_the_robot_its_corner_holds(tmp_path):
+    """Occupied goal, from a hospital soak (seed 8675309, #65): an idle TIAGo stood 3 cm from the
+    side of a p9 Ridgeback arriving at reception, 0.15 m short of it. The claims (discs along the
+    path) did not reach that corner, so no one waited for anyone; the motion's contact guard held
+    the Ridgeback, and its task failed as stuck after 60 s. A robot held so now waits for the robot
+    beside it, and the idle one makes way."""
+    robots = [robot("rb", "ridgeback", 6.11, 14.22, 2.43), robot("idle", "tiago_base", 4.39, 14.96, -1.81)]
+    e = run(write_scenario(tmp_path, "beside_goal", robots, [task("rb", "reception", 9)], stations=[],
+                           max_sim_time=100))
+    assert_all_delivered_without_contact(e)
+    assert e.all_tasks()[0].finished_at < 20.0
+    assert [ev["robot"] for ev in events(e, "make_way")] == ["idle"]
+
+
 def test_a_ridgeback_with_no_refuge_pulls_over_and_the_urgent_one_drives_past_it():
     """Yield with no room, from a hospital soak (seed 9001, #49): a p0 Ridgeback meets a p8 one
     at the cross corridor's junction, with a TIAGo behind it; no spot keeps it out of the p8's
