@@ -74,6 +74,12 @@ BLOCKED_ROBOT_MARGIN_M = 0.15
 BLOCKING_SEARCH_RADIUS_M = 3.0
 
 
+def _urgency(r: SimRobot) -> float:
+    """The priority of the robot's task; an idle robot's is below every task's."""
+    prio = r.machine.priority
+    return -1.0 if prio is None else float(prio)
+
+
 def _route_length_m(route: np.ndarray) -> float:
     return float(np.hypot(*np.diff(route, axis=0).T).sum())
 
@@ -200,8 +206,12 @@ class TrafficStage:
             if a in self.giving:
                 # on its way out of another's way, a robot blocked by a less urgent one has it make
                 # way in turn (priority inheritance, after PIBT): hospital soak 1618033 #51, a p3
-                # yielding to a p9 into a store room stood behind a p0 in PASS for it, to the end
-                if self.robots[a].nav.mode is NavMode.SIDESTEP and ranks[b] > ranks[a] and b not in self.giving:
+                # yielding to a p9 into a store room stood behind a p0 in PASS for it, to the end.
+                # The robot it gives way to may be asked to make it room too, but no third robot
+                # of a higher priority than its own: a p9 made to yield to a p5 on its way out of
+                # another p9's way stood aside for good (1618033 #13)
+                if self.robots[a].nav.mode is NavMode.SIDESTEP and ranks[b] > ranks[a] and b not in self.giving \
+                        and (b == self.giving[a].for_robot or _urgency(self.robots[b]) <= _urgency(self.robots[a])):
                     self._clear_the_way(a, b, now_s, rows, ranks, on_decided)
                 continue
             if ranks[b] < ranks[a]:
@@ -258,7 +268,7 @@ class TrafficStage:
     def _own_rank(self, r: SimRobot, pose: Sequence[float]) -> tuple[float, ...]:
         """The robot's precedence by its own task, not the one it borrows while giving way."""
         prio = r.machine.priority
-        urgency = -1.0 if prio is None else float(prio)
+        urgency = _urgency(r)
         remaining = r.nav.remaining_m((pose[0], pose[1], pose[2])) if prio is not None else 0.0
         # more urgent first; on equal priority the robot with more path left (paper Sect. 4.2)
         return (-urgency, -remaining, 0.0, float(r.index))

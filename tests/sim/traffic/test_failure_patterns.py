@@ -210,6 +210,21 @@ def test_an_idle_robot_beside_the_station_makes_way_for_the_robot_its_corner_hol
     assert [ev["robot"] for ev in events(e, "make_way")] == ["idle"]
 
 
+def test_a_robot_between_two_urgent_ones_head_on_never_has_them_yield_to_it(tmp_path):
+    """Priority still wins, from a hospital soak (seed 1618033, #13): a p5 Ridgeback in the south
+    corridor between two p9 Ridgebacks coming at it from either end. On its way out of one p9's
+    way it borrowed that one's precedence, and the other p9, blocking it, was made to yield to it
+    (priority inheritance meant for less urgent robots only); then each waited for another to the
+    end of the run. A robot inherits precedence only over robots less urgent by their own tasks:
+    neither p9 ever yields to the p5, and all three arrive."""
+    robots = [robot("mid", "ridgeback", 21.08, 9.08, -3.06), robot("east_bound", "ridgeback", 11.83, 9.02, -0.10),
+              robot("west_bound", "ridgeback", 26.42, 8.90, 3.12)]
+    tasks = [task("mid", "ward_d", 5), task("east_bound", "storage_c", 9), task("west_bound", "waiting_area", 9)]
+    e = run(write_scenario(tmp_path, "between_two", robots, tasks, stations=[], max_sim_time=300))
+    assert_all_delivered_without_contact(e)
+    assert [ev for ev in events(e, "state") if ev["to"] == "YIELD" and ev["other"] == "mid"] == []
+
+
 def test_a_ridgeback_with_no_refuge_pulls_over_and_the_urgent_one_drives_past_it():
     """Yield with no room, from a hospital soak (seed 9001, #49): a p0 Ridgeback meets a p8 one
     at the cross corridor's junction, with a TIAGo behind it; no spot keeps it out of the p8's
