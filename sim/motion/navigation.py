@@ -90,6 +90,7 @@ class RobotNavigator:
         # the map's walls round a rectangle's corners (the lidar does not see behind it)
         self.wall_sweep = None if model.footprint.is_circle else WallSweep(planner.grid, model.footprint)
         self._escape: tuple[float, float] | None = None  # (world direction [rad], distance left [m]) off a wall
+        self._escape_mode = NavMode.GOAL  # ... driven while the robot still follows what it followed then
         self.half_width_m = model.footprint.half_width_m
 
     # ------------------------------------------------------------------ goals and modes
@@ -142,6 +143,7 @@ class RobotNavigator:
         the caller knows whether its corners stay off the walls (`sim.traffic.way_out.may_strafe`)."""
         self.mode = NavMode.SIDESTEP
         self.sidestep_done = False
+        self._escape = None  # a new manoeuvre: not the last one's drive off a wall
         self.path = np.asarray(points, dtype=float)
         strafe = strafe and self.model.drive is Drive.OMNIDIRECTIONAL
         self.follower.reset(self.path, align_yaw_to_motion=not strafe)
@@ -193,7 +195,7 @@ class RobotNavigator:
             return self.velocity, False
         obstacles = obstacles or ObstacleView()
         if self._escape is not None:
-            if self.mode is NavMode.GOAL:
+            if self._escape_mode is self.mode:
                 return self._drive_escape(obstacles, dt_s), False
             self._escape = None  # told to do something else
         limit = speed_limit_mps(obstacles, self.model)
@@ -241,7 +243,7 @@ class RobotNavigator:
         beside a wall (a rectangle whose path leads off into that side), or when setting off did
         not free it, it drives a short way off the wall (`sim.motion.wall_escape`)."""
         follower = self.follower
-        if self.model.drive is not Drive.OMNIDIRECTIONAL or self.mode is not NavMode.GOAL or \
+        if self.model.drive is not Drive.OMNIDIRECTIONAL or self.mode is NavMode.HOLD or \
                 self.velocity.speed_mps > SET_OFF_DONE_MPS:
             follower.set_off_along_path = False
             self._held_at_rest_s = 0.0
@@ -261,6 +263,7 @@ class RobotNavigator:
                 # re-plan's) business, and driving off towards it helps nobody
                 if self.wall_sweep.swept_m(pose, yaw, WALL_MARGIN_M, STOP_GAP_M + WALL_HOLD_SLACK_M) is not None:
                     self._escape = escape_route(self.wall_sweep, pose, yaw)
+                    self._escape_mode = self.mode
                 self._held_at_rest_s = 0.0
         else:
             self._held_at_rest_s = 0.0

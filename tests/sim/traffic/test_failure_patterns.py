@@ -225,6 +225,18 @@ def test_a_robot_between_two_urgent_ones_head_on_never_has_them_yield_to_it(tmp_
     assert [ev for ev in events(e, "state") if ev["to"] == "YIELD" and ev["other"] == "mid"] == []
 
 
+def test_an_idle_ridgeback_making_way_by_a_wall_drives_off_it_and_lets_the_other_by(tmp_path):
+    """Robots left in the way, from a hospital soak (seed 8675309, #34): an idle Ridgeback beside
+    Storage B's door in the south corridor makes way for a p2 TIAGo. Its way out leads past the
+    door's jamb, which held it at rest; the drive off a wall worked only on a task's path, so it
+    stood there, trying 14 spots in turn, and the TIAGo waited from 235 s to the end of the run.
+    A robot held by a wall on its way out of another's way now drives off it too."""
+    robots = [robot("idle", "ridgeback", 39.38, 8.11, -0.03), robot("t", "tiago_base", 41.94, 8.52, -3.03)]
+    e = run(write_scenario(tmp_path, "store_kerb", robots, [task("t", "ward_e", 2)], stations=[], max_sim_time=150))
+    assert_all_delivered_without_contact(e)
+    assert e.all_tasks()[0].finished_at < 60.0
+
+
 def test_a_ridgeback_with_no_refuge_pulls_over_and_the_urgent_one_drives_past_it():
     """Yield with no room, from a hospital soak (seed 9001, #49): a p0 Ridgeback meets a p8 one
     at the cross corridor's junction, with a TIAGo behind it; no spot keeps it out of the p8's
