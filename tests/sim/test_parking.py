@@ -14,7 +14,8 @@ from sim.maps.map_loader import bundled_map_dir, bundled_map_names, load_map
 from sim.motion.path_planner import GridPlanner
 
 MAPS = ("hospital", "aws_hospital")
-PAPER_FLEET = 3  # robots in the paper's experiment (Safin et al. 2021, Sect. 6)
+LARGEST_FLEET = 8  # the most robots a soak scenario has (benchmarks/soak.py); the paper's had 3
+PARKING_APART_M = 2.0  # two robots parked on neighbouring spots stay clear of each other
 
 
 def _distance_to_polyline(x: float, y: float, pts: np.ndarray) -> float:
@@ -39,10 +40,14 @@ def test_aws_hospital_is_bundled_with_its_licence() -> None:
 
 @pytest.mark.parametrize("name", MAPS)
 def test_parking_spots_out_of_the_way(name: str) -> None:
-    """One spot per robot of the paper, >= 1 m from walls, >= 2.5 m from every station and
-    >= 1.4 m from every station-to-station path (so a parked robot blocks nobody)."""
+    """One spot per robot of the largest soak fleet (with fewer, the robots without a home stood
+    idle where their last task ended, on stations and in doorways), >= 1 m from walls, >= 2.5 m
+    from every station, >= 1.4 m from every station-to-station path (so a parked robot blocks
+    nobody) and >= 2 m from each other."""
     loaded = load_map(name)
-    assert len(loaded.parking) >= PAPER_FLEET
+    assert len(loaded.parking) >= LARGEST_FLEET
+    for a, b in itertools.combinations(loaded.parking.values(), 2):
+        assert math.hypot(a.x_m - b.x_m, a.y_m - b.y_m) >= PARKING_APART_M, (a.id, b.id)
     clearance = loaded.grid.distance_to_obstacle_m()
     planner = GridPlanner(loaded.grid, 0.27, 0.1)
     stations = list(loaded.stations.values())

@@ -3,7 +3,7 @@
 # the nearest wall and from every Gazebo furniture model missing from the map. Every pair is
 # reachable by both robot models (tests/sim/test_doorways.py).
 # id, x [m], y [m], yaw [rad] (optional), name (shown in the console).
-# parking: where idle robots wait, one spot per robot of the paper's fleet: >= 1 m from walls,
+# parking: where idle robots wait, one spot per robot of the largest soak fleet (8): >= 1 m from walls,
 # >= 2.5 m from every station and >= 1.4 m from every station-to-station path (tests/sim/test_parking.py).
 stations:
   - {id: reception, x: 1.80, y: 8.00, name: Reception (north hall)}
@@ -22,3 +22,8 @@ parking:
   - {id: park_north, x: -4.50, y: 19.75, name: Parking north (west of the elevators)}
   - {id: park_west_ward, x: -10.50, y: 1.50, name: Parking west ward 1 (north end)}
   - {id: park_south_hall, x: 11.25, y: -33.75, name: Parking south hall (east end)}
+  - {id: park_east_hall, x: 11.40, y: -8.95, name: Parking east hall}
+  - {id: park_break_room, x: -10.75, y: -25.75, name: Parking staff break room (north)}
+  - {id: park_north_hall_east, x: 7.80, y: 7.75, name: Parking north hall (east end)}
+  - {id: park_west_wards, x: -9.25, y: -12.00, name: Parking between the west wards}
+  - {id: park_south_hall_west, x: -1.25, y: -33.75, name: Parking south hall (west end)}

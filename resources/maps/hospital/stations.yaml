@@ -1,6 +1,6 @@
 # Station signs (Safin et al. 2021, Sect. 5): where robots deliver or pick up items.
 # id, x [m], y [m], yaw [rad] (optional, 0 = facing east), name (shown in the console).
-# parking: where idle robots wait, one spot per robot of the paper's fleet: >= 1 m from walls,
+# parking: where idle robots wait, one spot per robot of the largest soak fleet (8): >= 1 m from walls,
 # >= 2.5 m from every station and >= 1.4 m from every station-to-station path (tests/sim/test_parking.py).
 stations:
   - {id: reception, x: 5.2, y: 15.0, yaw: 3.14159, name: Reception desk}
@@ -24,3 +24,8 @@ parking:
   - {id: park_lobby, x: 2.5, y: 20.5, name: Parking lobby (north-west corner)}
   - {id: park_admissions, x: 10.75, y: 1.5, name: Parking admissions (east end)}
   - {id: park_ward_f, x: 39.75, y: 16.25, name: Parking Ward F (west corner)}
+  - {id: park_ward_b, x: 21.50, y: 24.50, name: Parking Ward B (west side)}
+  - {id: park_lab, x: 29.10, y: 2.10, name: Parking laboratory (south-west corner)}
+  - {id: park_break_room, x: 43.50, y: 1.30, name: Parking staff break room (south side)}
+  - {id: park_nurses, x: 18.75, y: 11.75, name: Parking by the nurses' station (east)}
+  - {id: park_north_east, x: 46.50, y: 26.65, name: Parking north-east corner}

@@ -170,14 +170,14 @@ def test_a_robot_waiting_for_an_idle_one_that_has_no_room_backs_out_for_it(tmp_p
     home (an event), and both get where they are going."""
     stations = [{"id": "cross_north", "x": CROSS_CORRIDOR_X, "y": 17.0, "name": "Cross corridor, north"},
                 {"id": "cross_far_south", "x": CROSS_CORRIDOR_X, "y": 10.6, "name": "Cross corridor, south end"}]
-    idle = robot("idle", "ridgeback", CROSS_CORRIDOR_X, 11.6, -math.pi / 2)
+    idle = {**robot("idle", "ridgeback", CROSS_CORRIDOR_X, 11.6, -math.pi / 2), "home": "park_ward_f"}
     low = robot("low", "ridgeback", 29.05, 9.14, math.pi / 2)
     tasks = [task("idle", "cross_far_south", 8), task("low", "cross_north", 2, at=2.0)]
     e = run(write_scenario(tmp_path, "mouth_swap", [idle, low], tasks, stations=stations, max_sim_time=150))
     assert_all_delivered_without_contact(e)
     assert [(d["robots"], d["robot"], d["resolution"]) for d in events(e, "deadlock")] == \
         [(["idle", "low"], "low", "backs out")]
-    assert e.world.homes["idle"][0] > 39.0 and e.physics.pose("idle")[0] > 31.0  # on its way home, east
+    assert e.physics.pose("idle")[0] > 31.0  # on its way home, east
 
 
 def test_a_robot_on_its_way_out_has_a_less_urgent_one_in_its_way_make_way_in_turn(tmp_path):
