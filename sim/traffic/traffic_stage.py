@@ -504,7 +504,8 @@ class TrafficStage:
         """A head-on pair whose less urgent robot has nowhere to go (a doorway, a corridor's end):
         the more urgent one backs out of the other's way instead, and the other drives on. Priority
         gives way to liveness only here, where waiting would hold both for ever."""
-        winner, loser = sorted(pair, key=lambda n: ranks[n])
+        own = self._own_ranks(rows)  # (the one yielding borrows the other's precedence)
+        winner, loser = sorted(pair, key=lambda n: own[n])
         if winner in self.giving:
             return
         ok = self._give_way(winner, loser, now_s, rows, ranks, (self._keepout(loser, winner, rows),), on_decided)
