@@ -238,7 +238,8 @@ class TrafficStage:
         best, best_gap = None, math.inf
         for o in self._order:
             q = rows[o.index]
-            if o is r or math.hypot(q[0] - p[0], q[1] - p[1]) > self._bounding_m[r.index] + self._bounding_m[o.index] + 0.3:
+            reach = self._bounding_m[r.index] + self._bounding_m[o.index] + 0.3
+            if o is r or math.hypot(q[0] - p[0], q[1] - p[1]) > reach:
                 continue
             gap = min(math.hypot(ax - bx, ay - by) - ar - br for ax, ay, ar in mine
                       for bx, by, br in o.nav.footprint.cover_circles(q[0], q[1], q[2]))
