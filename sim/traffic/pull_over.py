@@ -19,6 +19,7 @@ import numpy as np
 
 from sim.maps.occupancy_grid import OccupancyGrid
 from sim.motion.sim_robot import SimRobot
+from sim.robots.footprint import Drive
 from sim.traffic.claims import CLAIM_MARGIN_M, resample_path
 from sim.traffic.geometry import Rows, distances_to_polyline, unit
 from sim.traffic.refuge import REFUGE_FAILED_M, StrafingRect, spot_candidates, straight_free
@@ -67,14 +68,21 @@ def pull_over(grid: OccupancyGrid, rb: SimRobot, ra: SimRobot, robots: Sequence[
         return None
     pa, pb = rows[ra.index], rows[rb.index]
     reach_a = ra.nav.planner.robot_radius_m
+    # at its goal the other stands, and may turn there: its whole circumscribed disc stays off the
+    # spot (its planning disc alone let a Ridgeback pull over 6 mm from the goal of the one it
+    # gave way to, whose claim then met it there: it waited, and the pull-over was given up)
+    at_goal_a = max(reach_a, ra.nav.footprint.bounding_radius_m)
     # the other's path from where it stands, as the detour's yardstick: its remaining_m is the
     # straight line while it stands in PASS, and every path round a corner came out too long
     direct = ra.nav.planner.plan((pa[0], pa[1]), goal)
     remaining = direct.length_m if direct is not None else ra.nav.remaining_m((pa[0], pa[1], pa[2]))
     radius = rb.nav.planner.robot_radius_m + 0.5 * rb.nav.planner.margin_m
     fb = rb.nav.footprint
-    # the spot keeps a rectangle room to turn: it turns there when it goes on
-    spot_r = radius if fb.is_circle else max(radius, fb.bounding_radius_m + RECT_TURN_ROOM_M)
+    # A rectangle that must turn to go on keeps room to turn at the spot. An omnidirectional one
+    # strafes there and back out, so it may stand at the kerb: two Ridgebacks head-on in a 2.5 m
+    # corridor found no spot otherwise (the path past left an 8 cm band), and stood there.
+    turns = not fb.is_circle and rb.nav.model.drive is not Drive.OMNIDIRECTIONAL
+    spot_r = max(radius, fb.bounding_radius_m + RECT_TURN_ROOM_M) if turns else radius
     others = [(rows[o.index][0], rows[o.index][1], o.nav.footprint.bounding_radius_m)
               for o in robots if o.name not in (ra.name, rb.name)]
     avoid = (pa[0], pa[1], ra.nav.footprint.bounding_radius_m + 2.0 * CLAIM_MARGIN_M + KEEPOUT_QUANTUM_M)
@@ -95,8 +103,8 @@ def pull_over(grid: OccupancyGrid, rb: SimRobot, ra: SimRobot, robots: Sequence[
         if yaw is None:
             continue
         circles = pass_by_circles(ra, rb, x, y, yaw)
-        if any(math.hypot(cx - goal[0], cy - goal[1]) < cr + reach_a for cx, cy, cr in circles):
-            continue  # it would stand on the other's goal
+        if any(math.hypot(cx - goal[0], cy - goal[1]) < cr + at_goal_a for cx, cy, cr in circles):
+            continue  # it would stand on the other's goal, or beside it where the other cannot stand
         if not _gap_beside(grid, ahead, circles, reach_a):
             continue  # no room to pass it at all: not worth a planner search
         tries += 1

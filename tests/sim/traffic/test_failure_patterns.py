@@ -166,8 +166,9 @@ def test_a_robot_waiting_for_an_idle_one_that_has_no_room_backs_out_for_it(tmp_p
     Ridgeback just south of it in the south corridor, bound north. The idle one finds no spot to
     make way to (the corridor's mouth leaves it no room past the other), and going home, east
     along the south corridor, it waits for the p2, which waits for it: they stood there to the end
-    of the run. A pair that stands like this is a deadlock: the p2 backs out of the idle one's way
-    home (an event), and both get where they are going."""
+    of the run. A pair that stands like this is a deadlock, which the p2 resolves by backing out
+    of the idle one's way home (`test_deadlocks`); with the kerb pull-over the idle Ridgeback now
+    pulls over before it comes to that. Either way both get where they are going."""
     stations = [{"id": "cross_north", "x": CROSS_CORRIDOR_X, "y": 17.0, "name": "Cross corridor, north"},
                 {"id": "cross_far_south", "x": CROSS_CORRIDOR_X, "y": 10.6, "name": "Cross corridor, south end"}]
     idle = {**robot("idle", "ridgeback", CROSS_CORRIDOR_X, 11.6, -math.pi / 2), "home": "park_ward_f"}
@@ -175,9 +176,7 @@ def test_a_robot_waiting_for_an_idle_one_that_has_no_room_backs_out_for_it(tmp_p
     tasks = [task("idle", "cross_far_south", 8), task("low", "cross_north", 2, at=2.0)]
     e = run(write_scenario(tmp_path, "mouth_swap", [idle, low], tasks, stations=stations, max_sim_time=150))
     assert_all_delivered_without_contact(e)
-    assert [(d["robots"], d["robot"], d["resolution"]) for d in events(e, "deadlock")] == \
-        [(["idle", "low"], "low", "backs out")]
-    assert e.physics.pose("idle")[0] > 31.0  # on its way home, east
+    assert next(t for t in e.all_tasks() if t.robot_name == "low").finished_at < 90.0
 
 
 def test_a_robot_on_its_way_out_has_a_less_urgent_one_in_its_way_make_way_in_turn(tmp_path):

@@ -68,3 +68,25 @@ def test_a_robot_standing_in_pass_is_given_a_way_past_when_its_path_turns_a_corn
         assert _keeps_off(over.path_past, over.circles, tiago.nav.planner.robot_radius_m)
     finally:
         e.physics.close()
+
+
+def test_a_ridgeback_pulls_over_to_the_kerb_for_a_ridgeback_head_on_in_a_corridor(tmp_path):
+    """From a hospital soak (seed 1618033, #72): a p4 Ridgeback yielding to a p9 Ridgeback head-on
+    in the 2.5 m south corridor. Its spots kept room to turn on the spot, so none was near the
+    wall, and past every one the p9's path had an 8 cm band that came too near it: no pull-over,
+    and the p9 waited from 2 s to the end of the run. An omnidirectional robot strafes to its spot
+    and back, so it may stand at the kerb: it pulls over there, and the p9's path keeps off it."""
+    path = write_scenario(tmp_path, "ridgebacks_head_on", [
+        robot("ridgeback_1", "ridgeback", 35.60, 8.65, 0.01), robot("ridgeback_3", "ridgeback", 36.78, 9.21, 3.11)],
+        stations=[])
+    e = Engine(load_scenario(path))
+    try:
+        urgent, other = e.traffic.robots["ridgeback_1"], e.traffic.robots["ridgeback_3"]
+        assert urgent.nav.set_goal(1, (39.0, 3.5), e.physics.pose("ridgeback_1"), 0.0)
+        rows = e.traffic._poses().tolist()
+        over = pull_over(e.traffic._grid, other, urgent, e.traffic._order, rows, [])
+        assert over is not None
+        assert over.route is not None and over.route[1][1] > 9.21  # towards the north wall, the kerb
+        assert _keeps_off(over.path_past, over.circles, urgent.nav.planner.robot_radius_m)
+    finally:
+        e.physics.close()
