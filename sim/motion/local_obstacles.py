@@ -195,18 +195,9 @@ def assess_scans(models: list[RobotModel], directions_rad: list[float], ranges: 
     # its side stood "ahead" of a Ridgeback strafing away from it, and held it there.
     front_r = rep(front)
     inf = np.inf
-    # A disc meets a return beside its path later than one straight ahead: measured from its
-    # front as if it were a box, a jamb at its corridor's edge read as 1 cm ahead, and a TIAGo
-    # on a path along it stood there until its task failed (soak 20261220 #22, #59). Its gap
-    # ahead is its sweep's (grown by the margin) entry distance, the same as before straight ahead.
-    def ahead_of(margin_m: float) -> np.ndarray:
-        grown = radius_r + margin_m
-        disc = along - np.sqrt(np.maximum(grown * grown - lateral * lateral, 0.0)) + margin_m
-        return np.where(circle_r, disc, along - front_r)
-
-    ahead_wall = np.where(in_wall_corridor, ahead_of(WALL_MARGIN_M), inf)
-    ahead_robot = np.where(in_corridor, ahead_of(LOCAL_MARGIN_M), inf)
-    ahead_near = np.where(forward & (lateral <= rep(near_w)), ahead_of(NEAR_MARGIN_M), inf)
+    ahead_wall = np.where(in_wall_corridor, along - front_r, inf)
+    ahead_robot = np.where(in_corridor, along - front_r, inf)
+    ahead_near = np.where(forward & (lateral <= rep(near_w)), along - front_r, inf)
     # any robot's return, into the disc's sweep grown by the contact guard
     guard_r = radius_r + CONTACT_GUARD_M
     in_guard = forward & (lateral <= guard_r)

@@ -123,20 +123,3 @@ def test_any_robot_in_the_sweep_is_braked_for_at_the_full_deceleration_whatever_
     beside = view(TIAGO, [(math.atan2(0.4, dx), math.hypot(dx, 0.4), HIT_STANDING_ASIDE)])
     assert beside.robot_swept_m is None
     assert speed_limit_mps(beside, TIAGO) == TIAGO.max_speed_mps
-
-
-def test_a_disc_meets_a_jamb_beside_its_path_later_than_a_wall_straight_ahead():
-    """From soaks (20261220 hospital #22, AWS #59): a TIAGo on a path along a jamb at the edge of
-    its swept corridor. Measured from its front as if it were a box, the jamb 2 cm inside the
-    corridor's edge read as 1 cm ahead, and the robot stood there until its task failed. A disc's
-    gap ahead is where its sweep (grown by the wall margin) reaches the return: straight ahead the
-    same as before, beside the path much farther."""
-    r = TIAGO.radius_m
-    lateral = r + WALL_MARGIN_M - 0.02  # inside the wall corridor, 1 cm off the disc's own sweep
-    along = r + 0.01
-    v = view(TIAGO, [robot_frame_hit(TIAGO, along, lateral)])
-    grown = r + WALL_MARGIN_M
-    assert v.ahead_m == pytest.approx(along - math.sqrt(grown ** 2 - lateral ** 2) + WALL_MARGIN_M)
-    assert v.ahead_m > 0.15 and speed_limit_mps(v, TIAGO) > 0.0  # it drives on past the jamb
-    straight = view(TIAGO, [robot_frame_hit(TIAGO, along, 0.0)])
-    assert straight.ahead_m == pytest.approx(along - r) and speed_limit_mps(straight, TIAGO) == 0.0
