@@ -82,6 +82,10 @@ class ObstacleView:
     robot_clearance_m: float | None = None
     robot_swept_m: float | None = None
 
+    def robot_closer_than(self, gap_m: float) -> bool:
+        """Whether a robot is within `gap_m` of the footprint, or of its sweep ahead."""
+        return any(gap is not None and gap < gap_m for gap in (self.robot_clearance_m, self.robot_swept_m))
+
     def driven(self, distance_m: float) -> ObstacleView:
         """The view after driving `distance_m` since the scan (gaps shrink by as much)."""
         if distance_m == 0.0:

@@ -200,9 +200,8 @@ class RobotNavigator:
             self._escape = None  # told to do something else
         limit = speed_limit_mps(obstacles, self.model)
         self._watch_held_at_rest(pose, obstacles, limit, dt_s)
-        robot_close = any(gap is not None and gap < TIGHT_GAP_M
-                          for gap in (obstacles.robot_clearance_m, obstacles.robot_swept_m))
-        if limit == 0.0 and robot_close and self.traffic_cap_mps != 0.0 and self.velocity.speed_mps < AT_REST_MPS:
+        if limit == 0.0 and obstacles.robot_closer_than(TIGHT_GAP_M) and self.traffic_cap_mps != 0.0 and \
+                self.velocity.speed_mps < AT_REST_MPS:
             self.held_by_robot_s += dt_s
         else:
             self.held_by_robot_s = 0.0
@@ -277,7 +276,7 @@ class RobotNavigator:
         speed = min(ESCAPE_SPEED_MPS, self.velocity.speed_mps + m.max_accel_mps2 * dt_s, left_m / dt_s)
         if self.traffic_cap_mps is not None:
             speed = min(speed, self.traffic_cap_mps)
-        if any(gap is not None and gap < TIGHT_GAP_M for gap in (obstacles.robot_clearance_m, obstacles.robot_swept_m)):
+        if obstacles.robot_closer_than(TIGHT_GAP_M):
             speed = 0.0  # the traffic layer's business: it will plan round it
         left_m -= speed * dt_s
         self._escape = (yaw, left_m) if speed > 0.0 and left_m > 1e-3 else None

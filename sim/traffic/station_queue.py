@@ -6,7 +6,7 @@ Decisions only: the traffic stage sends the queueing robots to a spot off the wa
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 
 from fsm.robot_states import RobotState
 from sim.motion.sim_robot import SimRobot
@@ -16,7 +16,7 @@ from sim.traffic.giving_way import GiveWayAction, GivingWay
 # Another robot bound for an occupied station that comes this near waits at a spot off the way.
 STATION_QUEUE_RADIUS_M = 3.0
 
-Ranks = Mapping[str, tuple[float, ...]]
+Rank = Callable[[str], tuple[float, ...]]  # a robot's precedence by name: the smallest goes first
 
 
 class StationQueues:
@@ -34,7 +34,7 @@ class StationQueues:
         p = rows[r.index]
         return math.hypot(p[0] - sx, p[1] - sy) <= STATION_QUEUE_RADIUS_M
 
-    def holder(self, station: str, rows: Rows, ranks: Ranks, giving: Mapping[str, GivingWay]) -> SimRobot | None:
+    def holder(self, station: str, rows: Rows, rank: Rank, giving: Mapping[str, GivingWay]) -> SimRobot | None:
         """The robot the station is for now: the one working there, else the most urgent near it
         that is not queueing."""
         bound = self.bound_for(station)
@@ -42,9 +42,9 @@ class StationQueues:
         if working:
             return working[0]
         near = [r for r in bound if self.near(r, station, rows) and not _queued(giving.get(r.name))]
-        return min(near, key=lambda r: ranks[r.name]) if near else None
+        return min(near, key=lambda r: rank(r.name)) if near else None
 
-    def to_queue(self, rows: Rows, ranks: Ranks,
+    def to_queue(self, rows: Rows, rank: Rank,
                  giving: Mapping[str, GivingWay]) -> list[tuple[SimRobot, SimRobot, str]]:
         """(robot, holder, station) for each robot that should queue now."""
         bound: dict[str, int] = {}
@@ -54,7 +54,7 @@ class StationQueues:
                 bound[goal] = bound.get(goal, 0) + 1
         out = []
         for station in (s for s, n in bound.items() if n > 1 and s in self._stations):
-            holder = self.holder(station, rows, ranks, giving)
+            holder = self.holder(station, rows, rank, giving)
             if holder is None:
                 continue
             for r in self.bound_for(station):
@@ -64,7 +64,7 @@ class StationQueues:
                     out.append((r, holder, station))
         return out
 
-    def free_for(self, name: str, station: str, rows: Rows, ranks: Ranks, giving: Mapping[str, GivingWay]) -> bool:
+    def free_for(self, name: str, station: str, rows: Rows, rank: Rank, giving: Mapping[str, GivingWay]) -> bool:
         """Whether `name`, queueing for `station`, may go: nobody works there or heads in, and no
         more urgent robot queues for it."""
         others = [r for r in self.bound_for(station) if r.name != name]
@@ -72,7 +72,7 @@ class StationQueues:
             if r.machine.state == RobotState.EXECUTING_GOAL or \
                     (not _queued(giving.get(r.name)) and self.near(r, station, rows)):
                 return False
-        return all(ranks[r.name] > ranks[name] for r in others
+        return all(rank(r.name) > rank(name) for r in others
                    if (gw := giving.get(r.name)) is not None and gw.station == station)
 
 

@@ -107,7 +107,6 @@ class TrafficStage:
         self.results: dict[str, ClaimResult] = {}
         self.yield_blocked: set[str] = set()
         self._replanned_around: dict[tuple[str, str], float] = {}
-        self._deadlocks_seen: set[tuple[str, ...]] = set()
         self._pair_stuck_since: dict[tuple[str, ...], float] = {}
         self._pair_resolved_s: dict[tuple[str, ...], float] = {}
         self._failed_refuges: dict[str, list[tuple[tuple[float, float], float]]] = {}  # spot, until when
@@ -257,20 +256,23 @@ class TrafficStage:
             return gw.precedence if r.nav.mode is NavMode.SIDESTEP else (*gw.precedence[:2], 1.0, *gw.precedence[3:])
         return self._own_rank(r, pose)
 
-    def _own_ranks(self, rows: Rows) -> Ranks:
-        """Every robot's precedence by its own task. A station goes by these: a robot giving way
-        borrows the precedence of the robot it gives way to, and took the station from that very
-        robot (hospital soak 1618033 #48: a p3 yielding to a p8 held the pharmacy, the p8 queued
-        for it, and the robots round them waited for the p8 to the end of the run); robots queueing
-        for the same holder all borrowed its precedence, and on that tie each waited for the other
-        (AWS soak 8675309 #38: two Ridgebacks queued for the elevator lobby from 265 s on)."""
-        return {r.name: self._own_rank(r, rows[r.index]) for r in self._order}
+    def _own_rank_by_name(self, rows: Rows) -> Callable[[str], tuple[float, ...]]:
+        """Each robot's precedence by its own task, asked for by name (only the robots a decision
+        looks at are ranked). A station goes by these: a robot giving way borrows the precedence
+        of the robot it gives way to, and took the station from that very robot (hospital soak
+        1618033 #48: a p3 yielding to a p8 held the pharmacy, the p8 queued for it, and the robots
+        round them waited for the p8 to the end of the run); robots queueing for the same holder
+        all borrowed its precedence, and on that tie each waited for the other (AWS soak 8675309
+        #38: two Ridgebacks queued for the elevator lobby from 265 s on)."""
+        def rank(name: str) -> tuple[float, ...]:
+            r = self.robots[name]
+            return self._own_rank(r, rows[r.index])
+        return rank
 
     def _own_rank(self, r: SimRobot, pose: Sequence[float]) -> tuple[float, ...]:
         """The robot's precedence by its own task, not the one it borrows while giving way."""
-        prio = r.machine.priority
         urgency = _urgency(r)
-        remaining = r.nav.remaining_m((pose[0], pose[1], pose[2])) if prio is not None else 0.0
+        remaining = r.nav.remaining_m((pose[0], pose[1], pose[2])) if r.machine.priority is not None else 0.0
         # more urgent first; on equal priority the robot with more path left (paper Sect. 4.2)
         return (-urgency, -remaining, 0.0, float(r.index))
 
@@ -483,7 +485,6 @@ class TrafficStage:
             loser = max(cycle, key=lambda n: ranks[n])  # the least urgent
             waited = self.waits_for[loser]
             keepouts = tuple(self._keepout(n, loser, rows) for n in cycle if n != loser)
-            self._deadlocks_seen.add(key)
             ok = self._give_way(loser, waited, now_s, rows, ranks, keepouts, on_decided)
             self._emit(DeadlockEvent(now_s, key, loser, "backs out" if ok else "no refuge"))
         for key in [k for k in self._pair_stuck_since if k not in stuck_pairs]:
@@ -505,12 +506,11 @@ class TrafficStage:
         """A head-on pair whose less urgent robot has nowhere to go (a doorway, a corridor's end):
         the more urgent one backs out of the other's way instead, and the other drives on. Priority
         gives way to liveness only here, where waiting would hold both for ever."""
-        own = self._own_ranks(rows)  # (the one yielding borrows the other's precedence)
-        winner, loser = sorted(pair, key=lambda n: own[n])
+        own = self._own_rank_by_name(rows)  # (the one yielding borrows the other's precedence)
+        winner, loser = sorted(pair, key=own)
         if winner in self.giving:
             return
         ok = self._give_way(winner, loser, now_s, rows, ranks, (self._keepout(loser, winner, rows),), on_decided)
-        self._deadlocks_seen.add(tuple(pair))
         self._emit(DeadlockEvent(now_s, tuple(pair), winner, "backs out" if ok else "no refuge"))
         if ok and loser in self.giving and self.giving[loser].action is not GiveWayAction.MAKE_WAY:
             del self.giving[loser]  # it yielded with no refuge: it goes on now, the other makes it room
@@ -521,7 +521,7 @@ class TrafficStage:
 
     # ---- stations ---------------------------------------------------------------------------------
     def _queue_at_stations(self, now_s: float, rows: Rows, ranks: Ranks, on_decided: Callable[[str], None]) -> None:
-        for r, holder, station in self._queues.to_queue(rows, self._own_ranks(rows), self.giving):
+        for r, holder, station in self._queues.to_queue(rows, self._own_rank_by_name(rows), self.giving):
             sx, sy = self._stations[station]
             own = self._keepout(r.name, holder.name, rows)  # its own way in: the holder's way out
             at_station = Keepout(np.array([[sx, sy]]), holder.nav.footprint.bounding_radius_m +
@@ -529,7 +529,7 @@ class TrafficStage:
             self._give_way(r.name, holder.name, now_s, rows, ranks, (own, at_station), on_decided, station)
 
     def _station_free_for(self, name: str, station: str, rows: Rows) -> bool:
-        return self._queues.free_for(name, station, rows, self._own_ranks(rows), self.giving)
+        return self._queues.free_for(name, station, rows, self._own_rank_by_name(rows), self.giving)
 
     def reason(self, name: str) -> str | None:
         """Why the robot waits, in words (None: it does not)."""
