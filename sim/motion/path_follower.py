@@ -256,7 +256,7 @@ class PathFollower(ABC):
 
     def _rest_lookahead_m(self) -> float:
         """How far along the path the controller steers from rest (and the obstacle check looks)."""
-        return self._lookahead(0.0)
+        return REST_LOOKAHEAD_M if self.set_off_along_path else self._lookahead(0.0)
 
     def _corner_speed(self, cap: float, lookahead_m: float) -> float:
         """Speed cap for the path's heading change between here and the lookahead point."""
@@ -334,7 +334,8 @@ class PurePursuitFollower(PathFollower):
                remaining: float, cap: float) -> VelocityCommand:
         m = self.model
         v_cur = vx * math.cos(yaw) + vy * math.sin(yaw)
-        lookahead = self._lookahead(v_cur)
+        lookahead = self._rest_lookahead_m() if self.set_off_along_path and v_cur < AT_REST_MPS \
+            else self._lookahead(v_cur)
         lx, ly = self._point_at(self.progress_m + lookahead)
         dx, dy = lx - x, ly - y
         ld = math.hypot(dx, dy)
@@ -380,9 +381,6 @@ class HolonomicFollower(PathFollower):
         self.aligning = False
         self._align_stalled_s = 0.0
         self._align_given_up = False
-
-    def _rest_lookahead_m(self) -> float:
-        return REST_LOOKAHEAD_M if self.set_off_along_path else self._lookahead(0.0)
 
     def _brake_linear(self, yaw: float, vx: float, vy: float, dt: float) -> tuple[float, float]:
         return self._limit_vector(0.0, 0.0, vx, vy, dt)
