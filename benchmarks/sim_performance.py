@@ -115,7 +115,8 @@ def bench_planning(pairs: int, seed: int) -> dict:
     loaded = load_map("hospital")
     model = load_robot_model("tiago_base")
     t0 = time.perf_counter()
-    planner = GridPlanner(loaded.grid, robot_radius_m=round(planning_radius_m(model), 3), margin_m=PLANNING_MARGIN_M)
+    radius_m = round(planning_radius_m(model, loaded.grid.resolution_m), 3)
+    planner = GridPlanner(loaded.grid, robot_radius_m=radius_m, margin_m=PLANNING_MARGIN_M)
     build = time.perf_counter() - t0
     stations = [(s.x_m, s.y_m) for s in loaded.stations.values()]
     rng = np.random.default_rng(seed)

@@ -95,7 +95,7 @@ class ScenarioMaker:
         self.stations = sorted(self.loaded.stations)
         anchor = self.loaded.stations[self.stations[0]]
         self.anchor = (anchor.x_m, anchor.y_m)
-        self.planners = {m: GridPlanner(grid, round(planning_radius_m(model), 3), PLANNING_MARGIN_M)
+        self.planners = {m: GridPlanner(grid, round(planning_radius_m(model, grid.resolution_m), 3), PLANNING_MARGIN_M)
                          for m, model in self.models.items()}
         clearance = grid.distance_to_obstacle_m()
         self.free_cells = {m: np.argwhere(clearance >= model.bounding_radius_m + START_WALL_GAP_M)

@@ -7,6 +7,7 @@ from collections.abc import Mapping
 
 import numpy as np
 
+from sim.motion import clearance
 from sim.motion.path_planner import GridPlanner
 from sim.robots.robot_model import RobotModel
 from sim.world.world_info import WorldInfo
@@ -14,19 +15,31 @@ from sim.world.world_info import WorldInfo
 # Seeded variation (ours, for repeated experiments): seed 0 is the nominal scenario; any other
 # seed moves each start by up to this much (the release jitter is in sim.engine.task_schedule).
 START_JITTER_M = 0.05
-# Planning (ours): a round robot keeps its radius plus PLANNING_MARGIN_M off walls; a rectangular
-# one its inscribed radius plus RECT_TURNING_ALLOWANCE_M (its circumscribed radius would shut it
-# out of the hospital's 1.4 m doors) plus the margin. The margin is wider than the local obstacle
-# window (sim.motion.local_obstacles.LOCAL_MARGIN_M), so walls beside a planned path never stop a robot.
+# Planning (ours): the planner keeps a robot's centre at least its planning radius off walls, and
+# prefers PLANNING_MARGIN_M more (a soft cost): wider than the local obstacle window
+# (sim.motion.local_obstacles.LOCAL_MARGIN_M), so walls beside a planned path do not stop a robot.
 PLANNING_MARGIN_M = 0.10
+# A rectangle is planned no narrower than its inscribed radius plus this (its circumscribed radius
+# would shut it out of the hospital's 1.4 m doors).
 RECT_TURNING_ALLOWANCE_M = 0.10
 
 
-def planning_radius_m(model: RobotModel) -> float:
-    """The disc the global planner keeps clear of walls (before PLANNING_MARGIN_M) [m]."""
+def planning_radius_m(model: RobotModel, resolution_m: float) -> float:
+    """The disc the global planner keeps clear of walls (before PLANNING_MARGIN_M) [m], on a map of
+    `resolution_m`: the doorway rule's (`sim.motion.clearance.planning_radius_m`: the half width
+    plus 5 cm), for a rectangle at least its inscribed radius plus RECT_TURNING_ALLOWANCE_M.
+
+    A round robot planned with its bare radius ran, on a path round a robot standing aside, 5 mm
+    off a wall, where its obstacle check held it until the task failed (hospital soak 1618033 #0).
+    A Ridgeback planned with the rule alone (0.84 m wide against 0.99 m) is let into the AWS
+    world's 0.90 m single doors, and does not yet cross them reliably: in the first 60 AWS runs
+    of seed 20261220 it stood wedged in one, 0.13 rad off the door's axis with a rear corner 2.4 cm
+    off the jamb (4 tasks failed as stuck, 1 run out of time, against 1 and 0). Until it does,
+    such rooms are refused to it at assignment, with the narrowest passage named."""
+    rule = clearance.planning_radius_m(model, resolution_m)
     if model.footprint.is_circle:
-        return model.radius_m
-    return model.inscribed_radius_m + RECT_TURNING_ALLOWANCE_M
+        return rule
+    return max(rule, model.inscribed_radius_m + RECT_TURNING_ALLOWANCE_M)
 
 
 def jittered_starts(world: WorldInfo, seed: int, rng: np.random.Generator) -> dict[str, tuple[float, float, float]]:
@@ -54,7 +67,7 @@ def build_planners(world: WorldInfo, models: Mapping[str, RobotModel]) -> tuple[
     planners: dict[float, GridPlanner] = {}
     by_robot: dict[str, GridPlanner] = {}
     for name, model in models.items():
-        radius = round(planning_radius_m(model), 3)
+        radius = round(planning_radius_m(model, world.grid.resolution_m), 3)
         if radius not in planners:
             planners[radius] = GridPlanner(world.grid, robot_radius_m=radius, margin_m=PLANNING_MARGIN_M)
         by_robot[name] = planners[radius]

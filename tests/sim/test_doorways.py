@@ -128,10 +128,29 @@ def test_a_vanishing_limit_is_a_stop(models) -> None:
 
 
 # --- driving alone through doors (the engine with the doorway rule) -------------------------
+def test_the_engine_plans_a_round_robot_with_the_rule_and_a_rectangle_no_narrower() -> None:
+    """A TIAGo's planner keeps its centre its radius plus the gap off walls: planned with its bare
+    radius, a path round a robot standing aside ran 5 mm off a wall, where the obstacle check held
+    it until its task failed (soak 1618033 hospital #0). A Ridgeback keeps the wider radius it had
+    (`sim.engine.world_setup.planning_radius_m`)."""
+    engine = engine_module.Engine(load_scenario("paper_aws"))
+    try:
+        res = engine.world.grid.resolution_m
+        for r in engine.traffic.robots.values():
+            model = r.nav.model
+            rule = planning_radius_m(model, res)
+            wider = model.inscribed_radius_m + world_setup.RECT_TURNING_ALLOWANCE_M
+            want = rule if model.footprint.is_circle else wider
+            assert want >= rule
+            assert r.nav.planner.robot_radius_m == pytest.approx(want, abs=1e-3)
+    finally:
+        engine.close()
+
+
 @pytest.fixture
 def doorway_rule(monkeypatch):
-    """The engine planning with `sim.motion.clearance.planning_radius_m` (the one-line change the
-    lead makes in sim/engine/world_setup.py)."""
+    """The engine planning every robot with the doorway rule in full (`sim.motion.clearance`); it
+    plans a rectangle wider until it crosses the AWS single doors reliably in traffic."""
     monkeypatch.setattr(world_setup, "planning_radius_m", clearance.planning_radius_m)
 
 
