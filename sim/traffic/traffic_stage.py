@@ -292,6 +292,16 @@ class TrafficStage:
         state = rb.machine.state
         gb = self.giving.get(b)
         if gb is not None:
+            if rb.nav.mode is NavMode.HOLD and gb.for_robot != a and gb.for_robot in self.giving and \
+                    gb.action is not GiveWayAction.QUEUE:
+                # it stands aside for a robot that stands aside itself, so for nobody who moves,
+                # and blocks `a`: it gives way to `a` instead (hospital soak 20261220 #35: a
+                # Ridgeback stood aside for one that yielded to the p9 it blocked, 200 s)
+                del self.giving[b]
+                if state == RobotState.YIELD:
+                    rb.machine.clear()
+                self._give_way(b, a, now_s, rows, ranks, (self._keepout(a, b, rows),), on_decided)
+                return
             if gb.beside and rb.nav.mode is NavMode.HOLD:
                 self._plan_around(a, b, now_s, rows)  # it pulled over for `a` (or another): go round
             return

@@ -1,0 +1,63 @@
+"""Chains of robots giving way: a robot stands aside for one that moves on, not for one that
+stands aside itself."""
+
+from __future__ import annotations
+
+import math
+
+import pytest
+
+from fsm.robot_states import RobotState
+from sim.engine.engine import Engine
+from sim.motion.navigation import Velocity
+from sim.traffic.giving_way import GiveWayAction
+from sim.world.scenario import load_scenario
+from tests.sim.scenario_factory import CROSS_CORRIDOR_X, robot, task, write_scenario
+
+pytestmark = pytest.mark.slow
+
+
+def test_a_robot_standing_aside_for_one_that_stands_aside_gives_way_to_the_robot_it_blocks(tmp_path):
+    """From a hospital soak (seed 20261220 #35): at the foot of the cross corridor a p7 Ridgeback
+    ("low") stood aside for another p7 ("mid"), which had itself stood aside for a p9 ("urgent");
+    "low" stood in the p9's way, and as it gave way to a robot that was going nowhere, nothing
+    moved it: the p9 waited for it for 200 s. It now gives way to the p9 instead, and every task
+    arrives without contact."""
+    x = CROSS_CORRIDOR_X
+    robots = [robot("urgent", "ridgeback", x - 0.35, 11.6, -math.pi / 2),
+              robot("mid", "ridgeback", x + 0.6, 10.3, math.pi / 2),
+              robot("low", "ridgeback", x - 0.55, 10.1, -math.pi / 2)]
+    tasks = [task("urgent", "lab", 9), task("mid", "ward_a", 7), task("low", "ward_c", 7)]
+    e = Engine(load_scenario(write_scenario(tmp_path, "chain", robots, tasks, stations=[], max_sim_time=300)))
+    try:
+        e.step(0.05)
+        stage = e.traffic
+        for r in stage.robots.values():  # whatever the first step decided, the chain is set up below
+            if r.machine.state in (RobotState.YIELD, RobotState.PASS):
+                r.machine.clear()
+        stage.giving.clear()
+        rows = stage._poses().tolist()
+        ranks = stage._ranks(rows)
+        for b, a in (("mid", "urgent"), ("low", "mid")):  # each stands aside where it is
+            stage._give_way(b, a, e.sim_time_s, rows, stage._ranks(rows), (stage._keepout(a, b, rows),),
+                            lambda _name: None)
+            stage.giving[b].beside = True
+            stage.robots[b].nav.hold()
+            stage.robots[b].nav.velocity = Velocity()
+        assert stage.robots["low"].machine.giving_way_to == "mid"
+
+        stage._clear_the_way("urgent", "low", e.sim_time_s, rows, stage._ranks(rows), lambda _name: None)
+
+        gw = stage.giving["low"]
+        assert gw.for_robot == "urgent" and gw.action is GiveWayAction.YIELD
+        assert stage.robots["low"].machine.state == RobotState.YIELD
+        assert stage.robots["low"].machine.giving_way_to == "urgent"
+        assert stage.giving["mid"].for_robot == "urgent"  # the robot it stood aside for is left as it was
+        assert ranks["urgent"] < ranks["low"]
+
+        e.run()
+        assert e.finished
+        assert [(t.robot_name, t.status.value) for t in e.all_tasks() if t.status.value != "completed"] == []
+        assert e.metrics.robot_robot_collisions == 0 and e.metrics.robot_wall_collisions == 0
+    finally:
+        e.physics.close()
