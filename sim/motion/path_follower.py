@@ -81,10 +81,11 @@ ALIGN_STALL_RADPS = 0.05
 #: spare on each side needs it there) [-].
 CROSS_TRACK_GAIN = 2.0
 #: With `set_off_along_path` (the navigator's recovery for a robot held at rest by a wall ahead
-#: that is not in its way), the omnidirectional follower sets off from rest (below AT_REST_MPS)
-#: towards the point this far along its path, without the cross-track pull: a robot standing off
-#: its path beside a wall or a door jamb (after giving way) would otherwise head diagonally at the
-#: wall the path runs along, and its obstacle check, looking the same way, holds it there [m].
+#: that is not in its way), the follower sets off from rest (below AT_REST_MPS) towards the point
+#: this far along its path (the omnidirectional one without the cross-track pull; the
+#: differential one turns to it in place first): a robot standing off its path beside a wall or a
+#: door jamb (after giving way) would otherwise head diagonally at the wall the path runs along,
+#: and its obstacle check, looking the same way, holds it there [m].
 REST_LOOKAHEAD_M = 1.0
 AT_REST_MPS = 0.05
 
