@@ -235,15 +235,15 @@ class RobotNavigator:
 
     def _watch_held_at_rest(self, pose: tuple[float, float, float], obstacles: ObstacleView,
                             obstacle_limit_mps: float, dt_s: float) -> None:
-        """Recovery for a robot that a wall 'ahead' holds at rest. With room around it (it
-        stands off its path, and the way back onto it points at the wall the path runs along, or
-        at a door jamb), after HELD_AT_REST_S it sets off along its path (its obstacle check then
-        looks that way too; a differential robot first turns that way in place), and steers as
-        usual once it is moving. An omnidirectional robot close beside a wall (a rectangle whose
-        path leads off into that side), or that setting off did not free, drives a short way off
-        the wall (`sim.motion.wall_escape`); a differential one cannot drive sideways."""
+        """Recovery for an omnidirectional robot that a wall 'ahead' holds at rest. With room
+        around it (it stands off its path, and the way back onto it points at the wall the path
+        runs along, or at a door jamb), after HELD_AT_REST_S it sets off along its path (its
+        obstacle check then looks that way too), and steers as usual once it is moving. Close
+        beside a wall (a rectangle whose path leads off into that side), or when setting off did
+        not free it, it drives a short way off the wall (`sim.motion.wall_escape`)."""
         follower = self.follower
-        if self.mode is NavMode.HOLD or self.velocity.speed_mps > SET_OFF_DONE_MPS:
+        if self.model.drive is not Drive.OMNIDIRECTIONAL or self.mode is NavMode.HOLD or \
+                self.velocity.speed_mps > SET_OFF_DONE_MPS:
             follower.set_off_along_path = False
             self._held_at_rest_s = 0.0
             return
@@ -255,7 +255,7 @@ class RobotNavigator:
                 return
             if wall_room and not follower.set_off_along_path:
                 follower.set_off_along_path = True
-            elif self.wall_sweep is not None and self.model.drive is Drive.OMNIDIRECTIONAL and \
+            elif self.wall_sweep is not None and \
                     (not wall_room or self._held_at_rest_s >= 2.0 * HELD_AT_REST_S):  # setting off did not free it
                 yaw = self.motion_yaw(pose)
                 # only a wall's hold: a robot ahead is the traffic layer's (or, without it, the

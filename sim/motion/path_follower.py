@@ -81,11 +81,10 @@ ALIGN_STALL_RADPS = 0.05
 #: spare on each side needs it there) [-].
 CROSS_TRACK_GAIN = 2.0
 #: With `set_off_along_path` (the navigator's recovery for a robot held at rest by a wall ahead
-#: that is not in its way), the follower sets off from rest (below AT_REST_MPS) towards the point
-#: this far along its path (the omnidirectional one without the cross-track pull; the
-#: differential one turns to it in place first): a robot standing off its path beside a wall or a
-#: door jamb (after giving way) would otherwise head diagonally at the wall the path runs along,
-#: and its obstacle check, looking the same way, holds it there [m].
+#: that is not in its way), the omnidirectional follower sets off from rest (below AT_REST_MPS)
+#: towards the point this far along its path, without the cross-track pull: a robot standing off
+#: its path beside a wall or a door jamb (after giving way) would otherwise head diagonally at the
+#: wall the path runs along, and its obstacle check, looking the same way, holds it there [m].
 REST_LOOKAHEAD_M = 1.0
 AT_REST_MPS = 0.05
 
@@ -257,7 +256,7 @@ class PathFollower(ABC):
 
     def _rest_lookahead_m(self) -> float:
         """How far along the path the controller steers from rest (and the obstacle check looks)."""
-        return REST_LOOKAHEAD_M if self.set_off_along_path else self._lookahead(0.0)
+        return self._lookahead(0.0)
 
     def _corner_speed(self, cap: float, lookahead_m: float) -> float:
         """Speed cap for the path's heading change between here and the lookahead point."""
@@ -335,8 +334,7 @@ class PurePursuitFollower(PathFollower):
                remaining: float, cap: float) -> VelocityCommand:
         m = self.model
         v_cur = vx * math.cos(yaw) + vy * math.sin(yaw)
-        lookahead = self._rest_lookahead_m() if self.set_off_along_path and v_cur < AT_REST_MPS \
-            else self._lookahead(v_cur)
+        lookahead = self._lookahead(v_cur)
         lx, ly = self._point_at(self.progress_m + lookahead)
         dx, dy = lx - x, ly - y
         ld = math.hypot(dx, dy)
@@ -382,6 +380,9 @@ class HolonomicFollower(PathFollower):
         self.aligning = False
         self._align_stalled_s = 0.0
         self._align_given_up = False
+
+    def _rest_lookahead_m(self) -> float:
+        return REST_LOOKAHEAD_M if self.set_off_along_path else self._lookahead(0.0)
 
     def _brake_linear(self, yaw: float, vx: float, vy: float, dt: float) -> tuple[float, float]:
         return self._limit_vector(0.0, 0.0, vx, vy, dt)
