@@ -42,7 +42,7 @@ from sim.traffic.explain import waiting_reason
 from sim.traffic.geometry import Rows, distance_to_polyline
 from sim.traffic.giving_way import GiveWayAction, GivingWay
 from sim.traffic.pull_over import PULL_OVER_REACH_M, PullOver, for_planner, pass_by_circles, pull_over
-from sim.traffic.refuge import Keepout
+from sim.traffic.refuge import REFUGE_FAILED_M, Keepout
 from sim.traffic.robot_claims import claim_request, speed_cap_mps
 from sim.traffic.station_queue import StationQueues
 from sim.traffic.wait_for import chain, cycles
@@ -110,6 +110,7 @@ class TrafficStage:
         self._pair_stuck_since: dict[tuple[str, ...], float] = {}
         self._pair_resolved_s: dict[tuple[str, ...], float] = {}
         self._failed_refuges: dict[str, list[tuple[tuple[float, float], float]]] = {}  # spot, until when
+        self._failed_pull_overs: dict[str, list[tuple[tuple[float, float], float]]] = {}  # ... pulled over there
         self._now_s = 0.0
         self._retry_yield_s: dict[str, float] = {}
         self._no_spot: dict[tuple[str, str], float] = {}  # (idle robot, busy robot) -> look again at [s]
@@ -169,8 +170,9 @@ class TrafficStage:
             if now_s >= self._retry_yield_s.get(name, 0.0) and r.machine.state == RobotState.YIELD:
                 x, y, yaw = poses[r.index].tolist()
                 self.start_yield(name, (x, y, yaw), now_s)
-        for name in list(self._failed_refuges):  # forget old failures
-            self._failed_refuges[name] = [f for f in self._failed_refuges[name] if f[1] > now_s]
+        for failures in (self._failed_refuges, self._failed_pull_overs):  # forget old failures
+            for name in list(failures):
+                failures[name] = [f for f in failures[name] if f[1] > now_s]
         rows = poses.tolist()
         ranks = self._ranks(rows)
         # Claims can meet only between robots within two horizons of each other: the others are
@@ -390,7 +392,14 @@ class TrafficStage:
         key = ("pull_over", b, a, 0)
         if self._found_nothing_here(key, rows):
             return None
-        failed = [xy for xy, until in self._failed_refuges.get(b, []) if until > self._now_s]
+        # Where it stands counts as failed only if it stood there pulled over: standing there in
+        # YIELD, not pulled over, the other was not given the path past it (hospital soak 20261220
+        # #35: a Ridgeback in the cross corridor that found no refuge marked its own spot failed
+        # every 2 s, so never pulled over there, and the p9 it blocked waited for it to the end).
+        pb = rows[self.robots[b].index]
+        failed = [xy for xy, until in self._failed_refuges.get(b, []) if until > self._now_s
+                  and math.hypot(xy[0] - pb[0], xy[1] - pb[1]) > REFUGE_FAILED_M]
+        failed += [xy for xy, until in self._failed_pull_overs.get(b, []) if until > self._now_s]
         po = pull_over(self._grid, self.robots[b], self.robots[a], self._order, rows, failed)
         if po is None:
             self._remember_nothing_here(key, rows)
@@ -571,6 +580,9 @@ class TrafficStage:
                     if useless:
                         here = (rows[r.index][0], rows[r.index][1])
                         self._failed_refuges.setdefault(name, []).append((here, now_s + FAILED_REFUGE_MEMORY_S))
+                        if gw.beside:
+                            self._failed_pull_overs.setdefault(name, []).append(
+                                (here, now_s + FAILED_REFUGE_MEMORY_S))
                     elif r.nav.path is not None and len(r.nav.path):
                         end = (float(r.nav.path[-1][0]), float(r.nav.path[-1][1]))
                         self._failed_refuges.setdefault(name, []).append((end, now_s + FAILED_REFUGE_MEMORY_S))

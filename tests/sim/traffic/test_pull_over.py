@@ -90,3 +90,32 @@ def test_a_ridgeback_pulls_over_to_the_kerb_for_a_ridgeback_head_on_in_a_corrido
         assert _keeps_off(over.path_past, over.circles, urgent.nav.planner.robot_radius_m)
     finally:
         e.physics.close()
+
+
+def test_a_robot_that_stood_in_yield_where_it_is_may_still_pull_over_there(tmp_path):
+    """From a hospital soak (seed 20261220 #35): a Ridgeback in the cross corridor, yielding to a
+    p9 Ridgeback coming down it, found no refuge. Standing there in YIELD (not pulled over: the
+    p9 was not given the path past it) got it nowhere, so its spot was marked failed, and that
+    mark kept it from pulling over where it stood: every 2 s it left YIELD and entered it again,
+    and the p9 waited for it to the end of the run. Its own spot counts as failed for pulling over
+    only if it stood there pulled over."""
+    path = write_scenario(tmp_path, "cross_corridor_column", [
+        robot("urgent", "ridgeback", 28.88, 18.22, -1.45), robot("other", "ridgeback", 28.69, 17.07, 1.54)],
+        stations=[])
+    e = Engine(load_scenario(path))
+    try:
+        stage = e.traffic
+        urgent = stage.robots["urgent"]
+        assert urgent.nav.set_goal(1, (32.0, 4.0), e.physics.pose("urgent"), 0.0)
+        rows = stage._poses().tolist()
+        here = (rows[stage.robots["other"].index][0], rows[stage.robots["other"].index][1])
+        stage._failed_refuges["other"] = [(here, 30.0)]  # stood here in YIELD, and it did not help
+        over = stage._pull_over("other", "urgent", rows)
+        assert over is not None and over.route is None  # it pulls over where it stands
+        assert _keeps_off(over.path_past, over.circles, urgent.nav.planner.robot_radius_m)
+        stage._failed_pull_overs["other"] = [(here, 30.0)]  # stood here pulled over: no help either
+        stage._found_nothing.clear()
+        again = stage._pull_over("other", "urgent", rows)
+        assert again is None or again.route is not None
+    finally:
+        e.physics.close()
