@@ -109,8 +109,8 @@ class TrafficStage:
         self._replanned_around: dict[tuple[str, str], float] = {}
         self._pair_stuck_since: dict[tuple[str, ...], float] = {}
         self._pair_resolved_s: dict[tuple[str, ...], float] = {}
-        self._failed_refuges: dict[str, list[tuple[tuple[float, float], float]]] = {}  # spot, until when
-        self._failed_pull_overs: dict[str, list[tuple[tuple[float, float], float]]] = {}  # ... pulled over there
+        # spots a robot failed at lately: (spot, until when, whether it stood there pulled over)
+        self._failed_refuges: dict[str, list[tuple[tuple[float, float], float, bool]]] = {}
         self._now_s = 0.0
         self._retry_yield_s: dict[str, float] = {}
         self._no_spot: dict[tuple[str, str], float] = {}  # (idle robot, busy robot) -> look again at [s]
@@ -170,9 +170,8 @@ class TrafficStage:
             if now_s >= self._retry_yield_s.get(name, 0.0) and r.machine.state == RobotState.YIELD:
                 x, y, yaw = poses[r.index].tolist()
                 self.start_yield(name, (x, y, yaw), now_s)
-        for failures in (self._failed_refuges, self._failed_pull_overs):  # forget old failures
-            for name in list(failures):
-                failures[name] = [f for f in failures[name] if f[1] > now_s]
+        for name in list(self._failed_refuges):  # forget old failures
+            self._failed_refuges[name] = [f for f in self._failed_refuges[name] if f[1] > now_s]
         rows = poses.tolist()
         ranks = self._ranks(rows)
         # Claims can meet only between robots within two horizons of each other: the others are
@@ -396,14 +395,17 @@ class TrafficStage:
         # YIELD, not pulled over, the other was not given the path past it (hospital soak 20261220
         # #35: a Ridgeback in the cross corridor that found no refuge marked its own spot failed
         # every 2 s, so never pulled over there, and the p9 it blocked waited for it to the end).
-        pb = rows[self.robots[b].index]
-        failed = [xy for xy, until in self._failed_refuges.get(b, []) if until > self._now_s
-                  and math.hypot(xy[0] - pb[0], xy[1] - pb[1]) > REFUGE_FAILED_M]
-        failed += [xy for xy, until in self._failed_pull_overs.get(b, []) if until > self._now_s]
+        failed = self._failed_spots(b, here=rows[self.robots[b].index])
         po = pull_over(self._grid, self.robots[b], self.robots[a], self._order, rows, failed)
         if po is None:
             self._remember_nothing_here(key, rows)
         return po
+
+    def _failed_spots(self, b: str, here: Sequence[float] | None = None) -> list[tuple[float, float]]:
+        """The spots `b` failed at lately; with `here` (where it stands), that spot only if it
+        failed there pulled over."""
+        return [xy for xy, until, pulled_over in self._failed_refuges.get(b, []) if until > self._now_s
+                and (here is None or pulled_over or math.hypot(xy[0] - here[0], xy[1] - here[1]) > REFUGE_FAILED_M)]
 
     def _places(self, b: str, a: str, rows: Rows) -> tuple[int, ...]:
         """Where the two robots stand, to 0.2 m."""
@@ -452,7 +454,7 @@ class TrafficStage:
         key = ("refuge", b, a, len(keepouts))
         if self._found_nothing_here(key, rows):
             return None
-        failed = [xy for xy, until in self._failed_refuges.get(b, []) if until > self._now_s]
+        failed = self._failed_spots(b)
         route = refuge_route(self._grid, self.robots[b], self.robots[a], self._order, rows, keepouts, failed)
         if route is None:
             self._remember_nothing_here(key, rows)
@@ -579,13 +581,11 @@ class TrafficStage:
                     # not that one again; after a few, the robot it gives way to goes round it
                     if useless:
                         here = (rows[r.index][0], rows[r.index][1])
-                        self._failed_refuges.setdefault(name, []).append((here, now_s + FAILED_REFUGE_MEMORY_S))
-                        if gw.beside:
-                            self._failed_pull_overs.setdefault(name, []).append(
-                                (here, now_s + FAILED_REFUGE_MEMORY_S))
+                        self._failed_refuges.setdefault(name, []).append(
+                            (here, now_s + FAILED_REFUGE_MEMORY_S, gw.beside))
                     elif r.nav.path is not None and len(r.nav.path):
                         end = (float(r.nav.path[-1][0]), float(r.nav.path[-1][1]))
-                        self._failed_refuges.setdefault(name, []).append((end, now_s + FAILED_REFUGE_MEMORY_S))
+                        self._failed_refuges.setdefault(name, []).append((end, now_s + FAILED_REFUGE_MEMORY_S, False))
                     if len(self._failed_refuges.get(name, [])) >= 2:
                         self._plan_around(gw.for_robot, name, now_s, rows)
                     del self.giving[name]

@@ -109,11 +109,11 @@ def test_a_robot_that_stood_in_yield_where_it_is_may_still_pull_over_there(tmp_p
         assert urgent.nav.set_goal(1, (32.0, 4.0), e.physics.pose("urgent"), 0.0)
         rows = stage._poses().tolist()
         here = (rows[stage.robots["other"].index][0], rows[stage.robots["other"].index][1])
-        stage._failed_refuges["other"] = [(here, 30.0)]  # stood here in YIELD, and it did not help
+        stage._failed_refuges["other"] = [(here, 30.0, False)]  # stood here in YIELD, and it did not help
         over = stage._pull_over("other", "urgent", rows)
         assert over is not None and over.route is None  # it pulls over where it stands
         assert _keeps_off(over.path_past, over.circles, urgent.nav.planner.robot_radius_m)
-        stage._failed_pull_overs["other"] = [(here, 30.0)]  # stood here pulled over: no help either
+        stage._failed_refuges["other"] = [(here, 30.0, True)]  # stood here pulled over: no help either
         stage._found_nothing.clear()
         again = stage._pull_over("other", "urgent", rows)
         assert again is None or again.route is not None
