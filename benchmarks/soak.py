@@ -14,9 +14,12 @@ Two simulations per scenario, run by `sim.experiment.runner` (its `Job`, `run_jo
 process pool and progress bar; nothing of it is copied here):
 
 * the scenario itself (condition ``rules`` or ``no_rules``);
-* free flow of the run's highest-priority task (the earliest released on a tie): the same robot
-  alone on the map doing only that task (the runner's ``free_flow`` condition on a scenario
-  reduced to that robot and that task, released when it is in the full scenario).
+* then free flow of the run's highest-priority task (the earliest released on a tie): the same
+  robot alone on the map doing only that task, from where it stood when that task started in the
+  full run, released at once (the runner's ``free_flow`` condition on a scenario reduced to that
+  robot and that task). Both runs time the same trip: a task that starts while its robot is on
+  the far side of the map, busy with an earlier one, is not compared with a trip from the robot's
+  scenario start. Where the task never started, free flow starts at the robot's scenario start.
 
 The JSON (stdout; progress on stderr):
 
@@ -30,7 +33,7 @@ The JSON (stdout; progress on stderr):
 * ``top_priority``: the highest-priority task of each run: how many completed, failed, and the
   ratio of its task time (start to finish) to its free-flow time: p50, p90, max, over the runs
   where both completed; ``first_task`` the same over the runs where that task was the robot's
-  first (so it starts where its free-flow run starts: the cleaner comparison);
+  first;
 * ``real_time_factor``: sim seconds / wall seconds of the scenario runs (each in one process).
 
 ``--out DIR`` keeps DIR/scenarios/*.yaml (re-run one with ``hospital-fleet simulate FILE --out D``
@@ -152,10 +155,20 @@ def top_task_index(scenario: dict[str, Any]) -> int:
     return min(range(len(tasks)), key=lambda i: (-tasks[i]["priority"], tasks[i]["at"], i))
 
 
-def free_flow_scenario(scenario: dict[str, Any], index: int) -> dict[str, Any]:
-    """`scenario` reduced to the robot of task `index` and that task alone."""
+def free_flow_scenario(scenario: dict[str, Any], index: int,
+                       start_pose: tuple[float, float, float] | None = None) -> dict[str, Any]:
+    """`scenario` reduced to the robot of task `index` and that task alone.
+
+    With `start_pose` (where the robot stood when the task started in the full run: x [m], y [m],
+    yaw [rad]) the robot starts there and the task is released at once, so both runs drive the same
+    trip; without it the robot starts at its own start and the task keeps its release time.
+    """
     task = scenario["tasks"][index]
     robot = next(r for r in scenario["robots"] if r["name"] == task["robot"])
+    if start_pose is not None:
+        x, y, yaw = (round(float(v), 3) for v in start_pose)
+        robot = {**robot, "start": {"x": x, "y": y, "yaw": yaw}}
+        task = {**task, "at": 0.0}
     return {**scenario, "name": scenario["name"] + "_free_flow", "robots": [robot], "tasks": [task]}
 
 
@@ -198,6 +211,7 @@ def summarise_run(scenario: dict[str, Any], record: RunRecord, free: RunRecord) 
         "top_task": {"robot": top_spec["robot"], "goal": top_spec["goal"], "priority": top_spec["priority"],
                      "first_of_its_robot": first, "status": mine.status if mine else "not_run",
                      "reason": mine.reason if mine else None,
+                     "start_pose": [round(v, 3) for v in mine.start_pose] if mine and mine.start_pose else None,
                      "task_time_s": mine.task_time_s if mine else None,
                      "free_flow_status": alone.status if alone else str(free.status),
                      "free_flow_time_s": alone.task_time_s if alone else None,
@@ -253,6 +267,18 @@ def aggregate(runs: list[dict[str, Any]], *, map_name: str, seed: int, traffic_r
     }
 
 
+def _write(directory: Path, scenario: dict[str, Any]) -> Path:
+    path = directory / f"{scenario['name']}.yaml"
+    path.write_text(yaml.safe_dump(scenario, sort_keys=False), encoding="utf-8")
+    return path
+
+
+def _start_pose(scenario: dict[str, Any], record: RunRecord) -> tuple[float, float, float] | None:
+    """Where the robot of `scenario`'s top task stood when that task started in `record`'s run."""
+    top = top_task_index(scenario)
+    return next((t.start_pose for t in record.tasks if t.task_index == top), None)
+
+
 def run_soak(*, scenarios: int, seed: int, map_name: str, traffic_rules: bool = True, jobs: int = 1,
              out: Path | None = None, robots: tuple[int, int] = (2, 8),
              tasks_per_robot: tuple[int, int] = (1, 4), progress: bool = True) -> dict[str, Any]:
@@ -264,21 +290,17 @@ def run_soak(*, scenarios: int, seed: int, map_name: str, traffic_rules: bool = 
     keep = out is not None
     directory = Path(out) / "scenarios" if keep else Path(tempfile.mkdtemp(prefix="soak_"))
     directory.mkdir(parents=True, exist_ok=True)
-    made, plan = [], []
-    for k in range(scenarios):
-        scenario = maker.make(seed, k, traffic_rules)
-        full = directory / f"{scenario['name']}.yaml"
-        alone = directory / f"{scenario['name']}_free_flow.yaml"
-        reduced = free_flow_scenario(scenario, top_task_index(scenario))
-        full.write_text(yaml.safe_dump(scenario, sort_keys=False), encoding="utf-8")
-        alone.write_text(yaml.safe_dump(reduced, sort_keys=False), encoding="utf-8")
-        made.append(scenario)
-        plan += [Job(str(full), condition, 0), Job(str(alone), "free_flow", 0, reduced["robots"][0]["name"])]
-    bar = ProgressBar(len(plan)) if progress else None
+    made = [maker.make(seed, k, traffic_rules) for k in range(scenarios)]
+    plan = [Job(str(_write(directory, s)), condition, 0) for s in made]
+    bar = ProgressBar(2 * len(plan)) if progress else None
     t0 = time.perf_counter()
     records = run_jobs(plan, min(jobs, len(plan)), progress=bar)
+    # Free flow second: it starts where the full run's top task started.
+    reduced = [free_flow_scenario(s, top_task_index(s), _start_pose(s, r)) for s, r in zip(made, records, strict=True)]
+    alone = [Job(str(_write(directory, s)), "free_flow", 0, s["robots"][0]["name"]) for s in reduced]
+    free = run_jobs(alone, min(jobs, len(alone)), progress=bar)
     wall = time.perf_counter() - t0
-    runs = [summarise_run(s, records[2 * k], records[2 * k + 1]) for k, s in enumerate(made)]
+    runs = [summarise_run(s, r, f) for s, r, f in zip(made, records, free, strict=True)]
     if keep:
         with open(Path(out) / "runs.jsonl", "w", encoding="utf-8") as fh:
             fh.writelines(json.dumps(line) + "\n" for line in runs)

@@ -240,8 +240,8 @@ class Engine:
         new_poses = self.physics.pose_array()
         moved = np.hypot(new_poses[:, 0] - poses[:, 0], new_poses[:, 1] - poses[:, 1]).tolist()
         self.sensing.add_odometry(moved)
-        self.metrics.record_motion(((r.name, moved[r.index], r.machine.state, r.machine.current_task_id)
-                                    for r in self.robots.values()), PHYSICS_DT_S)
+        self.metrics.record_motion(((r.name, r.index, moved[r.index], r.machine.state, r.machine.current_task_id)
+                                    for r in self.robots.values()), PHYSICS_DT_S, poses)
         for contact in self.physics.new_contacts():
             self.metrics.record_contact(contact[0] == "robot")
             self._events.contact(contact)

@@ -10,6 +10,8 @@ from collections import Counter, defaultdict
 from collections.abc import Iterable
 from dataclasses import dataclass, field
 
+import numpy as np
+
 from fsm.robot_states import RobotState
 
 
@@ -22,6 +24,8 @@ class RunMetrics:
     """Distance each robot drove [m]."""
     task_path_length_m: dict[int, float] = field(default_factory=lambda: defaultdict(float))
     """Distance driven while each task was the robot's current one [m]."""
+    task_start_pose: dict[int, tuple[float, float, float]] = field(default_factory=dict)
+    """Where the robot stood when each task first became its current one: (x [m], y [m], yaw [rad])."""
     state_time_s: dict[str, dict[str, float]] = field(default_factory=dict)
     """Sim seconds each robot spent in each leaf state [s]."""
     state_entries: dict[str, Counter[str]] = field(default_factory=dict)
@@ -41,13 +45,18 @@ class RunMetrics:
             self.state_time_s.setdefault(name, defaultdict(float))
             self.state_entries.setdefault(name, Counter({RobotState.WAIT_FOR_GOAL: 1}))
 
-    def record_motion(self, moves: Iterable[tuple[str, float, str, int | None]], dt_s: float) -> None:
-        """One physics step: (robot, distance moved [m], its state, its current task id) per robot."""
-        for name, d, state, task_id in moves:
+    def record_motion(self, moves: Iterable[tuple[str, int, float, str, int | None]], dt_s: float,
+                      poses: np.ndarray) -> None:
+        """One physics step: (robot, its row in `poses`, distance moved [m], its state, its current task
+        id) per robot; `poses` the (N, 3) poses before the step."""
+        for name, index, d, state, task_id in moves:
             self.path_length_m[name] += d
             self.state_time_s[name][state] += dt_s
             if task_id is not None:
                 self.task_path_length_m[task_id] += d
+                if task_id not in self.task_start_pose:
+                    x, y, yaw = poses[index].tolist()
+                    self.task_start_pose[task_id] = (x, y, yaw)
 
     def record_state_entry(self, robot: str, state: str) -> None:
         self.state_entries[robot][state] += 1

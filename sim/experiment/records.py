@@ -60,6 +60,7 @@ class TaskRecord:
     path_length_m: float | None = None  # driven while this was the robot's current task [m]
     task_yields: int | None = None  # YIELD entries of the robot during the task
     task_passes: int | None = None  # PASS entries of the robot during the task
+    start_pose: tuple[float, float, float] | None = None  # (x [m], y [m], yaw [rad]) when the task started
 
     @classmethod
     def not_run(cls, index: int, scheduled: ScheduledTask, reason: str | None) -> TaskRecord:

@@ -6,21 +6,22 @@ import json
 from pathlib import Path
 
 import pytest
+import yaml
 
 from benchmarks import soak
 
 
 @pytest.fixture(scope="module")
-def tiny(tmp_path_factory) -> tuple[dict, list[dict]]:
+def tiny(tmp_path_factory) -> tuple[dict, list[dict], Path]:
     out = tmp_path_factory.mktemp("soak")
     result = soak.run_soak(scenarios=2, seed=3, map_name="hospital", jobs=1, out=out, robots=(2, 2),
                            tasks_per_robot=(1, 1), progress=False)
     runs = [json.loads(line) for line in (out / "runs.jsonl").read_text().splitlines()]
-    return result, runs
+    return result, runs, out
 
 
 def test_tiny_soak_json_adds_up(tiny) -> None:
-    result, runs = tiny
+    result, runs, _ = tiny
     assert set(result) >= {"tasks", "contacts", "runs_out_of_sim_time", "top_priority", "real_time_factor"}
     tasks = result["tasks"]
     assert tasks["total"] == 4 == sum(r["tasks"] for r in runs)
@@ -56,6 +57,41 @@ def test_free_flow_scenario_is_the_top_robot_alone_with_the_top_task() -> None:
     assert soak.top_task_index(scenario) == 2
     alone = soak.free_flow_scenario(scenario, 2)
     assert alone["robots"] == [{"name": "a"}] and alone["tasks"] == [scenario["tasks"][2]]
+
+
+def test_free_flow_from_where_the_task_started() -> None:
+    scenario = {"name": "s", "robots": [{"name": "a", "start": {"x": 1.0, "y": 2.0, "yaw": 0.0}}],
+                "tasks": [{"robot": "a", "priority": 9, "at": 40.0}]}
+    alone = soak.free_flow_scenario(scenario, 0, (5.12345, -3.0, 1.5))
+    assert alone["robots"][0]["start"] == {"x": 5.123, "y": -3.0, "yaw": 1.5}
+    assert alone["tasks"][0]["at"] == 0.0 and scenario["tasks"][0]["at"] == 40.0
+
+
+def test_tiny_soak_free_flow_starts_where_the_top_task_started(tiny) -> None:
+    _, runs, out = tiny
+    for r in runs:
+        alone = yaml.safe_load((out / "scenarios" / f"{r['name']}_free_flow.yaml").read_text())
+        start = alone["robots"][0]["start"]
+        assert [start["x"], start["y"], start["yaw"]] == r["top_task"]["start_pose"]
+        assert alone["tasks"][0]["at"] == 0.0
+
+
+def test_task_start_pose_is_where_the_robot_stood(tmp_path: Path) -> None:
+    """A robot's second task starts where its first one ended, not at the robot's start."""
+    from sim.engine.engine import Engine
+    from sim.world.scenario import load_scenario
+    from tests.sim.scenario_factory import NORTH_CORRIDOR_Y, robot, task, write_scenario
+
+    path = write_scenario(tmp_path, "two_trips", [robot("r", "tiago_base", 14.0, NORTH_CORRIDOR_Y)],
+                          [task("r", "north_x20", 9), task("r", "north_x40", 1)])
+    engine = Engine(load_scenario(path))
+    engine.run()
+    first, second = sorted(engine.all_tasks(), key=lambda t: -t.priority)
+    assert first.status.value == second.status.value == "completed"
+    x0, y0, _ = engine.metrics.task_start_pose[first.id]
+    x1, y1, _ = engine.metrics.task_start_pose[second.id]
+    assert abs(x0 - 14.0) < 0.05 and abs(y0 - NORTH_CORRIDOR_Y) < 0.05
+    assert abs(x1 - 20.0) < 0.5 and abs(y1 - NORTH_CORRIDOR_Y) < 0.5
 
 
 def test_reasons_are_grouped() -> None:
