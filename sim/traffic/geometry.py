@@ -43,3 +43,15 @@ def unit(dx: float, dy: float) -> tuple[float, float] | None:
 def disc_clear_of(x: float, y: float, radius_m: float, others: Iterable[tuple[float, float, float]]) -> bool:
     """Whether a disc of `radius_m` at (x, y) stays off every (x, y, radius) disc in `others`."""
     return all(math.hypot(ox - x, oy - y) >= radius_m + r for ox, oy, r in others)
+
+
+def direction_ahead(path_xy: np.ndarray, x: float, y: float, reach_m: float) -> tuple[float, float] | None:
+    """The unit direction from (x, y) to the point `reach_m` along `path_xy` (M, 2), or to its end
+    if shorter; None for an empty path or one that ends where it starts."""
+    if len(path_xy) == 0:
+        return None
+    seg = np.hypot(*np.diff(path_xy, axis=0).T) if len(path_xy) > 1 else np.zeros(0)
+    s = np.concatenate([[0.0], np.cumsum(seg)])
+    t = min(reach_m, float(s[-1]))
+    px, py = float(np.interp(t, s, path_xy[:, 0])), float(np.interp(t, s, path_xy[:, 1]))
+    return unit(px - x, py - y)

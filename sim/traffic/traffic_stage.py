@@ -39,6 +39,7 @@ from sim.traffic.claims import (
     resolve_claims,
 )
 from sim.traffic.explain import waiting_reason
+from sim.traffic.following import follows
 from sim.traffic.geometry import Rows, distance_to_polyline
 from sim.traffic.giving_way import GiveWayAction, GivingWay
 from sim.traffic.pull_over import PULL_OVER_REACH_M, PullOver, for_planner, pass_by_circles, pull_over
@@ -310,6 +311,24 @@ class TrafficStage:
             if state != RobotState.WAIT_FOR_GOAL and self.waits_for.get(b) is None and \
                     rb.nav.velocity.speed_mps > 0.1 and rb.nav.mode is not NavMode.HOLD:
                 return  # it is moving on: follow it
+            if state == RobotState.NAVIGATE_TO_GOAL and _urgency(rb) == _urgency(self.robots[a]) and \
+                    follows(self.robots[a], rb, rows):
+                # it leads the way `a` goes, at the same priority: `a` follows it, and does not
+                # have it step aside to overtake (hospital soak 424243 #42: a p4 Ridgeback held at
+                # the foot of the cross corridor yielded to the p4 behind it, in the mouth that a
+                # p8 waited to come in by)
+                return
+            c = self.waits_for.get(b)
+            if state != RobotState.WAIT_FOR_GOAL and c is not None and c != a and c not in self.giving:
+                own = self._own_rank_by_name(rows)
+                if own(c) < own(a):
+                    # it waits in turn for a robot ahead of `a` by its own task: `a` waits behind
+                    # it, as priority inheritance has it (PIBT), rather than have it step aside
+                    # into the way of the robot it waits for (without this, hospital soak
+                    # 20261220 #35 ran out of time in a jam of seven Ridgebacks in the cross
+                    # corridor). One giving way lends its precedence: not counted (424243 #87:
+                    # that way a p9 waited 300 s behind a p6 for a p8 that was yielding to it).
+                    return
             self._give_way(b, a, now_s, rows, ranks, (self._keepout(a, b, rows),), on_decided)
             return
         self._plan_around(a, b, now_s, rows)

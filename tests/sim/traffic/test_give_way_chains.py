@@ -61,3 +61,72 @@ def test_a_robot_standing_aside_for_one_that_stands_aside_gives_way_to_the_robot
         assert e.metrics.robot_robot_collisions == 0 and e.metrics.robot_wall_collisions == 0
     finally:
         e.physics.close()
+
+
+def column(tmp_path, lead: int, follower: int, urgent: int) -> Engine:
+    """Two Ridgebacks one behind the other going down the cross corridor to the lab ("lead" in
+    front), a third ("urgent") at its foot, about to come up it; nobody giving way yet."""
+    x = CROSS_CORRIDOR_X
+    robots = [robot("lead", "ridgeback", x, 11.2, -math.pi / 2), robot("follower", "ridgeback", x, 12.6, -math.pi / 2),
+              robot("urgent", "ridgeback", x + 1.2, 8.6, math.pi)]
+    tasks = [task("lead", "lab", lead), task("follower", "lab", follower), task("urgent", "ward_a", urgent)]
+    e = Engine(load_scenario(write_scenario(tmp_path, "column", robots, tasks, stations=[])))
+    e.step(0.05)
+    for r in e.traffic.robots.values():  # whatever the first step decided: back on their paths
+        if r.machine.state in (RobotState.YIELD, RobotState.PASS):
+            r.machine.clear()
+            x_m, y_m, yaw = e.physics.pose(r.name)
+            r.nav.resume_goal((x_m, y_m, yaw), e.sim_time_s)
+    e.traffic.giving.clear()
+    return e
+
+
+def test_a_robot_follows_one_that_leads_its_way_at_the_same_priority(tmp_path):
+    """From a hospital soak (seed 424243 #42): two p4 Ridgebacks went down the cross corridor one
+    behind the other; the one in front, held at the corridor's foot, yielded to the one behind it,
+    in the mouth a p8 had to come in by, and the run ran out of time. The follower now follows."""
+    e = column(tmp_path, lead=4, follower=4, urgent=8)
+    try:
+        stage = e.traffic
+        rows = stage._poses().tolist()
+        ranks = stage._ranks(rows)
+        assert ranks["follower"] < ranks["lead"]  # more path left: it would go first
+        stage.waits_for = {"follower": "lead"}
+        stage._clear_the_way("follower", "lead", e.sim_time_s, rows, ranks, lambda _name: None)
+        assert "lead" not in stage.giving
+        assert stage.robots["lead"].machine.state == RobotState.NAVIGATE_TO_GOAL
+    finally:
+        e.physics.close()
+
+
+def test_a_more_urgent_robot_behind_still_has_the_one_in_front_give_way(tmp_path):
+    e = column(tmp_path, lead=3, follower=9, urgent=1)
+    try:
+        stage = e.traffic
+        rows = stage._poses().tolist()
+        stage.waits_for = {"follower": "lead"}
+        stage._clear_the_way("follower", "lead", e.sim_time_s, rows, stage._ranks(rows), lambda _name: None)
+        assert stage.giving["lead"].for_robot == "follower"
+        assert stage.robots["lead"].machine.state == RobotState.YIELD
+    finally:
+        e.physics.close()
+
+
+def test_a_robot_behind_one_that_waits_for_a_more_urgent_robot_waits_behind_it(tmp_path):
+    """A p5 behind a p3 that waits for a p8: the p5 waits behind the p3, as priority inheritance
+    has it (the p8 is ahead of both), rather than have the p3 step aside into the p8's way
+    (without it, hospital soak 20261220 #35 ran out of time in a jam in the cross corridor)."""
+    e = column(tmp_path, lead=3, follower=5, urgent=8)
+    try:
+        stage = e.traffic
+        rows = stage._poses().tolist()
+        ranks = stage._ranks(rows)
+        assert ranks["urgent"] < ranks["follower"] < ranks["lead"]
+        stage.waits_for = {"follower": "lead", "lead": "urgent"}
+        stage._clear_the_way("follower", "lead", e.sim_time_s, rows, ranks, lambda _name: None)
+        assert "lead" not in stage.giving
+        assert stage.robots["lead"].machine.state == RobotState.NAVIGATE_TO_GOAL
+        assert stage.waiting_chain("follower") == ["follower", "lead", "urgent"]
+    finally:
+        e.physics.close()
+
