@@ -31,3 +31,4 @@ class GivingWay:
     station: str | None = None  # QUEUE: the station it waits for
     stuck_since_s: float | None = None  # its way out has been blocked since
     beside: bool = False  # pulled over beside the other's corridor: the other plans round it
+    backs_out: bool = False  # a deadlock's more urgent robot, out of the less urgent one's way

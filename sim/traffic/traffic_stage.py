@@ -60,6 +60,9 @@ GIVE_WAY_STUCK_S = 2.0  # a robot whose way out is blocked this long looks for a
 # Two robots waiting for each other this long, the less urgent one not on its way out, are a deadlock [s]
 PAIR_DEADLOCK_S = 3.0
 PAIR_DEADLOCK_RETRY_S = 10.0  # ... resolved by the more urgent one backing out, at most this often
+# ... and this long where the less urgent one yields to the other and found no way out (it retries
+# every YIELD_RETRY_S, and the robots round it make it room first) [s]
+STUCK_YIELD_DEADLOCK_S = 10.0
 FAILED_REFUGE_MEMORY_S = 30.0  # ... and does not try that one again for this long
 YIELD_RETRY_S = 2.0  # a robot that found no refuge looks again this often
 HELD_BY_ROBOT_S = 1.0  # a robot held at rest by another beside it this long waits for that one [s]
@@ -205,15 +208,7 @@ class TrafficStage:
         for a in sorted(blocked, key=lambda n: ranks[n]):
             b = blocked[a]
             if a in self.giving:
-                # on its way out of another's way, a robot blocked by a less urgent one has it make
-                # way in turn (priority inheritance, after PIBT): hospital soak 1618033 #51, a p3
-                # yielding to a p9 into a store room stood behind a p0 in PASS for it, to the end.
-                # The robot it gives way to may be asked to make it room too, but no third robot
-                # of a higher priority than its own: a p9 made to yield to a p5 on its way out of
-                # another p9's way stood aside for good (1618033 #13)
-                if self.robots[a].nav.mode is NavMode.SIDESTEP and ranks[b] > ranks[a] and b not in self.giving \
-                        and (b == self.giving[a].for_robot or _urgency(self.robots[b]) <= _urgency(self.robots[a])):
-                    self._clear_the_way(a, b, now_s, rows, ranks, on_decided)
+                self._clear_the_way_out(a, b, now_s, rows, ranks, on_decided)
                 continue
             if ranks[b] < ranks[a]:
                 gb = self.giving.get(b)
@@ -227,6 +222,21 @@ class TrafficStage:
                     self._wait_for_more_urgent(a, b, on_decided)
             else:
                 self._clear_the_way(a, b, now_s, rows, ranks, on_decided)
+
+    def _clear_the_way_out(self, a: str, b: str, now_s: float, rows: Rows, ranks: Ranks,
+                           on_decided: Callable[[str], None]) -> None:
+        """`a`, giving way, is blocked by `b`. On its way out of another's way, a robot blocked by a
+        less urgent one has it make way in turn (priority inheritance, after PIBT): hospital soak
+        1618033 #51, a p3 yielding to a p9 into a store room stood behind a p0 in PASS for it, to
+        the end. The robot it gives way to may be asked to make it room too, but no third robot of
+        a higher priority than its own: a p9 made to yield to a p5 on its way out of another p9's
+        way stood aside for good (1618033 #13). One backing out of a deadlock never asks the robot
+        it backs out for: that undid the resolution in the same tick (hospital soak 424243 #42)."""
+        ga = self.giving[a]
+        if self.robots[a].nav.mode is NavMode.SIDESTEP and ranks[b] > ranks[a] and b not in self.giving \
+                and (b == ga.for_robot or _urgency(self.robots[b]) <= _urgency(self.robots[a])) \
+                and not (ga.backs_out and b == ga.for_robot):
+            self._clear_the_way(a, b, now_s, rows, ranks, on_decided)
 
     def _held_by(self, r: SimRobot, rows: Rows) -> str | None:
         """The robot that has held `r` at rest by its side for HELD_BY_ROBOT_S although their
@@ -503,7 +513,7 @@ class TrafficStage:
     # ---- deadlocks -------------------------------------------------------------------------------
     def _resolve_deadlocks(self, now_s: float, rows: Rows, ranks: Ranks, on_decided: Callable[[str], None]) -> None:
         stuck_pairs: set[tuple[str, ...]] = set()
-        for cycle in cycles(self.waits_for):
+        for cycle in cycles(self._waits_and_stuck_yields()):
             if len(cycle) < 2:
                 continue
             key = tuple(cycle)
@@ -514,7 +524,8 @@ class TrafficStage:
                     continue
                 stuck_pairs.add(key)
                 since = self._pair_stuck_since.setdefault(key, now_s)
-                if now_s - since < PAIR_DEADLOCK_S or \
+                patience = PAIR_DEADLOCK_S if all(n in self.waits_for for n in cycle) else STUCK_YIELD_DEADLOCK_S
+                if now_s - since < patience or \
                         now_s - self._pair_resolved_s.get(key, -math.inf) < PAIR_DEADLOCK_RETRY_S:
                     continue
                 self._pair_resolved_s[key] = now_s
@@ -529,6 +540,19 @@ class TrafficStage:
             self._emit(DeadlockEvent(now_s, key, loser, "backs out" if ok else "no refuge"))
         for key in [k for k in self._pair_stuck_since if k not in stuck_pairs]:
             del self._pair_stuck_since[key]
+
+    def _waits_and_stuck_yields(self) -> dict[str, str]:
+        """The wait-for graph, where a robot that yields and found no way out also waits for the
+        robot it yields to, if that one waits for it: the two stand for each other. It does not
+        ask to move, so it has no wait of its own, and nothing found the pair (hospital soaks
+        60221 #97 and 20261220 #35: a Ridgeback in the cross corridor yielded, found no way out,
+        and the robot it yielded to waited for it to the end of the run)."""
+        graph = dict(self.waits_for)
+        for name in self.yield_blocked:
+            gw = self.giving.get(name)
+            if gw is not None and name not in graph and self.waits_for.get(gw.for_robot) == name:
+                graph[name] = gw.for_robot
+        return graph
 
     def _pair_stands(self, pair: Sequence[str]) -> bool:
         """Whether two robots waiting for each other both stand still and neither is on its way out
@@ -552,6 +576,8 @@ class TrafficStage:
             return
         ok = self._give_way(winner, loser, now_s, rows, ranks, (self._keepout(loser, winner, rows),), on_decided)
         self._emit(DeadlockEvent(now_s, tuple(pair), winner, "backs out" if ok else "no refuge"))
+        if winner in self.giving:
+            self.giving[winner].backs_out = True
         if ok and loser in self.giving and self.giving[loser].action is not GiveWayAction.MAKE_WAY:
             del self.giving[loser]  # it yielded with no refuge: it goes on now, the other makes it room
             self.yield_blocked.discard(loser)
