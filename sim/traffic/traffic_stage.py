@@ -231,7 +231,8 @@ class TrafficStage:
         the end. The robot it gives way to may be asked to make it room too, but no third robot of
         a higher priority than its own: a p9 made to yield to a p5 on its way out of another p9's
         way stood aside for good (1618033 #13). One backing out of a deadlock never asks the robot
-        it backs out for: that undid the resolution in the same tick (hospital soak 424243 #42)."""
+        it backs out for: that undid the resolution in the same tick (hospital soak 424243 #42, on
+        an earlier version of the rules)."""
         ga = self.giving[a]
         if self.robots[a].nav.mode is NavMode.SIDESTEP and ranks[b] > ranks[a] and b not in self.giving \
                 and (b == ga.for_robot or _urgency(self.robots[b]) <= _urgency(self.robots[a])) \
@@ -321,27 +322,31 @@ class TrafficStage:
             if state != RobotState.WAIT_FOR_GOAL and self.waits_for.get(b) is None and \
                     rb.nav.velocity.speed_mps > 0.1 and rb.nav.mode is not NavMode.HOLD:
                 return  # it is moving on: follow it
-            if state == RobotState.NAVIGATE_TO_GOAL and _urgency(rb) == _urgency(self.robots[a]) and \
-                    follows(self.robots[a], rb, rows):
-                # it leads the way `a` goes, at the same priority: `a` follows it, and does not
-                # have it step aside to overtake (hospital soak 424243 #42: a p4 Ridgeback held at
-                # the foot of the cross corridor yielded to the p4 behind it, in the mouth that a
-                # p8 waited to come in by)
+            if state != RobotState.WAIT_FOR_GOAL and self._waits_behind(a, b, rows):
                 return
-            c = self.waits_for.get(b)
-            if state != RobotState.WAIT_FOR_GOAL and c is not None and c != a and c not in self.giving:
-                own = self._own_rank_by_name(rows)
-                if own(c) < own(a):
-                    # it waits in turn for a robot ahead of `a` by its own task: `a` waits behind
-                    # it, as priority inheritance has it (PIBT), rather than have it step aside
-                    # into the way of the robot it waits for (without this, hospital soak
-                    # 20261220 #35 ran out of time in a jam of seven Ridgebacks in the cross
-                    # corridor). One giving way lends its precedence: not counted (424243 #87:
-                    # that way a p9 waited 300 s behind a p6 for a p8 that was yielding to it).
-                    return
             self._give_way(b, a, now_s, rows, ranks, (self._keepout(a, b, rows),), on_decided)
             return
         self._plan_around(a, b, now_s, rows)
+
+    def _waits_behind(self, a: str, b: str, rows: Rows) -> bool:
+        """Whether `a`, blocked by the less urgent `b` that drives (or waits to), waits behind it
+        rather than have it give way:
+        - `b` leads the way `a` goes, at the same priority: `a` follows it, and does not have it
+          step aside to overtake (hospital soak 424243 #42: a p4 Ridgeback held at the foot of the
+          cross corridor yielded to the p4 behind it, in the mouth that a p8 waited to come in by);
+        - `b` waits in turn for a robot ahead of `a` by its own task: as priority inheritance has
+          it (PIBT), rather than have `b` step aside into the way of the robot it waits for
+          (without this, hospital soak 20261220 #35 ran out of time in a jam of seven Ridgebacks
+          in the cross corridor). One giving way lends its precedence: not counted (424243 #87:
+          that way a p9 waited 300 s behind a p6 for a p8 that was yielding to it)."""
+        ra, rb = self.robots[a], self.robots[b]
+        if rb.machine.state == RobotState.NAVIGATE_TO_GOAL and _urgency(rb) == _urgency(ra) and follows(ra, rb, rows):
+            return True
+        c = self.waits_for.get(b)
+        if c is None or c == a or c in self.giving:
+            return False
+        own = self._own_rank_by_name(rows)
+        return own(c) < own(a)
 
     def _give_way(self, b: str, a: str, now_s: float, rows: Rows, ranks: Ranks, keepouts: tuple[Keepout, ...],
                   on_decided: Callable[[str], None], station: str | None = None) -> bool:
