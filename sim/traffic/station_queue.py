@@ -42,7 +42,12 @@ class StationQueues:
         if working:
             return working[0]
         near = [r for r in bound if self.near(r, station, rows) and not _queued(giving.get(r.name))]
-        return min(near, key=lambda r: rank(r.name)) if near else None
+        sx, sy = self._stations[station]
+        # on equal priority the nearest: the one ahead (a robot follows one that leads its way at
+        # its priority; the one with more path left, behind it, could not get in first: AWS soak
+        # 5150 #127, three TIAGos for the elevator lobby each queued for another, none there)
+        return min(near, key=lambda r: (rank(r.name)[0], math.hypot(rows[r.index][0] - sx, rows[r.index][1] - sy),
+                                        rank(r.name))) if near else None
 
     def to_queue(self, rows: Rows, rank: Rank,
                  giving: Mapping[str, GivingWay]) -> list[tuple[SimRobot, SimRobot, str]]:
