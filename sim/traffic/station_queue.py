@@ -6,7 +6,7 @@ Decisions only: the traffic stage sends the queueing robots to a spot off the wa
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Callable, Collection, Mapping, Sequence
 
 from fsm.robot_states import RobotState
 from sim.motion.sim_robot import SimRobot
@@ -34,24 +34,24 @@ class StationQueues:
         p = rows[r.index]
         return math.hypot(p[0] - sx, p[1] - sy) <= STATION_QUEUE_RADIUS_M
 
-    def holder(self, station: str, rows: Rows, rank: Rank, giving: Mapping[str, GivingWay]) -> SimRobot | None:
+    def holder(self, station: str, rows: Rows, rank: Rank, giving: Mapping[str, GivingWay],
+               waiting: Collection[str] = ()) -> SimRobot | None:
         """The robot the station is for now: the one working there, else the most urgent near it
-        that is not queueing."""
+        that is not queueing and does not wait for another robot (one that waits may wait for the
+        robot that would queue for it: AWS soaks 5150 #127 and 424243 #75, robots for one station
+        each queued or waited for another, none at the station, to the end of the run)."""
         bound = self.bound_for(station)
         working = [r for r in bound if r.machine.state == RobotState.EXECUTING_GOAL]
         if working:
             return working[0]
-        near = [r for r in bound if self.near(r, station, rows) and not _queued(giving.get(r.name))]
-        sx, sy = self._stations[station]
-        # on equal priority the nearest: the one ahead (a robot follows one that leads its way at
-        # its priority; the one with more path left, behind it, could not get in first: AWS soak
-        # 5150 #127, three TIAGos for the elevator lobby each queued for another, none there)
-        return min(near, key=lambda r: (rank(r.name)[0], math.hypot(rows[r.index][0] - sx, rows[r.index][1] - sy),
-                                        rank(r.name))) if near else None
+        near = [r for r in bound if self.near(r, station, rows) and not _queued(giving.get(r.name))
+                and r.name not in waiting]
+        return min(near, key=lambda r: rank(r.name)) if near else None
 
-    def to_queue(self, rows: Rows, rank: Rank,
-                 giving: Mapping[str, GivingWay]) -> list[tuple[SimRobot, SimRobot, str]]:
-        """(robot, holder, station) for each robot that should queue now."""
+    def to_queue(self, rows: Rows, rank: Rank, giving: Mapping[str, GivingWay],
+                 waiting: Collection[str] = ()) -> list[tuple[SimRobot, SimRobot, str]]:
+        """(robot, holder, station) for each robot that should queue now (`waiting`: the robots
+        that wait for another robot)."""
         bound: dict[str, int] = {}
         for r in self._order:
             goal = r.machine.current_goal_id
@@ -59,7 +59,7 @@ class StationQueues:
                 bound[goal] = bound.get(goal, 0) + 1
         out = []
         for station in (s for s, n in bound.items() if n > 1 and s in self._stations):
-            holder = self.holder(station, rows, rank, giving)
+            holder = self.holder(station, rows, rank, giving, waiting)
             if holder is None:
                 continue
             for r in self.bound_for(station):

@@ -592,7 +592,8 @@ class TrafficStage:
 
     # ---- stations ---------------------------------------------------------------------------------
     def _queue_at_stations(self, now_s: float, rows: Rows, ranks: Ranks, on_decided: Callable[[str], None]) -> None:
-        for r, holder, station in self._queues.to_queue(rows, self._own_rank_by_name(rows), self.giving):
+        for r, holder, station in self._queues.to_queue(rows, self._own_rank_by_name(rows), self.giving,
+                                                        self.waits_for.keys()):
             sx, sy = self._stations[station]
             own = self._keepout(r.name, holder.name, rows)  # its own way in: the holder's way out
             at_station = Keepout(np.array([[sx, sy]]), holder.nav.footprint.bounding_radius_m +

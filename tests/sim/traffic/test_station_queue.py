@@ -31,27 +31,27 @@ def test_a_robot_giving_way_to_a_more_urgent_one_does_not_take_the_station_from_
         e.physics.close()
 
 
-def test_at_equal_priority_the_station_is_for_the_robot_nearer_it(tmp_path):
-    """From an AWS soak (seed 5150 #127): TIAGos of one priority for the elevator lobby came in one
-    behind the other, the one behind following the one in front. The station went to the one
-    with more path left, behind, so the one in front queued for it and it could not get past:
-    with a third, each queued or waited for another, none at the station, to the end of the run.
-    At equal priority the station is for the robot nearer it; a more urgent one still comes first."""
-    sx, sy = 30.8, 23.8  # the pharmacy counter
+
+def test_a_robot_that_waits_for_another_does_not_hold_the_station(tmp_path):
+    """From AWS soaks (seeds 5150 #127, 424243 #75): robots for one station came near it; the
+    station went to the one with more path left, which was waiting for another robot (behind the
+    one in front, or in PASS for a p9 that the queueing robot stood in the way of). The others
+    queued for it, and each waited for another, none at the station, to the end of the run. A
+    robot that waits for another does not hold the station: the next one near it does."""
     robots = [robot("front", "tiago_base", 31.0, 22.0, math.pi / 2),
               robot("behind", "tiago_base", 31.0, 21.2, math.pi / 2)]
-    for behind_priority, holder in ((5, "front"), (8, "behind")):
-        tasks = [task("front", "pharmacy", 5), task("behind", "pharmacy", behind_priority)]
-        e = Engine(load_scenario(write_scenario(tmp_path, f"pharmacy_{behind_priority}", robots, tasks, stations=[])))
-        try:
-            e.step(0.05)
-            stage = e.traffic
-            rows = stage._poses().tolist()
-            own = stage._own_rank_by_name(rows)
-            if behind_priority == 5:
-                assert own("behind") < own("front")  # more path left: first in an encounter
-            got = stage._queues.holder("pharmacy", rows, own, {})
-            assert got is not None and got.name == holder
-            assert math.hypot(rows[got.index][0] - sx, rows[got.index][1] - sy) < 3.0
-        finally:
-            e.physics.close()
+    tasks = [task("front", "pharmacy", 5), task("behind", "pharmacy", 5)]
+    e = Engine(load_scenario(write_scenario(tmp_path, "pharmacy_pair", robots, tasks, stations=[])))
+    try:
+        e.step(0.05)
+        stage = e.traffic
+        rows = stage._poses().tolist()
+        own = stage._own_rank_by_name(rows)
+        assert own("behind") < own("front")  # more path left: first in an encounter
+        holder = stage._queues.holder("pharmacy", rows, own, {})
+        assert holder is not None and holder.name == "behind"
+        holder = stage._queues.holder("pharmacy", rows, own, {}, waiting={"behind"})
+        assert holder is not None and holder.name == "front"
+        assert stage._queues.holder("pharmacy", rows, own, {}, waiting={"behind", "front"}) is None
+    finally:
+        e.physics.close()
