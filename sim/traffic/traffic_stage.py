@@ -552,6 +552,8 @@ class TrafficStage:
         ask to move, so it has no wait of its own, and nothing found the pair (hospital soaks
         60221 #97 and 20261220 #35: a Ridgeback in the cross corridor yielded, found no way out,
         and the robot it yielded to waited for it to the end of the run)."""
+        if not self.yield_blocked:  # (nearly every tick: no copy)
+            return self.waits_for
         graph = dict(self.waits_for)
         for name in self.yield_blocked:
             gw = self.giving.get(name)

@@ -13,27 +13,35 @@ from sim.world.scenario import load_scenario
 from tests.sim.scenario_factory import robot, task, write_scenario
 
 
+def head_on_pair_stuck_in_yield(tmp_path) -> tuple[Engine, list]:
+    """Two Ridgebacks head-on in the south corridor, the p2 ("low") yielding to the p8 ("urgent")
+    with no refuge found (it stands in YIELD), both at rest; with the list its events go to."""
+    robots = [robot("urgent", "ridgeback", 20.0, 8.8, 0.0), robot("low", "ridgeback", 24.0, 8.8, math.pi)]
+    tasks = [task("urgent", "lab", 8), task("low", "ward_d", 2)]
+    e = Engine(load_scenario(write_scenario(tmp_path, "pair", robots, tasks, stations=[])))
+    e.step(0.05)
+    stage = e.traffic
+    emitted: list = []
+    stage._emit = emitted.append
+    rows = stage._poses().tolist()
+    stage._give_way("low", "urgent", e.sim_time_s, rows, stage._ranks(rows), (stage._keepout("urgent", "low", rows),),
+                    lambda _name: None)
+    stage.yield_blocked.add("low")  # it found no refuge
+    for r in stage.robots.values():  # both at rest
+        r.nav.hold()
+        r.nav.velocity = Velocity()
+    return e, emitted
+
+
 def test_a_pair_that_stands_waiting_for_each_other_is_a_deadlock_the_more_urgent_one_backs_out(tmp_path):
     """Two robots head-on in the south corridor, each waiting for the other, the less urgent one
     having found no refuge (it stands in YIELD). For a moment that is the YIELD doing its work;
     after PAIR_DEADLOCK_S standing so it is a deadlock: the more urgent robot backs out of the
     other's way (a deadlock event names it), and the other is released to drive on."""
-    robots = [robot("urgent", "ridgeback", 20.0, 8.8, 0.0), robot("low", "ridgeback", 24.0, 8.8, math.pi)]
-    tasks = [task("urgent", "lab", 8), task("low", "ward_d", 2)]
-    e = Engine(load_scenario(write_scenario(tmp_path, "pair", robots, tasks, stations=[])))
+    e, emitted = head_on_pair_stuck_in_yield(tmp_path)
     try:
-        e.step(0.05)
         stage = e.traffic
-        emitted = []
-        stage._emit = emitted.append
         rows = stage._poses().tolist()
-        ranks = stage._ranks(rows)
-        stage._give_way("low", "urgent", e.sim_time_s, rows, ranks, (stage._keepout("urgent", "low", rows),),
-                        lambda _name: None)
-        stage.yield_blocked.add("low")  # it found no refuge
-        for r in stage.robots.values():  # both at rest
-            r.nav.hold()
-            r.nav.velocity = Velocity()
         stage.waits_for = {"urgent": "low", "low": "urgent"}
         now = e.sim_time_s
         stage._resolve_deadlocks(now, rows, stage._ranks(rows), lambda _name: None)
@@ -53,21 +61,10 @@ def test_a_yield_with_no_way_out_that_the_other_waits_for_is_a_deadlock_after_a_
     yielding robot looks again every few seconds, so it is given STUCK_YIELD_DEADLOCK_S, then the
     more urgent robot backs out, the other is released, and it is not asked at once to make room
     for the robot backing out of its way (which undid the resolution in the same tick)."""
-    robots = [robot("urgent", "ridgeback", 20.0, 8.8, 0.0), robot("low", "ridgeback", 24.0, 8.8, math.pi)]
-    tasks = [task("urgent", "lab", 8), task("low", "ward_d", 2)]
-    e = Engine(load_scenario(write_scenario(tmp_path, "stuck_yield", robots, tasks, stations=[])))
+    e, emitted = head_on_pair_stuck_in_yield(tmp_path)
     try:
-        e.step(0.05)
         stage = e.traffic
-        emitted = []
-        stage._emit = emitted.append
         rows = stage._poses().tolist()
-        stage._give_way("low", "urgent", e.sim_time_s, rows, stage._ranks(rows),
-                        (stage._keepout("urgent", "low", rows),), lambda _name: None)
-        stage.yield_blocked.add("low")
-        for r in stage.robots.values():
-            r.nav.hold()
-            r.nav.velocity = Velocity()
         stage.waits_for = {"urgent": "low"}  # "low" asks for no floor
         now = e.sim_time_s
         stage._resolve_deadlocks(now, rows, stage._ranks(rows), lambda _name: None)
