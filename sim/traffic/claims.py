@@ -43,6 +43,9 @@ class ClaimRequest:
     path_xy: np.ndarray  # (K, 2) samples along the path ahead, CLAIM_SAMPLE_M apart, first at the robot [m]
     half_width_m: float  # half width of the swept corridor around the samples (footprint + margin) [m]
     committed_m: float  # the path it needs to stop: claimed before any precedence applies [m]
+    # a robot standing beside it that it steps away from along a way checked exactly: that one's
+    # body does not stop it either (the grid's cells cannot tell their outlines apart)
+    passes_beside: str | None = None
 
 
 @dataclass(frozen=True)
@@ -189,11 +192,14 @@ def _resolve(requests: Sequence[ClaimRequest], sample_cells: list[np.ndarray], m
     pre_blocked: dict[int, int] = {}
     # A robot's own body cells never stop it: two robots standing closer than their margins (their
     # grown bodies overlap) may each still drive away from the other, never into it.
+    index = {r.name: i for i, r in enumerate(requests)}
     for i, req in enumerate(requests):
         if len(sample_cells[i]):
-            mark[req.body_cells] = True
+            beside = index.get(req.passes_beside) if req.passes_beside is not None else None
+            cells = req.body_cells if beside is None else np.concatenate([req.body_cells, requests[beside].body_cells])
+            mark[cells] = True
             sample_cells[i] = np.where(mark[sample_cells[i]], -1, sample_cells[i])
-            mark[req.body_cells] = False
+            mark[cells] = False
     for i in order:  # bodies first, everyone: nobody may claim the floor another robot stands on
         cells = requests[i].body_cells
         taken = owner[cells]

@@ -36,8 +36,10 @@ def speed_cap_mps(r: SimRobot, free_m: float) -> float:
     return 0.0 if gap <= 0.0 else math.sqrt(2.0 * BRAKING_FRACTION * r.nav.model.max_decel_mps2 * gap)
 
 
-def claim_request(grid: ClaimGrid, r: SimRobot, pose: Sequence[float], rank: tuple[float, ...]) -> ClaimRequest:
-    """The robot's body, and its path ahead while it drives (or waits in PASS to drive on)."""
+def claim_request(grid: ClaimGrid, r: SimRobot, pose: Sequence[float], rank: tuple[float, ...],
+                  passes_beside: str | None = None) -> ClaimRequest:
+    """The robot's body, and its path ahead while it drives (or waits in PASS to drive on);
+    `passes_beside`: a robot it steps away from, whose body does not stop it."""
     x, y, yaw = pose[0], pose[1], pose[2]
     nav = r.nav
     path = np.zeros((0, 2))
@@ -63,7 +65,7 @@ def claim_request(grid: ClaimGrid, r: SimRobot, pose: Sequence[float], rank: tup
     if discs:
         cells = grid.cells_of_points(np.array(discs), fp.bounding_radius_m + CLAIM_MARGIN_M)
         body = np.unique(np.concatenate([body, cells[cells >= 0]]))
-    return ClaimRequest(r.name, rank, body, path, half + CLAIM_MARGIN_M, stop_m)
+    return ClaimRequest(r.name, rank, body, path, half + CLAIM_MARGIN_M, stop_m, passes_beside)
 
 
 def _turning(r: SimRobot) -> bool:

@@ -46,6 +46,7 @@ from sim.traffic.pull_over import PULL_OVER_REACH_M, PullOver, for_planner, pass
 from sim.traffic.refuge import REFUGE_FAILED_M, Keepout
 from sim.traffic.robot_claims import claim_request, speed_cap_mps
 from sim.traffic.station_queue import StationQueues
+from sim.traffic.step_apart import step_apart_route
 from sim.traffic.wait_for import chain, cycles
 from sim.traffic.way_out import KEEPOUT_QUANTUM_M, corridor_keepout, in_corridor, may_strafe, refuge_route
 
@@ -113,6 +114,7 @@ class TrafficStage:
         self._replanned_around: dict[tuple[str, str], float] = {}
         self._pair_stuck_since: dict[tuple[str, ...], float] = {}
         self._pair_resolved_s: dict[tuple[str, ...], float] = {}
+        self._stepping: dict[str, str] = {}  # robot stepping apart -> the one it steps away from
         # spots a robot failed at lately: (spot, until when, whether it stood there pulled over)
         self._failed_refuges: dict[str, list[tuple[tuple[float, float], float, bool]]] = {}
         self._now_s = 0.0
@@ -185,8 +187,8 @@ class TrafficStage:
             d = self._distances(poses)
             near = self._with_neighbours(d)
             self._block_turns(d, rows, ranks)
-        requests = [claim_request(self._claims, r, rows[r.index], ranks[r.name]) for r in self._order
-                    if r.index in near]
+        requests = [claim_request(self._claims, r, rows[r.index], ranks[r.name], self._stepping_from(r.name))
+                    for r in self._order if r.index in near]
         self.results = {r.name: ClaimResult(CLAIM_HORIZON_M, None, True) for r in self._order if r.index not in near}
         self.results.update(resolve_claims(self._claims, requests))
         wanting = {q.name for q in requests if len(q.path_xy) > 1}
@@ -525,6 +527,16 @@ class TrafficStage:
             if len(cycle) == 2:
                 # a head-on pair: the urgent one's wait makes the other give way (below), unless
                 # that one has found no way out and they stand there
+                jam = ("jam", *cycle)
+                if all(self.robots[n].nav.velocity.speed_mps <= AT_REST_MPS for n in cycle):
+                    stuck_pairs.add(jam)  # (timed while both stand: their give-ways come and go)
+                    since = self._pair_stuck_since.setdefault(jam, now_s)
+                    if self._jammed(cycle):
+                        if now_s - since >= PAIR_DEADLOCK_S and \
+                                now_s - self._pair_resolved_s.get(jam, -math.inf) >= PAIR_DEADLOCK_RETRY_S:
+                            self._pair_resolved_s[jam] = now_s
+                            self._step_apart(cycle, now_s, rows, ranks, on_decided)
+                        continue
                 if not self._pair_stands(cycle):
                     continue
                 stuck_pairs.add(key)
@@ -543,8 +555,38 @@ class TrafficStage:
             keepouts = tuple(self._keepout(n, loser, rows) for n in cycle if n != loser)
             ok = self._give_way(loser, waited, now_s, rows, ranks, keepouts, on_decided)
             self._emit(DeadlockEvent(now_s, key, loser, "backs out" if ok else "no refuge"))
+        self._release_holds_in_cycles(now_s, rows, on_decided, stuck_pairs)
         for key in [k for k in self._pair_stuck_since if k not in stuck_pairs]:
             del self._pair_stuck_since[key]
+
+    def _release_holds_in_cycles(self, now_s: float, rows: Rows, on_decided: Callable[[str], None],
+                                 stuck: set[tuple[str, ...]]) -> None:
+        """A robot standing aside for one that waits, through others, for it stands aside for
+        nobody who will come by: in a cycle of waits and such holds (three robots or more: a pair
+        is the `_release` rule's), the most urgent robot standing aside goes on after
+        PAIR_DEADLOCK_S (hospital soak 5150 #6: a p8 stood aside for a p6 that stood aside for a
+        p7 that waited for the p8, 60 s at a time)."""
+        holds = {n: gw.for_robot for n, gw in self.giving.items()
+                 if n not in self.waits_for and gw.action is not GiveWayAction.QUEUE
+                 and self.robots[n].nav.mode is NavMode.HOLD}
+        if not holds:
+            return
+        own = self._own_rank_by_name(rows)
+        for cycle in cycles({**self.waits_for, **holds}):
+            held = [n for n in cycle if n in holds]
+            if len(cycle) < 3 or not held:
+                continue
+            key = ("holds", *cycle)
+            stuck.add(key)
+            if now_s - self._pair_stuck_since.setdefault(key, now_s) < PAIR_DEADLOCK_S:
+                continue
+            name = min(held, key=own)
+            del self.giving[name]
+            self._pair_stuck_since.pop(key)
+            self._emit(DeadlockEvent(now_s, tuple(cycle), name, "goes on"))
+            if self.robots[name].machine.state == RobotState.YIELD:
+                self.robots[name].machine.clear()
+                on_decided(name)
 
     def _waits_and_stuck_yields(self) -> dict[str, str]:
         """The wait-for graph, where a robot that yields and found no way out also waits for the
@@ -571,6 +613,47 @@ class TrafficStage:
             if n in self.giving and n not in self.yield_blocked:
                 return False
         return True
+
+    def _jammed(self, pair: Sequence[str]) -> bool:
+        """Whether two robots that wait for each other, standing still, stand on their ways out
+        of each other's way, or one on its way out of the other's: neither way out is free."""
+        return any(n in self.giving and n not in self.yield_blocked for n in pair)
+
+    def _stepping_from(self, name: str) -> str | None:
+        """The robot `name` steps apart from, while it does (None: it does not)."""
+        partner = self._stepping.get(name)
+        if partner is None:
+            return None
+        r = self.robots[name]
+        if name not in self.giving or r.nav.mode is not NavMode.SIDESTEP or \
+                self.robots[partner].nav.velocity.speed_mps > AT_REST_MPS:
+            del self._stepping[name]  # stepped, or given up, or the other moves now
+            return None
+        return partner
+
+    def _step_apart(self, pair: Sequence[str], now_s: float, rows: Rows, ranks: Ranks,
+                    on_decided: Callable[[str], None]) -> None:
+        """A jammed pair: the less urgent robot takes one straight step away from the other
+        (`sim.traffic.step_apart`), giving way to it, and each can then take its way out."""
+        own = self._own_rank_by_name(rows)
+        winner, loser = sorted(pair, key=own)
+        rl, rw = self.robots[loser], self.robots[winner]
+        others = [(rows[o.index][0], rows[o.index][1], o.nav.footprint.bounding_radius_m)
+                  for o in self._order if o.name not in pair]
+        step = step_apart_route(self._grid, rl, rows[rl.index], rw, rows[rw.index], others)
+        if step is None:
+            self._emit(DeadlockEvent(now_s, tuple(pair), loser, "no room to step"))
+            return
+        if loser not in self.giving:
+            self._give_way(loser, winner, now_s, rows, ranks, (self._keepout(winner, loser, rows),), on_decided)
+        gl = self.giving.get(loser)
+        if gl is None:
+            return
+        gl.stuck_since_s = None
+        self.yield_blocked.discard(loser)
+        rl.nav.start_route(step, strafe=may_strafe(self._grid, rl, rows[rl.index], step))
+        self._stepping[loser] = winner
+        self._emit(DeadlockEvent(now_s, tuple(pair), loser, "steps apart"))
 
     def _back_out_for_the_less_urgent(self, pair: Sequence[str], now_s: float, rows: Rows, ranks: Ranks,
                                       on_decided: Callable[[str], None]) -> None:
@@ -677,6 +760,10 @@ class TrafficStage:
                              and gw.for_robot not in self.giving  # (an idle robot making way still moves,
                              and other.nav.mode is NavMode.HOLD):  # and so does one going home)
             return True
+        back = self.giving.get(gw.for_robot)
+        if back is not None and back.for_robot == name and back.since_s <= gw.since_s and \
+                other.nav.mode is not NavMode.SIDESTEP:
+            return True  # it made room for the other's way out of its own way, which is over
         r = self.robots[name]
         if r.nav.mode is NavMode.SIDESTEP:
             return False  # still on its way out

@@ -93,3 +93,17 @@ def test_distances_to_polyline_agree_with_the_one_point_form() -> None:
         many = distances_to_polyline(xs, ys, poly)
         one = [distance_to_polyline(x, y, poly) for x, y in zip(xs, ys, strict=True)]
         assert np.allclose(many, one, rtol=0, atol=1e-12) or (len(poly) == 0 and np.isinf(many).all())
+
+
+def test_a_robot_stepping_apart_is_not_stopped_by_the_body_beside_it_only():
+    """Two robots abreast closer than the grid tells apart: the body beside a robot cuts short a
+    claim along its side, unless it steps away from that very robot (`passes_beside`, checked
+    exactly by the step); any other robot's body still stops it."""
+    def mover(beside: str | None) -> ClaimRequest:
+        path = resample_path(np.array([[5.0, 5.0], [8.0, 5.0]]))
+        return ClaimRequest("mover", (1.0,), GRID.body_cells(TIAGO, 5.0, 5.0, 0.0), path, 0.27 + 0.06, 0.2, beside)
+    beside = ClaimRequest("beside", (0.0,), GRID.body_cells(TIAGO, 5.3, 5.62, 0.0), np.zeros((0, 2)), 0.33, 0.2)
+    ahead = ClaimRequest("ahead", (2.0,), GRID.body_cells(TIAGO, 7.5, 5.0, 0.0), np.zeros((0, 2)), 0.33, 0.2)
+    assert resolve_claims(GRID, [mover(None), beside])["mover"].blocked_by == "beside"
+    assert resolve_claims(GRID, [mover("beside"), beside])["mover"].complete
+    assert resolve_claims(GRID, [mover("beside"), beside, ahead])["mover"].blocked_by == "ahead"

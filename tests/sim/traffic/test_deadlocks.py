@@ -86,3 +86,88 @@ def test_a_yield_with_no_way_out_that_the_other_waits_for_is_a_deadlock_after_a_
         assert "low" not in stage.giving
     finally:
         e.physics.close()
+
+
+def test_two_ridgebacks_jammed_side_by_side_part_with_one_straight_step(tmp_path):
+    """From hospital soak 5150 #50: an idle Ridgeback and a p8 one stand side by side in the
+    south corridor, heading opposite ways, 1.03 m apart: each inside the other's turning circle,
+    so neither may turn, and the 0.24 m between them is finer than the claim grid tells, so
+    neither may claim its way out. The idle one makes way, the p8 is asked to make it room, and
+    (before this rule) the pair stood so to the end of the run. Now, standing so for
+    PAIR_DEADLOCK_S, the less urgent one takes one straight step away from the other, and the p8
+    delivers; the two never touch."""
+    robots = [robot("urgent", "ridgeback", 20.55, 9.27, 3.11), robot("idle", "ridgeback", 20.70, 8.24, -0.04)]
+    e = Engine(load_scenario(write_scenario(tmp_path, "jam", robots, [task("urgent", "reception", 8)], stations=[])))
+    try:
+        while not e.finished and e.sim_time_s < 60.0:
+            e.step(0.5)
+        assert e.finished, "the p8 never got out of the jam"
+        (t,) = e.all_tasks()
+        assert t.status.value == "completed"
+        steps = [x for x in e.events_log if x.get("event") == "deadlock"]
+        assert steps and steps[0]["robot"] == "idle" and steps[0]["resolution"] == "steps apart"
+        assert e.metrics.robot_robot_collisions == 0 and e.metrics.robot_wall_collisions == 0
+    finally:
+        e.physics.close()
+
+
+def test_a_robot_standing_aside_in_a_cycle_of_waits_and_holds_goes_on(tmp_path):
+    """From hospital soak 5150 #6: a p8 stood aside for a p6, the p6 stood aside for a p7, and the
+    p7 waited for the p8. Nobody in that ring will come by the robots standing aside; it is a
+    deadlock the wait-for graph alone does not show. After PAIR_DEADLOCK_S the most urgent robot
+    standing aside (the p8) goes on: its YIELD ends and a deadlock event names it."""
+    robots = [robot("p8", "tiago_base", 14.0, 19.25), robot("p6", "tiago_base", 20.0, 19.25),
+              robot("p7", "tiago_base", 26.0, 19.25)]
+    tasks = [task("p8", "north_east_end", 8), task("p6", "north_west_end", 6), task("p7", "north_west_end", 7)]
+    e = Engine(load_scenario(write_scenario(tmp_path, "ring", robots, tasks)))
+    try:
+        e.step(0.05)
+        stage = e.traffic
+        emitted: list = []
+        stage._emit = emitted.append
+        rows = stage._poses().tolist()
+        for b, a in (("p8", "p6"), ("p6", "p7")):
+            stage._give_way(b, a, e.sim_time_s, rows, stage._ranks(rows), (stage._keepout(a, b, rows),),
+                            lambda _name: None)
+        for r in stage.robots.values():
+            r.nav.hold()
+            r.nav.velocity = Velocity()
+        stage.waits_for = {"p7": "p8"}
+        now = e.sim_time_s
+        stage._resolve_deadlocks(now, rows, stage._ranks(rows), lambda _name: None)
+        assert emitted == [] and "p8" in stage.giving  # not yet
+        later = now + PAIR_DEADLOCK_S + 0.1
+        stage._resolve_deadlocks(later, rows, stage._ranks(rows), lambda _name: None)
+        assert emitted == [DeadlockEvent(later, ("p6", "p7", "p8"), "p8", "goes on")]
+        assert "p8" not in stage.giving and stage.robots["p8"].machine.state.name == "NAVIGATE_TO_GOAL"
+        assert stage.giving["p6"].for_robot == "p7"  # the less urgent one still stands aside
+    finally:
+        e.physics.close()
+
+
+def test_a_robot_that_made_room_for_another_s_way_out_of_its_own_way_goes_on_once_that_is_out(tmp_path):
+    """From hospital soak 5150 #6: a p6 yielding to a p8 was blocked on its way out by the p8, so
+    the p8 was asked to make it room (priority inheritance) and yielded to the p6 in turn. Each
+    then stood aside for the other, so for nobody who moves, for a whole minute. Once the p6 has
+    stopped moving out, the p8's give-way (the later one) ends, and the p6's stays."""
+    robots = [robot("p8", "tiago_base", 14.0, 19.25), robot("p6", "tiago_base", 14.6, 19.25, math.pi)]
+    tasks = [task("p8", "north_east_end", 8), task("p6", "north_west_end", 6)]
+    e = Engine(load_scenario(write_scenario(tmp_path, "mutual", robots, tasks)))
+    try:
+        e.step(0.05)
+        stage = e.traffic
+        rows = stage._poses().tolist()
+        now = e.sim_time_s
+        stage._give_way("p6", "p8", now, rows, stage._ranks(rows), (stage._keepout("p8", "p6", rows),),
+                        lambda _name: None)
+        stage._give_way("p8", "p6", now + 1.0, rows, stage._ranks(rows), (stage._keepout("p6", "p8", rows),),
+                        lambda _name: None)
+        for r in stage.robots.values():
+            r.nav.hold()
+            r.nav.velocity = Velocity()
+        stage.waits_for = {}
+        stage._release(now + 2.0, rows, lambda _name: None)
+        assert "p8" not in stage.giving and stage.robots["p8"].machine.state.name == "NAVIGATE_TO_GOAL"
+        assert stage.giving["p6"].for_robot == "p8"
+    finally:
+        e.physics.close()

@@ -1,0 +1,57 @@
+"""One straight step that parts two robots jammed inside each other's turning circles."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from sim.engine.engine import Engine
+from sim.traffic.step_apart import STEP_CLEAR_M, STEP_GAP_M, _gap_along_m, _outline, step_apart_route
+from sim.world.scenario import load_scenario
+from tests.sim.scenario_factory import robot, write_scenario
+
+
+@pytest.fixture
+def side_by_side(tmp_path):
+    """Two Ridgebacks abreast in the 2.6 m south corridor, heading opposite ways (soak 5150 #50)."""
+    robots = [robot("a", "ridgeback", 20.55, 9.27, 3.11), robot("b", "ridgeback", 20.70, 8.24, -0.04)]
+    e = Engine(load_scenario(write_scenario(tmp_path, "abreast", robots, [], stations=[])))
+    yield e
+    e.physics.close()
+
+
+def test_the_step_parts_the_turning_circles_and_keeps_clear_of_the_other_all_along(side_by_side):
+    e = side_by_side
+    ra, rb = e.traffic.robots["a"], e.traffic.robots["b"]
+    pa, pb = e.physics.pose("a"), e.physics.pose("b")
+    step = step_apart_route(e.traffic._grid, rb, pb, ra, pa, [])
+    assert step is not None and step.shape == (2, 2)
+    assert np.allclose(step[0], pb[:2])
+    parted = rb.nav.footprint.bounding_radius_m + ra.nav.footprint.bounding_radius_m + STEP_CLEAR_M
+    assert math.hypot(step[1][0] - pa[0], step[1][1] - pa[1]) >= parted
+    # the corridor leaves no room across it: the step runs along it, past the other's side
+    assert abs(step[1][1] - pb[1]) < 0.2
+    gap = _gap_along_m(rb.nav.footprint, pb[2], _outline(rb.nav.footprint, pb[2]), ra.nav.footprint, pa,
+                       _outline(ra.nav.footprint, pa[2]) + np.array(pa[:2]), tuple(step[0]), tuple(step[1]))
+    assert gap >= STEP_GAP_M
+
+
+def test_no_step_towards_a_third_robot_close_by(side_by_side):
+    """With a third robot just ahead along the corridor, the step goes the other way."""
+    e = side_by_side
+    ra, rb = e.traffic.robots["a"], e.traffic.robots["b"]
+    pa, pb = e.physics.pose("a"), e.physics.pose("b")
+    ahead = (pb[0] + 1.4, pb[1], rb.nav.footprint.bounding_radius_m)
+    step = step_apart_route(e.traffic._grid, rb, pb, ra, pa, [ahead])
+    assert step is not None and step[1][0] < pb[0]
+
+
+def test_boxed_in_there_is_no_step(side_by_side):
+    """Third robots close on both sides along the corridor: no step fits (None)."""
+    e = side_by_side
+    ra, rb = e.traffic.robots["a"], e.traffic.robots["b"]
+    pa, pb = e.physics.pose("a"), e.physics.pose("b")
+    r = rb.nav.footprint.bounding_radius_m
+    assert step_apart_route(e.traffic._grid, rb, pb, ra, pa, [(pb[0] + 1.3, pb[1], r), (pb[0] - 1.3, pb[1], r)]) is None
