@@ -38,6 +38,7 @@ from sim.traffic.claims import (
     ClaimResult,
     resolve_claims,
 )
+from sim.traffic.deadlock_watch import DeadlockKind, DeadlockWatch, RobotView
 from sim.traffic.explain import waiting_reason
 from sim.traffic.following import follows
 from sim.traffic.geometry import Rows, distance_to_polyline
@@ -47,7 +48,7 @@ from sim.traffic.refuge import REFUGE_FAILED_M, Keepout
 from sim.traffic.robot_claims import claim_request, speed_cap_mps
 from sim.traffic.station_queue import StationQueues
 from sim.traffic.step_apart import step_apart_route
-from sim.traffic.wait_for import chain, cycles
+from sim.traffic.wait_for import chain
 from sim.traffic.way_out import KEEPOUT_QUANTUM_M, corridor_keepout, in_corridor, may_strafe, refuge_route
 
 log = logging.getLogger(__name__)
@@ -58,12 +59,6 @@ Ranks = dict[str, tuple[float, ...]]  # precedence by robot: the smallest claims
 WAIT_FREE_M = 0.35  # a robot that may drive less than this along its path is waiting [m]
 GIVE_WAY_TIMEOUT_S = 60.0  # a robot gives way at most this long, then tries again
 GIVE_WAY_STUCK_S = 2.0  # a robot whose way out is blocked this long looks for another
-# Two robots waiting for each other this long, the less urgent one not on its way out, are a deadlock [s]
-PAIR_DEADLOCK_S = 3.0
-PAIR_DEADLOCK_RETRY_S = 10.0  # ... resolved by the more urgent one backing out, at most this often
-# ... and this long where the less urgent one yields to the other and found no way out (it retries
-# every YIELD_RETRY_S, and the robots round it make it room first) [s]
-STUCK_YIELD_DEADLOCK_S = 10.0
 FAILED_REFUGE_MEMORY_S = 30.0  # ... and does not try that one again for this long
 YIELD_RETRY_S = 2.0  # a robot that found no refuge looks again this often
 HELD_BY_ROBOT_S = 1.0  # a robot held at rest by another beside it this long waits for that one [s]
@@ -112,8 +107,7 @@ class TrafficStage:
         self.results: dict[str, ClaimResult] = {}
         self.yield_blocked: set[str] = set()
         self._replanned_around: dict[tuple[str, str], float] = {}
-        self._pair_stuck_since: dict[tuple[str, ...], float] = {}
-        self._pair_resolved_s: dict[tuple[str, ...], float] = {}
+        self._deadlocks = DeadlockWatch()
         self._stepping: dict[str, str] = {}  # robot stepping apart -> the one it steps away from
         # spots a robot failed at lately: (spot, until when, whether it stood there pulled over)
         self._failed_refuges: dict[str, list[tuple[tuple[float, float], float, bool]]] = {}
@@ -519,74 +513,49 @@ class TrafficStage:
 
     # ---- deadlocks -------------------------------------------------------------------------------
     def _resolve_deadlocks(self, now_s: float, rows: Rows, ranks: Ranks, on_decided: Callable[[str], None]) -> None:
-        stuck_pairs: set[tuple[str, ...]] = set()
-        for cycle in cycles(self._waits_and_stuck_yields()):
-            if len(cycle) < 2:
-                continue
-            key = tuple(cycle)
-            if len(cycle) == 2:
-                # a head-on pair: the urgent one's wait makes the other give way (below), unless
-                # that one has found no way out and they stand there
-                jam = ("jam", *cycle)
-                if all(self.robots[n].nav.velocity.speed_mps <= AT_REST_MPS for n in cycle):
-                    stuck_pairs.add(jam)  # (timed while both stand: their give-ways come and go)
-                    since = self._pair_stuck_since.setdefault(jam, now_s)
-                    if self._jammed(cycle):
-                        if now_s - since >= PAIR_DEADLOCK_S and \
-                                now_s - self._pair_resolved_s.get(jam, -math.inf) >= PAIR_DEADLOCK_RETRY_S:
-                            self._pair_resolved_s[jam] = now_s
-                            self._step_apart(cycle, now_s, rows, ranks, on_decided)
-                        continue
-                if not self._pair_stands(cycle):
-                    continue
-                stuck_pairs.add(key)
-                since = self._pair_stuck_since.setdefault(key, now_s)
-                patience = PAIR_DEADLOCK_S if all(n in self.waits_for for n in cycle) else STUCK_YIELD_DEADLOCK_S
-                if now_s - since < patience or \
-                        now_s - self._pair_resolved_s.get(key, -math.inf) < PAIR_DEADLOCK_RETRY_S:
-                    continue
-                self._pair_resolved_s[key] = now_s
-                self._back_out_for_the_less_urgent(cycle, now_s, rows, ranks, on_decided)
-                continue
-            if any(n in self.giving for n in cycle):
-                continue
-            loser = max(cycle, key=lambda n: ranks[n])  # the least urgent
-            waited = self.waits_for[loser]
-            keepouts = tuple(self._keepout(n, loser, rows) for n in cycle if n != loser)
-            ok = self._give_way(loser, waited, now_s, rows, ranks, keepouts, on_decided)
-            self._emit(DeadlockEvent(now_s, key, loser, "backs out" if ok else "no refuge"))
-        self._release_holds_in_cycles(now_s, rows, on_decided, stuck_pairs)
-        for key in [k for k in self._pair_stuck_since if k not in stuck_pairs]:
-            del self._pair_stuck_since[key]
-
-    def _release_holds_in_cycles(self, now_s: float, rows: Rows, on_decided: Callable[[str], None],
-                                 stuck: set[tuple[str, ...]]) -> None:
-        """A robot standing aside for one that waits, through others, for it stands aside for
-        nobody who will come by: in a cycle of waits and such holds (three robots or more: a pair
-        is the `_release` rule's), the most urgent robot standing aside goes on after
-        PAIR_DEADLOCK_S (hospital soak 5150 #6: a p8 stood aside for a p6 that stood aside for a
-        p7 that waited for the p8, 60 s at a time)."""
+        """Resolve the deadlocks the watch finds (`sim.traffic.deadlock_watch`): first among the
+        waits, then in rings of waits and robots standing aside."""
+        watch = self._deadlocks
+        for d in watch.in_waits(self._waits_and_stuck_yields(), self.waits_for, self._view, now_s):
+            if d.kind is DeadlockKind.STEP_APART:
+                self._step_apart(d.robots, now_s, rows, ranks, on_decided)
+            elif d.kind is DeadlockKind.BACK_OUT:
+                self._back_out_for_the_less_urgent(d.robots, now_s, rows, ranks, on_decided)
+            else:
+                self._least_urgent_backs_out(d.robots, now_s, rows, ranks, on_decided)
         holds = {n: gw.for_robot for n, gw in self.giving.items()
                  if n not in self.waits_for and gw.action is not GiveWayAction.QUEUE
                  and self.robots[n].nav.mode is NavMode.HOLD}
-        if not holds:
-            return
-        own = self._own_rank_by_name(rows)
-        for cycle in cycles({**self.waits_for, **holds}):
-            held = [n for n in cycle if n in holds]
-            if len(cycle) < 3 or not held:
-                continue
-            key = ("holds", *cycle)
-            stuck.add(key)
-            if now_s - self._pair_stuck_since.setdefault(key, now_s) < PAIR_DEADLOCK_S:
-                continue
-            name = min(held, key=own)
-            del self.giving[name]
-            self._pair_stuck_since.pop(key)
-            self._emit(DeadlockEvent(now_s, tuple(cycle), name, "goes on"))
-            if self.robots[name].machine.state == RobotState.YIELD:
-                self.robots[name].machine.clear()
-                on_decided(name)
+        for d in watch.in_holds(self.waits_for, holds, now_s):
+            self._most_urgent_aside_goes_on(d.robots, holds, now_s, rows, on_decided)
+        watch.end_tick(now_s)
+
+    def _view(self, name: str) -> RobotView:
+        """The robot as the deadlock watch sees it."""
+        r = self.robots[name]
+        return RobotView(at_rest=r.nav.velocity.speed_mps <= AT_REST_MPS, giving_way=name in self.giving,
+                         yield_blocked=name in self.yield_blocked)
+
+    def _least_urgent_backs_out(self, cycle: Sequence[str], now_s: float, rows: Rows, ranks: Ranks,
+                                on_decided: Callable[[str], None]) -> None:
+        loser = max(cycle, key=lambda n: ranks[n])
+        waited = self.waits_for[loser]
+        keepouts = tuple(self._keepout(n, loser, rows) for n in cycle if n != loser)
+        ok = self._give_way(loser, waited, now_s, rows, ranks, keepouts, on_decided)
+        self._emit(DeadlockEvent(now_s, tuple(cycle), loser, "backs out" if ok else "no refuge"))
+
+    def _most_urgent_aside_goes_on(self, cycle: Sequence[str], holds: dict[str, str], now_s: float, rows: Rows,
+                                   on_decided: Callable[[str], None]) -> None:
+        """A robot standing aside for one that waits, through others, for it stands aside for
+        nobody who will come by: the most urgent one standing aside in the ring goes on (hospital
+        soak 5150 #6: a p8 stood aside for a p6 that stood aside for a p7 that waited for the p8,
+        60 s at a time)."""
+        name = min((n for n in cycle if n in holds), key=self._own_rank_by_name(rows))
+        del self.giving[name]
+        self._emit(DeadlockEvent(now_s, tuple(cycle), name, "goes on"))
+        if self.robots[name].machine.state == RobotState.YIELD:
+            self.robots[name].machine.clear()
+            on_decided(name)
 
     def _waits_and_stuck_yields(self) -> dict[str, str]:
         """The wait-for graph, where a robot that yields and found no way out also waits for the
@@ -602,22 +571,6 @@ class TrafficStage:
             if gw is not None and name not in graph and self.waits_for.get(gw.for_robot) == name:
                 graph[name] = gw.for_robot
         return graph
-
-    def _pair_stands(self, pair: Sequence[str]) -> bool:
-        """Whether two robots waiting for each other both stand still and neither is on its way out
-        of the other's way (one found no refuge, or, idle, no spot to make way to)."""
-        for n in pair:
-            r = self.robots[n]
-            if r.nav.velocity.speed_mps > AT_REST_MPS:
-                return False
-            if n in self.giving and n not in self.yield_blocked:
-                return False
-        return True
-
-    def _jammed(self, pair: Sequence[str]) -> bool:
-        """Whether two robots that wait for each other, standing still, stand on their ways out
-        of each other's way, or one on its way out of the other's: neither way out is free."""
-        return any(n in self.giving and n not in self.yield_blocked for n in pair)
 
     def _stepping_from(self, name: str) -> str | None:
         """The robot `name` steps apart from, while it does (None: it does not)."""
@@ -841,3 +794,4 @@ class TrafficStage:
             if distance_to_polyline(ox, oy, path) < radius + reach_m:
                 out.append((ox, oy, radius))
         return out
+

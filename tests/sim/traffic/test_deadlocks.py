@@ -7,8 +7,8 @@ import math
 from sim.contract.events import DeadlockEvent
 from sim.engine.engine import Engine
 from sim.motion.navigation import NavMode, Velocity
+from sim.traffic.deadlock_watch import PAIR_DEADLOCK_S, STUCK_YIELD_DEADLOCK_S
 from sim.traffic.giving_way import GiveWayAction
-from sim.traffic.traffic_stage import PAIR_DEADLOCK_S, STUCK_YIELD_DEADLOCK_S
 from sim.world.scenario import load_scenario
 from tests.sim.scenario_factory import robot, task, write_scenario
 
