@@ -30,23 +30,10 @@ CARRY_MIN_SPEED_MPS = 0.1
 TURNING_RADPS = 0.02
 
 
-def speed_cap_mps(r: SimRobot, free_m: float, pose: Sequence[float]) -> float:
-    """The speed from which the robot can still stop within the `free_m` its claim reaches: its
-    centre may go that far, its front not beyond the claim's last disc (`front_overhang_m`)."""
-    gap = free_m - front_overhang_m(r, pose) - STOP_GAP_M
+def speed_cap_mps(r: SimRobot, free_m: float) -> float:
+    """The speed from which the robot can still stop within the `free_m` its claim reaches."""
+    gap = free_m - STOP_GAP_M
     return 0.0 if gap <= 0.0 else math.sqrt(2.0 * BRAKING_FRACTION * r.nav.model.max_decel_mps2 * gap)
-
-
-def front_overhang_m(r: SimRobot, pose: Sequence[float]) -> float:
-    """How far a rectangle's front reaches past the disc its claim ends with, at its heading of
-    motion: the discs are as wide as it is across, and it is longer than it is wide (hospital
-    soak 5150 #98: two Ridgebacks head-on braked to a stop each at the end of its claim, and
-    their fronts, 0.085 m past it, touched) [m]."""
-    fp = r.nav.footprint
-    if fp.is_circle:
-        return 0.0
-    across, ahead = fp.extent(r.nav.motion_yaw((pose[0], pose[1], pose[2])) - pose[2])
-    return max(0.0, ahead - max(fp.half_width_m, across))
 
 
 def claim_request(grid: ClaimGrid, r: SimRobot, pose: Sequence[float], rank: tuple[float, ...],

@@ -196,7 +196,7 @@ class TrafficStage:
                           if self.results[n].free_m < WAIT_FREE_M or self.robots[n].nav.velocity.speed_mps < 0.05}
         for r in self._order:
             res = self.results[r.name]
-            r.nav.traffic_cap_mps = None if res.complete else speed_cap_mps(r, res.free_m, rows[r.index])
+            r.nav.traffic_cap_mps = None if res.complete else speed_cap_mps(r, res.free_m)
         self._release(now_s, rows, on_decided)
         ranks = self._ranks(rows)  # releases change ranks
         self._resolve_deadlocks(now_s, rows, ranks, on_decided)
