@@ -158,7 +158,9 @@ class DeadlockEvent:
     t_s: float
     robots: tuple[str, ...]
     resolved_by: str
-    resolution: str  # "backs out", or "no refuge" when it found nowhere to go
+    # "backs out" ("no refuge": it found nowhere to go), "steps apart" ("has no room to step apart"),
+    # or "goes on" (it stood aside in a ring of robots waiting for each other)
+    resolution: str
 
     @property
     def robot(self) -> str:

@@ -595,7 +595,7 @@ class TrafficStage:
                   for o in self._order if o.name not in pair]
         step = step_apart_route(self._grid, rl, rows[rl.index], rw, rows[rw.index], others)
         if step is None:
-            self._emit(DeadlockEvent(now_s, tuple(pair), loser, "no room to step"))
+            self._emit(DeadlockEvent(now_s, tuple(pair), loser, "has no room to step apart"))
             return
         if loser not in self.giving:
             self._give_way(loser, winner, now_s, rows, ranks, (self._keepout(winner, loser, rows),), on_decided)
@@ -794,4 +794,3 @@ class TrafficStage:
             if distance_to_polyline(ox, oy, path) < radius + reach_m:
                 out.append((ox, oy, radius))
         return out
-
