@@ -23,7 +23,8 @@ from sim.traffic.refuge import StrafingRect
 STEP_LENGTHS_M = (0.3, 0.5, 0.8, 1.1)  # the straight steps tried, shortest first [m]
 STEP_DIRECTIONS = 16  # headings tried, evenly round the circle
 STEP_MIN_GAIN_M = 0.1  # a step must take the robot at least this much farther from the other [m]
-STEP_GAP_M = 0.1  # ... keep its outline this far off the other's all along, and its bounding
+STEP_GAP_M = 0.1  # ... keep its outline this far off the other's all along (or as far as at its start, if
+# nearer), and its bounding
 # circle this far off any third robot's (the claims keep it off those as it drives) [m]
 STEP_CLEAR_M = 0.15  # the pair counts as parted this much beyond their turning circles [m]
 
@@ -46,6 +47,9 @@ def step_apart_route(grid: OccupancyGrid, rb: SimRobot, pose_b: Sequence[float],
         headings = [2.0 * math.pi * k / STEP_DIRECTIONS for k in range(STEP_DIRECTIONS)]
     mine = _outline(fp, yaw)
     theirs = _outline(fa, ayaw) + np.array([ax, ay])
+    # pairs already closer than STEP_GAP_M (claims let robots stand closer than their margins) may
+    # step if the gap never shrinks: at least as wide all along as where the step starts
+    need_m = min(STEP_GAP_M, _gap_along_m(fp, yaw, mine, fa, (ax, ay, ayaw), theirs, (bx, by), (bx, by)))
     best: tuple[float, float, float] | None = None  # (-distance after, x, y) of the farthest step
     for length in STEP_LENGTHS_M:
         for h in headings:
@@ -56,7 +60,7 @@ def step_apart_route(grid: OccupancyGrid, rb: SimRobot, pose_b: Sequence[float],
             if any(math.hypot(x - ox, y - oy) < radius + orr + STEP_GAP_M and
                    math.hypot(x - ox, y - oy) < math.hypot(bx - ox, by - oy) for ox, oy, orr in others):
                 continue  # towards a third robot it is already near
-            if _gap_along_m(fp, yaw, mine, fa, (ax, ay, ayaw), theirs, (bx, by), (x, y)) < STEP_GAP_M:
+            if _gap_along_m(fp, yaw, mine, fa, (ax, ay, ayaw), theirs, (bx, by), (x, y)) < need_m - 1e-9:
                 continue
             if d >= parted_m:
                 return np.array([[bx, by], [x, y]])

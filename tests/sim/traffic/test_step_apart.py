@@ -55,3 +55,41 @@ def test_boxed_in_there_is_no_step(side_by_side):
     pa, pb = e.physics.pose("a"), e.physics.pose("b")
     r = rb.nav.footprint.bounding_radius_m
     assert step_apart_route(e.traffic._grid, rb, pb, ra, pa, [(pb[0] + 1.3, pb[1], r), (pb[0] - 1.3, pb[1], r)]) is None
+
+
+def test_a_round_robot_steps_straight_away_and_keeps_clear_of_a_rectangle(tmp_path):
+    """A TIAGo jammed beside a Ridgeback (round: it may turn anywhere, so any heading will do):
+    its step parts their turning circles and keeps 0.1 m off the Ridgeback's outline all along."""
+    robots = [robot("rb", "ridgeback", 20.5, 9.2, 0.0), robot("ti", "tiago_base", 20.6, 8.3, 0.0)]
+    e = Engine(load_scenario(write_scenario(tmp_path, "mixed", robots, [], stations=[])))
+    try:
+        rb, ti = e.traffic.robots["rb"], e.traffic.robots["ti"]
+        prb, pti = e.physics.pose("rb"), e.physics.pose("ti")
+        step = step_apart_route(e.traffic._grid, ti, pti, rb, prb, [])
+        assert step is not None
+        parted = ti.nav.footprint.bounding_radius_m + rb.nav.footprint.bounding_radius_m + STEP_CLEAR_M
+        assert math.hypot(step[1][0] - prb[0], step[1][1] - prb[1]) >= parted
+        gap = _gap_along_m(ti.nav.footprint, pti[2], _outline(ti.nav.footprint, pti[2]), rb.nav.footprint, prb,
+                           _outline(rb.nav.footprint, prb[2]) + np.array(prb[:2]), tuple(step[0]), tuple(step[1]))
+        assert gap >= STEP_GAP_M
+    finally:
+        e.physics.close()
+
+
+def test_closer_than_the_gap_beside_the_other_the_step_does_not_run_along_its_side(tmp_path):
+    """Two Ridgebacks abreast 0.05 m apart (claims let robots stand closer than their margins): a
+    step along the other's side, or towards it, would not widen that 0.05 m; the step leads away
+    from it, and the gap never shrinks on the way (a first version asked for STEP_GAP_M all along,
+    start included, and so found no step for such a pair at all)."""
+    robots = [robot("a", "ridgeback", 20.0, 19.9, 0.0), robot("b", "ridgeback", 20.0, 19.06, 0.0)]
+    e = Engine(load_scenario(write_scenario(tmp_path, "tight", robots, [], stations=[])))
+    try:
+        ra, rb = e.traffic.robots["a"], e.traffic.robots["b"]
+        pa, pb = e.physics.pose("a"), e.physics.pose("b")
+        step = step_apart_route(e.traffic._grid, rb, pb, ra, pa, [])
+        assert step is not None and step[1][1] < pb[1] - 0.1
+        gap = _gap_along_m(rb.nav.footprint, pb[2], _outline(rb.nav.footprint, pb[2]), ra.nav.footprint, pa,
+                           _outline(ra.nav.footprint, pa[2]) + np.array(pa[:2]), tuple(step[0]), tuple(step[1]))
+        assert gap == pytest.approx(0.05, abs=1e-6)  # the gap where it starts: it only widens
+    finally:
+        e.physics.close()
