@@ -192,7 +192,7 @@ def _resolve(requests: Sequence[ClaimRequest], sample_cells: list[np.ndarray], m
     pre_blocked: dict[int, int] = {}
     # A robot's own body cells never stop it: two robots standing closer than their margins (their
     # grown bodies overlap) may each still drive away from the other, never into it.
-    index = {r.name: i for i, r in enumerate(requests)}
+    index = {r.name: i for i, r in enumerate(requests)} if any(r.passes_beside for r in requests) else {}
     for i, req in enumerate(requests):
         if len(sample_cells[i]):
             beside = index.get(req.passes_beside) if req.passes_beside is not None else None

@@ -97,14 +97,13 @@ class DeadlockWatch:
                 if not any(v.giving_way for v in robots):
                     found.append(Deadlock(DeadlockKind.CYCLE, key))
                 continue
-            if all(v.at_rest for v in robots):
-                jam = ("jam", *cycle)
-                lasted = self._lasted(jam, now_s)  # (timed while both stand: their give-ways come and go)
-                if any(v.giving_way and not v.yield_blocked for v in robots):
-                    if lasted >= PAIR_DEADLOCK_S and self._may_resolve(jam, now_s):
-                        found.append(Deadlock(DeadlockKind.STEP_APART, key))
-                    continue
-            else:
+            if not all(v.at_rest for v in robots):
+                continue
+            jam = ("jam", *cycle)
+            lasted = self._lasted(jam, now_s)  # (timed while both stand: their give-ways come and go)
+            if any(v.giving_way and not v.yield_blocked for v in robots):
+                if lasted >= PAIR_DEADLOCK_S and self._may_resolve(jam, now_s):
+                    found.append(Deadlock(DeadlockKind.STEP_APART, key))
                 continue
             patience = PAIR_DEADLOCK_S if all(n in waits_for for n in cycle) else STUCK_YIELD_DEADLOCK_S
             if self._lasted(key, now_s) >= patience and self._may_resolve(key, now_s):

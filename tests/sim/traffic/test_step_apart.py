@@ -13,6 +13,14 @@ from sim.world.scenario import load_scenario
 from tests.sim.scenario_factory import robot, write_scenario
 
 
+def outline_gap_m(e: Engine, mover: str, other: str, step: np.ndarray) -> float:
+    """The smallest gap between the two robots' outlines while `mover` takes `step` [m]."""
+    fm, fo = e.traffic.robots[mover].nav.footprint, e.traffic.robots[other].nav.footprint
+    pm, po = e.physics.pose(mover), e.physics.pose(other)
+    return _gap_along_m(fm, pm[2], _outline(fm, pm[2]), fo, po, _outline(fo, po[2]) + np.array(po[:2]),
+                        tuple(step[0]), tuple(step[1]))
+
+
 @pytest.fixture
 def side_by_side(tmp_path):
     """Two Ridgebacks abreast in the 2.6 m south corridor, heading opposite ways (soak 5150 #50)."""
@@ -33,9 +41,7 @@ def test_the_step_parts_the_turning_circles_and_keeps_clear_of_the_other_all_alo
     assert math.hypot(step[1][0] - pa[0], step[1][1] - pa[1]) >= parted
     # the corridor leaves no room across it: the step runs along it, past the other's side
     assert abs(step[1][1] - pb[1]) < 0.2
-    gap = _gap_along_m(rb.nav.footprint, pb[2], _outline(rb.nav.footprint, pb[2]), ra.nav.footprint, pa,
-                       _outline(ra.nav.footprint, pa[2]) + np.array(pa[:2]), tuple(step[0]), tuple(step[1]))
-    assert gap >= STEP_GAP_M
+    assert outline_gap_m(e, "b", "a", step) >= STEP_GAP_M
 
 
 def test_no_step_towards_a_third_robot_close_by(side_by_side):
@@ -69,9 +75,7 @@ def test_a_round_robot_steps_straight_away_and_keeps_clear_of_a_rectangle(tmp_pa
         assert step is not None
         parted = ti.nav.footprint.bounding_radius_m + rb.nav.footprint.bounding_radius_m + STEP_CLEAR_M
         assert math.hypot(step[1][0] - prb[0], step[1][1] - prb[1]) >= parted
-        gap = _gap_along_m(ti.nav.footprint, pti[2], _outline(ti.nav.footprint, pti[2]), rb.nav.footprint, prb,
-                           _outline(rb.nav.footprint, prb[2]) + np.array(prb[:2]), tuple(step[0]), tuple(step[1]))
-        assert gap >= STEP_GAP_M
+        assert outline_gap_m(e, "ti", "rb", step) >= STEP_GAP_M
     finally:
         e.physics.close()
 
@@ -88,8 +92,7 @@ def test_closer_than_the_gap_beside_the_other_the_step_does_not_run_along_its_si
         pa, pb = e.physics.pose("a"), e.physics.pose("b")
         step = step_apart_route(e.traffic._grid, rb, pb, ra, pa, [])
         assert step is not None and step[1][1] < pb[1] - 0.1
-        gap = _gap_along_m(rb.nav.footprint, pb[2], _outline(rb.nav.footprint, pb[2]), ra.nav.footprint, pa,
-                           _outline(ra.nav.footprint, pa[2]) + np.array(pa[:2]), tuple(step[0]), tuple(step[1]))
-        assert gap == pytest.approx(0.05, abs=1e-6)  # the gap where it starts: it only widens
+        # the gap where it starts: it only widens
+        assert outline_gap_m(e, "b", "a", step) == pytest.approx(0.05, abs=1e-6)
     finally:
         e.physics.close()
