@@ -4,7 +4,7 @@ Each robot scans at its lidar's rate, at most OBSTACLE_CHECK_RATE_HZ off screen.
 still with nowhere to go is not scanned (rays set the simulator's pace), unless the console shows
 its rays. The obstacle check casts only
 the rays in the half-plane of motion out to `OBSTACLE_CHECK_RANGE_M`; shown robots cast them all.
-A rectangular robot's `ahead_m` also takes, from the map, how far it drives before it meets a wall
+A robot's `ahead_m` also takes, from the map, how far it drives before it meets a wall
 (`sim.motion.wall_sweep`): the coarse scan can miss a door jamb's corner between two rays.
 """
 
@@ -130,7 +130,7 @@ class ObstacleSensing:
         views = assess_scans([r.nav.model for r in due], directions, batch.ranges, batch.angles, kinds,
                              [spec.range_m for spec in specs], batch.counts.tolist())
         for r, view, direction in zip(due, views, directions, strict=True):
-            sweep = r.nav.wall_sweep
+            sweep = r.nav.wall_sweep if r.nav.wall_sweep is not None else r.nav.disc_sweep
             if sweep is not None:
                 pose = (rows[r.index][0], rows[r.index][1], rows[r.index][2])
                 mapped = sweep.swept_m(pose, pose[2] + direction, WALL_MARGIN_M, self._look_ahead_m[r.name])

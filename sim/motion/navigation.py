@@ -27,10 +27,10 @@ from sim.motion.local_obstacles import (
     may_turn,
     speed_limit_mps,
 )
-from sim.motion.path_follower import AT_REST_MPS, make_follower
+from sim.motion.path_follower import AT_REST_MPS, PurePursuitFollower, make_follower
 from sim.motion.path_planner import GridPlanner
 from sim.motion.wall_escape import ESCAPE_SPEED_MPS, escape_route
-from sim.motion.wall_sweep import WallSweep
+from sim.motion.wall_sweep import DiscWallSweep, WallSweep
 from sim.robots.footprint import Drive, Footprint
 from sim.robots.robot_model import RobotModel
 
@@ -43,6 +43,13 @@ STUCK_FAIL_S = 60.0
 HELD_AT_REST_S = 0.5  # held at rest by a wall ahead this long, with room around: set off along the path
 SET_OFF_DONE_MPS = 0.2  # ... until moving this fast
 WALL_HOLD_SLACK_M = 0.05  # a wall this much beyond the stop gap still counts as what holds it
+# A round differential robot that a wall ahead holds at rest creeps at most this fast [m/s] the
+# straight way to its path's next corner when that is at most CORNER_CREEP_MAX_M [m] away, within
+# CORNER_CREEP_BEARING_RAD [rad] of its heading, and no robot is within CORNER_CREEP_ROBOT_M [m] (ours)
+CORNER_CREEP_SPEED_MPS = 0.1
+CORNER_CREEP_MAX_M = 0.5
+CORNER_CREEP_BEARING_RAD = 0.35
+CORNER_CREEP_ROBOT_M = 1.0
 
 
 class NavMode(enum.Enum):
@@ -89,6 +96,8 @@ class RobotNavigator:
         self.front_m = model.footprint.front_m
         # the map's walls round a rectangle's corners (the lidar does not see behind it)
         self.wall_sweep = None if model.footprint.is_circle else WallSweep(planner.grid, model.footprint)
+        # ... and round a round robot's side, between the coarse scan's rays
+        self.disc_sweep = DiscWallSweep(planner.grid, model.footprint.radius_m) if model.footprint.is_circle else None
         self._escape: tuple[float, float] | None = None  # (world direction [rad], distance left [m]) off a wall
         self._escape_mode = NavMode.GOAL  # ... driven while the robot still follows what it followed then
         self.half_width_m = model.footprint.half_width_m
@@ -199,6 +208,8 @@ class RobotNavigator:
                 return self._drive_escape(obstacles, dt_s), False
             self._escape = None  # told to do something else
         limit = speed_limit_mps(obstacles, self.model)
+        if limit == 0.0:
+            limit = self._creep_into_corner_mps(pose, obstacles)
         self._watch_held_at_rest(pose, obstacles, limit, dt_s)
         if limit == 0.0 and obstacles.robot_closer_than(TIGHT_GAP_M) and self.traffic_cap_mps != 0.0 and \
                 self.velocity.speed_mps < AT_REST_MPS:
@@ -215,6 +226,10 @@ class RobotNavigator:
             # in place towards the path (a round robot sweeps nothing) is what lets it find a
             # free direction on a re-planned path, as move_base's rotate recovery does.
             wz = self._turn_towards_path(pose, dt_s)
+            if wz == 0.0 and isinstance(self.follower, PurePursuitFollower) and \
+                    not obstacles.robot_closer_than(TIGHT_GAP_M):
+                # it faces the point it steers at, and a wall holds it: into the corner first
+                self.follower.hug_path = True
         if self.turn_blocked or not may_turn(obstacles, self.model) or \
                 (wz != 0.0 and self._turn_meets_wall(pose, cmd.vx_world, cmd.vy_world, wz)):
             wz = 0.0  # turning would swing a corner into what is beside the robot
@@ -223,6 +238,30 @@ class RobotNavigator:
             self.sidestep_done = True
             self.mode = NavMode.HOLD
         return self.velocity, bool(cmd.done)
+
+    def _creep_into_corner_mps(self, pose: tuple[float, float, float], obstacles: ObstacleView) -> float:
+        """The speed at which a round differential robot that a wall ahead holds at rest may still
+        drive the straight way left to its path's next corner, where it turns on the spot: a path
+        that turns beside a wall (into a gap it fits with a few centimetres to spare) ends its leg
+        closer to the wall ahead than the stop gap. Only where the map keeps the robot
+        WALL_CONTACT_GUARD_M off every wall all along that way, and no robot is near; else 0."""
+        m = self.model
+        if m.drive is not Drive.DIFFERENTIAL or not m.footprint.is_circle or obstacles.near_m is not None or \
+                (obstacles.robot_clearance_m is not None and obstacles.robot_clearance_m < CORNER_CREEP_ROBOT_M) or \
+                (obstacles.robot_swept_m is not None):
+            return 0.0
+        corner = self.follower.next_vertex(pose[0], pose[1])
+        if corner is None:
+            return 0.0
+        dx, dy = corner[0] - pose[0], corner[1] - pose[1]
+        left_m = math.hypot(dx, dy)
+        if not 0.0 < left_m <= CORNER_CREEP_MAX_M or \
+                abs(wrap_angle(math.atan2(dy, dx) - pose[2])) > CORNER_CREEP_BEARING_RAD:
+            return 0.0
+        fine = self.planner.fine
+        if fine.segment(np.array(pose[:2]), np.array(corner)) < fine.hard_m + WALL_CONTACT_GUARD_M:
+            return 0.0
+        return min(CORNER_CREEP_SPEED_MPS, math.sqrt(m.max_decel_mps2 * left_m))
 
     def _turn_meets_wall(self, pose: tuple[float, float, float], vx_mps: float, vy_mps: float,
                          wz_radps: float) -> bool:

@@ -87,6 +87,15 @@ CROSS_TRACK_GAIN = 2.0
 #: wall the path runs along, and its obstacle check, looking the same way, holds it there [m].
 REST_LOOKAHEAD_M = 1.0
 AT_REST_MPS = 0.05
+#: With `hug_path` (the navigator's recovery for a differential robot that a wall holds at rest
+#: while it faces the point it steers at: pure pursuit cut a corner towards the wall the next leg
+#: runs along), pure pursuit steers at the point this far along the path instead, so the robot
+#: drives into the corner before it turns (the navigator lets it creep there) ...
+HUG_LOOKAHEAD_M = 0.15
+#: ... but not past the path's next corner until within this of it [m] ...
+HUG_CORNER_REACHED_M = 0.05
+#: ... until it drives faster than this again [m/s].
+HUG_DONE_MPS = 0.2
 
 
 @dataclass(frozen=True)
@@ -216,6 +225,14 @@ class PathFollower(ABC):
         s, _ = self._project(x, y)
         return self._point_at(s + self._rest_lookahead_m())
 
+    def next_vertex(self, x: float, y: float) -> tuple[float, float] | None:
+        """The first path vertex beyond the projection of (x, y) (the next corner, or the goal)."""
+        if not self._active:
+            return None
+        s, _ = self._project(x, y)
+        i = bisect.bisect_right(self._cum_list, s + 1e-9)
+        return tuple(self._pts_list[min(i, len(self._pts_list) - 1)])  # type: ignore[return-value]
+
     def remaining_points(self, x: float, y: float) -> np.ndarray:
         """The path still ahead of (x, y): its projection followed by the later vertices (M, 2) [m]."""
         if not self._active:
@@ -324,6 +341,21 @@ class PurePursuitFollower(PathFollower):
 
     def _reset_state(self) -> None:
         self.turning_in_place = False
+        self.hug_path = False
+
+    def lookahead_point(self, x: float, y: float) -> tuple[float, float] | None:
+        if not self._active or not self.hug_path:
+            return super().lookahead_point(x, y)
+        s, _ = self._project(x, y)
+        return self._point_at(self._hug_target_s(s))
+
+    def _hug_target_s(self, s: float) -> float:
+        """Where along the path a robot hugging it steers from arc length `s`: HUG_LOOKAHEAD_M on,
+        but not past the next corner unless it is nearly there."""
+        cum = self._cum_list
+        i = bisect.bisect_right(cum, s + 1e-9)
+        corner = cum[min(i, len(cum) - 1)]
+        return s + HUG_LOOKAHEAD_M if corner - s < HUG_CORNER_REACHED_M else min(s + HUG_LOOKAHEAD_M, corner)
 
     def _brake_linear(self, yaw: float, vx: float, vy: float, dt: float) -> tuple[float, float]:
         v = max(0.0, vx * math.cos(yaw) + vy * math.sin(yaw))
@@ -334,8 +366,10 @@ class PurePursuitFollower(PathFollower):
                remaining: float, cap: float) -> VelocityCommand:
         m = self.model
         v_cur = vx * math.cos(yaw) + vy * math.sin(yaw)
+        if self.hug_path and v_cur > HUG_DONE_MPS:
+            self.hug_path = False
         lookahead = self._lookahead(v_cur)
-        lx, ly = self._point_at(self.progress_m + lookahead)
+        lx, ly = self._point_at(self._hug_target_s(self.progress_m) if self.hug_path else self.progress_m + lookahead)
         dx, dy = lx - x, ly - y
         ld = math.hypot(dx, dy)
         alpha = wrap_angle(math.atan2(dy, dx) - yaw) if ld > 1e-9 else 0.0

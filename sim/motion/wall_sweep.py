@@ -36,23 +36,109 @@ SWEEP_STEP_RAD = 0.03  # poses along the horizon at most this far apart in headi
 # speed, 1.1 m/s, and the guard, with room to spare).
 SWEEP_REACH_M = 0.25
 CORRIDOR_STEP_M = 0.1  # the map's clearance is sampled this often along the line of a straight drive
+DISC_STEP_M = 0.02  # a round robot's straight drive is checked against the wall cells this often [m]
 
 
-class WallSweep:
+class _MapWalls:
+    """One footprint's view of one map's walls: the clearance and the wall cells near a line."""
+
+    def __init__(self, grid: OccupancyGrid, bound_m: float) -> None:
+        self.grid = grid
+        self._clear = grid.distance_to_obstacle_m()
+        self._bound_m = bound_m  # the footprint's bounding circle [m]
+        self._steps_cache: dict[float, np.ndarray] = {}
+
+    def _corridor_clear(self, x: float, y: float, dc: float, ds: float, guard_m: float, look_m: float) -> bool:
+        """True when the map's clearance along the next `look_m` of the centre's line keeps every
+        wall out of the disc round the footprint (grown by `guard_m`): no wall can be met. Most
+        calls end here, down a corridor or across a room."""
+        grid = self.grid
+        steps = self._steps(look_m)
+        ix = np.floor((x + steps * dc - grid.origin_x_m) / grid.resolution_m).astype(np.int64)
+        iy = np.floor((y + steps * ds - grid.origin_y_m) / grid.resolution_m).astype(np.int64)
+        if ix.min() < 0 or iy.min() < 0 or ix.max() >= grid.nx or iy.max() >= grid.ny:
+            return False
+        # cell centre to cell centre, less half a cell's diagonal, less half a sample step
+        need = self._bound_m + guard_m + 0.75 * grid.resolution_m + 0.5 * CORRIDOR_STEP_M
+        return bool(self._clear[iy, ix].min() > need)
+
+    def _steps(self, look_m: float) -> np.ndarray:
+        steps = self._steps_cache.get(look_m)
+        if steps is None:
+            steps = self._steps_cache[look_m] = np.arange(0.0, look_m + CORRIDOR_STEP_M, CORRIDOR_STEP_M)
+        return steps
+
+    def _corridor_cells(self, x: float, y: float, dc: float, ds: float, side_m: float, reach_m: float) -> np.ndarray:
+        """Centres (M, 2) [m] of the wall surface cells within `side_m` of the centre's line from
+        (x, y) along (dc, ds), from `side_m` behind to `reach_m` ahead."""
+        half = 0.5 * self.grid.resolution_m
+        xs = (x - side_m * dc, x + (reach_m + half) * dc)
+        ys = (y - side_m * ds, y + (reach_m + half) * ds)
+        wide_x, wide_y = side_m * abs(ds), side_m * abs(dc)
+        cells = self._cells_in(min(xs) - wide_x, min(ys) - wide_y, max(xs) + wide_x, max(ys) + wide_y)
+        rx, ry = cells[:, 0] - x, cells[:, 1] - y
+        along = rx * dc + ry * ds
+        near: np.ndarray = cells[(along > -side_m) & (along < reach_m + half) & (np.abs(ry * dc - rx * ds) < side_m)]
+        return near
+
+    def _cells_in(self, x0: float, y0: float, x1: float, y1: float) -> np.ndarray:
+        """Centres (M, 2) [m] of the wall surface cells in the box [x0, x1] x [y0, y1] [m]."""
+        grid = self.grid
+        res = grid.resolution_m
+        ix0 = max(0, math.floor((x0 - grid.origin_x_m) / res))
+        iy0 = max(0, math.floor((y0 - grid.origin_y_m) / res))
+        ix1 = min(grid.nx, math.ceil((x1 - grid.origin_x_m) / res) + 1)
+        iy1 = min(grid.ny, math.ceil((y1 - grid.origin_y_m) / res) + 1)
+        if ix0 >= ix1 or iy0 >= iy1:
+            return np.empty((0, 2))
+        wy, wx = np.nonzero(grid.surface()[iy0:iy1, ix0:ix1])
+        return np.column_stack([grid.origin_x_m + (wx + ix0 + 0.5) * res,
+                                grid.origin_y_m + (wy + iy0 + 0.5) * res])
+
+
+class DiscWallSweep(_MapWalls):
+    """How a round robot's straight drive meets the walls of the map. Its coarse obstacle scan
+    (33 rays over 240 degrees) can pass either side of a wall's corner beside it: a TIAGo setting
+    off aslant from where it had stood aside swept its side over one (soak, hospital)."""
+
+    def __init__(self, grid: OccupancyGrid, radius_m: float) -> None:
+        super().__init__(grid, radius_m)
+        self._radius_m = radius_m
+
+    def swept_m(self, pose: tuple[float, float, float], direction_rad: float, guard_m: float,
+                look_m: float) -> float | None:
+        """How far [m] the disc at `pose` drives in the world direction `direction_rad` before its
+        gap to a wall falls below `guard_m` and below the gap it has now (driving along or away
+        from a wall it already stands close to is free); None when that is farther than `look_m`."""
+        x, y = pose[0], pose[1]
+        dc, ds = math.cos(direction_rad), math.sin(direction_rad)
+        if self._corridor_clear(x, y, dc, ds, guard_m, look_m):
+            return None
+        half = 0.5 * self.grid.resolution_m
+        cells = self._corridor_cells(x, y, dc, ds, self._radius_m + guard_m + 1.5 * half, self._radius_m + look_m)
+        if cells.shape[0] == 0:
+            return None
+        steps = np.arange(0.0, look_m + DISC_STEP_M, DISC_STEP_M)
+        px, py = x + steps * dc, y + steps * ds
+        ddx = np.abs(px[:, None] - cells[None, :, 0]) - half
+        ddy = np.abs(py[:, None] - cells[None, :, 1]) - half
+        gaps = np.hypot(np.maximum(ddx, 0.0), np.maximum(ddy, 0.0)).min(axis=1) - self._radius_m
+        met = (gaps < guard_m) & (gaps < gaps[0] - 1e-4)
+        return float(steps[int(np.argmax(met))]) if met.any() else None
+
+
+class WallSweep(_MapWalls):
     """The wall gaps of one rectangular footprint on one map's grid."""
 
     def __init__(self, grid: OccupancyGrid, footprint: Footprint) -> None:
-        self.grid = grid
-        self._clear = grid.distance_to_obstacle_m()
+        super().__init__(grid, footprint.bounding_radius_m)
         self._hl = 0.5 * footprint.length_m
         self._hw = 0.5 * footprint.width_m
-        self._bound_m = footprint.bounding_radius_m
         self._reach_m = footprint.bounding_radius_m + SWEEP_REACH_M
         self._corners = np.array([[self._hl, self._hw], [self._hl, -self._hw],
                                   [-self._hl, -self._hw], [-self._hl, self._hw]])
         h = 0.5 * grid.resolution_m
         self._cell_offsets = np.array([[h, h], [h, -h], [-h, -h], [-h, h]])
-        self._steps_cache: dict[float, np.ndarray] = {}
 
     def gaps_m(self, pose: tuple[float, float, float], vx_mps: float, vy_mps: float,
                wz_radps: float) -> tuple[float, float] | None:
@@ -82,14 +168,7 @@ class WallSweep:
         reach = self._bound_m + guard_m + look_m
         half = 0.5 * self.grid.resolution_m
         # only the cells in the corridor the outline's circle sweeps can be met
-        side = self._bound_m + guard_m + 1.5 * half
-        xs = (x - side * dc, x + (reach + half) * dc)
-        ys = (y - side * ds, y + (reach + half) * ds)
-        wide_x, wide_y = side * abs(ds), side * abs(dc)
-        cells = self._cells_in(min(xs) - wide_x, min(ys) - wide_y, max(xs) + wide_x, max(ys) + wide_y)
-        rx, ry = cells[:, 0] - x, cells[:, 1] - y
-        along = rx * dc + ry * ds
-        cells = cells[(along > -side) & (along < reach + half) & (np.abs(ry * dc - rx * ds) < side)]
+        cells = self._corridor_cells(x, y, dc, ds, self._bound_m + guard_m + 1.5 * half, reach)
         if cells.shape[0] == 0:
             return None
         c, s = math.cos(yaw), math.sin(yaw)
@@ -112,43 +191,9 @@ class WallSweep:
         d = float(ray_box_entry_m(px, py, ux, uy, hx, hy).min())
         return d if d <= look_m else None
 
-    def _corridor_clear(self, x: float, y: float, dc: float, ds: float, guard_m: float, look_m: float) -> bool:
-        """True when the map's clearance along the next `look_m` of the centre's line keeps every
-        wall out of the disc round the footprint (grown by `guard_m`): no wall can be met. Most
-        calls end here, down a corridor or across a room."""
-        grid = self.grid
-        steps = self._steps(look_m)
-        ix = np.floor((x + steps * dc - grid.origin_x_m) / grid.resolution_m).astype(np.int64)
-        iy = np.floor((y + steps * ds - grid.origin_y_m) / grid.resolution_m).astype(np.int64)
-        if ix.min() < 0 or iy.min() < 0 or ix.max() >= grid.nx or iy.max() >= grid.ny:
-            return False
-        # cell centre to cell centre, less half a cell's diagonal, less half a sample step
-        need = self._bound_m + guard_m + 0.75 * grid.resolution_m + 0.5 * CORRIDOR_STEP_M
-        return bool(self._clear[iy, ix].min() > need)
-
-    def _steps(self, look_m: float) -> np.ndarray:
-        steps = self._steps_cache.get(look_m)
-        if steps is None:
-            steps = self._steps_cache[look_m] = np.arange(0.0, look_m + CORRIDOR_STEP_M, CORRIDOR_STEP_M)
-        return steps
-
     def _wall_cells(self, x: float, y: float, reach: float) -> np.ndarray:
         """Centres (M, 2) [m] of the wall surface cells within `reach` [m] (a square) of (x, y)."""
         return self._cells_in(x - reach, y - reach, x + reach, y + reach)
-
-    def _cells_in(self, x0: float, y0: float, x1: float, y1: float) -> np.ndarray:
-        """Centres (M, 2) [m] of the wall surface cells in the box [x0, x1] x [y0, y1] [m]."""
-        grid = self.grid
-        res = grid.resolution_m
-        ix0 = max(0, math.floor((x0 - grid.origin_x_m) / res))
-        iy0 = max(0, math.floor((y0 - grid.origin_y_m) / res))
-        ix1 = min(grid.nx, math.ceil((x1 - grid.origin_x_m) / res) + 1)
-        iy1 = min(grid.ny, math.ceil((y1 - grid.origin_y_m) / res) + 1)
-        if ix0 >= ix1 or iy0 >= iy1:
-            return np.empty((0, 2))
-        wy, wx = np.nonzero(grid.surface()[iy0:iy1, ix0:ix1])
-        return np.column_stack([grid.origin_x_m + (wx + ix0 + 0.5) * res,
-                                grid.origin_y_m + (wy + iy0 + 0.5) * res])
 
     def _gaps(self, cells: np.ndarray, xs: np.ndarray, ys: np.ndarray, yaws: np.ndarray) -> np.ndarray:
         """Gap [m] between the footprint at each pose (K,) and the cells (M, 2) (0: overlap)."""
