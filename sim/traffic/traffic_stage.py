@@ -616,6 +616,9 @@ class TrafficStage:
         own = self._own_rank_by_name(rows)  # (the one yielding borrows the other's precedence)
         winner, loser = sorted(pair, key=own)
         if winner in self.giving:
+            gw = self.giving[winner]
+            if winner in self.yield_blocked and gw.for_robot == loser and loser not in self.giving:
+                self._swap_who_backs_out(winner, loser, pair, now_s, rows, ranks, on_decided)
             return
         ok = self._give_way(winner, loser, now_s, rows, ranks, (self._keepout(loser, winner, rows),), on_decided)
         self._emit(DeadlockEvent(now_s, tuple(pair), winner, "backs out" if ok else "no refuge"))
@@ -627,6 +630,22 @@ class TrafficStage:
             if self.robots[loser].machine.state == RobotState.YIELD:
                 self.robots[loser].machine.clear()
                 on_decided(loser)
+
+    def _swap_who_backs_out(self, winner: str, loser: str, pair: Sequence[str], now_s: float, rows: Rows,
+                            ranks: Ranks, on_decided: Callable[[str], None]) -> None:
+        """The more urgent robot of a standing pair backs out of the other's way already, and has
+        found no way out either: the less urgent one tries again, and if it finds one, the more
+        urgent one goes on (a p2 Ridgeback and an idle one at the cross corridor's mouth, each
+        with the other's body across its way: the p2 stood in YIELD for 60 s)."""
+        ok = self._give_way(loser, winner, now_s, rows, ranks, (self._keepout(winner, loser, rows),), on_decided)
+        self._emit(DeadlockEvent(now_s, tuple(pair), loser, "backs out" if ok else "no refuge"))
+        if not ok:
+            return
+        del self.giving[winner]
+        self.yield_blocked.discard(winner)
+        if self.robots[winner].machine.state == RobotState.YIELD:
+            self.robots[winner].machine.clear()
+            on_decided(winner)
 
     # ---- stations ---------------------------------------------------------------------------------
     def _queue_at_stations(self, now_s: float, rows: Rows, ranks: Ranks, on_decided: Callable[[str], None]) -> None:
