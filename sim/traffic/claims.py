@@ -46,6 +46,11 @@ class ClaimRequest:
     # a robot standing beside it that it steps away from along a way checked exactly: that one's
     # body does not stop it either (the grid's cells cannot tell their outlines apart)
     passes_beside: str | None = None
+    # a rectangle's half length and half width [m]: where its claim ends, it also claims its
+    # outline, whose front corners reach past the discs (None: a round robot, its disc its outline),
+    # at its yaw now [rad] (the discs' width is its width across its motion now too)
+    rect_half_m: tuple[float, float] | None = None
+    yaw_rad: float = 0.0
 
 
 @dataclass(frozen=True)
@@ -135,6 +140,42 @@ class ClaimGrid:
         ok = inside & (gx >= 0) & (gx < self.nx) & (gy >= 0) & (gy < self.ny)
         return (gy * self.nx + gx)[ok]
 
+    def outline_cells(self, xy: np.ndarray, yaw_rad: float, half_length_m: float, half_width_m: float) -> np.ndarray:
+        """Flat cell ids of a rectangle (half sizes [m], grown by CLAIM_MARGIN_M) centred at `xy`
+        [m] at `yaw_rad` (off the grid dropped)."""
+        dx, dy = _rect_stencil(round(half_length_m, 3), round(half_width_m, 3), _yaw_bin(yaw_rad))
+        ix = math.floor((xy[0] - self.x0_m) / CLAIM_CELL_M) + dx
+        iy = math.floor((xy[1] - self.y0_m) / CLAIM_CELL_M) + dy
+        ok = (ix >= 0) & (ix < self.nx) & (iy >= 0) & (iy < self.ny)
+        cells: np.ndarray = (iy * self.nx + ix)[ok]
+        return cells
+
+
+YAW_BIN_RAD = math.radians(5.0)  # a rectangle's outline stencil is made for yaws this far apart
+
+
+def _yaw_bin(yaw_rad: float) -> int:
+    """The stencil bin of a yaw (a rectangle is the same turned half a turn)."""
+    bins = round(math.pi / YAW_BIN_RAD)
+    return round(yaw_rad / YAW_BIN_RAD) % bins
+
+
+@lru_cache(maxsize=512)
+def _rect_stencil(half_length_m: float, half_width_m: float, yaw_bin: int) -> tuple[np.ndarray, np.ndarray]:
+    # a cell whose centre lies within the grown rectangle, turned half a bin either way, plus half
+    # a cell (the point's own cell offset), as the disc stencil
+    reach = math.hypot(half_length_m, half_width_m) + CLAIM_MARGIN_M + CLAIM_CELL_M
+    n = math.ceil(reach / CLAIM_CELL_M) + 1
+    dx, dy = np.meshgrid(np.arange(-n, n + 1), np.arange(-n, n + 1))
+    px, py = dx * CLAIM_CELL_M, dy * CLAIM_CELL_M
+    keep = np.zeros(dx.shape, dtype=bool)
+    pad = CLAIM_MARGIN_M + 0.5 * CLAIM_CELL_M
+    for yaw in (yaw_bin - 0.5, yaw_bin, yaw_bin + 0.5):
+        c, s = math.cos(yaw * YAW_BIN_RAD), math.sin(yaw * YAW_BIN_RAD)
+        lx, ly = c * px + s * py, -s * px + c * py
+        keep |= (np.abs(lx) <= half_length_m + pad) & (np.abs(ly) <= half_width_m + pad)
+    return dx[keep].astype(np.int64), dy[keep].astype(np.int64)
+
 
 @lru_cache(maxsize=64)
 def _disc_stencil(radius_m: float) -> tuple[np.ndarray, np.ndarray]:
@@ -167,12 +208,15 @@ def resolve_claims(grid: ClaimGrid, requests: Sequence[ClaimRequest]) -> dict[st
     """Grant the claims: bodies and committed stretches first, then the rest by rank."""
     owner = grid.owner
     sample_cells = [_sample_cells(grid, r) for r in requests]
+    outlines: list[np.ndarray] = []
     try:
-        return _resolve(requests, sample_cells, grid.mark, owner)
-    finally:  # every cell written is a body or a sample cell of some request: clear just those
+        return _resolve(grid, requests, sample_cells, outlines)
+    finally:  # every cell written is a body, sample or outline cell of some request: clear just those
         for req, cells in zip(requests, sample_cells, strict=True):
             owner[req.body_cells] = -1
             owner[cells.ravel()] = -1
+        for cells in outlines:
+            owner[cells] = -1
 
 
 def _sample_cells(grid: ClaimGrid, req: ClaimRequest) -> np.ndarray:
@@ -185,33 +229,71 @@ def _sample_cells(grid: ClaimGrid, req: ClaimRequest) -> np.ndarray:
     return grid.trim_behind(req.path_xy, cells, req.half_width_m) if at_rest else cells
 
 
-def _resolve(requests: Sequence[ClaimRequest], sample_cells: list[np.ndarray], mark: np.ndarray,
-             owner: np.ndarray) -> dict[str, ClaimResult]:
+class _Outlines:
+    """A rectangle's outline where it would stop at a path sample, less the cells its own body
+    (and the body of the robot it steps away from) covers."""
+
+    def __init__(self, grid: ClaimGrid, requests: Sequence[ClaimRequest], index: dict[str, int]) -> None:
+        self.grid, self.requests, self.index = grid, requests, index
+
+    def at(self, i: int, j: int) -> np.ndarray | None:
+        req = self.requests[i]
+        if req.rect_half_m is None or not 0 <= j < len(req.path_xy):
+            return None
+        cells = self.grid.outline_cells(req.path_xy[j], req.yaw_rad, *req.rect_half_m)
+        mark = self.grid.mark
+        exempt = _own_cells(self.requests, self.index, i)
+        mark[exempt] = True
+        out: np.ndarray = cells[~mark[cells]]
+        mark[exempt] = False
+        return out
+
+
+def _own_cells(requests: Sequence[ClaimRequest], index: dict[str, int], i: int) -> np.ndarray:
+    """The cells that never stop request `i`: its body's, and the body's of the robot it steps away from."""
+    req = requests[i]
+    beside = index.get(req.passes_beside) if req.passes_beside is not None else None
+    return req.body_cells if beside is None else np.concatenate([req.body_cells, requests[beside].body_cells])
+
+
+def _foreign(owner: np.ndarray, cells: np.ndarray, i: int) -> int | None:
+    """The first owner other than `i` of any of `cells`, or None."""
+    taken = owner[cells]
+    clash = taken[(taken >= 0) & (taken != i)]
+    return int(clash[0]) if clash.size else None
+
+
+def _resolve(grid: ClaimGrid, requests: Sequence[ClaimRequest], sample_cells: list[np.ndarray],
+             outlines_written: list[np.ndarray]) -> dict[str, ClaimResult]:
+    mark, owner = grid.mark, grid.owner
     order = sorted(range(len(requests)), key=lambda i: requests[i].rank)
     committed_k = [min(len(r.path_xy), math.ceil(r.committed_m / CLAIM_SAMPLE_M) + 1) for r in requests]
     pre_blocked: dict[int, int] = {}
     # A robot's own body cells never stop it: two robots standing closer than their margins (their
     # grown bodies overlap) may each still drive away from the other, never into it.
     index = {r.name: i for i, r in enumerate(requests)} if any(r.passes_beside for r in requests) else {}
-    for i, req in enumerate(requests):
+    for i in range(len(requests)):
         if len(sample_cells[i]):
-            beside = index.get(req.passes_beside) if req.passes_beside is not None else None
-            cells = req.body_cells if beside is None else np.concatenate([req.body_cells, requests[beside].body_cells])
+            cells = _own_cells(requests, index, i)
             mark[cells] = True
             sample_cells[i] = np.where(mark[sample_cells[i]], -1, sample_cells[i])
             mark[cells] = False
+    outline = _Outlines(grid, requests, index)
     for i in order:  # bodies first, everyone: nobody may claim the floor another robot stands on
         cells = requests[i].body_cells
         taken = owner[cells]
         owner[cells[taken < 0]] = i
-    for i in order:  # then the stretches needed to stop, everyone
+    for i in order:  # then the stretches needed to stop (a rectangle: with its outline there), everyone
         cells = sample_cells[i][:committed_k[i]].ravel()
         cells = cells[cells >= 0]
-        taken = owner[cells]
-        clash = taken[(taken >= 0) & (taken != i)]
-        if clash.size:
-            pre_blocked.setdefault(i, int(clash[0]))
-        owner[cells[taken < 0]] = i
+        end = outline.at(i, committed_k[i] - 1)
+        if end is not None:
+            cells = np.concatenate([cells, end])
+            outlines_written.append(end)
+        clash = _foreign(owner, cells, i)
+        if clash is not None:
+            pre_blocked.setdefault(i, clash)
+        owner[cells[owner[cells] < 0]] = i
     results: dict[str, ClaimResult] = {}
     for i in order:
         req = requests[i]
@@ -221,20 +303,30 @@ def _resolve(requests: Sequence[ClaimRequest], sample_cells: list[np.ndarray], m
             results[req.name] = ClaimResult(0.0, requests[pre_blocked[i]].name, False)
             continue
         rest = rows[k0:]
+        blocker: int | None = None
         if rest.size:
             taken = owner[np.where(rest >= 0, rest, owner.size - 1)]
             blocked_rows = ((taken >= 0) & (taken != i)).any(axis=1)
             first = int(np.argmax(blocked_rows)) if blocked_rows.any() else len(rest)
+            if first < len(rest):
+                row = taken[first]
+                blocker = int(row[(row >= 0) & (row != i)][0])
+            # a rectangle stops where its outline, front corners and all, is free too
+            while first > 0:
+                end = outline.at(i, k0 + first - 1)
+                clash = None if end is None else _foreign(owner, end, i)
+                if clash is None:
+                    if end is not None:
+                        owner[end[owner[end] < 0]] = i
+                        outlines_written.append(end)
+                    break
+                blocker, first = clash, first - 1
             granted = rest[:first].ravel()
             owner[granted[granted >= 0]] = i
         else:
-            first, blocked_rows = 0, np.zeros(0, dtype=bool)
+            first = 0
         last = k0 + first - 1  # the last sample whose disc is claimed (samples are CLAIM_SAMPLE_M apart)
         free = max(0, last) * CLAIM_SAMPLE_M
-        blocked_by = None
-        if first < len(rest):
-            row = taken[first]
-            foreign = row[(row >= 0) & (row != i)]
-            blocked_by = requests[int(foreign[0])].name
+        blocked_by = None if blocker is None else requests[blocker].name
         results[req.name] = ClaimResult(free, blocked_by, blocked_by is None)
     return results

@@ -65,7 +65,8 @@ def claim_request(grid: ClaimGrid, r: SimRobot, pose: Sequence[float], rank: tup
     if discs:
         cells = grid.cells_of_points(np.array(discs), fp.bounding_radius_m + CLAIM_MARGIN_M)
         body = np.unique(np.concatenate([body, cells[cells >= 0]]))
-    return ClaimRequest(r.name, rank, body, path, half + CLAIM_MARGIN_M, stop_m, passes_beside)
+    rect = None if fp.is_circle else (0.5 * fp.length_m, 0.5 * fp.width_m)
+    return ClaimRequest(r.name, rank, body, path, half + CLAIM_MARGIN_M, stop_m, passes_beside, rect, yaw)
 
 
 def _turning(r: SimRobot) -> bool:

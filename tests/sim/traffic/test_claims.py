@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pytest
 
@@ -107,3 +109,41 @@ def test_a_robot_stepping_apart_is_not_stopped_by_the_body_beside_it_only():
     assert resolve_claims(GRID, [mover(None), beside])["mover"].blocked_by == "beside"
     assert resolve_claims(GRID, [mover("beside"), beside])["mover"].complete
     assert resolve_claims(GRID, [mover("beside"), beside, ahead])["mover"].blocked_by == "ahead"
+
+
+RIDGEBACK = Footprint.rect(0.96, 0.79)
+
+
+def ridgeback_request(name: str, x: float, y: float, to_x: float, rank: float, yaw: float, *,
+                      outline: bool) -> ClaimRequest:
+    """A Ridgeback driving at 1 m/s along y = `y` from `x` to `to_x`, in line with its way."""
+    path = resample_path(np.array([[x, y], [to_x, y]]))
+    return ClaimRequest(name, (rank,), GRID.body_cells(RIDGEBACK, x, y, yaw), path, 0.395 + 0.06,
+                        stopping_distance_m(1.0, 1.0), rect_half_m=(0.48, 0.395) if outline else None,
+                        yaw_rad=yaw)
+
+
+def outline_gap_m(ax: float, ay: float, bx: float, by: float) -> float:
+    """Gap [m] between two Ridgebacks in line with the x axis at (ax, ay) and (bx, by)."""
+    corners = [(dx, dy) for dx in (-0.48, 0.48) for dy in (-0.395, 0.395)]
+    return min(min(RIDGEBACK.gap_to_m(bx, by, 0.0, ax + dx, ay + dy) for dx, dy in corners),
+               min(RIDGEBACK.gap_to_m(ax, ay, 0.0, bx + dx, by + dy) for dx, dy in corners))
+
+
+@pytest.mark.parametrize("outline", [False, True])
+def test_two_rectangles_nearly_head_on_stop_with_their_corners_apart(outline):
+    """Two Ridgebacks coming at each other on lines 0.8 m apart: each claim, discs as wide as the
+    robot along its path, ends where the other's begins, and a rectangle's front corners reach up
+    to 0.17 m past its last disc. Braking to the ends of their claims, the two stopped 1 cm apart
+    (hospital soaks 2718 #9 and #144, 5150 #98: touching at 0.1-0.6 m/s). A rectangle that claims
+    its outline where it stops stops with its corners, grown by the claim margin, out of the
+    other's claim."""
+    out = resolve_claims(GRID, [ridgeback_request("a", 1.0, 5.0, 9.0, 0.0, 0.0, outline=outline),
+                                ridgeback_request("b", 6.5, 5.8, 0.5, 1.0, math.pi, outline=outline)])
+    assert out["a"].blocked_by == "b" and out["b"].blocked_by == "a"
+    # each stops STOP_GAP_M (0.05 m) short of the end of its claim
+    gap = outline_gap_m(1.0 + out["a"].free_m - 0.05, 5.0, 6.5 - out["b"].free_m + 0.05, 5.8)
+    if outline:
+        assert gap >= 2 * 0.06  # both claim margins
+    else:  # the discs alone let the corners come closer than the margin: the contacts' cause
+        assert gap < 0.06

@@ -215,17 +215,21 @@ def test_a_robot_between_two_urgent_ones_head_on_never_has_them_yield_to_it(tmp_
     way it borrowed that one's precedence, and the other p9, blocking it, was made to yield to it
     (priority inheritance meant for less urgent robots only); then each waited for another to the
     end of the run. A robot inherits precedence only over robots less urgent by their own tasks:
-    a p9 yields to the p5 only as the robot the p5 gives way to (here: after the p5, jammed beside
-    it, stepped apart from it, and needs it to make room), never as a third robot; all three arrive."""
+    a p9 yields to the p5 only as the robot the p5 gives way to (after the p5, jammed beside it,
+    stepped apart from it, or while the p5 yields to it with no way out: it makes the p5 room),
+    never as a third robot; all three arrive."""
     robots = [robot("mid", "ridgeback", 21.08, 9.08, -3.06), robot("east_bound", "ridgeback", 11.83, 9.02, -0.10),
               robot("west_bound", "ridgeback", 26.42, 8.90, 3.12)]
     tasks = [task("mid", "ward_d", 5), task("east_bound", "storage_c", 9), task("west_bound", "waiting_area", 9)]
     e = run(write_scenario(tmp_path, "between_two", robots, tasks, stations=[], max_sim_time=300))
     assert_all_delivered_without_contact(e)
     steps = [ev for ev in events(e, "deadlock") if ev["robot"] == "mid" and ev["resolution"] == "steps apart"]
-    for ev in events(e, "state"):
+    states = events(e, "state")
+    for ev in states:
         if ev["to"] == "YIELD" and ev["other"] == "mid":
-            assert any(ev["robot"] in s["robots"] and s["t"] <= ev["t"] for s in steps), ev
+            mid_now = [s for s in states if s["robot"] == "mid" and s["t"] <= ev["t"]][-1]
+            gives_way_to_it = mid_now["to"] == "YIELD" and mid_now["other"] == ev["robot"]
+            assert gives_way_to_it or any(ev["robot"] in s["robots"] and s["t"] <= ev["t"] for s in steps), ev
 
 
 def test_an_idle_ridgeback_making_way_by_a_wall_drives_off_it_and_lets_the_other_by(tmp_path):
