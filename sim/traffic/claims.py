@@ -46,9 +46,9 @@ class ClaimRequest:
     # a robot standing beside it that it steps away from along a way checked exactly: that one's
     # body does not stop it either (the grid's cells cannot tell their outlines apart)
     passes_beside: str | None = None
-    # a rectangle's half length and half width [m]: where its claim ends, it also claims its
-    # outline, whose front corners reach past the discs (None: a round robot, its disc its outline),
-    # at its yaw now [rad] (the discs' width is its width across its motion now too)
+    # a rectangle's half length and half width [m]: where its claim ends, it also claims the cells
+    # its outline covers there, whose front corners reach past the discs (None: a round robot, its
+    # disc its outline), at its yaw now [rad] (the discs' width is its width across its motion now)
     rect_half_m: tuple[float, float] | None = None
     yaw_rad: float = 0.0
 
@@ -141,8 +141,8 @@ class ClaimGrid:
         return (gy * self.nx + gx)[ok]
 
     def outline_cells(self, xy: np.ndarray, yaw_rad: float, half_length_m: float, half_width_m: float) -> np.ndarray:
-        """Flat cell ids of a rectangle (half sizes [m], grown by CLAIM_MARGIN_M) centred at `xy`
-        [m] at `yaw_rad` (off the grid dropped)."""
+        """Flat cell ids of the cells a rectangle (half sizes [m]) centred at `xy` [m] at `yaw_rad`
+        covers (off the grid dropped)."""
         dx, dy = _rect_stencil(round(half_length_m, 3), round(half_width_m, 3), _yaw_bin(yaw_rad))
         ix = math.floor((xy[0] - self.x0_m) / CLAIM_CELL_M) + dx
         iy = math.floor((xy[1] - self.y0_m) / CLAIM_CELL_M) + dy
@@ -162,14 +162,16 @@ def _yaw_bin(yaw_rad: float) -> int:
 
 @lru_cache(maxsize=512)
 def _rect_stencil(half_length_m: float, half_width_m: float, yaw_bin: int) -> tuple[np.ndarray, np.ndarray]:
-    # a cell whose centre lies within the grown rectangle, turned half a bin either way, plus half
-    # a cell (the point's own cell offset), as the disc stencil
-    reach = math.hypot(half_length_m, half_width_m) + CLAIM_MARGIN_M + CLAIM_CELL_M
+    # a cell whose centre lies within the rectangle, turned half a bin either way, plus half a cell
+    # (the point's own cell offset), as the disc stencil. Not grown by the claim margin: the discs
+    # are, and an outline grown as well held 8 robots jammed in the south corridor to the end of
+    # the run (hospital soak 8086 #1; 576 s for #12), where the outline alone takes 288 s
+    reach = math.hypot(half_length_m, half_width_m) + CLAIM_CELL_M
     n = math.ceil(reach / CLAIM_CELL_M) + 1
     dx, dy = np.meshgrid(np.arange(-n, n + 1), np.arange(-n, n + 1))
     px, py = dx * CLAIM_CELL_M, dy * CLAIM_CELL_M
     keep = np.zeros(dx.shape, dtype=bool)
-    pad = CLAIM_MARGIN_M + 0.5 * CLAIM_CELL_M
+    pad = 0.5 * CLAIM_CELL_M
     for yaw in (yaw_bin - 0.5, yaw_bin, yaw_bin + 0.5):
         c, s = math.cos(yaw * YAW_BIN_RAD), math.sin(yaw * YAW_BIN_RAD)
         lx, ly = c * px + s * py, -s * px + c * py

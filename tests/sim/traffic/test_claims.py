@@ -136,14 +136,13 @@ def test_two_rectangles_nearly_head_on_stop_with_their_corners_apart(outline):
     robot along its path, ends where the other's begins, and a rectangle's front corners reach up
     to 0.17 m past its last disc. Braking to the ends of their claims, the two stopped 1 cm apart
     (hospital soaks 2718 #9 and #144, 5150 #98: touching at 0.1-0.6 m/s). A rectangle that claims
-    its outline where it stops stops with its corners, grown by the claim margin, out of the
-    other's claim."""
+    the cells its outline covers where it stops stops with its corners out of the other's claim."""
     out = resolve_claims(GRID, [ridgeback_request("a", 1.0, 5.0, 9.0, 0.0, 0.0, outline=outline),
                                 ridgeback_request("b", 6.5, 5.8, 0.5, 1.0, math.pi, outline=outline)])
     assert out["a"].blocked_by == "b" and out["b"].blocked_by == "a"
     # each stops STOP_GAP_M (0.05 m) short of the end of its claim
     gap = outline_gap_m(1.0 + out["a"].free_m - 0.05, 5.0, 6.5 - out["b"].free_m + 0.05, 5.8)
     if outline:
-        assert gap >= 2 * 0.06  # both claim margins
+        assert gap >= 0.06  # more than the claim margin
     else:  # the discs alone let the corners come closer than the margin: the contacts' cause
         assert gap < 0.06
