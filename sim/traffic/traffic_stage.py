@@ -625,11 +625,7 @@ class TrafficStage:
         if winner in self.giving:
             self.giving[winner].backs_out = True
         if ok and loser in self.giving and self.giving[loser].action is not GiveWayAction.MAKE_WAY:
-            del self.giving[loser]  # it yielded with no refuge: it goes on now, the other makes it room
-            self.yield_blocked.discard(loser)
-            if self.robots[loser].machine.state == RobotState.YIELD:
-                self.robots[loser].machine.clear()
-                on_decided(loser)
+            self._goes_on(loser, on_decided)  # it yielded with no refuge: it goes on now, the other makes it room
 
     def _swap_who_backs_out(self, winner: str, loser: str, pair: Sequence[str], now_s: float, rows: Rows,
                             ranks: Ranks, on_decided: Callable[[str], None]) -> None:
@@ -639,13 +635,17 @@ class TrafficStage:
         with the other's body across its way: the p2 stood in YIELD for 60 s)."""
         ok = self._give_way(loser, winner, now_s, rows, ranks, (self._keepout(winner, loser, rows),), on_decided)
         self._emit(DeadlockEvent(now_s, tuple(pair), loser, "backs out" if ok else "no refuge"))
-        if not ok:
-            return
-        del self.giving[winner]
-        self.yield_blocked.discard(winner)
-        if self.robots[winner].machine.state == RobotState.YIELD:
-            self.robots[winner].machine.clear()
-            on_decided(winner)
+        if ok:
+            self._goes_on(winner, on_decided)
+
+    def _goes_on(self, name: str, on_decided: Callable[[str], None]) -> None:
+        """`name` gives way no longer: it leaves YIELD and drives on."""
+        del self.giving[name]
+        self.yield_blocked.discard(name)
+        machine = self.robots[name].machine
+        if machine.state == RobotState.YIELD:
+            machine.clear()
+            on_decided(name)
 
     # ---- stations ---------------------------------------------------------------------------------
     def _queue_at_stations(self, now_s: float, rows: Rows, ranks: Ranks, on_decided: Callable[[str], None]) -> None:
