@@ -7,28 +7,18 @@ from __future__ import annotations
 import dataclasses
 import math
 
-import numpy as np
 import pytest
 
 from fsm.config.fleet_config import StartPose
 from sim.engine import engine as engine_module
-from sim.maps.occupancy_grid import OccupancyGrid
 from sim.motion.local_obstacles import WALL_MARGIN_M
 from sim.motion.wall_sweep import DiscWallSweep
 from sim.robots.robot_model import load_robot_model
 from sim.world.scenario import RobotSpec, ScheduledTask, load_scenario
+from tests.sim.test_wall_sweep import grid_with_wall  # a 3 x 3 m room with one wall block
 
 TIAGO = load_robot_model("tiago_base")
 R_M = TIAGO.footprint.radius_m
-RES_M = 0.05
-
-
-def room_with_block(x0_m: float, x1_m: float, y0_m: float, y1_m: float) -> OccupancyGrid:
-    """A 3 x 3 m room with one wall block [x0, x1) x [y0, y1) [m]."""
-    occupied = np.zeros((60, 60), dtype=bool)
-    occupied[round(y0_m / RES_M):round(y1_m / RES_M), round(x0_m / RES_M):round(x1_m / RES_M)] = True
-    return OccupancyGrid(occupied, RES_M)
-
 
 # A block whose top-left corner is at (1.5, 1.0): a TIAGo driving along +x at y = 1.2 passes it
 # 0.2 m above, less than its radius: its side meets the corner.
@@ -36,7 +26,7 @@ BLOCK = (1.5, 2.0, 0.5, 1.0)
 
 
 def test_the_drive_past_a_corner_beside_it_ends_where_the_side_meets_it():
-    sweep = DiscWallSweep(room_with_block(*BLOCK), R_M)
+    sweep = DiscWallSweep(grid_with_wall(*BLOCK), R_M)
     pose = (0.8, 1.2, 0.0)
     travel = sweep.swept_m(pose, 0.0, WALL_MARGIN_M, 2.0)
     # the disc grown by the margin touches the corner when its centre is at x = 1.5 - sqrt(R^2 - 0.2^2)
@@ -45,12 +35,12 @@ def test_the_drive_past_a_corner_beside_it_ends_where_the_side_meets_it():
 
 
 def test_a_corner_the_side_passes_clear_of_is_not_met():
-    sweep = DiscWallSweep(room_with_block(*BLOCK), R_M)
+    sweep = DiscWallSweep(grid_with_wall(*BLOCK), R_M)
     assert sweep.swept_m((0.8, 1.0 + R_M + WALL_MARGIN_M + 0.03, 0.0), 0.0, WALL_MARGIN_M, 2.0) is None
 
 
 def test_driving_along_or_away_from_a_wall_it_stands_close_to_is_free():
-    sweep = DiscWallSweep(room_with_block(*BLOCK), R_M)
+    sweep = DiscWallSweep(grid_with_wall(*BLOCK), R_M)
     beside = (1.75, 1.0 + R_M + 0.01, 0.0)  # 1 cm above the block's top face
     assert sweep.swept_m(beside, 0.0, WALL_MARGIN_M, 0.2) is None  # along it
     assert sweep.swept_m(beside, math.pi / 2, WALL_MARGIN_M, 1.0) is None  # away from it
