@@ -47,6 +47,9 @@ class NavigationStage:
         self._sensing = sensing
         self._margin_m = planning_margin_m
         self._seen_state = {r.name: r.machine.state for r in robots}
+        # ... and how many changes its machine had made then: a robot can leave YIELD and enter it
+        # again, for another robot, between two syncs (hospital soak 90210 #135)
+        self._seen_changes = {r.name: len(r.machine.history) for r in robots}
         # where each robot was, and what blocked it, at its last re-plan
         self._last_replan_key: dict[str, tuple[object, ...]] = {}
         self._homes = dict(homes or {})
@@ -67,7 +70,7 @@ class NavigationStage:
         machine, nav = r.machine, r.nav
         state = machine.state
         task_id = machine.current_task_id
-        entered = state != self._seen_state[name]
+        entered = state != self._seen_state[name] or len(machine.history) != self._seen_changes[name]
         making_way = self._traffic.making_way_for(name)
         if state == RobotState.NAVIGATE_TO_GOAL and task_id is not None:
             goal_id = machine.current_goal_id
@@ -105,6 +108,7 @@ class NavigationStage:
         elif self._seen_state[name] != RobotState.WAIT_FOR_GOAL and name in self._idle_since:
             self._idle_since[name] = now_s
         self._seen_state[name] = machine.state
+        self._seen_changes[name] = len(machine.history)
 
     def _go_home(self, r: SimRobot, poses: np.ndarray, now_s: float) -> None:
         """An idle robot away from its home (parking spot) drives there."""

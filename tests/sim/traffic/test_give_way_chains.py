@@ -9,12 +9,38 @@ import pytest
 
 from fsm.robot_states import RobotState
 from sim.engine.engine import Engine
-from sim.motion.navigation import Velocity
+from sim.motion.navigation import NavMode, Velocity
 from sim.traffic.giving_way import GiveWayAction
 from sim.world.scenario import load_scenario
 from tests.sim.scenario_factory import CROSS_CORRIDOR_X, robot, task, write_scenario
 
 pytestmark = pytest.mark.slow
+
+
+def standing_aside_chain(tmp_path) -> Engine:
+    """At the foot of the cross corridor, three Ridgebacks: "mid" (p7) stands aside for "urgent"
+    (p9), and "low" (p7), in the p9's way, stands aside for "mid"."""
+    x = CROSS_CORRIDOR_X
+    robots = [robot("urgent", "ridgeback", x - 0.35, 11.6, -math.pi / 2),
+              robot("mid", "ridgeback", x + 0.6, 10.3, math.pi / 2),
+              robot("low", "ridgeback", x - 0.55, 10.1, -math.pi / 2)]
+    tasks = [task("urgent", "lab", 9), task("mid", "ward_a", 7), task("low", "ward_c", 7)]
+    e = Engine(load_scenario(write_scenario(tmp_path, "chain", robots, tasks, stations=[], max_sim_time=300)))
+    e.step(0.05)
+    stage = e.traffic
+    for r in stage.robots.values():  # whatever the first step decided, the chain is set up below
+        if r.machine.state in (RobotState.YIELD, RobotState.PASS):
+            r.machine.clear()
+    stage.giving.clear()
+    rows = stage._poses().tolist()
+    for b, a in (("mid", "urgent"), ("low", "mid")):  # each stands aside where it is
+        stage._give_way(b, a, e.sim_time_s, rows, stage._ranks(rows), (stage._keepout(a, b, rows),),
+                        lambda _name: None)
+        stage.giving[b].beside = True
+        stage.robots[b].nav.hold()
+        stage.robots[b].nav.velocity = Velocity()
+    assert stage.robots["low"].machine.giving_way_to == "mid"
+    return e
 
 
 def test_a_robot_standing_aside_for_one_that_stands_aside_gives_way_to_the_robot_it_blocks(tmp_path):
@@ -23,28 +49,11 @@ def test_a_robot_standing_aside_for_one_that_stands_aside_gives_way_to_the_robot
     "low" stood in the p9's way, and as it gave way to a robot that was going nowhere, nothing
     moved it: the p9 waited for it for 200 s. It now gives way to the p9 instead, and every task
     arrives without contact."""
-    x = CROSS_CORRIDOR_X
-    robots = [robot("urgent", "ridgeback", x - 0.35, 11.6, -math.pi / 2),
-              robot("mid", "ridgeback", x + 0.6, 10.3, math.pi / 2),
-              robot("low", "ridgeback", x - 0.55, 10.1, -math.pi / 2)]
-    tasks = [task("urgent", "lab", 9), task("mid", "ward_a", 7), task("low", "ward_c", 7)]
-    e = Engine(load_scenario(write_scenario(tmp_path, "chain", robots, tasks, stations=[], max_sim_time=300)))
+    e = standing_aside_chain(tmp_path)
     try:
-        e.step(0.05)
         stage = e.traffic
-        for r in stage.robots.values():  # whatever the first step decided, the chain is set up below
-            if r.machine.state in (RobotState.YIELD, RobotState.PASS):
-                r.machine.clear()
-        stage.giving.clear()
         rows = stage._poses().tolist()
         ranks = stage._ranks(rows)
-        for b, a in (("mid", "urgent"), ("low", "mid")):  # each stands aside where it is
-            stage._give_way(b, a, e.sim_time_s, rows, stage._ranks(rows), (stage._keepout(a, b, rows),),
-                            lambda _name: None)
-            stage.giving[b].beside = True
-            stage.robots[b].nav.hold()
-            stage.robots[b].nav.velocity = Velocity()
-        assert stage.robots["low"].machine.giving_way_to == "mid"
 
         stage._clear_the_way("urgent", "low", e.sim_time_s, rows, stage._ranks(rows), lambda _name: None)
 
@@ -59,6 +68,32 @@ def test_a_robot_standing_aside_for_one_that_stands_aside_gives_way_to_the_robot
         assert e.finished
         assert [(t.robot_name, t.status.value) for t in e.all_tasks() if t.status.value != "completed"] == []
         assert e.metrics.robot_robot_collisions == 0 and e.metrics.robot_wall_collisions == 0
+    finally:
+        e.physics.close()
+
+
+def test_a_robot_that_yields_again_to_another_robot_at_once_looks_for_its_way_out(tmp_path):
+    """From a hospital soak (seed 90210 #135): a p9 Ridgeback pulled over for one robot was told,
+    in the same tick, to yield to another p9 instead. Its drive saw YIELD before and after, so it
+    never looked for a way out of the new robot's way: it held where it stood, in YIELD, for the
+    60 s a give-way may last, five times over, and five robots stood round it from 180 s to 570 s.
+    Its drive now sees the new yield and starts it: a way out, a spot beside the other's path, or,
+    where it finds neither, a yield known to be blocked, which the deadlock watch resolves."""
+    e = standing_aside_chain(tmp_path)
+    try:
+        stage = e.traffic
+        sync = e._navigation.sync
+        sync("low", stage._poses(), e.sim_time_s)  # its drive has seen it in YIELD (for "mid")
+        low = stage.robots["low"]
+        low.nav.hold()
+        rows = stage._poses().tolist()
+
+        stage._clear_the_way("urgent", "low", e.sim_time_s, rows, stage._ranks(rows),
+                             lambda name: sync(name, stage._poses(), e.sim_time_s))
+
+        gw = stage.giving["low"]
+        assert gw.for_robot == "urgent" and low.machine.state == RobotState.YIELD
+        assert low.nav.mode is NavMode.SIDESTEP or gw.beside or "low" in stage.yield_blocked
     finally:
         e.physics.close()
 
