@@ -30,6 +30,11 @@ The JSON (stdout; progress on stderr):
   by N and X, so equal causes count together);
 * ``contacts``: robot-robot and robot-wall contact episodes, and runs with any;
 * ``runs_out_of_sim_time``, ``runs_crashed``;
+* ``longest_stand_s``: each run's longest stand, the longest a robot was under way for a task
+  (driving, in PASS or in YIELD) without getting nearer its station, waits for other robots
+  included: p50, p90, max over the runs, and how many runs passed 60 s and 120 s. A jam that
+  dissolves late shows here, though its tasks arrive (each run's line in runs.jsonl names the
+  robot, the station and the priority);
 * ``top_priority``: the highest-priority task of each run: how many completed, failed, and the
   ratio of its task time (start to finish) to its free-flow time: p50, p90, max, over the runs
   where both completed; ``first_task`` the same over the runs where that task was the robot's
@@ -75,6 +80,7 @@ MAX_SIM_TIME_S = 600.0
 START_WALL_GAP_M = 0.15  # a start keeps this much beyond the footprint's circle from walls ...
 START_ROBOT_GAP_M = 0.30  # ... and from the other robots' circles
 START_TRIES = 400
+STAND_MARKS_S = (60, 120)  # runs whose longest stand (a task under way, no nearer its station) passed these [s]
 
 
 def _range(text: str) -> tuple[int, int]:
@@ -201,6 +207,8 @@ def summarise_run(scenario: dict[str, Any], record: RunRecord, free: RunRecord) 
         ratio = mine.task_time_s / alone.task_time_s
     first = min((i for i, t in enumerate(scenario["tasks"]) if t["robot"] == top_spec["robot"]),
                 key=lambda i: (scenario["tasks"][i]["at"], i)) == top
+    stands = [t for t in tasks if t.longest_stand_s is not None]
+    stand = max(stands, key=lambda t: t.longest_stand_s or 0.0, default=None)
     return {
         "name": scenario["name"], "robots": len(scenario["robots"]), "tasks": len(scenario["tasks"]),
         "status": str(record.status), "reason": record.reason, "sim_time_s": record.sim_time_s,
@@ -208,6 +216,9 @@ def summarise_run(scenario: dict[str, Any], record: RunRecord, free: RunRecord) 
         "failed_reasons": [t.reason for t in failed],
         "rejected": len(record.rejected), "rejected_reasons": record.rejected,
         "robot_contacts": record.robot_collisions, "wall_contacts": record.wall_collisions,
+        "longest_stand": None if stand is None else {"s": round(stand.longest_stand_s or 0.0, 1),
+                                                     "robot": stand.robot, "goal": stand.goal,
+                                                     "priority": stand.priority},
         "top_task": {"robot": top_spec["robot"], "goal": top_spec["goal"], "priority": top_spec["priority"],
                      "first_of_its_robot": first, "status": mine.status if mine else "not_run",
                      "reason": mine.reason if mine else None,
@@ -241,6 +252,7 @@ def aggregate(runs: list[dict[str, Any]], *, map_name: str, seed: int, traffic_r
     ratios = [r["top_task"]["ratio"] for r in runs if r["top_task"]["ratio"] is not None]
     first = [r["top_task"]["ratio"] for r in runs
              if r["top_task"]["ratio"] is not None and r["top_task"]["first_of_its_robot"]]
+    stands = [r["longest_stand"]["s"] for r in runs if r.get("longest_stand")]
     sim_s = sum(r["sim_time_s"] or 0.0 for r in runs if r["status"] != RunStatus.CRASHED)
     wall_s = sum(r["wall_time_s"] or 0.0 for r in runs if r["status"] != RunStatus.CRASHED)
     return {
@@ -255,6 +267,8 @@ def aggregate(runs: list[dict[str, Any]], *, map_name: str, seed: int, traffic_r
                      "runs_with_robot_robot": sum(r["robot_contacts"] > 0 for r in runs),
                      "runs_with_robot_wall": sum(r["wall_contacts"] > 0 for r in runs)},
         "runs_out_of_sim_time": sum(r["status"] == RunStatus.TIMEOUT for r in runs),
+        "longest_stand_s": {**_ratio_stats(stands),
+                            **{f"runs_over_{s}_s": sum(v > s for v in stands) for s in STAND_MARKS_S}},
         "runs_crashed": sum(r["status"] == RunStatus.CRASHED for r in runs),
         "top_priority": {"tasks": len(runs),
                          "completed": sum(r["top_task"]["status"] == "completed" for r in runs),

@@ -117,7 +117,7 @@ class Engine:
                                     emit=self._events.emit, count_decision=self._count_decision)
         self.sensing.robots_by_claims = opts.traffic_rules
         self._navigation = NavigationStage(robots, self.world, self.traffic, self.sensing, PLANNING_MARGIN_M,
-                                           homes=self.world.homes if opts.traffic_rules else None)
+                                           self.metrics, homes=self.world.homes if opts.traffic_rules else None)
         self._aside_bodies: Callable[[], dict[str, list[int]]] = lambda: {
             k: [body_ids[n] for n in v] for k, v in self.traffic.standing_aside().items()}
 

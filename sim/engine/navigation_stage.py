@@ -15,6 +15,7 @@ from collections.abc import Sequence
 import numpy as np
 
 from fsm.robot_states import RobotState
+from sim.engine.run_metrics import RunMetrics
 from sim.engine.sensing import ObstacleSensing
 from sim.motion.clearance import ClearanceMap, robot_width_m
 from sim.motion.navigation import NavMode
@@ -27,6 +28,7 @@ log = logging.getLogger(__name__)
 HOME_TOLERANCE_M = 0.5  # an idle robot this near its home stays where it is
 HOME_RETRY_S = 10.0  # an idle robot that found no way home tries again after this long
 HOME_AFTER_IDLE_S = 10.0  # a robot whose task ended goes home once it has been idle this long
+UNDER_WAY = (RobotState.NAVIGATE_TO_GOAL, RobotState.PASS, RobotState.YIELD)  # to its station, waits too
 
 
 def _pose(poses: np.ndarray, row: int) -> tuple[float, float, float]:
@@ -38,7 +40,7 @@ class NavigationStage:
     """Owns what each robot's drive last saw of its machine (state and task)."""
 
     def __init__(self, robots: Sequence[SimRobot], world: WorldInfo, traffic: TrafficStage,
-                 sensing: ObstacleSensing, planning_margin_m: float,
+                 sensing: ObstacleSensing, planning_margin_m: float, metrics: RunMetrics,
                  homes: dict[str, tuple[float, float]] | None = None) -> None:
         self._robots = list(robots)
         self._by_name = {r.name: r for r in robots}
@@ -46,6 +48,7 @@ class NavigationStage:
         self._traffic = traffic
         self._sensing = sensing
         self._margin_m = planning_margin_m
+        self._metrics = metrics
         self._seen_state = {r.name: r.machine.state for r in robots}
         # ... and how many changes its machine had made then: a robot can leave YIELD and enter it
         # again, for another robot, between two syncs (hospital soak 90210 #135)
@@ -185,7 +188,12 @@ class NavigationStage:
             self._watch(r, _pose(poses, r.index), now_s)
 
     def _watch(self, r: SimRobot, pose: tuple[float, float, float], now_s: float) -> None:
-        verdict = r.nav.progress(pose, now_s, waiting=self._traffic.is_waiting(r.name))
+        task_id = r.machine.current_task_id
+        goal_m = None
+        if task_id is not None and r.nav.goal_xy is not None and r.machine.state in UNDER_WAY:
+            goal_m = r.nav.goal_distance_m(pose)
+            self._metrics.record_goal_distance(task_id, goal_m, now_s)
+        verdict = r.nav.progress(pose, now_s, waiting=self._traffic.is_waiting(r.name), goal_m=goal_m)
         if verdict == "replan":
             path = r.nav.remaining_path(pose[0], pose[1])
             reach = r.nav.planner.robot_radius_m + self._margin_m

@@ -6,6 +6,7 @@ the experiment and the benchmarks read it, and nothing else of the engine.
 
 from __future__ import annotations
 
+import math
 from collections import Counter, defaultdict
 from collections.abc import Iterable
 from dataclasses import dataclass, field
@@ -13,6 +14,9 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from fsm.robot_states import RobotState
+from sim.motion.navigation import PROGRESS_STEP_M
+
+STAND_GAP_S = 0.5  # a robot not seen under way this long was not (at its station, paused) [s]
 
 
 @dataclass
@@ -34,12 +38,17 @@ class RunMetrics:
     """YIELD decisions per robot."""
     passes: Counter[str] = field(default_factory=Counter)
     """PASS decisions per robot."""
+    task_longest_stand_s: dict[int, float] = field(default_factory=dict)
+    """The longest each task's robot was under way to its station (driving, in PASS or in YIELD)
+    without getting PROGRESS_STEP_M nearer to it, waits for other robots included [s]: a jam that
+    dissolves late shows here, though every task arrives."""
     robot_robot_collisions: int = 0
     """Robot-robot contact episodes."""
     robot_wall_collisions: int = 0
     """Robot-wall contact episodes."""
 
     def __post_init__(self) -> None:
+        self._stands: dict[int, tuple[float, float, float]] = {}  # task -> (nearest [m], since, last seen [s])
         for name in self.robot_names:
             self.path_length_m.setdefault(name, 0.0)
             self.state_time_s.setdefault(name, defaultdict(float))
@@ -57,6 +66,18 @@ class RunMetrics:
                 if task_id not in self.task_start_pose:
                     x, y, yaw = poses[index].tolist()
                     self.task_start_pose[task_id] = (x, y, yaw)
+
+    def record_goal_distance(self, task_id: int, goal_m: float, now_s: float) -> None:
+        """A robot under way for `task_id` is `goal_m` from its station at `now_s` (called every
+        physics step while it is under way; a gap between two calls, at the station or paused, is
+        not a stand)."""
+        best_m, since_s, seen_s = self._stands.get(task_id, (math.inf, now_s, now_s))
+        if now_s - seen_s > STAND_GAP_S or goal_m < best_m - PROGRESS_STEP_M:
+            best_m, since_s = min(goal_m, best_m), now_s
+        self._stands[task_id] = (best_m, since_s, now_s)
+        stand_s = now_s - since_s
+        if stand_s > self.task_longest_stand_s.get(task_id, 0.0):
+            self.task_longest_stand_s[task_id] = stand_s
 
     def record_state_entry(self, robot: str, state: str) -> None:
         self.state_entries[robot][state] += 1

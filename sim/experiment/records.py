@@ -36,7 +36,7 @@ CSV_COLUMNS = ("condition", "seed", "robot", "task_id", "priority", "status", "t
                "path_length_m", "yields", "passes", "robot_collisions")
 CSV_EXTRA_COLUMNS = ("task_index", "goal", "task_type", "run_status", "released_s", "started_s", "arrived_s",
                      "finished_s", "task_yields", "task_passes", "after_unfinished_task", "time_ratio_to_free_flow",
-                     "path_ratio_to_free_flow", "reason")
+                     "path_ratio_to_free_flow", "longest_stand_s", "reason")
 
 
 @dataclass(frozen=True)
@@ -61,6 +61,7 @@ class TaskRecord:
     task_yields: int | None = None  # YIELD entries of the robot during the task
     task_passes: int | None = None  # PASS entries of the robot during the task
     start_pose: tuple[float, float, float] | None = None  # (x [m], y [m], yaw [rad]) when the task started
+    longest_stand_s: float | None = None  # under way without getting nearer its station, at most [s]
 
     @classmethod
     def not_run(cls, index: int, scheduled: ScheduledTask, reason: str | None) -> TaskRecord:

@@ -207,7 +207,9 @@ def write_report(result: ExperimentResult, out_dir: str | Path, *, plots: bool =
               "(`task_yields`/`task_passes`: during this task); `robot_collisions` = the run's robot-robot collision "
               "count; `task_index` = the task's index in the scenario (the key for matching with free flow); "
               "`run_status` finished / timeout / crashed; status `not_run` = a task the run never released; "
-              "`after_unfinished_task` = 1: an earlier task of the robot failed, so no ratio to free flow.",
+              "`after_unfinished_task` = 1: an earlier task of the robot failed, so no ratio to free flow; "
+              "`longest_stand_s` = the longest the robot was under way for the task (driving, in PASS or YIELD) "
+              "without getting nearer its station.",
               "- `summary.json`: these statistics, every run's status and reason, the machine.",
               "- `trajectories.json`: the sampled poses behind the trajectory plot.", ""]
     path = out / "report.md"

@@ -282,7 +282,7 @@ def _collect(engine: Engine, scenario: Scenario, indices: list[int], record: Run
             path_length_m=float(m.task_path_length_m.get(t.id, 0.0)),
             task_yields=_entries_during(entries, t.robot_name, RobotState.YIELD, started, finished),
             task_passes=_entries_during(entries, t.robot_name, RobotState.PASS, started, finished),
-            start_pose=m.task_start_pose.get(t.id)))
+            start_pose=m.task_start_pose.get(t.id), longest_stand_s=m.task_longest_stand_s.get(t.id)))
     record.sim_time_s = round(engine.sim_time_s, 4)
     record.robot_collisions = int(m.robot_robot_collisions)
     record.wall_collisions = int(m.robot_wall_collisions)

@@ -343,16 +343,18 @@ class RobotNavigator:
         return Velocity(v.vx_mps * scale, v.vy_mps * scale, wz)
 
     # ------------------------------------------------------------------ progress watch
-    def progress(self, pose: tuple[float, float, float], now_s: float, *, waiting: bool = False) -> str | None:
+    def progress(self, pose: tuple[float, float, float], now_s: float, *, waiting: bool = False,
+                 goal_m: float | None = None) -> str | None:
         """'replan' or 'fail' when the robot has made no progress for too long, else None.
 
         Progress is measured against the goal's cost-to-go, not along the current path, so a
         detour that leads nowhere never counts. A robot `waiting` for a reason the traffic layer
-        can name (another robot, a station) is not stalled."""
+        can name (another robot, a station) is not stalled. `goal_m`: `goal_distance_m(pose)`,
+        where the caller has it already."""
         if self.mode is not NavMode.GOAL or waiting:
             self._last_progress_s = now_s
             return None
-        remaining = self._goal_distance(pose)
+        remaining = self.goal_distance_m(pose) if goal_m is None else goal_m
         if remaining < self._best_remaining_m - PROGRESS_STEP_M:
             self._best_remaining_m = remaining
             self._last_progress_s = now_s
@@ -364,7 +366,8 @@ class RobotNavigator:
             return "replan"
         return None
 
-    def _goal_distance(self, pose: tuple[float, float, float]) -> float:
+    def goal_distance_m(self, pose: tuple[float, float, float]) -> float:
+        """How far the goal is from `pose` by the cost-to-go field (by the path where it has none) [m]."""
         assert self.goal_xy is not None
         cost = self.planner.cost_to_go((pose[0], pose[1]), self.goal_xy)
         return self.remaining_m(pose) if cost is None else cost

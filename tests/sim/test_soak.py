@@ -33,6 +33,10 @@ def test_tiny_soak_json_adds_up(tiny) -> None:
     assert top["time_over_free_flow"]["n"] == sum(r["top_task"]["ratio"] is not None for r in runs)
     assert result["contacts"]["robot_robot_episodes"] == sum(r["robot_contacts"] for r in runs)
     assert result["real_time_factor"] > 0
+    stands = [r["longest_stand"]["s"] for r in runs if r["longest_stand"]]
+    assert result["longest_stand_s"]["n"] == len(stands) == 2  # every run had a task under way
+    assert result["longest_stand_s"]["max"] == max(stands)
+    assert result["longest_stand_s"]["runs_over_60_s"] == sum(s > 60 for s in stands)
 
 
 def test_scenarios_are_reproducible_and_as_specified() -> None:
