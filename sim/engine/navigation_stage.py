@@ -28,7 +28,6 @@ log = logging.getLogger(__name__)
 HOME_TOLERANCE_M = 0.5  # an idle robot this near its home stays where it is
 HOME_RETRY_S = 10.0  # an idle robot that found no way home tries again after this long
 HOME_AFTER_IDLE_S = 10.0  # a robot whose task ended goes home once it has been idle this long
-UNDER_WAY = (RobotState.NAVIGATE_TO_GOAL, RobotState.PASS, RobotState.YIELD)  # to its station, waits too
 
 
 def _pose(poses: np.ndarray, row: int) -> tuple[float, float, float]:
@@ -188,9 +187,10 @@ class NavigationStage:
             self._watch(r, _pose(poses, r.index), now_s)
 
     def _watch(self, r: SimRobot, pose: tuple[float, float, float], now_s: float) -> None:
-        task_id = r.machine.current_task_id
+        task_id, state = r.machine.current_task_id, r.machine.state
         goal_m = None
-        if task_id is not None and r.nav.goal_xy is not None and r.machine.state in UNDER_WAY:
+        under_way = state == RobotState.NAVIGATE_TO_GOAL or state.gives_way  # to its station, waits too
+        if task_id is not None and r.nav.goal_xy is not None and under_way:
             goal_m = r.nav.goal_distance_m(pose)
             self._metrics.record_goal_distance(task_id, goal_m, now_s)
         verdict = r.nav.progress(pose, now_s, waiting=self._traffic.is_waiting(r.name), goal_m=goal_m)
