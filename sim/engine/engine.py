@@ -113,6 +113,7 @@ class Engine:
         stations = {sid: (st.x_m, st.y_m) for sid, st in world.stations.items()}
         self.etas = EtaStage(robots, manager, stations, self.travel_time_s, self._events.emit)
         self.traffic = TrafficStage(robots, world.grid, stations, enabled=opts.traffic_rules,
+                                    tick_s=RULES_EVERY_STEPS * PHYSICS_DT_S,
                                     poses=self.physics.pose_array,
                                     emit=self._events.emit, count_decision=self._count_decision)
         self.sensing.robots_by_claims = opts.traffic_rules

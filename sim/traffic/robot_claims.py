@@ -12,6 +12,7 @@ from sim.motion.navigation import NavMode
 from sim.motion.sim_robot import SimRobot
 from sim.traffic.claims import (
     CLAIM_MARGIN_M,
+    CLAIM_SAMPLE_M,
     STOP_EXTRA_M,
     ClaimGrid,
     ClaimRequest,
@@ -30,10 +31,22 @@ CARRY_MIN_SPEED_MPS = 0.1
 TURNING_RADPS = 0.02
 
 
-def speed_cap_mps(r: SimRobot, free_m: float) -> float:
-    """The speed from which the robot can still stop within the `free_m` its claim reaches."""
+def speed_cap_mps(decel_mps2: float, free_m: float, tick_s: float) -> float:
+    """The speed at which a robot braking at `decel_mps2` keeps within the `free_m` [m] its claim
+    reaches: it can stop there braking gently, and at the next rules tick (`tick_s` [s] on) its
+    committed stretch, the stopping distance plus STOP_EXTRA_M, still ends inside that claim. By
+    braking alone, the committed stretch outgrew a claim of under 1 m by up to 0.4 m and took floor
+    granted to another robot the tick before: the other's committed stretch was then cut off, and it
+    was stopped at speed (hospital soak 20261221 #5, a p3 crossing ahead of a p5)."""
     gap = free_m - STOP_GAP_M
-    return 0.0 if gap <= 0.0 else math.sqrt(2.0 * BRAKING_FRACTION * r.nav.model.max_decel_mps2 * gap)
+    if gap <= 0.0:
+        return 0.0
+    gentle = math.sqrt(2.0 * BRAKING_FRACTION * decel_mps2 * gap)
+    # the largest v with v * tick_s + v^2 / (2 decel) + STOP_EXTRA_M <= free_m, less a sample: the
+    # committed stretch is claimed in whole samples
+    room = max(0.0, free_m - STOP_EXTRA_M - CLAIM_SAMPLE_M)
+    kept = decel_mps2 * (math.sqrt(tick_s * tick_s + 2.0 * room / decel_mps2) - tick_s)
+    return min(gentle, kept)
 
 
 def claim_request(grid: ClaimGrid, r: SimRobot, pose: Sequence[float], rank: tuple[float, ...],

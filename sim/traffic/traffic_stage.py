@@ -88,7 +88,7 @@ class TrafficStage:
     """Owns the claims, the wait-for graph, and who gives way to whom."""
 
     def __init__(self, robots: Sequence[SimRobot], grid: OccupancyGrid, stations: dict[str, tuple[float, float]], *,
-                 enabled: bool,
+                 enabled: bool, tick_s: float,
                  poses: Callable[[], np.ndarray], emit: Callable[[EngineEvent], None],
                  count_decision: Callable[[str, GiveWayAction], None]) -> None:
         self.robots = {r.name: r for r in robots}
@@ -100,6 +100,7 @@ class TrafficStage:
         self._emit = emit
         self._count = count_decision
         self.enabled = enabled
+        self._tick_s = tick_s  # rules ticks are this far apart [s]
         x0, y0, x1, y1 = grid.bounds_m
         self._claims = ClaimGrid(x0, y0, x1 - x0, y1 - y0)
         self.giving: dict[str, GivingWay] = {}
@@ -196,7 +197,8 @@ class TrafficStage:
                           if self.results[n].free_m < WAIT_FREE_M or self.robots[n].nav.velocity.speed_mps < 0.05}
         for r in self._order:
             res = self.results[r.name]
-            r.nav.traffic_cap_mps = None if res.complete else speed_cap_mps(r, res.free_m)
+            r.nav.traffic_cap_mps = None if res.complete else \
+                speed_cap_mps(r.nav.model.max_decel_mps2, res.free_m, self._tick_s)
         self._release(now_s, rows, on_decided)
         ranks = self._ranks(rows)  # releases change ranks
         self._resolve_deadlocks(now_s, rows, ranks, on_decided)

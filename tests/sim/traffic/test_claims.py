@@ -16,6 +16,7 @@ from sim.traffic.claims import (
     resolve_claims,
     stopping_distance_m,
 )
+from sim.traffic.robot_claims import speed_cap_mps
 
 GRID = ClaimGrid(0.0, 0.0, 30.0, 10.0)
 TIAGO = Footprint.circle(0.54)
@@ -146,3 +147,36 @@ def test_two_rectangles_nearly_head_on_stop_with_their_corners_apart(outline):
         assert gap >= 0.06  # more than the claim margin
     else:  # the discs alone let the corners come closer than the margin: the contacts' cause
         assert gap < 0.06
+
+
+TICK_S = 0.1  # the engine's rules tick
+
+
+@pytest.mark.parametrize("decel", [1.0, 1.2])
+def test_at_its_speed_cap_a_robot_still_claims_the_stretch_it_needs_to_stop_a_tick_later(decel):
+    for free in np.arange(0.0, 4.01, 0.05):
+        v = speed_cap_mps(decel, float(free), TICK_S)
+        assert v >= 0.0
+        if v > 0.0:  # driven a tick at v, it needs no floor beyond the end of its claim to stop,
+            # claimed in whole samples
+            committed = math.ceil(stopping_distance_m(v, decel) / CLAIM_SAMPLE_M - 1e-9) * CLAIM_SAMPLE_M
+            assert v * TICK_S + committed <= free + 1e-9
+    assert speed_cap_mps(decel, 4.0, TICK_S) > 1.5  # a long claim caps nothing a robot drives at
+
+
+def test_a_robot_driving_up_to_a_standing_one_slows_within_its_claim_and_is_never_cut_off():
+    """Tick by tick, as the engine does: claim, cap, drive a tick. The robot's stopping stretch
+    never reaches past its claim, so it never finds the other's body in it (a claim cut to 0 at
+    speed: an emergency stop), and it comes to rest short of the other by the claims' margins."""
+    x, v, accel = 2.0, 1.0, 0.8
+    standing = request("standing", 5.0, 5.0, 5.0, 9)
+    for _ in range(100):
+        mover = request("mover", x, 5.0, 20.0, 0, speed=v)
+        res = resolve_claims(GRID, [mover, standing])["mover"]
+        assert res.blocked_by == "standing"
+        assert res.free_m > 0.0, f"cut off at {v:.2f} m/s, {5.0 - x:.2f} m from the other"
+        cap = speed_cap_mps(1.0, res.free_m, TICK_S)
+        v = min(cap, v + accel * TICK_S, 1.0) if v <= cap else max(cap, v - 1.0 * TICK_S)
+        x += v * TICK_S
+    assert v < 0.05
+    assert 5.0 - x >= 0.54 + 2 * 0.06 - CLAIM_SAMPLE_M

@@ -273,3 +273,13 @@ def test_a_ridgeback_yielding_in_a_doorway_turns_into_line_beside_the_robot_it_y
     arrives, and nobody touches."""
     e = run(Path(__file__).parent / "data" / "soak_hospital_86420_20.yaml")
     assert_all_delivered_without_contact(e)
+
+
+def test_a_robot_turning_in_behind_one_that_crosses_its_way_keeps_its_stopping_stretch_in_its_claim():
+    """A contact from a hospital soak (seed 20261221, #5; here its two TIAGos alone): a p5 turning
+    south, then west, into the lane of a p3 that crossed its way just ahead. Their claims ended at
+    each other's, but the speed cap let each robot's stopping stretch outgrow its claim as it
+    drove on, so the next tick each cut the other's off at 0.8-0.9 m/s; the p3, told to yield at
+    speed, and the p5 braked into each other. The cap now keeps the stretch inside the claim."""
+    e = run(Path(__file__).parent / "data" / "soak_hospital_20261221_5_pair.yaml")
+    assert_all_delivered_without_contact(e)
