@@ -269,7 +269,9 @@ def _resolve(grid: ClaimGrid, requests: Sequence[ClaimRequest], sample_cells: li
              outlines_written: list[np.ndarray]) -> dict[str, ClaimResult]:
     mark, owner = grid.mark, grid.owner
     order = sorted(range(len(requests)), key=lambda i: requests[i].rank)
-    committed_k = [min(len(r.path_xy), math.ceil(r.committed_m / CLAIM_SAMPLE_M) + 1) for r in requests]
+    # the samples within the committed stretch (its end rounded down: its discs reach a body's
+    # length beyond the last, and the stretch has STOP_EXTRA_M to spare)
+    committed_k = [min(len(r.path_xy), math.floor(r.committed_m / CLAIM_SAMPLE_M + 1e-9) + 1) for r in requests]
     pre_blocked: dict[int, int] = {}
     # A robot's own body cells never stop it: two robots standing closer than their margins (their
     # grown bodies overlap) may each still drive away from the other, never into it.

@@ -12,7 +12,6 @@ from sim.motion.navigation import NavMode
 from sim.motion.sim_robot import SimRobot
 from sim.traffic.claims import (
     CLAIM_MARGIN_M,
-    CLAIM_SAMPLE_M,
     STOP_EXTRA_M,
     ClaimGrid,
     ClaimRequest,
@@ -42,9 +41,8 @@ def speed_cap_mps(decel_mps2: float, free_m: float, tick_s: float) -> float:
     if gap <= 0.0:
         return 0.0
     gentle = math.sqrt(2.0 * BRAKING_FRACTION * decel_mps2 * gap)
-    # the largest v with v * tick_s + v^2 / (2 decel) + STOP_EXTRA_M <= free_m, less a sample: the
-    # committed stretch is claimed in whole samples
-    room = max(0.0, free_m - STOP_EXTRA_M - CLAIM_SAMPLE_M)
+    # the largest v with v * tick_s + v^2 / (2 decel) + STOP_EXTRA_M <= free_m
+    room = max(0.0, free_m - STOP_EXTRA_M)
     kept = decel_mps2 * (math.sqrt(tick_s * tick_s + 2.0 * room / decel_mps2) - tick_s)
     return min(gentle, kept)
 

@@ -157,10 +157,8 @@ def test_at_its_speed_cap_a_robot_still_claims_the_stretch_it_needs_to_stop_a_ti
     for free in np.arange(0.0, 4.01, 0.05):
         v = speed_cap_mps(decel, float(free), TICK_S)
         assert v >= 0.0
-        if v > 0.0:  # driven a tick at v, it needs no floor beyond the end of its claim to stop,
-            # claimed in whole samples
-            committed = math.ceil(stopping_distance_m(v, decel) / CLAIM_SAMPLE_M - 1e-9) * CLAIM_SAMPLE_M
-            assert v * TICK_S + committed <= free + 1e-9
+        if v > 0.0:  # driven a tick at v, it needs no floor beyond the end of its claim to stop
+            assert v * TICK_S + stopping_distance_m(v, decel) <= free + 1e-9
     assert speed_cap_mps(decel, 4.0, TICK_S) > 1.5  # a long claim caps nothing a robot drives at
 
 
