@@ -27,7 +27,7 @@ from sim.motion.local_obstacles import (
     may_turn,
     speed_limit_mps,
 )
-from sim.motion.path_follower import AT_REST_MPS, PurePursuitFollower, make_follower
+from sim.motion.path_follower import AT_REST_MPS, make_follower
 from sim.motion.path_planner import GridPlanner
 from sim.motion.wall_escape import ESCAPE_SPEED_MPS, escape_route
 from sim.motion.wall_sweep import DiscWallSweep, WallSweep
@@ -226,10 +226,9 @@ class RobotNavigator:
             # in place towards the path (a round robot sweeps nothing) is what lets it find a
             # free direction on a re-planned path, as move_base's rotate recovery does.
             wz = self._turn_towards_path(pose, dt_s)
-            if wz == 0.0 and isinstance(self.follower, PurePursuitFollower) and \
-                    not obstacles.robot_closer_than(TIGHT_GAP_M):
+            if wz == 0.0 and not obstacles.robot_closer_than(TIGHT_GAP_M):
                 # it faces the point it steers at, and a wall holds it: into the corner first
-                self.follower.hug_path = True
+                self.follower.start_hugging_path()
         if self.turn_blocked or not may_turn(obstacles, self.model) or \
                 (wz != 0.0 and self._turn_meets_wall(pose, cmd.vx_world, cmd.vy_world, wz)):
             wz = 0.0  # turning would swing a corner into what is beside the robot

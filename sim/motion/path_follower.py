@@ -130,6 +130,11 @@ class PathFollower(ABC):
         self._reached = True
         self._active = False
 
+    def start_hugging_path(self) -> None:
+        """Steer into the corner of the path ahead (`hug_path`, above); a follower that can move
+        sideways has no need to, and ignores it."""
+        return
+
     # ---------------------------------------------------------------- path
     def reset(self, path_points: np.ndarray, final_yaw: float | None = None,
               align_yaw_to_motion: bool = True) -> None:
@@ -342,6 +347,9 @@ class PurePursuitFollower(PathFollower):
     def _reset_state(self) -> None:
         self.turning_in_place = False
         self.hug_path = False
+
+    def start_hugging_path(self) -> None:
+        self.hug_path = True
 
     def lookahead_point(self, x: float, y: float) -> tuple[float, float] | None:
         if not self._active or not self.hug_path:
