@@ -212,7 +212,7 @@ class TrafficStage:
                 gb = self.giving.get(b)
                 if gb is not None and gb.for_robot == a:
                     continue  # it is moving out of a's way: a just waits
-                if self._in_corridor(a, b, rows) and self.robots[a].machine.state == RobotState.NAVIGATE_TO_GOAL:
+                if self.robots[a].machine.state == RobotState.NAVIGATE_TO_GOAL and self._in_corridor(a, b, rows):
                     # Head-on (paper Sect. 4.2 rule 1): a robot that stands in a more urgent
                     # robot's corridor steps out of it as soon as their claims meet.
                     self._give_way(a, b, now_s, rows, ranks, (self._keepout(b, a, rows),), on_decided)
