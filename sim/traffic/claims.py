@@ -269,8 +269,8 @@ def _resolve(grid: ClaimGrid, requests: Sequence[ClaimRequest], sample_cells: li
              outlines_written: list[np.ndarray]) -> dict[str, ClaimResult]:
     mark, owner = grid.mark, grid.owner
     order = sorted(range(len(requests)), key=lambda i: requests[i].rank)
-    # the samples within the committed stretch (its end rounded down: its discs reach a body's
-    # length beyond the last, and the stretch has STOP_EXTRA_M to spare)
+    # the samples within the committed stretch (its end rounded down: the last disc still reaches
+    # the robot's half width and the margin beyond it, and the stretch has STOP_EXTRA_M to spare)
     committed_k = [min(len(r.path_xy), math.floor(r.committed_m / CLAIM_SAMPLE_M + 1e-9) + 1) for r in requests]
     pre_blocked: dict[int, int] = {}
     # A robot's own body cells never stop it: two robots standing closer than their margins (their
