@@ -7,6 +7,7 @@ import math
 import numpy as np
 import pytest
 
+from sim.engine.engine import PHYSICS_DT_S, RULES_EVERY_STEPS
 from sim.robots.footprint import Footprint
 from sim.traffic.claims import (
     CLAIM_SAMPLE_M,
@@ -149,7 +150,7 @@ def test_two_rectangles_nearly_head_on_stop_with_their_corners_apart(outline):
         assert gap < 0.06
 
 
-TICK_S = 0.1  # the engine's rules tick
+TICK_S = RULES_EVERY_STEPS * PHYSICS_DT_S  # the engine's rules tick
 
 
 @pytest.mark.parametrize("decel", [1.0, 1.2])
