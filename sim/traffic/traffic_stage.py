@@ -109,7 +109,8 @@ class TrafficStage:
         self.yield_blocked: set[str] = set()
         self._replanned_around: dict[tuple[str, str], float] = {}
         self._deadlocks = DeadlockWatch()
-        self._stepping: dict[str, str] = {}  # robot stepping apart -> the one it steps away from
+        # robot stepping apart -> the one it steps away from, and the step (the route it drives)
+        self._stepping: dict[str, tuple[str, np.ndarray]] = {}
         # spots a robot failed at lately: (spot, until when, whether it stood there pulled over)
         self._failed_refuges: dict[str, list[tuple[tuple[float, float], float, bool]]] = {}
         self._now_s = 0.0
@@ -576,11 +577,16 @@ class TrafficStage:
 
     def _stepping_from(self, name: str) -> str | None:
         """The robot `name` steps apart from, while it does (None: it does not)."""
-        partner = self._stepping.get(name)
-        if partner is None:
+        stepping = self._stepping.get(name)
+        if stepping is None:
             return None
+        partner, step = stepping
         r = self.robots[name]
-        if name not in self.giving or r.nav.mode is not NavMode.SIDESTEP or \
+        # Only along the step itself: the way out it takes after the step (a new route, in the
+        # same mode) is claimed against the other's body like any other (hospital soak 77003 #82,
+        # on a branch: a Ridgeback's refuge route after its step ran diagonally past the corner
+        # of the one it had stepped from, unclaimed, and touched it at 0.83 m/s)
+        if name not in self.giving or r.nav.mode is not NavMode.SIDESTEP or r.nav.path is not step or \
                 self.robots[partner].nav.velocity.speed_mps > AT_REST_MPS:
             del self._stepping[name]  # stepped, or given up, or the other moves now
             return None
@@ -607,7 +613,8 @@ class TrafficStage:
         gl.stuck_since_s = None
         self.yield_blocked.discard(loser)
         rl.nav.start_route(step, strafe=may_strafe(self._grid, rl, rows[rl.index], step))
-        self._stepping[loser] = winner
+        if rl.nav.path is not None:
+            self._stepping[loser] = (winner, rl.nav.path)
         self._emit(DeadlockEvent(now_s, tuple(pair), loser, "steps apart"))
 
     def _back_out_for_the_less_urgent(self, pair: Sequence[str], now_s: float, rows: Rows, ranks: Ranks,

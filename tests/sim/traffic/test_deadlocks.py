@@ -4,11 +4,14 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
+
 from sim.contract.events import DeadlockEvent
 from sim.engine.engine import Engine
 from sim.motion.navigation import NavMode, Velocity
 from sim.traffic.deadlock_watch import PAIR_DEADLOCK_S, STUCK_YIELD_DEADLOCK_S
 from sim.traffic.giving_way import GiveWayAction
+from sim.traffic.robot_claims import claim_request
 from sim.world.scenario import load_scenario
 from tests.sim.scenario_factory import robot, task, write_scenario
 
@@ -169,5 +172,33 @@ def test_a_robot_that_made_room_for_another_s_way_out_of_its_own_way_goes_on_onc
         stage._release(now + 2.0, rows, lambda _name: None)
         assert "p8" not in stage.giving and stage.robots["p8"].machine.state.name == "NAVIGATE_TO_GOAL"
         assert stage.giving["p6"].for_robot == "p8"
+    finally:
+        e.physics.close()
+
+
+def test_a_robot_steps_past_the_other_s_body_only_along_the_step_not_along_its_next_route(tmp_path):
+    """Safety, from hospital soak 77003 #82 (on a branch): a Ridgeback stepping apart from another
+    may claim through that one's body, the step being checked exactly. The exemption held as
+    long as the robot stayed in SIDESTEP, so the way out it took after the step (a new route, the
+    same mode) ran diagonally past the standing one's corner unclaimed and touched it. The
+    exemption now holds along the step's own route only: on a new route the other's body stops
+    the robot's claim again."""
+    robots = [robot("urgent", "ridgeback", 20.55, 9.27, 3.11), robot("idle", "ridgeback", 20.70, 8.24, -0.04)]
+    e = Engine(load_scenario(write_scenario(tmp_path, "jam", robots, [task("urgent", "reception", 8)], stations=[])))
+    try:
+        stage = e.traffic
+        while not any(x.get("event") == "deadlock" for x in e.events_log) and e.sim_time_s < 30.0:
+            e.step(0.05)
+        idle = stage.robots["idle"]
+        assert idle.nav.mode is NavMode.SIDESTEP and stage._stepping_from("idle") == "urgent"
+        # its way out after the step: a new route in the same mode, past the standing one's corner
+        x, y, _ = stage._poses()[idle.index]
+        idle.nav.start_route(np.array([[x, y], [x - 0.6, y + 0.5], [x - 1.5, y + 0.6]]))
+        assert idle.nav.mode is NavMode.SIDESTEP and "idle" in stage.giving
+        assert stage._stepping_from("idle") is None
+        rows = stage._poses().tolist()
+        request = claim_request(stage._claims, idle, rows[idle.index], stage._ranks(rows)["idle"],
+                                stage._stepping_from("idle"))
+        assert request.passes_beside is None
     finally:
         e.physics.close()
