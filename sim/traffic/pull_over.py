@@ -59,10 +59,11 @@ def for_planner(circles: Sequence[Circle], start_xy: tuple[float, float], reach_
 
 
 def pull_over(grid: OccupancyGrid, rb: SimRobot, ra: SimRobot, robots: Sequence[SimRobot], rows: Rows,
-              failed: Sequence[tuple[float, float]]) -> PullOver | None:
+              failed: Sequence[tuple[float, float]], aside: Sequence[Circle] = ()) -> PullOver | None:
     """Where `rb` can stand so that `ra` drives past it to its goal: where it stands, else a spot
     within PULL_OVER_REACH_M it reaches in a straight line, those farthest to the side of `ra`'s
-    path first; None when there is none."""
+    path first; None when there is none. `aside`: the other robots standing aside for `ra`, as
+    circles for its planner (`pass_by_circles`): its path passes them too."""
     goal = ra.nav.goal_xy
     if goal is None:
         return None
@@ -110,9 +111,14 @@ def pull_over(grid: OccupancyGrid, rb: SimRobot, ra: SimRobot, robots: Sequence[
         tries += 1
         if tries > PULL_OVER_TRIES:
             break
-        path = ra.nav.planner.plan((pa[0], pa[1]), goal, blocked=for_planner(circles, (pa[0], pa[1]), reach_a))
+        # Past the others standing aside for `ra` too: two robots pulled over abreast, one by
+        # each wall, each left room to pass it alone, and together none (hospital soak 77003
+        # #91: a p8 TIAGo and a p6 Ridgeback in the 2.3 m north corridor, a p9 Ridgeback
+        # behind them; each spot given up in turn, both moved on 0.6 m, abreast again, for 95 s)
+        past = [*circles, *aside]
+        path = ra.nav.planner.plan((pa[0], pa[1]), goal, blocked=for_planner(past, (pa[0], pa[1]), reach_a))
         if path is not None and path.length_m <= remaining + PULL_OVER_DETOUR_M and \
-                _keeps_off(path.points, circles, reach_a):
+                _keeps_off(path.points, past, reach_a):
             return PullOver(route, circles, path.points)
     return None
 

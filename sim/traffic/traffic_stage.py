@@ -43,7 +43,7 @@ from sim.traffic.explain import waiting_reason
 from sim.traffic.following import follows
 from sim.traffic.geometry import Rows, distance_to_polyline
 from sim.traffic.giving_way import GiveWayAction, GivingWay
-from sim.traffic.pull_over import PULL_OVER_REACH_M, PullOver, for_planner, pass_by_circles, pull_over
+from sim.traffic.pull_over import PULL_OVER_REACH_M, Circle, PullOver, for_planner, pass_by_circles, pull_over
 from sim.traffic.refuge import REFUGE_FAILED_M, Keepout
 from sim.traffic.robot_claims import claim_request, speed_cap_mps
 from sim.traffic.station_queue import StationQueues
@@ -429,10 +429,26 @@ class TrafficStage:
         # #35: a Ridgeback in the cross corridor that found no refuge marked its own spot failed
         # every 2 s, so never pulled over there, and the p9 it blocked waited for it to the end).
         failed = self._failed_spots(b, here=rows[self.robots[b].index])
-        po = pull_over(self._grid, self.robots[b], self.robots[a], self._order, rows, failed)
+        po = pull_over(self._grid, self.robots[b], self.robots[a], self._order, rows, failed,
+                       self._aside_circles(a, b, rows))
         if po is None:
             self._remember_nothing_here(key, rows)
         return po
+
+    def _aside_circles(self, a: str, b: str, rows: Rows) -> list[Circle]:
+        """The robots other than `b` that stand aside for `a` (or are on their way to), at the spot
+        they stand at (or go to), as circles for `a`'s planner."""
+        ra = self.robots[a]
+        out: list[Circle] = []
+        for name, gw in self.giving.items():
+            if name == b or gw.for_robot != a:
+                continue
+            r = self.robots[name]
+            x, y, yaw = rows[r.index]
+            if r.nav.mode is NavMode.SIDESTEP and r.nav.path is not None:
+                x, y = float(r.nav.path[-1][0]), float(r.nav.path[-1][1])
+            out += pass_by_circles(ra, r, x, y, yaw)
+        return out
 
     def _failed_spots(self, b: str, here: Sequence[float] | None = None) -> list[tuple[float, float]]:
         """The spots `b` failed at lately; with `here` (where it stands), that spot only if it
@@ -510,7 +526,8 @@ class TrafficStage:
             return
         pb = rows[rb.index]
         pa = rows[ra.index]
-        circles = pass_by_circles(ra, rb, pb[0], pb[1], pb[2])
+        # round the others standing aside for `a` as well: round one alone, its path led into another
+        circles = [*pass_by_circles(ra, rb, pb[0], pb[1], pb[2]), *self._aside_circles(a, b, rows)]
         blocked = for_planner(circles, (pa[0], pa[1]), ra.nav.planner.robot_radius_m)
         ra.nav.replan((pa[0], pa[1], pa[2]), now_s, blocked, reset_progress=False)
 

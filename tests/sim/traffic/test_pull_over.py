@@ -9,7 +9,8 @@ import pytest
 
 from sim.engine.engine import Engine
 from sim.robots.footprint import Footprint
-from sim.traffic.pull_over import _keeps_off, pull_over
+from sim.traffic.giving_way import GiveWayAction, GivingWay
+from sim.traffic.pull_over import _keeps_off, pass_by_circles, pull_over
 from sim.world.scenario import load_scenario
 from tests.sim.scenario_factory import robot, write_scenario
 
@@ -117,5 +118,34 @@ def test_a_robot_that_stood_in_yield_where_it_is_may_still_pull_over_there(tmp_p
         stage._found_nothing.clear()
         again = stage._pull_over("other", "urgent", rows)
         assert again is None or again.route is not None
+    finally:
+        e.physics.close()
+
+
+def test_a_robot_does_not_pull_over_abreast_of_another_standing_aside_for_the_same_robot(tmp_path):
+    """From a hospital soak (seed 77003, #91): a p9 Ridgeback coming east along the 2.3 m north
+    corridor; a p6 Ridgeback pulled over for it by the south wall, and a p8 TIAGo by the north
+    wall beside it. Each spot left the p9 room to pass that robot alone, and together none: each
+    was given up in turn, and both moved on 0.6 m, abreast again, for 95 s. The way past a spot
+    now keeps off the others standing aside for the same robot too (where they stand, or go)."""
+    path = write_scenario(tmp_path, "abreast", [
+        robot("urgent", "ridgeback", 17.8, 19.54, 0.0), robot("aside", "ridgeback", 18.80, 18.69, 0.0),
+        robot("tiago", "tiago_base", 18.85, 20.02, 0.0)], stations=[])
+    e = Engine(load_scenario(path))
+    try:
+        stage = e.traffic
+        urgent, aside, tiago = (stage.robots[n] for n in ("urgent", "aside", "tiago"))
+        assert urgent.nav.set_goal(1, (38.0, 23.5), e.physics.pose("urgent"), 0.0)
+        rows = stage._poses().tolist()
+        reach = urgent.nav.planner.robot_radius_m
+        x, y, yaw = rows[aside.index]
+        aside_circles = pass_by_circles(urgent, aside, x, y, yaw)
+        alone = pull_over(stage._grid, tiago, urgent, stage._order, rows, [])
+        assert alone is not None and not _keeps_off(alone.path_past, aside_circles, reach)  # the soak's case
+        stage.giving["aside"] = GivingWay("urgent", GiveWayAction.YIELD, 0.0, (), (0.0,), (x, y), beside=True)
+        over = stage._pull_over("tiago", "urgent", rows)
+        # no spot within reach leaves the p9 a way past both here (it looks for a refuge then)
+        assert over is None or (_keeps_off(over.path_past, over.circles, reach) and
+                                _keeps_off(over.path_past, aside_circles, reach))
     finally:
         e.physics.close()
