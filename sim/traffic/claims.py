@@ -129,7 +129,8 @@ class ClaimGrid:
         n = math.ceil(reach / CLAIM_CELL_M) + 1
         ix0 = math.floor((x_m - self.x0_m) / CLAIM_CELL_M)
         iy0 = math.floor((y_m - self.y0_m) / CLAIM_CELL_M)
-        gx, gy = np.meshgrid(np.arange(ix0 - n, ix0 + n + 1), np.arange(iy0 - n, iy0 + n + 1))
+        dx, dy = _square_stencil(n)
+        gx, gy = ix0 + dx, iy0 + dy
         cx = self.x0_m + (gx + 0.5) * CLAIM_CELL_M - x_m
         cy = self.y0_m + (gy + 0.5) * CLAIM_CELL_M - y_m
         c, s = math.cos(yaw_rad), math.sin(yaw_rad)
@@ -138,7 +139,8 @@ class ClaimGrid:
         inside = (np.abs(lx) <= footprint.front_m + CLAIM_MARGIN_M + half) & \
                  (np.abs(ly) <= footprint.half_width_m + CLAIM_MARGIN_M + half)
         ok = inside & (gx >= 0) & (gx < self.nx) & (gy >= 0) & (gy < self.ny)
-        return (gy * self.nx + gx)[ok]
+        flat: np.ndarray = (gy * self.nx + gx)[ok]
+        return flat
 
     def outline_cells(self, xy: np.ndarray, yaw_rad: float, half_length_m: float, half_width_m: float) -> np.ndarray:
         """Flat cell ids of the cells a rectangle (half sizes [m]) centred at `xy` [m] at `yaw_rad`
@@ -177,6 +179,15 @@ def _rect_stencil(half_length_m: float, half_width_m: float, yaw_bin: int) -> tu
         lx, ly = c * px + s * py, -s * px + c * py
         keep |= (np.abs(lx) <= half_length_m + pad) & (np.abs(ly) <= half_width_m + pad)
     return dx[keep].astype(np.int64), dy[keep].astype(np.int64)
+
+
+@lru_cache(maxsize=64)
+def _square_stencil(n: int) -> tuple[np.ndarray, np.ndarray]:
+    """The cell offsets -n..n on both axes, as two (2n+1, 2n+1) grids."""
+    dx, dy = np.meshgrid(np.arange(-n, n + 1), np.arange(-n, n + 1))
+    dx.setflags(write=False)
+    dy.setflags(write=False)
+    return dx, dy
 
 
 @lru_cache(maxsize=64)
@@ -294,10 +305,11 @@ def _resolve(grid: ClaimGrid, requests: Sequence[ClaimRequest], sample_cells: li
         if end is not None:
             cells = np.concatenate([cells, end])
             outlines_written.append(end)
-        clash = _foreign(owner, cells, i)
-        if clash is not None:
-            pre_blocked.setdefault(i, clash)
-        owner[cells[owner[cells] < 0]] = i
+        taken = owner[cells]
+        clash_at = (taken >= 0) & (taken != i)
+        if clash_at.any():
+            pre_blocked.setdefault(i, int(taken[clash_at][0]))
+        owner[cells[taken < 0]] = i
     results: dict[str, ClaimResult] = {}
     for i in order:
         req = requests[i]
@@ -309,7 +321,7 @@ def _resolve(grid: ClaimGrid, requests: Sequence[ClaimRequest], sample_cells: li
         rest = rows[k0:]
         blocker: int | None = None
         if rest.size:
-            taken = owner[np.where(rest >= 0, rest, owner.size - 1)]
+            taken = owner[rest]  # -1 (off the grid) reads the last cell, never owned
             blocked_rows = ((taken >= 0) & (taken != i)).any(axis=1)
             first = int(np.argmax(blocked_rows)) if blocked_rows.any() else len(rest)
             if first < len(rest):
