@@ -220,7 +220,7 @@ def stopping_distance_m(speed_mps: float, decel_mps2: float) -> float:
 def resolve_claims(grid: ClaimGrid, requests: Sequence[ClaimRequest]) -> dict[str, ClaimResult]:
     """Grant the claims: bodies and committed stretches first, then the rest by rank."""
     owner = grid.owner
-    sample_cells = [_sample_cells(grid, r) for r in requests]
+    sample_cells = _sample_cells(grid, requests)
     outlines: list[np.ndarray] = []
     try:
         return _resolve(grid, requests, sample_cells, outlines)
@@ -232,14 +232,23 @@ def resolve_claims(grid: ClaimGrid, requests: Sequence[ClaimRequest]) -> dict[st
             owner[cells] = -1
 
 
-def _sample_cells(grid: ClaimGrid, req: ClaimRequest) -> np.ndarray:
-    """(K, S) cell ids of the discs round the request's path samples; a robot at rest (its
-    committed stretch is the control delay alone) without those behind it."""
-    if not len(req.path_xy):
-        return np.zeros((0, 1), dtype=np.int64)
-    cells = grid.cells_of_points(req.path_xy, req.half_width_m)
-    at_rest = req.committed_m <= STOP_EXTRA_M + 1e-6
-    return grid.trim_behind(req.path_xy, cells, req.half_width_m) if at_rest else cells
+def _sample_cells(grid: ClaimGrid, requests: Sequence[ClaimRequest]) -> list[np.ndarray]:
+    """Per request, (K, S) cell ids of the discs round its path samples; a robot at rest (its
+    committed stretch is the control delay alone) without those behind it. One look-up per disc
+    size for all the requests of that size (a handful of sizes, tens of requests)."""
+    out = [np.zeros((0, 1), dtype=np.int64)] * len(requests)
+    by_radius: dict[float, list[int]] = {}
+    for i, req in enumerate(requests):
+        if len(req.path_xy):
+            by_radius.setdefault(req.half_width_m, []).append(i)
+    for radius, idx in by_radius.items():
+        counts = [len(requests[i].path_xy) for i in idx]
+        cells = grid.cells_of_points(np.concatenate([requests[i].path_xy for i in idx]), radius)
+        for i, part in zip(idx, np.split(cells, np.cumsum(counts)[:-1]), strict=True):
+            req = requests[i]
+            at_rest = req.committed_m <= STOP_EXTRA_M + 1e-6
+            out[i] = grid.trim_behind(req.path_xy, part, radius) if at_rest else part
+    return out
 
 
 class _Outlines:
