@@ -244,7 +244,8 @@ class PathFollower(ABC):
             return np.zeros((0, 2))
         s, _ = self._project(x, y)
         later = self._pts[self._cum > s]
-        return np.vstack([np.array(self._point_at(s)), later]) if len(later) else np.array([self._point_at(s)])
+        here = np.array([self._point_at(s)])
+        return np.concatenate((here, later)) if len(later) else here
 
     def _update_progress(self, x: float, y: float) -> float:
         s, d = self._project(x, y)

@@ -66,6 +66,7 @@ class ClaimGrid:
     def __init__(self, x0_m: float, y0_m: float, width_m: float, height_m: float) -> None:
         self.x0_m, self.y0_m = x0_m, y0_m
         self._body_cache: dict[tuple[int, float, float, float], np.ndarray] = {}
+        self._disc_offsets: dict[float, np.ndarray] = {}  # a disc stencil's flat cell offsets, by radius
         self.nx = math.ceil(width_m / CLAIM_CELL_M) + 1
         self.ny = math.ceil(height_m / CLAIM_CELL_M) + 1
         # Scratch arrays reused tick after tick (a fresh grid-sized array per tick costs more than
@@ -76,13 +77,17 @@ class ClaimGrid:
 
     def cells_of_points(self, xy: np.ndarray, radius_m: float) -> np.ndarray:
         """(K, S) flat cell ids of a disc of `radius_m` around each of the K points; -1 off the grid."""
-        dx, dy = _disc_stencil(round(radius_m, 3))
+        key = round(radius_m, 3)
+        dx, dy = _disc_stencil(key)
         cx = np.floor((xy[:, 0] - self.x0_m) / CLAIM_CELL_M).astype(np.int64)
         cy = np.floor((xy[:, 1] - self.y0_m) / CLAIM_CELL_M).astype(np.int64)
         n = int(dx.max(initial=0))
         if len(cx) and cx.min() >= n and cy.min() >= n and cx.max() < self.nx - n and cy.max() < self.ny - n:
             # every disc lies on the grid (nearly always): flat ids are the centre's plus offsets
-            flat: np.ndarray = (cy * self.nx + cx)[:, None] + (dy * self.nx + dx)[None, :]
+            offsets = self._disc_offsets.get(key)
+            if offsets is None:
+                offsets = self._disc_offsets[key] = dy * self.nx + dx
+            flat: np.ndarray = (cy * self.nx + cx)[:, None] + offsets[None, :]
             return flat
         ix = cx[:, None] + dx[None, :]
         iy = cy[:, None] + dy[None, :]

@@ -59,7 +59,7 @@ def claim_request(grid: ClaimGrid, r: SimRobot, pose: Sequence[float], rank: tup
     wants = moving or (state == RobotState.PASS and nav.path is not None)
     if wants and nav.path is not None:
         ahead = nav.remaining_path(x, y)
-        path = resample_path(np.vstack([[x, y], ahead]))
+        path = resample_path(np.concatenate((np.array([[x, y]]), ahead)))
     fp = nav.footprint
     half = fp.half_width_m if fp.is_circle else \
         max(fp.half_width_m, fp.extent(nav.motion_yaw((x, y, yaw)) - yaw)[0])
