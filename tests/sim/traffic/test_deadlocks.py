@@ -11,7 +11,6 @@ from sim.engine.engine import Engine
 from sim.motion.navigation import NavMode, Velocity
 from sim.traffic.deadlock_watch import PAIR_DEADLOCK_S, STUCK_YIELD_DEADLOCK_S
 from sim.traffic.giving_way import GiveWayAction
-from sim.traffic.robot_claims import claim_request
 from sim.world.scenario import load_scenario
 from tests.sim.scenario_factory import robot, task, write_scenario
 
@@ -195,10 +194,8 @@ def test_a_robot_steps_past_the_other_s_body_only_along_the_step_not_along_its_n
         x, y, _ = stage._poses()[idle.index]
         idle.nav.start_route(np.array([[x, y], [x - 0.6, y + 0.5], [x - 1.5, y + 0.6]]))
         assert idle.nav.mode is NavMode.SIDESTEP and "idle" in stage.giving
+        # no longer exempt: its claims are stopped by the other's body like anyone's (what the
+        # exemption does to the claims: test_claims.py, the robot stepping apart)
         assert stage._stepping_from("idle") is None
-        rows = stage._poses().tolist()
-        request = claim_request(stage._claims, idle, rows[idle.index], stage._ranks(rows)["idle"],
-                                stage._stepping_from("idle"))
-        assert request.passes_beside is None
     finally:
         e.physics.close()

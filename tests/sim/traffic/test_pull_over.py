@@ -143,9 +143,15 @@ def test_a_robot_does_not_pull_over_abreast_of_another_standing_aside_for_the_sa
         alone = pull_over(stage._grid, tiago, urgent, stage._order, rows, [])
         assert alone is not None and not _keeps_off(alone.path_past, aside_circles, reach)  # the soak's case
         stage.giving["aside"] = GivingWay("urgent", GiveWayAction.YIELD, 0.0, (), (0.0,), (x, y), beside=True)
+        # no spot within reach leaves the p9 a way past both here: the TIAGo looks for a refuge
+        assert stage._pull_over("tiago", "urgent", rows) is None
+        # with the Ridgeback standing aside 3.7 m farther along instead, the p9 slaloms past both
+        stage._found_nothing.clear()
+        e.physics.set_pose("aside", 22.5, 18.69, 0.0)
+        rows = stage._poses().tolist()
+        x, y, yaw = rows[aside.index]
         over = stage._pull_over("tiago", "urgent", rows)
-        # no spot within reach leaves the p9 a way past both here (it looks for a refuge then)
-        assert over is None or (_keeps_off(over.path_past, over.circles, reach) and
-                                _keeps_off(over.path_past, aside_circles, reach))
+        assert over is not None
+        assert _keeps_off(over.path_past, pass_by_circles(urgent, aside, x, y, yaw), reach)
     finally:
         e.physics.close()
