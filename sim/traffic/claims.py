@@ -285,7 +285,11 @@ def _own_cells(requests: Sequence[ClaimRequest], index: dict[str, int], i: int) 
 
 def _foreign(owner: np.ndarray, cells: np.ndarray, i: int) -> int | None:
     """The first owner other than `i` of any of `cells`, or None."""
-    taken = owner[cells]
+    return _first_foreign(owner[cells], i)
+
+
+def _first_foreign(taken: np.ndarray, i: int) -> int | None:
+    """The first owner other than `i` among the owners `taken` (-1: none), or None."""
     clash = taken[(taken >= 0) & (taken != i)]
     return int(clash[0]) if clash.size else None
 
@@ -319,10 +323,10 @@ def _resolve(grid: ClaimGrid, requests: Sequence[ClaimRequest], sample_cells: li
         if end is not None:
             cells = np.concatenate([cells, end])
             outlines_written.append(end)
-        taken = owner[cells]
-        clash_at = (taken >= 0) & (taken != i)
-        if clash_at.any():
-            pre_blocked.setdefault(i, int(taken[clash_at][0]))
+        taken = owner[cells]  # read once: for the clash and for the cells still free
+        clash = _first_foreign(taken, i)
+        if clash is not None:
+            pre_blocked.setdefault(i, clash)
         owner[cells[taken < 0]] = i
     results: dict[str, ClaimResult] = {}
     for i in order:
@@ -339,8 +343,7 @@ def _resolve(grid: ClaimGrid, requests: Sequence[ClaimRequest], sample_cells: li
             blocked_rows = ((taken >= 0) & (taken != i)).any(axis=1)
             first = int(np.argmax(blocked_rows)) if blocked_rows.any() else len(rest)
             if first < len(rest):
-                row = taken[first]
-                blocker = int(row[(row >= 0) & (row != i)][0])
+                blocker = _first_foreign(taken[first], i)
             # a rectangle stops where its outline, front corners and all, is free too
             while first > 0:
                 end = outline.at(i, k0 + first - 1)
