@@ -67,3 +67,35 @@ def test_a_tiago_leaves_the_slot_whose_way_out_turns_beside_the_lobby_wall():
         assert engine.metrics.robot_wall_collisions == 0
     finally:
         engine.close()
+
+
+@pytest.mark.parametrize("tiago_start", [
+    StartPose(29.9, 8.35, -0.23),  # coming east along the corridor's middle
+    StartPose(32.336, 7.917, -0.195),  # where the soak's TIAGo stood: on its path, by the jamb
+])
+def test_a_tiago_passes_a_ridgeback_yielding_to_it_where_the_way_runs_close_beside_the_wall(tiago_start):
+    """Soak 918273 hospital #58 (and #167, AWS #0): a p5 Ridgeback yields to a p6 TIAGo in the
+    2.3 m south corridor; the TIAGo's way past it runs 5 cm off the south wall, by a door jamb.
+    The wall ahead held it at rest, and its creep along the path was refused: a robot was within
+    1 m (the Ridgeback standing aside, 0.87 m away), and the way ran at the planner's own clearance,
+    not 2 cm more. It stood there until its task failed "stuck" after 60 s."""
+    base = load_scenario("paper")
+    scenario = dataclasses.replace(
+        base, name="past_the_yield", map="hospital", stations=(),
+        robots=(RobotSpec("tiago", "tiago_base", tiago_start),
+                RobotSpec("ridgeback", "ridgeback", StartPose(33.69, 8.98, 3.13))),
+        tasks=(ScheduledTask("tiago", "storage_b", 6, "delivery", 0.0, 0.0),
+               ScheduledTask("ridgeback", "reception", 5, "delivery", 0.0, 0.0)),
+        options=dataclasses.replace(base.options, max_sim_time_s=150.0))
+    engine = engine_module.Engine(scenario)
+    try:
+        engine.run()
+        yields = [e for e in engine.events_log if e.get("event") == "state" and e["to"] == "YIELD"]
+        assert [(e["robot"], e["other"]) for e in yields] == [("ridgeback", "tiago")]  # where it stands
+        tiago = next(t for t in engine.all_tasks() if t.robot_name == "tiago")
+        assert (tiago.status.value, tiago.reason) == ("completed", None)
+        assert tiago.finished_at is not None and tiago.finished_at < 40.0  # not after a 60 s stall and a re-plan
+        assert engine.metrics.robot_wall_collisions == 0
+        assert engine.metrics.robot_robot_collisions == 0
+    finally:
+        engine.close()
