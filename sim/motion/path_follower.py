@@ -230,14 +230,6 @@ class PathFollower(ABC):
         s, _ = self._project(x, y)
         return self._point_at(s + self._rest_lookahead_m())
 
-    def next_vertex(self, x: float, y: float) -> tuple[float, float] | None:
-        """The first path vertex beyond the projection of (x, y) (the next corner, or the goal)."""
-        if not self._active:
-            return None
-        s, _ = self._project(x, y)
-        i = bisect.bisect_right(self._cum_list, s + 1e-9)
-        return tuple(self._pts_list[min(i, len(self._pts_list) - 1)])  # type: ignore[return-value]
-
     def remaining_points(self, x: float, y: float) -> np.ndarray:
         """The path still ahead of (x, y): its projection followed by the later vertices (M, 2) [m]."""
         if not self._active:
