@@ -211,7 +211,7 @@ class RobotNavigator:
             self._escape = None  # told to do something else
         limit = speed_limit_mps(obstacles, self.model)
         if limit == 0.0:
-            limit = self._creep_into_corner_mps(pose, obstacles)
+            limit = self._creep_along_path_mps(pose, obstacles)
         self._watch_held_at_rest(pose, obstacles, limit, dt_s)
         if limit == 0.0 and obstacles.robot_closer_than(TIGHT_GAP_M) and self.traffic_cap_mps != 0.0 and \
                 self.velocity.speed_mps < AT_REST_MPS:
@@ -240,7 +240,7 @@ class RobotNavigator:
             self.mode = NavMode.HOLD
         return self.velocity, bool(cmd.done)
 
-    def _creep_into_corner_mps(self, pose: tuple[float, float, float], obstacles: ObstacleView) -> float:
+    def _creep_along_path_mps(self, pose: tuple[float, float, float], obstacles: ObstacleView) -> float:
         """The speed at which a round differential robot that a wall ahead holds at rest may still
         drive the straight way to the point its follower steers at: a path that turns beside a wall
         (into a gap it fits with a few centimetres to spare) ends its leg closer to the wall ahead
