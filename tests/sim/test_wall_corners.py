@@ -7,11 +7,14 @@ from __future__ import annotations
 import dataclasses
 import math
 
+import numpy as np
 import pytest
 
 from fsm.config.fleet_config import StartPose
 from sim.engine import engine as engine_module
-from sim.motion.local_obstacles import WALL_MARGIN_M
+from sim.motion.local_obstacles import WALL_MARGIN_M, ObstacleView
+from sim.motion.navigation import CORNER_CREEP_SPEED_MPS, RobotNavigator
+from sim.motion.path_planner import GridPlanner
 from sim.motion.wall_sweep import DiscWallSweep
 from sim.robots.robot_model import load_robot_model
 from sim.world.scenario import RobotSpec, ScheduledTask, load_scenario
@@ -99,3 +102,32 @@ def test_a_tiago_passes_a_ridgeback_yielding_to_it_where_the_way_runs_close_besi
         assert engine.metrics.robot_robot_collisions == 0
     finally:
         engine.close()
+
+
+def held_by_a_wall_ahead(robot_clearance_m: float | None = None, wall_clearance_m: float = 0.05) -> ObstacleView:
+    """A scan with a wall inside the stop gap ahead (and beside: `wall_clearance_m`)."""
+    return ObstacleView(ahead_m=0.1, clearance_m=wall_clearance_m, wall_clearance_m=wall_clearance_m,
+                        robot_clearance_m=robot_clearance_m)
+
+
+@pytest.mark.parametrize(("view", "creeps"), [
+    (held_by_a_wall_ahead(), True),
+    (held_by_a_wall_ahead(robot_clearance_m=0.8), True),  # a robot out of the creep's reach
+    (held_by_a_wall_ahead(robot_clearance_m=0.3), False),  # one within it
+    (held_by_a_wall_ahead(wall_clearance_m=0.01), False),  # a wall within the contact guard
+], ids=["alone", "robot_0.8_m_off", "robot_0.3_m_off", "wall_1_cm_off"])
+def test_a_tiago_a_wall_holds_creeps_along_its_path_only_clear_of_robots_and_of_the_wall_guard(view, creeps):
+    """The creep along the path (`RobotNavigator._creep_along_path_mps`) overrides a wall's hold on
+    a path the planner drew beside the block's top face at its own clearance; never towards a robot
+    within the creep's reach plus CORNER_CREEP_ROBOT_GAP_M, never with a wall inside the guard."""
+    grid = grid_with_wall(*BLOCK)
+    planner = GridPlanner(grid, R_M)
+    y_m = 1.0 + planner.fine.hard_m + 0.01  # beside the block's top face, at the planner's clearance
+    nav = RobotNavigator("tiago", TIAGO, planner)
+    nav.follow(np.array([(1.0, y_m), (2.8, y_m)]))
+    pose = (1.2, y_m, 0.0)
+    speeds = [nav.command(pose, 0.05, view)[0].speed_mps for _ in range(10)]
+    if creeps:
+        assert 0.0 < max(speeds) <= CORNER_CREEP_SPEED_MPS + 1e-9
+    else:
+        assert max(speeds) == 0.0
