@@ -45,13 +45,13 @@ SET_OFF_DONE_MPS = 0.2  # ... until moving this fast
 WALL_HOLD_SLACK_M = 0.05  # a wall this much beyond the stop gap still counts as what holds it
 # A round differential robot that a wall ahead holds at rest creeps at most this fast [m/s] the
 # straight way to the point its path follower steers at (the next corner, or a little way along a
-# path that runs close beside a wall) when that is at most CORNER_CREEP_MAX_M [m] away, within
-# CORNER_CREEP_BEARING_RAD [rad] of its heading, and no robot is nearer than that way plus
-# CORNER_CREEP_ROBOT_GAP_M [m] (ours)
-CORNER_CREEP_SPEED_MPS = 0.1
-CORNER_CREEP_MAX_M = 0.5
-CORNER_CREEP_BEARING_RAD = 0.35
-CORNER_CREEP_ROBOT_GAP_M = 0.3
+# path that runs close beside a wall) when that is at most WALL_CREEP_MAX_M [m] away, within
+# WALL_CREEP_BEARING_RAD [rad] of its heading, and no robot is nearer than that way plus
+# WALL_CREEP_ROBOT_GAP_M [m] (ours)
+WALL_CREEP_SPEED_MPS = 0.1
+WALL_CREEP_MAX_M = 0.5
+WALL_CREEP_BEARING_RAD = 0.35
+WALL_CREEP_ROBOT_GAP_M = 0.3
 
 
 class NavMode(enum.Enum):
@@ -248,30 +248,30 @@ class RobotNavigator:
         all along. Only where the planner's own clearance holds all along that way, no wall is within
         WALL_CONTACT_GUARD_M of the footprint, and no robot is within reach of it; else 0."""
         m = self.model
+        # the lidar's contact guard holds whatever the map says
         if m.drive is not Drive.DIFFERENTIAL or not m.footprint.is_circle or obstacles.near_m is not None or \
-                (obstacles.robot_swept_m is not None):
+                obstacles.robot_swept_m is not None or \
+                (obstacles.wall_clearance_m is not None and obstacles.wall_clearance_m < WALL_CONTACT_GUARD_M):
             return 0.0
         target = self.follower.lookahead_point(pose[0], pose[1])
         if target is None:
             return 0.0
         dx, dy = target[0] - pose[0], target[1] - pose[1]
         left_m = math.hypot(dx, dy)
-        if not 0.0 < left_m <= CORNER_CREEP_MAX_M or \
-                abs(wrap_angle(math.atan2(dy, dx) - pose[2])) > CORNER_CREEP_BEARING_RAD:
+        if not 0.0 < left_m <= WALL_CREEP_MAX_M or \
+                abs(wrap_angle(math.atan2(dy, dx) - pose[2])) > WALL_CREEP_BEARING_RAD:
             return 0.0
         # A robot beyond the creep's reach does not stop it: a fixed metre held TIAGos passing one
         # that stood aside for them 0.85-0.88 m away, by a wall, until their tasks failed "stuck"
         # (soak 918273: hospital #58, #167, AWS #0)
-        if obstacles.robot_clearance_m is not None and obstacles.robot_clearance_m < left_m + CORNER_CREEP_ROBOT_GAP_M:
+        if obstacles.robot_clearance_m is not None and obstacles.robot_clearance_m < left_m + WALL_CREEP_ROBOT_GAP_M:
             return 0.0
         # Where the planner itself lets the centre go (its path past a robot standing aside may
-        # run at exactly that clearance: asking for a guard more held a TIAGo on its own path),
-        # and only while the lidar sees no wall within the contact guard
+        # run at exactly that clearance: asking for a guard more held a TIAGo on its own path)
         fine = self.planner.fine
-        if fine.segment(np.array(pose[:2]), np.array(target)) < fine.hard_m or \
-                (obstacles.wall_clearance_m is not None and obstacles.wall_clearance_m < WALL_CONTACT_GUARD_M):
+        if fine.segment(np.array(pose[:2]), np.array(target)) < fine.hard_m:
             return 0.0
-        return min(CORNER_CREEP_SPEED_MPS, math.sqrt(m.max_decel_mps2 * left_m))
+        return min(WALL_CREEP_SPEED_MPS, math.sqrt(m.max_decel_mps2 * left_m))
 
     def _turn_meets_wall(self, pose: tuple[float, float, float], vx_mps: float, vy_mps: float,
                          wz_radps: float) -> bool:

@@ -6,6 +6,8 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from collections.abc import Iterator
+from contextlib import contextmanager
 
 import numpy as np
 import pytest
@@ -13,11 +15,12 @@ import pytest
 from fsm.config.fleet_config import StartPose
 from sim.engine import engine as engine_module
 from sim.motion.local_obstacles import WALL_MARGIN_M, ObstacleView
-from sim.motion.navigation import CORNER_CREEP_SPEED_MPS, RobotNavigator
+from sim.motion.navigation import WALL_CREEP_SPEED_MPS, RobotNavigator
 from sim.motion.path_planner import GridPlanner
 from sim.motion.wall_sweep import DiscWallSweep
 from sim.robots.robot_model import load_robot_model
 from sim.world.scenario import RobotSpec, ScheduledTask, load_scenario
+from tests.sim.test_traffic_in_motion import give_way_events
 from tests.sim.test_wall_sweep import grid_with_wall  # a 3 x 3 m room with one wall block
 
 TIAGO = load_robot_model("tiago_base")
@@ -26,6 +29,21 @@ R_M = TIAGO.footprint.radius_m
 # A block whose top-left corner is at (1.5, 1.0): a TIAGo driving along +x at y = 1.2 passes it
 # 0.2 m above, less than its radius: its side meets the corner.
 BLOCK = (1.5, 2.0, 0.5, 1.0)
+
+
+@contextmanager
+def ran_on_the_hospital(name: str, robots: tuple[RobotSpec, ...], tasks: tuple[ScheduledTask, ...],
+                        max_sim_time_s: float) -> Iterator[engine_module.Engine]:
+    """The engine after running these robots and tasks on the bundled hospital (rules on)."""
+    base = load_scenario("paper")
+    scenario = dataclasses.replace(base, name=name, map="hospital", stations=(), robots=robots, tasks=tasks,
+                                   options=dataclasses.replace(base.options, max_sim_time_s=max_sim_time_s))
+    engine = engine_module.Engine(scenario)
+    try:
+        engine.run()
+        yield engine
+    finally:
+        engine.close()
 
 
 def test_the_drive_past_a_corner_beside_it_ends_where_the_side_meets_it():
@@ -56,20 +74,11 @@ def test_a_tiago_leaves_the_slot_whose_way_out_turns_beside_the_lobby_wall():
     lobby's west wall; its path leaves west and turns north at once into the 0.7 m gap beside
     the wall. Pure pursuit aimed it diagonally at the wall, and the leg into the corner ends
     closer to the wall than the stop gap: it stood there until every task failed as stuck."""
-    base = load_scenario("paper")
-    scenario = dataclasses.replace(
-        base, name="slot", map="hospital", stations=(),
-        robots=(RobotSpec("tiago", "tiago_base", StartPose(1.07, 7.93, -0.794)),),
-        tasks=(ScheduledTask("tiago", "nurses_station", 6, "delivery", 0.0, 0.0),),
-        options=dataclasses.replace(base.options, max_sim_time_s=120.0))
-    engine = engine_module.Engine(scenario)
-    try:
-        engine.run()
+    with ran_on_the_hospital("slot", (RobotSpec("tiago", "tiago_base", StartPose(1.07, 7.93, -0.794)),),
+                             (ScheduledTask("tiago", "nurses_station", 6, "delivery", 0.0, 0.0),), 120.0) as engine:
         task = engine.all_tasks()[0]
         assert (task.status.value, task.reason) == ("completed", None)
         assert engine.metrics.robot_wall_collisions == 0
-    finally:
-        engine.close()
 
 
 @pytest.mark.parametrize("tiago_start", [
@@ -82,26 +91,18 @@ def test_a_tiago_passes_a_ridgeback_yielding_to_it_where_the_way_runs_close_besi
     The wall ahead held it at rest, and its creep along the path was refused: a robot was within
     1 m (the Ridgeback standing aside, 0.87 m away), and the way ran at the planner's own clearance,
     not 2 cm more. It stood there until its task failed "stuck" after 60 s."""
-    base = load_scenario("paper")
-    scenario = dataclasses.replace(
-        base, name="past_the_yield", map="hospital", stations=(),
-        robots=(RobotSpec("tiago", "tiago_base", tiago_start),
-                RobotSpec("ridgeback", "ridgeback", StartPose(33.69, 8.98, 3.13))),
-        tasks=(ScheduledTask("tiago", "storage_b", 6, "delivery", 0.0, 0.0),
-               ScheduledTask("ridgeback", "reception", 5, "delivery", 0.0, 0.0)),
-        options=dataclasses.replace(base.options, max_sim_time_s=150.0))
-    engine = engine_module.Engine(scenario)
-    try:
-        engine.run()
-        yields = [e for e in engine.events_log if e.get("event") == "state" and e["to"] == "YIELD"]
+    robots = (RobotSpec("tiago", "tiago_base", tiago_start),
+              RobotSpec("ridgeback", "ridgeback", StartPose(33.69, 8.98, 3.13)))
+    tasks = (ScheduledTask("tiago", "storage_b", 6, "delivery", 0.0, 0.0),
+             ScheduledTask("ridgeback", "reception", 5, "delivery", 0.0, 0.0))
+    with ran_on_the_hospital("past_the_yield", robots, tasks, 150.0) as engine:
+        yields = give_way_events(engine, "YIELD")
         assert [(e["robot"], e["other"]) for e in yields] == [("ridgeback", "tiago")]  # where it stands
         tiago = next(t for t in engine.all_tasks() if t.robot_name == "tiago")
         assert (tiago.status.value, tiago.reason) == ("completed", None)
         assert tiago.finished_at is not None and tiago.finished_at < 40.0  # not after a 60 s stall and a re-plan
         assert engine.metrics.robot_wall_collisions == 0
         assert engine.metrics.robot_robot_collisions == 0
-    finally:
-        engine.close()
 
 
 def held_by_a_wall_ahead(robot_clearance_m: float | None = None, wall_clearance_m: float = 0.05) -> ObstacleView:
@@ -119,7 +120,7 @@ def held_by_a_wall_ahead(robot_clearance_m: float | None = None, wall_clearance_
 def test_a_tiago_a_wall_holds_creeps_along_its_path_only_clear_of_robots_and_of_the_wall_guard(view, creeps):
     """The creep along the path (`RobotNavigator._creep_along_path_mps`) overrides a wall's hold on
     a path the planner drew beside the block's top face at its own clearance; never towards a robot
-    within the creep's reach plus CORNER_CREEP_ROBOT_GAP_M, never with a wall inside the guard."""
+    within the creep's reach plus WALL_CREEP_ROBOT_GAP_M, never with a wall inside the guard."""
     grid = grid_with_wall(*BLOCK)
     planner = GridPlanner(grid, R_M)
     y_m = 1.0 + planner.fine.hard_m + 0.01  # beside the block's top face, at the planner's clearance
@@ -128,6 +129,6 @@ def test_a_tiago_a_wall_holds_creeps_along_its_path_only_clear_of_robots_and_of_
     pose = (1.2, y_m, 0.0)
     speeds = [nav.command(pose, 0.05, view)[0].speed_mps for _ in range(10)]
     if creeps:
-        assert 0.0 < max(speeds) <= CORNER_CREEP_SPEED_MPS + 1e-9
+        assert 0.0 < max(speeds) <= WALL_CREEP_SPEED_MPS + 1e-9
     else:
         assert max(speeds) == 0.0
