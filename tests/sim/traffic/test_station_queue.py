@@ -55,3 +55,32 @@ def test_a_robot_that_waits_for_another_does_not_hold_the_station(tmp_path):
         assert stage._queues.holder("pharmacy", rows, own, {}, waiting={"behind", "front"}) is None
     finally:
         e.physics.close()
+
+
+def test_two_robots_of_one_priority_for_one_station_do_not_wait_for_each_other(tmp_path):
+    """From an AWS soak (seed 20261222, #23): two p9s for reception. The Ridgeback, 1.3 m from it,
+    yielded to the TIAGo (more path left goes first); the TIAGo, come nearer, queued for the
+    Ridgeback (its own path left now the shorter); each waited for the other for the 60 s a yield
+    lasts, 84 s for a task that takes 11 s alone. A robot yielding to one that queues for it goes
+    on: the station's order says who goes first."""
+    robots = [robot("tiago_1", "tiago_base", 1.38, 15.83, -0.377), robot("ridgeback_6", "ridgeback", 7.08, 9.58, 3.01)]
+    tasks = [task("tiago_1", "operating_room_e", 1, 19.11, 0.12, "linen"),
+             task("ridgeback_6", "elevator_lobby", 5, 21.88, 2.64, "lab_sample"),
+             task("ridgeback_6", "reception", 9, 32.87, 0.56),
+             task("tiago_1", "reception", 9, 35.55, 1.92, "meals")]
+    e = Engine(load_scenario(write_scenario(tmp_path, "reception_p9s", robots, tasks, map_name="aws_hospital",
+                                            stations=[])), seed=0, traffic_rules=True)
+    try:
+        def p9s() -> list:
+            return [t for t in e.all_tasks() if t.priority == 9]
+
+        while e.sim_time_s < 150.0 and sum(t.finished_at is not None for t in p9s()) < 2:
+            e.step(1.0)
+        urgent = p9s()
+        assert len(urgent) == 2 and all(t.status.value == "completed" for t in urgent)
+        took = {t.robot_name: t.finished_at - t.assigned_at for t in urgent}
+        # on the old rule: 84 s and 76 s; alone, each takes 11-15 s
+        assert took["ridgeback_6"] < 45.0 and took["tiago_1"] < 45.0, took
+        assert e.metrics.robot_robot_collisions == 0
+    finally:
+        e.physics.close()
