@@ -5,8 +5,11 @@ from __future__ import annotations
 import math
 
 from sim.engine.engine import Engine
+from sim.traffic.giving_way import GiveWayAction, GivingWay
 from sim.world.scenario import load_scenario
 from tests.sim.scenario_factory import robot, task, write_scenario
+
+RECEPTION = (1.80, 8.00)  # the AWS map's reception station [m]
 
 
 def test_a_robot_giving_way_to_a_more_urgent_one_does_not_take_the_station_from_it(tmp_path):
@@ -61,8 +64,8 @@ def test_two_robots_of_one_priority_for_one_station_do_not_wait_for_each_other(t
     """From an AWS soak (seed 20261222, #23): two p9s for reception. The Ridgeback, 1.3 m from it,
     yielded to the TIAGo (more path left goes first); the TIAGo, come nearer, queued for the
     Ridgeback (its own path left now the shorter); each waited for the other for the 60 s a yield
-    lasts, 84 s for a task that takes 11 s alone. A robot yielding to one that queues for it goes
-    on: the station's order says who goes first."""
+    lasts, 84 s for a task that takes 11 s alone. (On the code of that soak the p9s take 84 and
+    76 s; the queue release below and the turn on the spot braked first each end it.)"""
     robots = [robot("tiago_1", "tiago_base", 1.38, 15.83, -0.377), robot("ridgeback_6", "ridgeback", 7.08, 9.58, 3.01)]
     tasks = [task("tiago_1", "operating_room_e", 1, 19.11, 0.12, "linen"),
              task("ridgeback_6", "elevator_lobby", 5, 21.88, 2.64, "lab_sample"),
@@ -82,5 +85,31 @@ def test_two_robots_of_one_priority_for_one_station_do_not_wait_for_each_other(t
         # on the old rule: 84 s and 76 s; alone, each takes 11-15 s
         assert took["ridgeback_6"] < 45.0 and took["tiago_1"] < 45.0, took
         assert e.metrics.robot_robot_collisions == 0
+    finally:
+        e.physics.close()
+
+
+def test_a_robot_yielding_to_one_that_queues_for_it_goes_on(tmp_path):
+    """The release behind #23 on its own: the Ridgeback yields to the TIAGo, which then queues for
+    the Ridgeback at reception. The yield is over whatever the TIAGo's path: the station's order,
+    not the yield, says who goes first. A yield to a robot that yields back is not released so."""
+    robots = [robot("ridgeback", "ridgeback", 2.2, 9.27, -1.57), robot("tiago", "tiago_base", 2.9, 6.6, 2.3)]
+    tasks = [task("ridgeback", "reception", 9), task("tiago", "reception", 9)]
+    e = Engine(load_scenario(write_scenario(tmp_path, "reception_pair", robots, tasks, map_name="aws_hospital",
+                                            stations=[])), seed=0, traffic_rules=True)
+    try:
+        e.step(0.05)
+        stage = e.traffic
+        stage.giving.clear()
+        e.robots["ridgeback"].nav.hold()
+        rows = stage._poses().tolist()
+        # it left its way at the station itself, so the TIAGo's path still comes by there
+        yielding = GivingWay("tiago", GiveWayAction.YIELD, 0.0, (), (0.0,), RECEPTION)
+        stage.giving["ridgeback"] = yielding
+        for action, goes_on in ((GiveWayAction.QUEUE, True), (GiveWayAction.YIELD, False)):
+            back = GivingWay("ridgeback", action, 1.0, (), (0.0,), (2.9, 6.6),
+                             "reception" if action is GiveWayAction.QUEUE else None)
+            stage.giving["tiago"] = back
+            assert stage._may_go_on("ridgeback", yielding, 2.0, rows) is goes_on, action
     finally:
         e.physics.close()
