@@ -58,11 +58,9 @@ Ranks = dict[str, tuple[float, ...]]  # precedence by robot: the smallest claims
 
 WAIT_FREE_M = 0.35  # a robot that may drive less than this along its path is waiting [m]
 GIVE_WAY_TIMEOUT_S = 60.0  # a robot gives way at most this long, then tries again
-# A robot on its way out that waits for another robot, or stands (slower than STANDING_MPS [m/s]
-# and turning on the spot slower than TURNING_ON_THE_SPOT_RADPS [rad/s]), is held there (ours)
-STANDING_MPS = 0.02
-TURNING_ON_THE_SPOT_RADPS = 0.05
-GIVE_WAY_STUCK_S = 2.0  # a robot whose way out is held this long looks for another
+GIVE_WAY_STUCK_S = 2.0  # a robot whose way out is blocked this long looks for another
+STANDING_MPS = 0.02  # ... standing, slower than this [m/s], ...
+TURNING_ON_THE_SPOT_RADPS = 0.05  # ... and not turning on the spot faster than this [rad/s]
 FAILED_REFUGE_MEMORY_S = 30.0  # ... and does not try that one again for this long
 YIELD_RETRY_S = 2.0  # a robot that found no refuge looks again this often
 HELD_BY_ROBOT_S = 1.0  # a robot held at rest by another beside it this long waits for that one [s]

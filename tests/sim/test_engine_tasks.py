@@ -94,8 +94,6 @@ def test_bundled_paper_scenario_meets_yield_and_pass_without_collisions():
     assert e.finished
     assert all(t.status.value == "completed" for t in e.fleet.manager.tasks())
     entered = {ev["to"] for ev in e.events_log if ev.get("event") == "state"}
-    # (tiago_2's PASS is a stop of 0.3 s: the claims have settled the crossing by then; paper.yaml
-    # times its tasks so that it still comes)
     assert {"YIELD", "PASS"} <= entered
     assert e.robot_robot_collisions == 0
     e.close()
