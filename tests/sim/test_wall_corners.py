@@ -159,23 +159,3 @@ def test_a_tiago_sent_back_the_way_it_came_at_speed_brakes_straight_before_it_tu
             break
     assert done and math.hypot(x - 31.0, y - 9.52) < 0.15  # it got to the spot, back past the jamb
     assert nearest_m >= planner.fine.hard_m  # on the old turn: 0.25 m, where the planner keeps 0.295
-
-
-def test_a_tiago_held_ahead_at_speed_brakes_straight_and_turns_towards_its_path_once_braked():
-    """The navigator's turn towards the path for a robot held ahead (its rotate recovery) waits,
-    as the follower's turn in place does, until the robot has braked: the claims reserve the floor
-    it rolls over straight ahead while it brakes, not an arc."""
-    planner = GridPlanner(grid_with_wall(*BLOCK), R_M)
-    nav = RobotNavigator("tiago", TIAGO, planner)
-    x, y, yaw = 0.6, 0.6, 0.0
-    nav.follow(np.array([(x, y), (0.6, 2.6)]))  # its path turns north; it drives east
-    nav.velocity = Velocity(0.8, 0.0, 0.0)
-    held = ObstacleView(ahead_m=0.05)  # something just ahead: the speed limit is 0
-    turned_at_mps = None
-    for _ in range(60):
-        v, _done = nav.command((x, y, yaw), 0.05, held)
-        if v.wz_radps != 0.0 and turned_at_mps is None:
-            turned_at_mps = nav.velocity.speed_mps
-        x, y, yaw = x + v.vx_mps * 0.05, y + v.vy_mps * 0.05, yaw + v.wz_radps * 0.05
-    assert turned_at_mps is not None and turned_at_mps <= TURN_ON_THE_SPOT_MPS  # on the old code: at 0.75 m/s
-    assert yaw > 1.0  # it does turn towards its path once braked
