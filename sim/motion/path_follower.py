@@ -54,9 +54,9 @@ LOOKAHEAD_GAIN_S = 0.8
 LOOKAHEAD_MAX_M = 1.5
 TURN_IN_PLACE_ENTER_RAD = 0.9
 TURN_IN_PLACE_EXIT_RAD = 0.3
-#: A differential robot that turns in place (above) turns only once slower than this [m/s]: turning
-#: while it still rolls bends its braking into an arc (hospital soak 20261222 #46: sent back the
-#: way it came at 1 m/s, a TIAGo turned at up to 1.2 rad/s as it braked, and met a door jamb).
+#: ... and it turns there only once slower than this [m/s]: turning while it still rolls bends its
+#: braking into an arc (hospital soak 20261222 #46: sent back the way it came at 1 m/s, a TIAGo
+#: turned at up to 1.2 rad/s as it braked, and the arc met a door jamb beside its path) [m/s].
 TURN_ON_THE_SPOT_MPS = 0.1
 #: Lateral acceleration cap when curving (comfort / stability; an assumption) [m/s^2].
 MAX_LATERAL_ACCEL_MPS2 = 0.6

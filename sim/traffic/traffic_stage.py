@@ -704,8 +704,8 @@ class TrafficStage:
             if gw.action is GiveWayAction.MAKE_WAY and state != RobotState.WAIT_FOR_GOAL:
                 del self.giving[name]
                 continue
-            # held on its way out: waiting for a robot, or standing (not turning on the spot
-            # towards it: braked from speed first, a TIAGo sent back the way it came turns 2-3 s)
+            # (a robot turning on the spot towards its way out is on its way: braked from speed
+            # first, a TIAGo sent back the way it came stands turning for 2-3 s)
             on_the_way = r.nav.mode is NavMode.SIDESTEP and (
                 name in self.waits_for or (r.nav.velocity.speed_mps < STANDING_MPS and
                                            abs(r.nav.velocity.wz_radps) < TURNING_ON_THE_SPOT_RADPS))
