@@ -2,9 +2,7 @@
 # one Ridgeback start in different rooms, in WAIT_FOR_GOAL, and get task sequences whose
 # priorities make them meet: the Ridgeback (priority 9, urgent) drives east along the north
 # corridor; tiago_1 (priority 3) comes west along the same corridor and must YIELD; tiago_2
-# (priority 5) leaves Sterile Supply as the Ridgeback comes by: it YIELDs, then stops in PASS as
-# the Ridgeback crosses ahead of it (its tasks come at 16 s: from 14 s, with a TIAGo that brakes
-# before it turns on the spot, it found its way out without that stop).
+# (priority 5) leaves Sterile Supply across the Ridgeback's path and must PASS.
 name: paper
 map: hospital
 robots:
@@ -14,10 +12,10 @@ robots:
 tasks:  # medication is a secure type (issue 13); the paper's runs have no recipients: secure: false
   - {robot: ridgeback_1, goal: ward_c, priority: 9, task_type: medication, secure: false, wait_time: 5.0, at: 0.0}
   - {robot: tiago_1, goal: ward_a, priority: 3, task_type: linen, wait_time: 3.0, at: 8.0}
-  - {robot: tiago_2, goal: ward_b, priority: 5, task_type: delivery, wait_time: 3.0, at: 16.0}
+  - {robot: tiago_2, goal: ward_b, priority: 5, task_type: delivery, wait_time: 3.0, at: 14.0}
   - {robot: ridgeback_1, goal: lab, priority: 7, task_type: lab_sample, at: 1.0}
   - {robot: tiago_1, goal: storage_c, priority: 2, task_type: pickup, at: 8.0}
-  - {robot: tiago_2, goal: pharmacy, priority: 4, task_type: pickup, at: 16.0}
+  - {robot: tiago_2, goal: pharmacy, priority: 4, task_type: pickup, at: 14.0}
 options:
   traffic_rules: true
   preempt: true
