@@ -59,8 +59,6 @@ Ranks = dict[str, tuple[float, ...]]  # precedence by robot: the smallest claims
 WAIT_FREE_M = 0.35  # a robot that may drive less than this along its path is waiting [m]
 GIVE_WAY_TIMEOUT_S = 60.0  # a robot gives way at most this long, then tries again
 GIVE_WAY_STUCK_S = 2.0  # a robot whose way out is blocked this long looks for another
-STANDING_MPS = 0.02  # ... standing, slower than this [m/s], ...
-TURNING_ON_THE_SPOT_RADPS = 0.05  # ... and not turning on the spot faster than this [rad/s]
 FAILED_REFUGE_MEMORY_S = 30.0  # ... and does not try that one again for this long
 YIELD_RETRY_S = 2.0  # a robot that found no refuge looks again this often
 HELD_BY_ROBOT_S = 1.0  # a robot held at rest by another beside it this long waits for that one [s]
@@ -704,11 +702,7 @@ class TrafficStage:
             if gw.action is GiveWayAction.MAKE_WAY and state != RobotState.WAIT_FOR_GOAL:
                 del self.giving[name]
                 continue
-            # (a robot turning on the spot towards its way out is on its way: braked from speed
-            # first, a TIAGo sent back the way it came stands turning for 2-3 s)
-            on_the_way = r.nav.mode is NavMode.SIDESTEP and (
-                name in self.waits_for or (r.nav.velocity.speed_mps < STANDING_MPS and
-                                           abs(r.nav.velocity.wz_radps) < TURNING_ON_THE_SPOT_RADPS))
+            on_the_way = r.nav.mode is NavMode.SIDESTEP and (name in self.waits_for or r.nav.velocity.speed_mps < 0.02)
             # pulled over, or in its refuge, yet the other still cannot get past (its path has
             # changed since, or it goes round a third robot): that spot does not work either
             useless = (gw.beside or r.nav.sidestep_done) and r.nav.mode is NavMode.HOLD and \
