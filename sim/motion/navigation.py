@@ -227,8 +227,7 @@ class RobotNavigator:
                 self.velocity.speed_mps <= TURN_ON_THE_SPOT_MPS:
             # Blocked ahead: pure pursuit's yaw rate is speed times curvature, i.e. none. Turning
             # in place towards the path (a round robot sweeps nothing) is what lets it find a
-            # free direction on a re-planned path, as move_base's rotate recovery does; only once
-            # braked to a turn on the spot's speed (a turn while it rolls bends its braking).
+            # free direction on a re-planned path, as move_base's rotate recovery does.
             wz = self._turn_towards_path(pose, dt_s)
             if wz == 0.0 and not obstacles.robot_closer_than(TIGHT_GAP_M):
                 # it faces the point it steers at, and a wall holds it: into the corner first
