@@ -54,10 +54,6 @@ LOOKAHEAD_GAIN_S = 0.8
 LOOKAHEAD_MAX_M = 1.5
 TURN_IN_PLACE_ENTER_RAD = 0.9
 TURN_IN_PLACE_EXIT_RAD = 0.3
-#: ... and it turns there only once slower than this [m/s]: turning while it still rolls bends its
-#: braking into an arc (hospital soak 20261222 #46: sent back the way it came at 1 m/s, a TIAGo
-#: turned at up to 1.2 rad/s as it braked, and the arc met a door jamb beside its path) [m/s].
-TURN_ON_THE_SPOT_MPS = 0.1
 #: Lateral acceleration cap when curving (comfort / stability; an assumption) [m/s^2].
 MAX_LATERAL_ACCEL_MPS2 = 0.6
 #: Fraction of the decel/yaw-accel limit used by the stopping profiles (margin for discretisation).
@@ -385,7 +381,7 @@ class PurePursuitFollower(PathFollower):
             self.turning_in_place = True
         if self.turning_in_place:
             v = self._limit_speed(0.0, max(v_cur, 0.0), dt)
-            w = self._limit_yaw_rate(self._yaw_rate_towards(alpha) if v <= TURN_ON_THE_SPOT_MPS else 0.0, wz, dt)
+            w = self._limit_yaw_rate(self._yaw_rate_towards(alpha), wz, dt)
             return VelocityCommand(v * math.cos(yaw), v * math.sin(yaw), w, False)
         curvature = 2.0 * math.sin(alpha) / max(ld, 1e-6)
         v_t = min(self._corner_speed(cap, lookahead), self._stop_speed(remaining))

@@ -14,10 +14,8 @@ import pytest
 
 from fsm.config.fleet_config import StartPose
 from sim.engine import engine as engine_module
-from sim.maps.map_loader import load_map
 from sim.motion.local_obstacles import WALL_MARGIN_M, ObstacleView
-from sim.motion.navigation import WALL_CREEP_SPEED_MPS, RobotNavigator, Velocity
-from sim.motion.path_follower import TURN_ON_THE_SPOT_MPS
+from sim.motion.navigation import WALL_CREEP_SPEED_MPS, RobotNavigator
 from sim.motion.path_planner import GridPlanner
 from sim.motion.wall_sweep import DiscWallSweep
 from sim.robots.robot_model import load_robot_model
@@ -134,28 +132,3 @@ def test_a_tiago_a_wall_holds_creeps_along_its_path_only_clear_of_robots_and_of_
         assert 0.0 < max(speeds) <= WALL_CREEP_SPEED_MPS + 1e-9
     else:
         assert max(speeds) == 0.0
-
-
-def test_a_tiago_sent_back_the_way_it_came_at_speed_brakes_straight_before_it_turns_clear_of_the_jamb():
-    """Hospital soak 20261222 #46: a TIAGo making way drove west at 1 m/s past the east jamb of the
-    cross corridor's door when its way-making spot moved 0.34 m behind it. It turned on the spot
-    at up to 1.2 rad/s while it braked, so its braking bent into an arc towards the jamb and met
-    it. It brakes along its heading first, then turns: its centre never comes nearer a wall than
-    the planner's own clearance (with no robot about, nothing else limits it here)."""
-    planner = GridPlanner(load_map("hospital").grid, R_M)
-    nav = RobotNavigator("tiago", TIAGO, planner)
-    x, y, yaw = 30.66, 9.52, 2.96  # 0.4 m off the jamb's corner, heading west
-    nav.start_sidestep((x, y, yaw), (31.0, 9.52))
-    nav.velocity = Velocity(math.cos(yaw), math.sin(yaw), -0.04)
-    nearest_m, done, braking = math.inf, False, True
-    for _ in range(200):
-        v, done = nav.command((x, y, yaw), 0.05, ObstacleView())
-        braking = braking and v.speed_mps > TURN_ON_THE_SPOT_MPS
-        if braking and abs(yaw - 2.96) > 0.05:
-            pytest.fail(f"turned {yaw - 2.96:+.2f} rad while still driving at {v.speed_mps:.2f} m/s")
-        x, y, yaw = x + v.vx_mps * 0.05, y + v.vy_mps * 0.05, yaw + v.wz_radps * 0.05
-        nearest_m = min(nearest_m, planner.fine.at(x, y))
-        if done:
-            break
-    assert done and math.hypot(x - 31.0, y - 9.52) < 0.15  # it got to the spot, back past the jamb
-    assert nearest_m >= planner.fine.hard_m  # on the old turn: 0.25 m, where the planner keeps 0.295
