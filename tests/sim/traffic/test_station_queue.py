@@ -64,8 +64,8 @@ def test_two_robots_of_one_priority_for_one_station_do_not_wait_for_each_other(t
     """From an AWS soak (seed 20261222, #23): two p9s for reception. The Ridgeback, 1.3 m from it,
     yielded to the TIAGo (more path left goes first); the TIAGo, come nearer, queued for the
     Ridgeback (its own path left now the shorter); each waited for the other for the 60 s a yield
-    lasts, 84 s for a task that takes 11 s alone. (On the code of that soak the p9s take 84 and
-    76 s; the queue release below and the turn on the spot braked first each end it.)"""
+    lasts, 84 s for a task that takes 11 s alone. A robot yielding to one that queues for it goes
+    on (the release on its own: the next test)."""
     robots = [robot("tiago_1", "tiago_base", 1.38, 15.83, -0.377), robot("ridgeback_6", "ridgeback", 7.08, 9.58, 3.01)]
     tasks = [task("tiago_1", "operating_room_e", 1, 19.11, 0.12, "linen"),
              task("ridgeback_6", "elevator_lobby", 5, 21.88, 2.64, "lab_sample"),
