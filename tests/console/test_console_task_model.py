@@ -192,4 +192,6 @@ def test_ten_thousand_rows_sort_and_filter_quickly():
     proxy.sort(COLUMNS.index("Priority"), Qt.SortOrder.DescendingOrder)
     proxy.set_robot_filter("r7")
     assert proxy.rowCount() == 500
-    assert time.perf_counter() - t0 < 2.0  # about 0.1 s here; a proxy-side sort took seconds
+    # a hang guard, not a timing (benchmarks/console_performance.py times it: ~0.1 s; a proxy-side
+    # sort took seconds): CI on a 2-core machine running two soaks beside it took over 2 s
+    assert time.perf_counter() - t0 < 10.0
