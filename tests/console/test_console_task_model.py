@@ -193,5 +193,5 @@ def test_ten_thousand_rows_sort_and_filter_quickly():
     proxy.set_robot_filter("r7")
     assert proxy.rowCount() == 500
     # a hang guard, not a timing (benchmarks/console_performance.py times it: ~0.1 s; a proxy-side
-    # sort took seconds): CI on a 2-core machine running two soaks beside it took over 2 s
+    # sort took seconds): CI on a 2-core machine running two soaks beside it took 2.7 s
     assert time.perf_counter() - t0 < 10.0

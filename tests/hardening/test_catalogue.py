@@ -19,7 +19,7 @@ from tests.hardening.cases import CASES, REPO, Case
 
 MAX_RSS_MB = 500
 # A hang guard, not a timing: a refusal takes 1-2 s on an idle machine (a fresh interpreter that
-# imports the simulator), 7.6 s in CI on a 2-core machine running two soaks beside it
+# imports the simulator), 6.3-8.8 s in CI on a 2-core machine running two soaks beside it
 MAX_WALL_S = 20.0
 LAUNCHER = Path(__file__).with_name("_limited_run.py")
 
