@@ -86,6 +86,10 @@ class ObstacleView:
         """Whether a robot is within `gap_m` of the footprint, or of its sweep ahead."""
         return any(gap is not None and gap < gap_m for gap in (self.robot_clearance_m, self.robot_swept_m))
 
+    def wall_closer_than(self, gap_m: float) -> bool:
+        """Whether a wall is within `gap_m` of the footprint."""
+        return self.wall_clearance_m is not None and self.wall_clearance_m < gap_m
+
     def driven(self, distance_m: float) -> ObstacleView:
         """The view after driving `distance_m` since the scan (gaps shrink by as much)."""
         if distance_m == 0.0:
@@ -113,9 +117,9 @@ def speed_limit_mps(view: ObstacleView, model: RobotModel) -> float:
         limit = 0.0 if gap <= 0.0 else min(limit, math.sqrt(2.0 * model.max_decel_mps2 * gap))
     if view.near_m is not None and view.near_m < NEAR_ZONE_M:
         limit = min(limit, NEAR_SPEED_MPS)
-    if _below(view.wall_clearance_m, TIGHT_GAP_M):
+    if view.wall_closer_than(TIGHT_GAP_M):
         limit = min(limit, TIGHT_SPEED_MPS)
-    if _below(view.robot_clearance_m, CONTACT_GUARD_M) or _below(view.wall_clearance_m, WALL_CONTACT_GUARD_M):
+    if _below(view.robot_clearance_m, CONTACT_GUARD_M) or view.wall_closer_than(WALL_CONTACT_GUARD_M):
         limit = 0.0
     return 0.0 if limit < MIN_MOVING_SPEED_MPS else limit
 

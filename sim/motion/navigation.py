@@ -250,8 +250,7 @@ class RobotNavigator:
         m = self.model
         # the lidar's contact guard holds whatever the map says
         if m.drive is not Drive.DIFFERENTIAL or not m.footprint.is_circle or obstacles.near_m is not None or \
-                obstacles.robot_swept_m is not None or \
-                (obstacles.wall_clearance_m is not None and obstacles.wall_clearance_m < WALL_CONTACT_GUARD_M):
+                obstacles.robot_swept_m is not None or obstacles.wall_closer_than(WALL_CONTACT_GUARD_M):
             return 0.0
         target = self.follower.lookahead_point(pose[0], pose[1])
         if target is None:
@@ -297,7 +296,7 @@ class RobotNavigator:
             self._held_at_rest_s = 0.0
             return
         robot_room = obstacles.robot_clearance_m is None or obstacles.robot_clearance_m >= TIGHT_GAP_M
-        wall_room = obstacles.wall_clearance_m is None or obstacles.wall_clearance_m >= TIGHT_GAP_M
+        wall_room = not obstacles.wall_closer_than(TIGHT_GAP_M)
         if obstacle_limit_mps == 0.0 and robot_room and obstacles.ahead_m is not None:
             self._held_at_rest_s += dt_s
             if self._held_at_rest_s < HELD_AT_REST_S:

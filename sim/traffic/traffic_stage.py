@@ -759,14 +759,14 @@ class TrafficStage:
                              and other.nav.mode is NavMode.HOLD):  # and so does one going home)
             return True
         back = self.giving.get(gw.for_robot)
-        if back is not None and back.for_robot == name and back.action is GiveWayAction.QUEUE:
-            # it queues for the station this robot holds: the station's order, not this yield,
-            # says who goes first (AWS soak 20261222 #23: two p9s for reception, the one 1.3 m
-            # from it yielding to the other, the other queueing for it, for the 60 s a yield lasts)
-            return True
-        if back is not None and back.for_robot == name and back.since_s <= gw.since_s and \
-                other.nav.mode is not NavMode.SIDESTEP:
-            return True  # it made room for the other's way out of its own way, which is over
+        if back is not None and back.for_robot == name:  # the other gives way to this one in turn
+            if back.action is GiveWayAction.QUEUE:
+                # it queues for the station this robot holds: the station's order, not this yield,
+                # says who goes first (AWS soak 20261222 #23: two p9s for reception, the one 1.3 m
+                # from it yielding to the other, the other queueing for it, for the 60 s a yield lasts)
+                return True
+            if back.since_s <= gw.since_s and other.nav.mode is not NavMode.SIDESTEP:
+                return True  # it made room for the other's way out of its own way, which is over
         r = self.robots[name]
         if r.nav.mode is NavMode.SIDESTEP:
             return False  # still on its way out
