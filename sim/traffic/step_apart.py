@@ -50,12 +50,16 @@ def step_apart_route(grid: OccupancyGrid, rb: SimRobot, pose_b: Sequence[float],
     # pairs already closer than STEP_GAP_M (claims let robots stand closer than their margins) may
     # step if the gap never shrinks: at least as wide all along as where the step starts
     need_m = min(STEP_GAP_M, _gap_along_m(fp, yaw, mine, fa, (ax, ay, ayaw), theirs, (bx, by), (bx, by)))
+    # and one that stands closer to a wall than its margin (turned at a corridor's side) may step
+    # if it never comes closer (hospital soak 20261224 #68: an idle Ridgeback turned 43 degrees
+    # beside the wall had no step at all, and the p1 beside it stood 280 s)
+    wall_need_m = min(_wall_margin_m(grid, fp), _wall_gap_along_m(grid, fp, mine, bx, by, bx, by))
     best: tuple[float, float, float] | None = None  # (-distance after, x, y) of the farthest step
     for length in STEP_LENGTHS_M:
         for h in headings:
             x, y = bx + length * math.cos(h), by + length * math.sin(h)
             d = math.hypot(x - ax, y - ay)
-            if d < d0 + STEP_MIN_GAIN_M or not _fits(grid, fp, yaw, bx, by, x, y):
+            if d < d0 + STEP_MIN_GAIN_M or _wall_gap_along_m(grid, fp, mine, bx, by, x, y) < wall_need_m - 1e-9:
                 continue
             if any(math.hypot(x - ox, y - oy) < radius + orr + STEP_GAP_M and
                    math.hypot(x - ox, y - oy) < math.hypot(bx - ox, by - oy) for ox, oy, orr in others):
@@ -91,14 +95,23 @@ def _gap_along_m(fp: Footprint, yaw_rad: float, mine: np.ndarray, fa: Footprint,
     return gap
 
 
-def _fits(grid: OccupancyGrid, fp: Footprint, yaw_rad: float, x0: float, y0: float, x1: float, y1: float) -> bool:
-    """Whether the footprint, keeping its heading, stays off the walls along the straight line."""
-    if not fp.is_circle:
-        return StrafingRect(fp.length_m, fp.width_m, yaw_rad).free(grid, x0, y0, x1, y1)
+def _wall_margin_m(grid: OccupancyGrid, fp: Footprint) -> float:
+    """The wall gap a step keeps where the robot starts clear of it (as `StrafingRect.free` and
+    the grid's inflation measure it: outline, or disc rim, to blocked cell centres) [m]."""
+    margin = 0.0 if fp.is_circle else StrafingRect.margin_m
+    return margin + 0.5 * grid.resolution_m
+
+
+def _wall_gap_along_m(grid: OccupancyGrid, fp: Footprint, outline: np.ndarray, x0: float, y0: float,
+                      x1: float, y1: float) -> float:
+    """The smallest gap between the footprint, keeping its heading, and the walls' cell centres
+    along the straight line from (x0, y0) to (x1, y1), ends included; -inf off the map [m]."""
     n = max(2, int(math.hypot(x1 - x0, y1 - y0) / 0.05) + 1)
-    f = np.linspace(0.0, 1.0, n)
-    ix, iy = grid.world_to_cell_many(x0 + f * (x1 - x0), y0 + f * (y1 - y0))
-    ok = grid.in_bounds_many(ix, iy)
-    if not ok.all():
-        return False
-    return not bool(grid.inflated(fp.radius_m)[iy, ix].any())
+    f = np.linspace(0.0, 1.0, n)[:, None]
+    centres = np.column_stack([x0 + f[:, 0] * (x1 - x0), y0 + f[:, 0] * (y1 - y0)])
+    pts = centres if fp.is_circle else (centres[:, None, :] + outline[None, :, :]).reshape(-1, 2)
+    ix, iy = grid.world_to_cell_many(pts[:, 0], pts[:, 1])
+    if not grid.in_bounds_many(ix, iy).all():
+        return -math.inf
+    gap = float(grid.distance_to_obstacle_m()[iy, ix].min())
+    return gap - fp.radius_m if fp.is_circle else gap

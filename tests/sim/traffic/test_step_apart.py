@@ -8,7 +8,15 @@ import numpy as np
 import pytest
 
 from sim.engine.engine import Engine
-from sim.traffic.step_apart import STEP_CLEAR_M, STEP_GAP_M, _gap_along_m, _outline, step_apart_route
+from sim.traffic.step_apart import (
+    STEP_CLEAR_M,
+    STEP_GAP_M,
+    _gap_along_m,
+    _outline,
+    _wall_gap_along_m,
+    _wall_margin_m,
+    step_apart_route,
+)
 from sim.world.scenario import load_scenario
 from tests.sim.scenario_factory import robot, write_scenario
 
@@ -96,3 +104,29 @@ def test_closer_than_the_gap_beside_the_other_the_step_does_not_run_along_its_si
         assert outline_gap_m(e, "b", "a", step) == pytest.approx(0.05, abs=1e-6)
     finally:
         e.physics.close()
+
+
+def test_turned_closer_to_a_wall_than_its_margin_it_still_steps_and_never_nears_the_wall(tmp_path):
+    """Hospital soak 20261224 #68: an idle Ridgeback pulled over beside the north corridor's south
+    wall, turned 43 degrees, its corner 5 cm from the wall (inside the 3 cm margin a strafing
+    outline keeps off wall cells, measured to their centres), and a p1 Ridgeback abreast of it. A
+    first version asked every step to keep the margin from its very start, found none, and the p1
+    stood 280 s to the end of the run. Now the step only must not bring it nearer the wall."""
+    robots = [robot("idle", "ridgeback", 13.68, 18.74, -2.43), robot("busy", "ridgeback", 13.56, 19.87, 3.06)]
+    e = Engine(load_scenario(write_scenario(tmp_path, "by_the_wall", robots, [], stations=[])))
+    try:
+        ri, rb = e.traffic.robots["idle"], e.traffic.robots["busy"]
+        pi, pb = e.physics.pose("idle"), e.physics.pose("busy")
+        fp, grid = ri.nav.footprint, e.traffic._grid
+        outline = _outline(fp, pi[2])
+        at_start = _wall_gap_along_m(grid, fp, outline, pi[0], pi[1], pi[0], pi[1])
+        assert at_start < _wall_margin_m(grid, fp)  # the case: already inside the margin
+        step = step_apart_route(grid, ri, pi, rb, pb, [])
+        assert step is not None
+        (x0, y0), (x1, y1) = step.tolist()
+        assert math.hypot(x1 - pb[0], y1 - pb[1]) >= math.hypot(x0 - pb[0], y0 - pb[1]) + 0.1
+        assert _wall_gap_along_m(grid, fp, outline, x0, y0, x1, y1) >= at_start - 1e-9
+        assert outline_gap_m(e, "idle", "busy", step) >= min(STEP_GAP_M, outline_gap_m(e, "idle", "busy", step[[0, 0]]))
+    finally:
+        e.physics.close()
+
