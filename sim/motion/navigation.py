@@ -27,7 +27,7 @@ from sim.motion.local_obstacles import (
     may_turn,
     speed_limit_mps,
 )
-from sim.motion.path_follower import AT_REST_MPS, make_follower
+from sim.motion.path_follower import AT_REST_MPS, TURN_ON_THE_SPOT_MPS, make_follower
 from sim.motion.path_planner import GridPlanner
 from sim.motion.wall_escape import ESCAPE_SPEED_MPS, escape_route
 from sim.motion.wall_sweep import DiscWallSweep, WallSweep
@@ -223,10 +223,12 @@ class RobotNavigator:
         cmd = self.follower.command(pose[0], pose[1], pose[2], self.velocity.vx_mps, self.velocity.vy_mps,
                                     self.velocity.wz_radps, dt_s, speed_limit_mps=limit)
         wz = cmd.yaw_rate
-        if limit == 0.0 and self.model.drive is Drive.DIFFERENTIAL and not cmd.done:
+        if limit == 0.0 and self.model.drive is Drive.DIFFERENTIAL and not cmd.done and \
+                self.velocity.speed_mps <= TURN_ON_THE_SPOT_MPS:
             # Blocked ahead: pure pursuit's yaw rate is speed times curvature, i.e. none. Turning
             # in place towards the path (a round robot sweeps nothing) is what lets it find a
-            # free direction on a re-planned path, as move_base's rotate recovery does.
+            # free direction on a re-planned path, as move_base's rotate recovery does. Only once
+            # braked: turning while still fast sweeps an arc.
             wz = self._turn_towards_path(pose, dt_s)
             if wz == 0.0 and not obstacles.robot_closer_than(TIGHT_GAP_M):
                 # it faces the point it steers at, and a wall holds it: into the corner first

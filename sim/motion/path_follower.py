@@ -8,7 +8,8 @@ commanded the command series itself respects the limits).
 * ``PurePursuitFollower`` (differential): v along the heading and a yaw rate ``v * curvature``
   towards a lookahead point ``LOOKAHEAD_MIN_M + LOOKAHEAD_GAIN_S * |v|`` ahead along the path
   (capped at ``LOOKAHEAD_MAX_M``). It turns in place when the heading error exceeds
-  ``TURN_IN_PLACE_ENTER_RAD`` (until it falls below ``TURN_IN_PLACE_EXIT_RAD``), slows for curvature
+  ``TURN_IN_PLACE_ENTER_RAD`` (until it falls below ``TURN_IN_PLACE_EXIT_RAD``), braking straight
+  below ``TURN_ON_THE_SPOT_MPS`` before it turns, slows for curvature
   (yaw-rate and lateral-acceleration caps) and approaching the goal (a stopping profile at 80 % of
   the decel limit). Never drives backwards.
 * ``HolonomicFollower`` (omnidirectional): a velocity vector towards the lookahead point, slowed for
@@ -54,6 +55,10 @@ LOOKAHEAD_GAIN_S = 0.8
 LOOKAHEAD_MAX_M = 1.5
 TURN_IN_PLACE_ENTER_RAD = 0.9
 TURN_IN_PLACE_EXIT_RAD = 0.3
+#: A differential robot turns in place only once it has braked below this: turning while still fast
+#: sweeps an arc, not a spot (hospital soak 20261222 #46: a TIAGo sent back at 1 m/s turned at
+#: up to 1.2 rad/s as it braked, and its arc met a door jamb) [m/s].
+TURN_ON_THE_SPOT_MPS = 0.1
 #: Lateral acceleration cap when curving (comfort / stability; an assumption) [m/s^2].
 MAX_LATERAL_ACCEL_MPS2 = 0.6
 #: Fraction of the decel/yaw-accel limit used by the stopping profiles (margin for discretisation).
@@ -381,7 +386,8 @@ class PurePursuitFollower(PathFollower):
             self.turning_in_place = True
         if self.turning_in_place:
             v = self._limit_speed(0.0, max(v_cur, 0.0), dt)
-            w = self._limit_yaw_rate(self._yaw_rate_towards(alpha), wz, dt)
+            w_t = self._yaw_rate_towards(alpha) if v_cur <= TURN_ON_THE_SPOT_MPS else 0.0  # brake straight first
+            w = self._limit_yaw_rate(w_t, wz, dt)
             return VelocityCommand(v * math.cos(yaw), v * math.sin(yaw), w, False)
         curvature = 2.0 * math.sin(alpha) / max(ld, 1e-6)
         v_t = min(self._corner_speed(cap, lookahead), self._stop_speed(remaining))

@@ -59,6 +59,13 @@ Ranks = dict[str, tuple[float, ...]]  # precedence by robot: the smallest claims
 WAIT_FREE_M = 0.35  # a robot that may drive less than this along its path is waiting [m]
 GIVE_WAY_TIMEOUT_S = 60.0  # a robot gives way at most this long, then tries again
 GIVE_WAY_STUCK_S = 2.0  # a robot whose way out is blocked this long looks for another
+# A robot on its way out that turns on the spot is not blocked: a TIAGo that brakes before it turns
+# round needs 2-3 s at rest to face its refuge [rad/s]
+TURNING_RADPS = 0.05
+# ... but one that has come no nearer the end of its way out for this long is blocked as well,
+# whatever it does meanwhile (a Ridgeback making way that shuttled 0.3 m to and fro for ever) [s]
+GIVE_WAY_NO_GAIN_S = 8.0
+GIVE_WAY_GAIN_M = 0.05  # ... nearer by at least this [m]
 FAILED_REFUGE_MEMORY_S = 30.0  # ... and does not try that one again for this long
 YIELD_RETRY_S = 2.0  # a robot that found no refuge looks again this often
 HELD_BY_ROBOT_S = 1.0  # a robot held at rest by another beside it this long waits for that one [s]
@@ -702,7 +709,10 @@ class TrafficStage:
             if gw.action is GiveWayAction.MAKE_WAY and state != RobotState.WAIT_FOR_GOAL:
                 del self.giving[name]
                 continue
-            on_the_way = r.nav.mode is NavMode.SIDESTEP and (name in self.waits_for or r.nav.velocity.speed_mps < 0.02)
+            v = r.nav.velocity
+            standing = v.speed_mps < 0.02 and abs(v.wz_radps) < TURNING_RADPS
+            on_the_way = r.nav.mode is NavMode.SIDESTEP and \
+                (not self._gaining(gw, r, now_s) or name in self.waits_for or standing)
             # pulled over, or in its refuge, yet the other still cannot get past (its path has
             # changed since, or it goes round a third robot): that spot does not work either
             useless = (gw.beside or r.nav.sidestep_done) and r.nav.mode is NavMode.HOLD and \
@@ -746,6 +756,14 @@ class TrafficStage:
             if self.waits_for.get(r.name) != other or other is None:
                 r.machine.clear()
                 on_decided(r.name)
+
+    @staticmethod
+    def _gaining(gw: GivingWay, r: SimRobot, now_s: float) -> bool:
+        """Whether the robot, on its way out, has come nearer the end of it within GIVE_WAY_NO_GAIN_S."""
+        route, left_m = r.nav.path, r.nav.follower.remaining_along_path_m
+        if gw.route is not route or left_m < gw.best_left_m - GIVE_WAY_GAIN_M:
+            gw.route, gw.best_left_m, gw.gained_at_s = route, left_m, now_s
+        return now_s - gw.gained_at_s < GIVE_WAY_NO_GAIN_S
 
     def _may_go_on(self, name: str, gw: GivingWay, now_s: float, rows: Rows) -> bool:
         if gw.station is not None:

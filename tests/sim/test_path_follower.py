@@ -13,6 +13,7 @@ from fsm.constants import YIELD_SIDESTEP_M
 from sim.motion.path_follower import (
     ARRIVAL_TOLERANCE_M,
     ARRIVAL_YAW_TOLERANCE_RAD,
+    TURN_ON_THE_SPOT_MPS,
     HolonomicFollower,
     PurePursuitFollower,
     make_follower,
@@ -171,3 +172,34 @@ class TestCoarseLidarModel(FollowerSuite):
 
     model = load_robot_model("tiago_base").with_lidar_rays(240)
     follower_type = PurePursuitFollower
+
+
+def test_a_differential_robot_sent_back_at_full_speed_brakes_straight_before_it_turns():
+    """A TIAGo at 1 m/s whose new path leads back the way it came (hospital soak 20261222 #46: an
+    idle one going home was told to make way behind it) brakes along its heading, and turns only
+    once slower than TURN_ON_THE_SPOT_MPS: turning while braking swept an arc 0.2 m to the side,
+    into a door jamb."""
+    model = load_robot_model("tiago_base")
+    with PhysicsWorld([]) as w:
+        w.add_robot("r", model, 0.0, 0.0, 0.0)
+        w.set_velocity_command("r", model.max_speed_mps, 0.0, 0.0)
+        w.step()
+        f = make_follower(model)
+        f.reset(np.array([[0.05, 0.0], [-2.0, 0.0]]))
+        poses = []
+        for _ in range(int(8.0 / w.timestep_s)):
+            x, y, yaw = w.pose("r")
+            vx, vy, wz = w.velocity("r")
+            poses.append((x, y, yaw, math.hypot(vx, vy)))
+            c = f.command(x, y, yaw, vx, vy, wz, w.timestep_s)
+            if c.done:
+                break
+            w.set_velocity_command("r", c.vx_world, c.vy_world, c.yaw_rate)
+            w.step()
+    p = np.array(poses)
+    braked = int(np.argmax(p[:, 3] <= TURN_ON_THE_SPOT_MPS))  # the first step that slow
+    assert braked > 10  # it did start at speed
+    assert np.abs(p[:braked, 2]).max() < 0.1  # no turn while braking (0.71 rad when it turned as it braked)
+    turned = int(np.argmax(np.abs(p[:, 2]) > math.pi - 0.3))  # faces back (then pure pursuit steers)
+    assert turned > braked and np.abs(p[:turned, 1]).max() < 0.01  # no swing to the side (0.076 m)
+    assert abs(abs(p[-1, 2]) - math.pi) < 0.3 and p[-1, 0] < -1.5  # turned round on the spot and went back

@@ -15,7 +15,8 @@ import pytest
 from fsm.config.fleet_config import StartPose
 from sim.engine import engine as engine_module
 from sim.motion.local_obstacles import WALL_MARGIN_M, ObstacleView
-from sim.motion.navigation import WALL_CREEP_SPEED_MPS, RobotNavigator
+from sim.motion.navigation import WALL_CREEP_SPEED_MPS, RobotNavigator, Velocity
+from sim.motion.path_follower import TURN_ON_THE_SPOT_MPS
 from sim.motion.path_planner import GridPlanner
 from sim.motion.wall_sweep import DiscWallSweep
 from sim.robots.robot_model import load_robot_model
@@ -132,3 +133,23 @@ def test_a_tiago_a_wall_holds_creeps_along_its_path_only_clear_of_robots_and_of_
         assert 0.0 < max(speeds) <= WALL_CREEP_SPEED_MPS + 1e-9
     else:
         assert max(speeds) == 0.0
+
+
+def test_a_tiago_held_ahead_at_speed_turns_towards_its_path_only_once_braked():
+    """Held at rest ahead (a wall, a robot 0.3 m off: no creep), the navigator turns a
+    differential robot on the spot towards its path (move_base's rotate recovery); a robot still
+    at 0.75 m/s would sweep an arc, not a spot: it brakes straight first, then turns."""
+    grid = grid_with_wall(*BLOCK)
+    nav = RobotNavigator("tiago", TIAGO, GridPlanner(grid, R_M))
+    nav.follow(np.array([(1.0, 0.5), (1.0, 0.3)]))  # its path lies behind and below it
+    pose = [1.0, 0.6, 0.0]
+    nav.velocity = Velocity(0.75, 0.0, 0.0)
+    view = held_by_a_wall_ahead(robot_clearance_m=0.3)
+    turned_at = []
+    for _ in range(60):
+        v = nav.command((pose[0], pose[1], pose[2]), 0.05, view)[0]
+        if abs(v.wz_radps) > 1e-6:
+            turned_at.append(nav.velocity.speed_mps)
+        pose = [pose[0] + v.vx_mps * 0.05, pose[1] + v.vy_mps * 0.05, pose[2] + v.wz_radps * 0.05]
+    assert turned_at  # it does turn, in the end
+    assert max(turned_at) <= TURN_ON_THE_SPOT_MPS  # but never faster than on the spot
