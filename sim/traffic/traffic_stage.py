@@ -788,6 +788,12 @@ class TrafficStage:
         r = self.robots[name]
         if r.nav.mode is NavMode.SIDESTEP:
             return False  # still on its way out
+        if self.waits_for.get(gw.for_robot) == name:
+            # the other waits for this one yet: it has not gone by, whatever the keep-out says (its
+            # claims reach farther); the watch for a useless spot sends this one farther off
+            # (AWS soak 20261223 #59, braking before turning: a TIAGo released so went on, yielded
+            # again to a spot 0.3 m off, and back, every 3.9 s, and the p8 it yielded to stood 550 s)
+            return False
         ko = self._keepout(gw.for_robot, name, rows)
         if gw.beside:
             # pulled over beside the other's path, which passes it closer than the keep-out: go
