@@ -10,7 +10,7 @@ import pytest
 from fsm.robot_states import RobotState
 from sim.engine.engine import Engine
 from sim.motion.navigation import NavMode, Velocity
-from sim.traffic.giving_way import GiveWayAction
+from sim.traffic.giving_way import GiveWayAction, GivingWay
 from sim.world.scenario import load_scenario
 from tests.sim.scenario_factory import CROSS_CORRIDOR_X, robot, task, write_scenario
 
@@ -165,3 +165,31 @@ def test_a_robot_behind_one_that_waits_for_a_more_urgent_robot_waits_behind_it(t
     finally:
         e.physics.close()
 
+
+
+def test_a_yield_is_not_over_while_the_robot_yielded_to_still_waits_for_it(tmp_path):
+    """AWS soak 20261223 #59: a TIAGo yielded to a p8 Ridgeback at a double door from a spot
+    beside the door, out of the Ridgeback's keep-out but not of its claims. Released as soon as it
+    stood, because the Ridgeback's path no longer came by where it had left its way, it went on,
+    was told to yield again, and shuttled between two spots 0.3 m apart for 550 s while the
+    Ridgeback waited for it. A yield is over only once the robot yielded to no longer waits for it."""
+    robots = [robot("ridgeback", "ridgeback", 5.25, -8.81, -0.03), robot("tiago", "tiago_base", 5.74, -10.10, 0.1)]
+    tasks = [task("ridgeback", "ward_e1", 8)]
+    e = Engine(load_scenario(write_scenario(tmp_path, "door_pair", robots, tasks, map_name="aws_hospital",
+                                            stations=[])), seed=0, traffic_rules=True)
+    try:
+        e.step(0.05)
+        stage = e.traffic
+        stage.giving.clear()
+        tiago = e.robots["tiago"]
+        tiago.nav.hold()
+        tiago.nav.sidestep_done = True
+        rows = stage._poses().tolist()
+        yielding = GivingWay("ridgeback", GiveWayAction.YIELD, 0.0, (), (0.0,), (5.74, -10.10))
+        stage.giving["tiago"] = yielding
+        stage.waits_for = {}
+        assert stage._may_go_on("tiago", yielding, 1.0, rows)  # the keep-out alone would release it
+        stage.waits_for = {"ridgeback": "tiago"}
+        assert not stage._may_go_on("tiago", yielding, 1.0, rows)
+    finally:
+        e.physics.close()
