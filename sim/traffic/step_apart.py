@@ -14,6 +14,7 @@ import math
 from collections.abc import Sequence
 
 import numpy as np
+from scipy import ndimage
 
 from sim.maps.occupancy_grid import OccupancyGrid
 from sim.motion.sim_robot import SimRobot
@@ -53,13 +54,22 @@ def step_apart_route(grid: OccupancyGrid, rb: SimRobot, pose_b: Sequence[float],
     # and one that stands closer to a wall than its margin (turned at a corridor's side) may step
     # if it never comes closer (hospital soak 20261224 #68: an idle Ridgeback turned 43 degrees
     # beside the wall had no step at all, and the p1 beside it stood 280 s)
-    wall_need_m = min(_wall_margin_m(grid, fp), _wall_gap_along_m(grid, fp, mine, bx, by, bx, by))
+    # (to sub-cell precision, so that "never nearer" cannot hide a few centimetres within a cell)
+    at_start_m = _wall_gap_along_m(grid, fp, mine, bx, by, bx, by)
+    if at_start_m <= 0.0:
+        return None  # on a wall's cell, or off the map: nothing to judge a step by
+    tight = at_start_m < _wall_margin_m(grid, fp)
+    fine_start_m = _wall_gap_fine_m(grid, fp, yaw, bx, by, bx, by) if tight else 0.0
     best: tuple[float, float, float] | None = None  # (-distance after, x, y) of the farthest step
     for length in STEP_LENGTHS_M:
         for h in headings:
             x, y = bx + length * math.cos(h), by + length * math.sin(h)
             d = math.hypot(x - ax, y - ay)
-            if d < d0 + STEP_MIN_GAIN_M or _wall_gap_along_m(grid, fp, mine, bx, by, x, y) < wall_need_m - 1e-9:
+            if d < d0 + STEP_MIN_GAIN_M:
+                continue
+            cells_m = _wall_gap_along_m(grid, fp, mine, bx, by, x, y)
+            if (cells_m <= 0.0 or _wall_gap_fine_m(grid, fp, yaw, bx, by, x, y) < fine_start_m - 1e-3) if tight \
+                    else cells_m < _wall_margin_m(grid, fp) - 1e-9:
                 continue
             if any(math.hypot(x - ox, y - oy) < radius + orr + STEP_GAP_M and
                    math.hypot(x - ox, y - oy) < math.hypot(bx - ox, by - oy) for ox, oy, orr in others):
@@ -102,16 +112,51 @@ def _wall_margin_m(grid: OccupancyGrid, fp: Footprint) -> float:
     return margin + 0.5 * grid.resolution_m
 
 
+def _swept_points(fp: Footprint, outline: np.ndarray, x0: float, y0: float, x1: float, y1: float,
+                  spacing_m: float) -> np.ndarray:
+    """(P, 2) the footprint's outline points (a circle's centre), keeping its heading, every
+    `spacing_m` along the straight line from (x0, y0) to (x1, y1), ends included [m]."""
+    n = max(2, int(math.hypot(x1 - x0, y1 - y0) / spacing_m) + 1)
+    f = np.linspace(0.0, 1.0, n)[:, None]
+    centres = np.column_stack([x0 + f[:, 0] * (x1 - x0), y0 + f[:, 0] * (y1 - y0)])
+    return centres if fp.is_circle else (centres[:, None, :] + outline[None, :, :]).reshape(-1, 2)
+
+
 def _wall_gap_along_m(grid: OccupancyGrid, fp: Footprint, outline: np.ndarray, x0: float, y0: float,
                       x1: float, y1: float) -> float:
     """The smallest gap between the footprint, keeping its heading, and the walls' cell centres
     along the straight line from (x0, y0) to (x1, y1), ends included; -inf off the map [m]."""
-    n = max(2, int(math.hypot(x1 - x0, y1 - y0) / 0.05) + 1)
-    f = np.linspace(0.0, 1.0, n)[:, None]
-    centres = np.column_stack([x0 + f[:, 0] * (x1 - x0), y0 + f[:, 0] * (y1 - y0)])
-    pts = centres if fp.is_circle else (centres[:, None, :] + outline[None, :, :]).reshape(-1, 2)
+    pts = _swept_points(fp, outline, x0, y0, x1, y1, 0.05)
     ix, iy = grid.world_to_cell_many(pts[:, 0], pts[:, 1])
     if not grid.in_bounds_many(ix, iy).all():
         return -math.inf
     gap = float(grid.distance_to_obstacle_m()[iy, ix].min())
     return gap - fp.radius_m if fp.is_circle else gap
+
+
+def _wall_gap_fine_m(grid: OccupancyGrid, fp: Footprint, yaw_rad: float, x0: float, y0: float,
+                     x1: float, y1: float) -> float:
+    """`_wall_gap_along_m` to sub-cell precision: the distance map interpolated between cell
+    centres, at outline points 2 cm apart every 2 cm along (call it where that is in bounds) [m]."""
+    pts = _swept_points(fp, _dense_outline(fp, yaw_rad, 0.02), x0, y0, x1, y1, 0.02)
+    res = grid.resolution_m
+    coords = np.vstack([(pts[:, 1] - grid.origin_y_m) / res - 0.5, (pts[:, 0] - grid.origin_x_m) / res - 0.5])
+    gap = float(ndimage.map_coordinates(grid.distance_to_obstacle_m(), coords, order=1, mode="nearest").min())
+    return gap - fp.radius_m if fp.is_circle else gap
+
+
+def _dense_outline(fp: Footprint, yaw_rad: float, spacing_m: float) -> np.ndarray:
+    """(P, 2) a rectangle's outline, relative to its centre in the world frame, every `spacing_m`
+    or closer, corners included (a circle: its centre, which `_swept_points` uses alone) [m]."""
+    if fp.is_circle:
+        return np.zeros((1, 2))
+    hl, hw = 0.5 * fp.length_m, 0.5 * fp.width_m
+    corners = np.array([[-hl, -hw], [hl, -hw], [hl, hw], [-hl, hw]])
+    out = []
+    for a, b in zip(corners, np.roll(corners, -1, axis=0), strict=True):
+        k = max(1, math.ceil(float(np.hypot(*(b - a))) / spacing_m))
+        out.append(a + np.linspace(0.0, 1.0, k, endpoint=False)[:, None] * (b - a))
+    local = np.vstack(out)
+    c, s = math.cos(yaw_rad), math.sin(yaw_rad)
+    world: np.ndarray = local @ np.array([[c, s], [-s, c]])
+    return world

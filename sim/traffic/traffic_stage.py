@@ -636,7 +636,9 @@ class TrafficStage:
             return
         gl.stuck_since_s = None
         self.yield_blocked.discard(loser)
-        rl.nav.start_route(step, strafe=may_strafe(self._grid, rl, rows[rl.index], step))
+        # strafed: the step was checked at the robot's heading (`may_strafe` asks the full wall
+        # margin all along, which a robot that starts inside it does not have)
+        rl.nav.start_route(step, strafe=True)
         if rl.nav.path is not None:
             self._stepping[loser] = (winner, rl.nav.path)
         self._emit(DeadlockEvent(now_s, tuple(pair), loser, "steps apart"))

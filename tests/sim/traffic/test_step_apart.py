@@ -2,12 +2,14 @@
 
 from __future__ import annotations
 
+import itertools
 import math
 
 import numpy as np
 import pytest
 
 from sim.engine.engine import Engine
+from sim.traffic.giving_way import GiveWayAction, GivingWay
 from sim.traffic.step_apart import (
     STEP_CLEAR_M,
     STEP_GAP_M,
@@ -18,7 +20,26 @@ from sim.traffic.step_apart import (
     step_apart_route,
 )
 from sim.world.scenario import load_scenario
-from tests.sim.scenario_factory import robot, write_scenario
+from tests.sim.scenario_factory import robot, task, write_scenario
+
+
+def exact_wall_gap_m(grid, fp, yaw: float, x: float, y: float) -> float:
+    """The distance from a rectangle's outline (points 5 mm apart) to the nearest blocked cell's
+    square, by brute force over the cells within 1.5 m [m]."""
+    hl, hw = fp.length_m / 2, fp.width_m / 2
+    corners = np.array([[-hl, -hw], [hl, -hw], [hl, hw], [-hl, hw], [-hl, -hw]])
+    local = np.vstack([a + np.linspace(0, 1, 200, endpoint=False)[:, None] * (b - a)
+                       for a, b in itertools.pairwise(corners)])
+    c, s = math.cos(yaw), math.sin(yaw)
+    pts = local @ np.array([[c, s], [-s, c]]) + np.array([x, y])
+    res = grid.resolution_m
+    iy, ix = np.nonzero(grid.occupied)
+    cx, cy = grid.origin_x_m + (ix + 0.5) * res, grid.origin_y_m + (iy + 0.5) * res
+    near = np.hypot(cx - x, cy - y) < 1.5
+    cx, cy = cx[near], cy[near]
+    dx = np.maximum(np.abs(pts[:, 0][:, None] - cx[None, :]) - res / 2, 0.0)
+    dy = np.maximum(np.abs(pts[:, 1][:, None] - cy[None, :]) - res / 2, 0.0)
+    return float(np.hypot(dx, dy).min())
 
 
 def outline_gap_m(e: Engine, mover: str, other: str, step: np.ndarray) -> float:
@@ -113,8 +134,10 @@ def test_turned_closer_to_a_wall_than_its_margin_it_still_steps_and_never_nears_
     first version asked every step to keep the margin from its very start, found none, and the p1
     stood 280 s to the end of the run. Now the step only must not bring it nearer the wall."""
     robots = [robot("idle", "ridgeback", 13.68, 18.74, -2.43), robot("busy", "ridgeback", 13.56, 19.87, 3.06)]
-    e = Engine(load_scenario(write_scenario(tmp_path, "by_the_wall", robots, [], stations=[])))
+    e = Engine(load_scenario(write_scenario(tmp_path, "by_the_wall", robots, [task("busy", "storage_a", 1)],
+                                            stations=[])))
     try:
+        e.step(0.05)  # the busy one's task starts (it ranks before the idle one)
         ri, rb = e.traffic.robots["idle"], e.traffic.robots["busy"]
         pi, pb = e.physics.pose("idle"), e.physics.pose("busy")
         fp, grid = ri.nav.footprint, e.traffic._grid
@@ -125,7 +148,19 @@ def test_turned_closer_to_a_wall_than_its_margin_it_still_steps_and_never_nears_
         assert step is not None
         (x0, y0), (x1, y1) = step.tolist()
         assert math.hypot(x1 - pb[0], y1 - pb[1]) >= math.hypot(x0 - pb[0], y0 - pb[1]) + 0.1
-        assert _wall_gap_along_m(grid, fp, outline, x0, y0, x1, y1) >= at_start - 1e-9
+        # measured apart from the code under test: the outline's exact distance to the wall
+        # cells' squares, every centimetre along; it never falls below where it starts
+        gaps = [exact_wall_gap_m(grid, fp, pi[2], x0 + f * (x1 - x0), y0 + f * (y1 - y0))
+                for f in np.linspace(0.0, 1.0, 111)]
+        assert min(gaps) >= gaps[0] - 0.005, (gaps[0], min(gaps))
+        # and the step is strafed: the rectangle keeps its heading beside the wall
+        stage = e.traffic
+        rows = stage._poses().tolist()
+        stage.giving["idle"] = GivingWay("busy", GiveWayAction.MAKE_WAY, 0.0, (), (-1.0, 0.0, -1.0, 1.0),
+                                         (pi[0], pi[1]))
+        stage._step_apart(("busy", "idle"), 0.0, rows, stage._ranks(rows), lambda name: None)
+        assert np.allclose(ri.nav.path, step)
+        assert ri.nav.mode.name == "SIDESTEP" and ri.nav.follower.align_yaw_to_motion is False
         assert outline_gap_m(e, "idle", "busy", step) >= min(STEP_GAP_M, outline_gap_m(e, "idle", "busy", step[[0, 0]]))
     finally:
         e.physics.close()
