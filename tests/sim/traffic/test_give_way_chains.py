@@ -13,6 +13,7 @@ from sim.motion.navigation import NavMode, Velocity
 from sim.traffic.giving_way import GiveWayAction, GivingWay
 from sim.world.scenario import load_scenario
 from tests.sim.scenario_factory import CROSS_CORRIDOR_X, robot, task, write_scenario
+from tests.sim.traffic.stage_setup import after_one_step
 
 pytestmark = pytest.mark.slow
 
@@ -175,12 +176,8 @@ def test_a_yield_is_not_over_while_the_robot_yielded_to_still_waits_for_it(tmp_p
     Ridgeback waited for it. A yield is over only once the robot yielded to no longer waits for it."""
     robots = [robot("ridgeback", "ridgeback", 5.25, -8.81, -0.03), robot("tiago", "tiago_base", 5.74, -10.10, 0.1)]
     tasks = [task("ridgeback", "ward_e1", 8)]
-    e = Engine(load_scenario(write_scenario(tmp_path, "door_pair", robots, tasks, map_name="aws_hospital",
-                                            stations=[])), seed=0, traffic_rules=True)
-    try:
-        e.step(0.05)
+    with after_one_step(tmp_path, "door_pair", robots, tasks) as e:
         stage = e.traffic
-        stage.giving.clear()
         tiago = e.robots["tiago"]
         tiago.nav.hold()
         tiago.nav.sidestep_done = True
@@ -191,5 +188,3 @@ def test_a_yield_is_not_over_while_the_robot_yielded_to_still_waits_for_it(tmp_p
         assert stage._may_go_on("tiago", yielding, 1.0, rows)  # the keep-out alone would release it
         stage.waits_for = {"ridgeback": "tiago"}
         assert not stage._may_go_on("tiago", yielding, 1.0, rows)
-    finally:
-        e.physics.close()

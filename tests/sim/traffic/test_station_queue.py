@@ -8,6 +8,7 @@ from sim.engine.engine import Engine
 from sim.traffic.giving_way import GiveWayAction, GivingWay
 from sim.world.scenario import load_scenario
 from tests.sim.scenario_factory import robot, task, write_scenario
+from tests.sim.traffic.stage_setup import after_one_step
 
 RECEPTION = (1.80, 8.00)  # the AWS map's reception station [m]
 
@@ -95,12 +96,8 @@ def test_a_robot_yielding_to_one_that_queues_for_it_goes_on(tmp_path):
     not the yield, says who goes first. A yield to a robot that yields back is not released so."""
     robots = [robot("ridgeback", "ridgeback", 2.2, 9.27, -1.57), robot("tiago", "tiago_base", 2.9, 6.6, 2.3)]
     tasks = [task("ridgeback", "reception", 9), task("tiago", "reception", 9)]
-    e = Engine(load_scenario(write_scenario(tmp_path, "reception_pair", robots, tasks, map_name="aws_hospital",
-                                            stations=[])), seed=0, traffic_rules=True)
-    try:
-        e.step(0.05)
+    with after_one_step(tmp_path, "reception_pair", robots, tasks) as e:
         stage = e.traffic
-        stage.giving.clear()
         e.robots["ridgeback"].nav.hold()
         rows = stage._poses().tolist()
         # it left its way at the station itself, so the TIAGo's path still comes by there
@@ -111,5 +108,3 @@ def test_a_robot_yielding_to_one_that_queues_for_it_goes_on(tmp_path):
                              "reception" if action is GiveWayAction.QUEUE else None)
             stage.giving["tiago"] = back
             assert stage._may_go_on("ridgeback", yielding, 2.0, rows) is goes_on, action
-    finally:
-        e.physics.close()
