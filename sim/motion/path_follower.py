@@ -39,6 +39,7 @@ from __future__ import annotations
 import bisect
 import math
 from abc import ABC, abstractmethod
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -237,12 +238,17 @@ class PathFollower(ABC):
 
     def remaining_points(self, x: float, y: float) -> np.ndarray:
         """The path still ahead of (x, y): its projection followed by the later vertices (M, 2) [m]."""
+        ahead = self.remaining_point_list(x, y)
+        return np.array(ahead) if ahead else np.zeros((0, 2))
+
+    def remaining_point_list(self, x: float, y: float) -> list[Sequence[float]]:
+        """`remaining_points` as plain (x, y) pairs: the traffic claims prepend the robot to them
+        every tick, and one array made from a list costs less than joining small arrays."""
         if not self._active:
-            return np.zeros((0, 2))
+            return []
         s, _ = self._project(x, y)
-        later = self._pts[self._cum > s]
-        here = np.array([self._point_at(s)])
-        return np.concatenate((here, later)) if len(later) else here
+        # the vertices with arc length beyond s (_cum_list never decreases)
+        return [self._point_at(s), *self._pts_list[bisect.bisect_right(self._cum_list, s):]]
 
     def _update_progress(self, x: float, y: float) -> float:
         s, d = self._project(x, y)

@@ -206,15 +206,23 @@ def _disc_stencil(radius_m: float) -> tuple[np.ndarray, np.ndarray]:
 
 def resample_path(points: np.ndarray, horizon_m: float = CLAIM_HORIZON_M) -> np.ndarray:
     """Points every CLAIM_SAMPLE_M along the polyline `points` (N, 2), up to `horizon_m` [m]."""
-    if len(points) == 0:
+    n = len(points)
+    if n == 0:
         return np.zeros((0, 2))
-    seg = np.hypot(*np.diff(points, axis=0).T) if len(points) > 1 else np.zeros(0)
-    s = np.concatenate([[0.0], np.cumsum(seg)])
+    # (runs for every robot every tick on a few points: slicing and `out=` instead of np.diff,
+    # np.concatenate and np.column_stack, whose per-call overhead outweighed the arithmetic)
+    s = np.zeros(n)  # arc length at each point
+    if n > 1:
+        d = points[1:] - points[:-1]
+        np.cumsum(np.hypot(d[:, 0], d[:, 1]), out=s[1:])
     end = min(float(s[-1]), horizon_m)
     ts = np.arange(0.0, end + 1e-9, CLAIM_SAMPLE_M)
     if ts[-1] < end - 1e-6:
         ts = np.append(ts, end)
-    return np.column_stack([np.interp(ts, s, points[:, 0]), np.interp(ts, s, points[:, 1])])
+    out = np.empty((len(ts), 2))
+    out[:, 0] = np.interp(ts, s, points[:, 0])
+    out[:, 1] = np.interp(ts, s, points[:, 1])
+    return out
 
 
 def stopping_distance_m(speed_mps: float, decel_mps2: float) -> float:

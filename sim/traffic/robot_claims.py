@@ -58,8 +58,7 @@ def claim_request(grid: ClaimGrid, r: SimRobot, pose: Sequence[float], rank: tup
     moving = nav.mode is not NavMode.HOLD
     wants = moving or (state == RobotState.PASS and nav.path is not None)
     if wants and nav.path is not None:
-        ahead = nav.remaining_path(x, y)
-        path = resample_path(np.concatenate((np.array([[x, y]]), ahead)))
+        path = resample_path(np.array([(x, y), *nav.follower.remaining_point_list(x, y)]))
     fp = nav.footprint
     half = fp.half_width_m if fp.is_circle else \
         max(fp.half_width_m, fp.extent(nav.motion_yaw((x, y, yaw)) - yaw)[0])
