@@ -81,18 +81,36 @@ class ClaimGrid:
         dx, dy = _disc_stencil(key)
         cx = np.floor((xy[:, 0] - self.x0_m) / CLAIM_CELL_M).astype(np.int64)
         cy = np.floor((xy[:, 1] - self.y0_m) / CLAIM_CELL_M).astype(np.int64)
-        n = int(dx.max(initial=0))
+        n = _disc_reach(key)
         if len(cx) and cx.min() >= n and cy.min() >= n and cx.max() < self.nx - n and cy.max() < self.ny - n:
             # every disc lies on the grid (nearly always): flat ids are the centre's plus offsets
-            offsets = self._disc_offsets.get(key)
-            if offsets is None:
-                offsets = self._disc_offsets[key] = dy * self.nx + dx
-            flat: np.ndarray = (cy * self.nx + cx)[:, None] + offsets[None, :]
+            flat: np.ndarray = (cy * self.nx + cx)[:, None] + self._offsets(key)[None, :]
             return flat
         ix = cx[:, None] + dx[None, :]
         iy = cy[:, None] + dy[None, :]
         ok = (ix >= 0) & (ix < self.nx) & (iy >= 0) & (iy < self.ny)
         return np.where(ok, iy * self.nx + ix, -1)
+
+    def disc_cells(self, x_m: float, y_m: float, radius_m: float) -> np.ndarray:
+        """The cells of `cells_of_points` for the one point (x, y), those off the grid dropped (a
+        round robot's body, every tick it moves: plain floats cost less than (1, 2) arrays)."""
+        key = round(radius_m, 3)
+        cx = math.floor((x_m - self.x0_m) / CLAIM_CELL_M)
+        cy = math.floor((y_m - self.y0_m) / CLAIM_CELL_M)
+        n = _disc_reach(key)
+        if n <= cx < self.nx - n and n <= cy < self.ny - n:
+            flat: np.ndarray = self._offsets(key) + (cy * self.nx + cx)
+            return flat
+        cells: np.ndarray = self.cells_of_points(np.array([[x_m, y_m]]), radius_m)[0]
+        return cells[cells >= 0]
+
+    def _offsets(self, key: float) -> np.ndarray:
+        """The flat cell offsets of the disc stencil of radius `key` (rounded) from its centre's cell."""
+        offsets = self._disc_offsets.get(key)
+        if offsets is None:
+            dx, dy = _disc_stencil(key)
+            offsets = self._disc_offsets[key] = dy * self.nx + dx
+        return offsets
 
     def trim_behind(self, path_xy: np.ndarray, cells: np.ndarray, radius_m: float) -> np.ndarray:
         """`cells` (K, S) of the discs round a path's samples without the cells behind its start
@@ -128,8 +146,7 @@ class ClaimGrid:
 
     def _body_cells(self, footprint: Footprint, x_m: float, y_m: float, yaw_rad: float) -> np.ndarray:
         if footprint.is_circle:
-            cells: np.ndarray = self.cells_of_points(np.array([[x_m, y_m]]), footprint.radius_m + CLAIM_MARGIN_M)[0]
-            return cells[cells >= 0]
+            return self.disc_cells(x_m, y_m, footprint.radius_m + CLAIM_MARGIN_M)
         reach = footprint.bounding_radius_m + CLAIM_MARGIN_M
         n = math.ceil(reach / CLAIM_CELL_M) + 1
         ix0 = math.floor((x_m - self.x0_m) / CLAIM_CELL_M)
@@ -143,7 +160,10 @@ class ClaimGrid:
         half = CLAIM_CELL_M / 2.0  # a cell counts when its centre is within half a cell of it
         inside = (np.abs(lx) <= footprint.front_m + CLAIM_MARGIN_M + half) & \
                  (np.abs(ly) <= footprint.half_width_m + CLAIM_MARGIN_M + half)
-        ok = inside & (gx >= 0) & (gx < self.nx) & (gy >= 0) & (gy < self.ny)
+        if n <= ix0 < self.nx - n and n <= iy0 < self.ny - n:  # all on the grid (nearly always)
+            ok = inside
+        else:
+            ok = inside & (gx >= 0) & (gx < self.nx) & (gy >= 0) & (gy < self.ny)
         flat: np.ndarray = (gy * self.nx + gx)[ok]
         return flat
 
@@ -202,6 +222,12 @@ def _disc_stencil(radius_m: float) -> tuple[np.ndarray, np.ndarray]:
     # a cell whose centre lies within the radius (plus half a cell: the point's own cell offset)
     keep = np.hypot(dx, dy) * CLAIM_CELL_M <= radius_m + 0.5 * CLAIM_CELL_M
     return dx[keep].astype(np.int64), dy[keep].astype(np.int64)
+
+
+@lru_cache(maxsize=64)
+def _disc_reach(radius_m: float) -> int:
+    """How many cells the disc stencil of `radius_m` reaches out from its centre's cell."""
+    return int(_disc_stencil(radius_m)[0].max(initial=0))
 
 
 def resample_path(points: np.ndarray, horizon_m: float = CLAIM_HORIZON_M) -> np.ndarray:
