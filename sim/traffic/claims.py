@@ -119,13 +119,18 @@ class ClaimGrid:
         neighbour close behind it. Dropped cells become -1. Only for a robot at rest (one that
         moves may still be carried that way while it brakes)."""
         k = min(len(path_xy), math.ceil(radius_m / CLAIM_SAMPLE_M) + 1)
-        u = unit(*(path_xy[k - 1] - path_xy[0])) if k >= 2 else None
+        if k < 2:
+            return cells
+        # (tens of robots every tick, on a few rows: plain floats and one divmod save numpy calls)
+        (x0, y0), (xk, yk) = path_xy[[0, k - 1]].tolist()
+        u = unit(xk - x0, yk - y0)
         if u is None:
             return cells
         head = cells[:k]
         ok = head >= 0
-        cx = self.x0_m + (head % self.nx + 0.5) * CLAIM_CELL_M - path_xy[0, 0]
-        cy = self.y0_m + (head // self.nx + 0.5) * CLAIM_CELL_M - path_xy[0, 1]
+        iy, ix = np.divmod(head, self.nx)
+        cx = self.x0_m + (ix + 0.5) * CLAIM_CELL_M - x0
+        cy = self.y0_m + (iy + 0.5) * CLAIM_CELL_M - y0
         behind = ok & (cx * u[0] + cy * u[1] < -0.5 * CLAIM_CELL_M)
         if not behind.any():
             return cells
@@ -281,10 +286,12 @@ def _sample_cells(grid: ClaimGrid, requests: Sequence[ClaimRequest]) -> list[np.
         if len(req.path_xy):
             by_radius.setdefault(req.half_width_m, []).append(i)
     for radius, idx in by_radius.items():
-        counts = [len(requests[i].path_xy) for i in idx]
         cells = grid.cells_of_points(np.concatenate([requests[i].path_xy for i in idx]), radius)
-        for i, part in zip(idx, np.split(cells, np.cumsum(counts)[:-1]), strict=True):
+        end = 0
+        for i in idx:  # each request's rows (plain slices: np.split costs more than the rest of the loop)
             req = requests[i]
+            start, end = end, end + len(req.path_xy)
+            part = cells[start:end]
             at_rest = req.committed_m <= STOP_EXTRA_M + 1e-6
             out[i] = grid.trim_behind(req.path_xy, part, radius) if at_rest else part
     return out
