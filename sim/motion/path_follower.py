@@ -241,6 +241,12 @@ class PathFollower(ABC):
         ahead = self.remaining_point_list(x, y)
         return np.array(ahead) if ahead else np.zeros((0, 2))
 
+    @property
+    def path_state(self) -> tuple[np.ndarray, float, bool]:
+        """What, with the position, fixes `remaining_points`: the path's vertices (a new array for
+        every path: compare it with `is`), the progress along it [m], and whether it is followed."""
+        return self._pts, self.progress_m, self._active
+
     def remaining_point_list(self, x: float, y: float) -> list[Sequence[float]]:
         """`remaining_points` as plain (x, y) pairs: the traffic claims prepend the robot to them
         every tick, and one array made from a list costs less than joining small arrays."""

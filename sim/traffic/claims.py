@@ -67,6 +67,9 @@ class ClaimGrid:
         self.x0_m, self.y0_m = x0_m, y0_m
         self._body_cache: dict[tuple[int, float, float, float], np.ndarray] = {}
         self._disc_offsets: dict[float, np.ndarray] = {}  # a disc stencil's flat cell offsets, by radius
+        # robot -> the path vertices and the (progress, followed, x, y) its last path samples were
+        # made from, and those samples (`robot_claims.claim_request` reuses them)
+        self.paths_ahead: dict[str, tuple[np.ndarray, tuple[float, ...], np.ndarray]] = {}
         self.nx = math.ceil(width_m / CLAIM_CELL_M) + 1
         self.ny = math.ceil(height_m / CLAIM_CELL_M) + 1
         # Scratch arrays reused tick after tick (a fresh grid-sized array per tick costs more than

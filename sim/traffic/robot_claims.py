@@ -58,7 +58,7 @@ def claim_request(grid: ClaimGrid, r: SimRobot, pose: Sequence[float], rank: tup
     moving = nav.mode is not NavMode.HOLD
     wants = moving or (state == RobotState.PASS and nav.path is not None)
     if wants and nav.path is not None:
-        path = resample_path(np.array([(x, y), *nav.follower.remaining_point_list(x, y)]))
+        path = _path_ahead(grid, r, x, y)
     fp = nav.footprint
     half = fp.half_width_m if fp.is_circle else \
         max(fp.half_width_m, fp.extent(nav.motion_yaw((x, y, yaw)) - yaw)[0])
@@ -77,6 +77,27 @@ def claim_request(grid: ClaimGrid, r: SimRobot, pose: Sequence[float], rank: tup
         body = np.unique(np.concatenate([body, cells[cells >= 0]]))
     rect = None if fp.is_circle else (0.5 * fp.length_m, 0.5 * fp.width_m)
     return ClaimRequest(r.name, rank, body, path, half + CLAIM_MARGIN_M, stop_m, passes_beside, rect, yaw)
+
+
+def _path_ahead(grid: ClaimGrid, r: SimRobot, x: float, y: float) -> np.ndarray:
+    """The path samples ahead of the robot at (x, y). A robot standing still on the same path (about
+    40 % of the requests of a 30-robot fleet) asks for the same samples tick after tick: those made
+    from exactly the same path, progress and position are kept (read-only) and reused."""
+    pts, progress_m, active = r.nav.follower.path_state
+    key = (progress_m, float(active), x, y)
+    kept = grid.paths_ahead.get(r.name)
+    if kept is not None and kept[0] is pts and _same_floats(kept[1], key):
+        return kept[2]
+    path = resample_path(np.array([(x, y), *r.nav.follower.remaining_point_list(x, y)]))
+    path.setflags(write=False)
+    grid.paths_ahead[r.name] = (pts, key, path)
+    return path
+
+
+def _same_floats(a: Sequence[float], b: Sequence[float]) -> bool:
+    """Whether two tuples of floats are equal down to the sign of a zero."""
+    return all(u == v and (u != 0.0 or math.copysign(1.0, u) == math.copysign(1.0, v))
+               for u, v in zip(a, b, strict=True))
 
 
 def _turning(r: SimRobot) -> bool:
