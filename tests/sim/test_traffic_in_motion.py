@@ -159,6 +159,36 @@ def test_a_ridgeback_turning_on_the_spot_claims_the_circle_its_corners_sweep(tmp
         e.close()
 
 
+def test_a_standing_robot_claims_along_its_new_path_at_once(tmp_path):
+    """A robot standing still reuses last tick's path samples (`robot_claims._path_ahead`): a new
+    path, even one with the same points, or a step along it, gives new samples at once."""
+    from sim.traffic.claims import resample_path
+    from sim.traffic.robot_claims import claim_request
+
+    e = Engine(load_scenario(write_scenario(tmp_path, "standing", [robot("a", "tiago_base", 20.0, Y, 0.0)],
+                                            [task("a", "north_east_end", 5)])))
+    try:
+        e.step(0.1)
+        r, grid = e.robots["a"], e.traffic._claims
+        pose = e.physics.pose("a")
+        first = claim_request(grid, r, pose, (0.0,)).path_xy
+        assert len(first) > 10 and first[-1, 0] > first[0, 0]  # east, along the corridor
+        assert claim_request(grid, r, pose, (0.0,)).path_xy is first  # the same tick's samples again
+        assert not first.flags.writeable  # shared: nobody may change them
+        west = np.array([[pose[0], pose[1]], [pose[0] - 5.0, pose[1]]])
+        r.nav.follower.reset(west)
+        turned = claim_request(grid, r, pose, (0.0,)).path_xy
+        assert np.array_equal(turned, resample_path(west))  # west now, from the same spot
+        r.nav.follower.reset(west.copy())  # a new path with the same points: built again, equal
+        again = claim_request(grid, r, pose, (0.0,)).path_xy
+        assert again is not turned and np.array_equal(again, turned)
+        on = (pose[0] - 0.5, pose[1], pose[2])  # half a metre along it
+        ahead = claim_request(grid, r, on, (0.0,)).path_xy
+        assert np.allclose(ahead[0], on[:2]) and np.array_equal(ahead, resample_path(np.array([on[:2], west[1]])))
+    finally:
+        e.close()
+
+
 @pytest.mark.parametrize("gap_m, blocked", [(1.1, True), (1.4, False)])
 def test_a_ridgeback_does_not_turn_on_the_spot_with_a_robot_inside_its_turning_circle(tmp_path, gap_m, blocked):
     """An AWS soak's contacts: a Ridgeback turning on the spot swung a corner into the Ridgeback
