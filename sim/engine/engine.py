@@ -273,7 +273,7 @@ class Engine:
         r = self.robots[robot]
         x, y, yaw = (float(v) for v in self.physics.pose_array()[r.index])
         goal = self.world.stations[station]
-        if r.nav.planner.plan((x, y), (goal.x_m, goal.y_m)) is not None:
+        if r.nav.planner.reachable((x, y), (goal.x_m, goal.y_m)):
             return None
         return self._navigation.fit_reason(r, station, (x, y, yaw))
 

@@ -166,6 +166,24 @@ class GridPlanner:
                 self._cache.popitem(last=False)
 
     # --- planning -------------------------------------------------------------------------------
+    def _end_nodes(self, sx: float, sy: float, gx: float, gy: float) -> tuple[int, float, int, float] | None:
+        """(start node, its escape [m], goal node, its snap [m]) of a request; None when either end
+        is off the planning graph or the goal is farther than goal_snap_m from its node."""
+        start, escape = self.graph.node_at(sx, sy)
+        goal, snap = self.graph.node_at(gx, gy)
+        if start < 0 or goal < 0 or snap > self.goal_snap_m:
+            return None
+        return start, escape, goal, snap
+
+    def reachable(self, start_xy: tuple[float, float], goal_xy: tuple[float, float]) -> bool:
+        """Whether `plan` finds a path between them (the same search; the path is not built or
+        smoothed: a task's reachability check at assignment asks only this)."""
+        nodes_at = self._end_nodes(float(start_xy[0]), float(start_xy[1]), float(goal_xy[0]), float(goal_xy[1]))
+        if nodes_at is None:
+            return False
+        start, _escape, goal, _snap = nodes_at
+        return start == goal or self._field(goal, start) is not None
+
     def plan(self, start_xy: tuple[float, float], goal_xy: tuple[float, float],
              blocked: list[tuple[float, float, float]] | None = None) -> Path | None:
         """A smoothed path from ``start_xy`` to ``goal_xy`` [m], or None when unreachable.
@@ -174,10 +192,10 @@ class GridPlanner:
         """
         sx, sy = float(start_xy[0]), float(start_xy[1])
         gx, gy = float(goal_xy[0]), float(goal_xy[1])
-        start, _escape = self.graph.node_at(sx, sy)
-        goal, snap = self.graph.node_at(gx, gy)
-        if start < 0 or goal < 0 or snap > self.goal_snap_m:
+        nodes_at = self._end_nodes(sx, sy, gx, gy)
+        if nodes_at is None:
             return None
+        start, _escape, goal, snap = nodes_at
         goal_point = (gx, gy) if snap == 0.0 else self.node_center(goal)
         graph = self.graph.blocked_edges(blocked, (sx, sy), (gx, gy)) if blocked else None
         if start == goal:

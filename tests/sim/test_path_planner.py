@@ -70,6 +70,22 @@ def test_sealed_room_is_unreachable() -> None:
     assert planner.plan((2.0, 4.5), (50.0, 4.5)) is None  # off the map
 
 
+def test_reachable_says_what_plan_finds() -> None:
+    """`reachable` (the check at assignment) answers as `plan` does, for pairs that are reachable,
+    behind a door too narrow, in a sealed room, off the map, and a start on the goal."""
+    grid = two_rooms(sealed_room=True)
+    rng = np.random.default_rng(3)
+    points = [tuple(p) for p in rng.uniform((-1.0, -1.0), (11.0, 7.0), size=(40, 2))]
+    points += [(2.0, 4.5), (8.0, 4.5), (8.5, 4.5), (50.0, 4.5)]
+    for radius in (0.27, 0.62):
+        planner = GridPlanner(grid, radius)
+        answers = [(planner.reachable(a, b), planner.plan(a, b) is not None) for a in points[::3] for b in points]
+        assert all(r == p for r, p in answers)
+        assert any(r for r, _ in answers) and not all(r for r, _ in answers)
+        assert planner.reachable((2.0, 4.5), (2.0, 4.5))
+    assert not GridPlanner(grid, 0.62).reachable((2.0, 4.5), (8.0, 4.5))  # the 1.2 m door
+
+
 def test_blocked_circle_forces_a_detour() -> None:
     grid = load_map("hospital").grid
     planner = GridPlanner(grid, 0.27)
