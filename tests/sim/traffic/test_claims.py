@@ -179,3 +179,39 @@ def test_a_robot_driving_up_to_a_standing_one_slows_within_its_claim_and_is_neve
         x += v * TICK_S
     assert v < 0.05
     assert 5.0 - x >= 0.54 + 2 * 0.06 - CLAIM_SAMPLE_M
+
+
+@pytest.mark.parametrize("footprint", [TIAGO, Footprint.rect(0.96, 0.79)], ids=["round", "rectangle"])
+def test_a_body_by_the_grid_edge_claims_the_cells_a_body_inside_does_dropping_those_off_the_grid(footprint):
+    """Body cells, counted over the whole grid cell by cell: the shortcuts for a body well inside
+    the grid and the bounds-checked form by (and over) its edge give the same cells."""
+    from sim.traffic.claims import CLAIM_CELL_M, CLAIM_MARGIN_M
+
+    grid = ClaimGrid(-1.0, 2.0, 6.0, 4.0)
+    iy, ix = np.divmod(np.arange(grid.nx * grid.ny), grid.nx)
+    centre_x = grid.x0_m + (ix + 0.5) * CLAIM_CELL_M
+    centre_y = grid.y0_m + (iy + 0.5) * CLAIM_CELL_M
+    half = CLAIM_CELL_M / 2.0
+
+    def counted(x: float, y: float, yaw: float) -> set[int]:
+        if footprint.is_circle:  # from the centre's own cell (the stencil's rule)
+            cx = math.floor((x - grid.x0_m) / CLAIM_CELL_M)
+            cy = math.floor((y - grid.y0_m) / CLAIM_CELL_M)
+            keep = np.hypot(ix - cx, iy - cy) * CLAIM_CELL_M <= footprint.radius_m + CLAIM_MARGIN_M + half
+        else:
+            dx, dy = centre_x - x, centre_y - y
+            lx = math.cos(yaw) * dx + math.sin(yaw) * dy
+            ly = -math.sin(yaw) * dx + math.cos(yaw) * dy
+            keep = (np.abs(lx) <= footprint.front_m + CLAIM_MARGIN_M + half) & \
+                   (np.abs(ly) <= footprint.half_width_m + CLAIM_MARGIN_M + half)
+        return set(np.flatnonzero(keep).tolist())
+
+    rng = np.random.default_rng(11)
+    poses = [(2.0, 4.0, 0.3), (-0.9, 2.1, 1.0), (4.95, 5.9, -2.0), (-1.3, 4.0, 0.0), (2.0, 6.2, 0.7)]
+    poses += [tuple(p) for p in rng.uniform((-1.5, 1.5, -math.pi), (5.5, 6.5, math.pi), size=(40, 3))]
+    edge = 0
+    for x, y, yaw in poses:
+        cells = grid._body_cells(footprint, x, y, yaw)
+        assert sorted(cells.tolist()) == sorted(counted(x, y, yaw)), (x, y, yaw)
+        edge += len(cells) < len(grid._body_cells(footprint, 2.0, 4.0, yaw))
+    assert edge >= 5  # the edge's bounds-checked form was asked, and dropped cells
