@@ -39,7 +39,6 @@ from __future__ import annotations
 import bisect
 import math
 from abc import ABC, abstractmethod
-from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -127,7 +126,7 @@ class PathFollower(ABC):
         self._pts = np.zeros((1, 2))
         self._cum = np.zeros(1)
         self._cum_list = [0.0]
-        self._pts_list = [[0.0, 0.0]]
+        self._pts_list: list[tuple[float, float]] = [(0.0, 0.0)]
         self.final_yaw: float | None = None
         self.align_yaw_to_motion = True
         self.set_off_along_path = False
@@ -161,7 +160,7 @@ class PathFollower(ABC):
         # plain-list copies: _point_at runs several times a control step on short paths, where
         # bisect on a list is ~10x cheaper than numpy calls on tiny arrays
         self._cum_list = self._cum.tolist()
-        self._pts_list = pts.tolist()
+        self._pts_list = [(px, py) for px, py in pts.tolist()]  # tuples: callers get them, never a way to change them
         self.final_yaw = None if final_yaw is None else float(final_yaw)
         self.align_yaw_to_motion = bool(align_yaw_to_motion)
         self.progress_m = 0.0
@@ -247,7 +246,7 @@ class PathFollower(ABC):
         every path: compare it with `is`), the progress along it [m], and whether it is followed."""
         return self._pts, self.progress_m, self._active
 
-    def remaining_point_list(self, x: float, y: float) -> list[Sequence[float]]:
+    def remaining_point_list(self, x: float, y: float) -> list[tuple[float, float]]:
         """`remaining_points` as plain (x, y) pairs: the traffic claims prepend the robot to them
         every tick, and one array made from a list costs less than joining small arrays."""
         if not self._active:

@@ -185,6 +185,14 @@ def test_a_standing_robot_claims_along_its_new_path_at_once(tmp_path):
         on = (pose[0] - 0.5, pose[1], pose[2])  # half a metre along it
         ahead = claim_request(grid, r, on, (0.0,)).path_xy
         assert np.allclose(ahead[0], on[:2]) and np.array_equal(ahead, resample_path(np.array([on[:2], west[1]])))
+        # a hairpin: at one spot, the way out and the way back differ only by the progress made
+        x0, y0 = pose[0], pose[1]
+        r.nav.follower.reset(np.array([[x0, y0], [x0 + 4.0, y0], [x0 + 4.0, y0 + 0.4], [x0, y0 + 0.4]]))
+        spot = (x0 + 1.0, y0 + 0.25, 0.0)
+        out = claim_request(grid, r, spot, (0.0,)).path_xy
+        r.nav.follower.progress_m = 7.0  # the robot has come round the bend
+        back = claim_request(grid, r, spot, (0.0,)).path_xy
+        assert out[-1, 0] > spot[0] + 2.0 and back[-1, 0] < spot[0]  # east on the way out, west on the way back
     finally:
         e.close()
 

@@ -209,6 +209,9 @@ def test_a_body_by_the_grid_edge_claims_the_cells_a_body_inside_does_dropping_th
     rng = np.random.default_rng(11)
     poses = [(2.0, 4.0, 0.3), (-0.9, 2.1, 1.0), (4.95, 5.9, -2.0), (-1.3, 4.0, 0.0), (2.0, 6.2, 0.7)]
     poses += [tuple(p) for p in rng.uniform((-1.5, 1.5, -math.pi), (5.5, 6.5, math.pi), size=(40, 3))]
+    # every cell's centre across the grid, along a row and a column: each bound of each shortcut
+    poses += [(grid.x0_m + (k + 0.5) * CLAIM_CELL_M, 4.0, 0.4) for k in range(-2, grid.nx + 2)]
+    poses += [(2.0, grid.y0_m + (k + 0.5) * CLAIM_CELL_M, -0.4) for k in range(-2, grid.ny + 2)]
     edge = 0
     for x, y, yaw in poses:
         cells = grid._body_cells(footprint, x, y, yaw)
