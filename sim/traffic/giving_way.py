@@ -6,6 +6,8 @@ import enum
 import math
 from dataclasses import dataclass
 
+import numpy as np
+
 from sim.traffic.refuge import Keepout
 
 
@@ -31,7 +33,7 @@ class GivingWay:
     leave_xy: tuple[float, float]  # where it left its way (paper Sect. 4.2: released once passed)
     station: str | None = None  # QUEUE: the station it waits for
     stuck_since_s: float | None = None  # its way out has been blocked since
-    route: object = None  # the way out it is on (the path array it drives), to time its gains on
+    route: np.ndarray | None = None  # the way out it is on (the path it drives), to time its gains on
     best_left_m: float = math.inf  # ... the least of it left so far [m]
     gained_at_s: float = 0.0  # ... when that last fell
     beside: bool = False  # pulled over beside the other's corridor: the other plans round it

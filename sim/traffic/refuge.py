@@ -117,10 +117,12 @@ class StrafingRect:
     yaw_rad: float
     margin_m: float = 0.03  # its outline keeps this off the walls [m]
 
-    def outline(self) -> np.ndarray:
-        """(P, 2) points every ~0.1 m round the outline, relative to the centre, in the world frame [m]."""
+    def outline(self, spacing_m: float = 0.1) -> np.ndarray:
+        """(P, 2) points every `spacing_m` or closer round the outline, corners included, relative to
+        the centre, in the world frame [m]."""
         hl, hw = 0.5 * self.length_m, 0.5 * self.width_m
-        nl, nw = max(2, math.ceil(self.length_m / 0.1) + 1), max(2, math.ceil(self.width_m / 0.1) + 1)
+        nl = max(2, math.ceil(self.length_m / spacing_m) + 1)
+        nw = max(2, math.ceil(self.width_m / spacing_m) + 1)
         xs, ys = np.linspace(-hl, hl, nl), np.linspace(-hw, hw, nw)
         local = np.vstack([np.column_stack([xs, np.full(nl, -hw)]), np.column_stack([xs, np.full(nl, hw)]),
                            np.column_stack([np.full(nw, -hl), ys]), np.column_stack([np.full(nw, hl), ys])])

@@ -58,7 +58,8 @@ def step_apart_route(grid: OccupancyGrid, rb: SimRobot, pose_b: Sequence[float],
     at_start_m = _wall_gap_along_m(grid, fp, mine, bx, by, bx, by)
     if at_start_m <= 0.0:
         return None  # on a wall's cell, or off the map: nothing to judge a step by
-    tight = at_start_m < _wall_margin_m(grid, fp)
+    margin_m = _wall_margin_m(grid, fp)
+    tight = at_start_m < margin_m
     fine_start_m = _wall_gap_fine_m(grid, fp, yaw, bx, by, bx, by) if tight else 0.0
     best: tuple[float, float, float] | None = None  # (-distance after, x, y) of the farthest step
     for length in STEP_LENGTHS_M:
@@ -69,7 +70,7 @@ def step_apart_route(grid: OccupancyGrid, rb: SimRobot, pose_b: Sequence[float],
                 continue
             cells_m = _wall_gap_along_m(grid, fp, mine, bx, by, x, y)
             if (cells_m <= 0.0 or _wall_gap_fine_m(grid, fp, yaw, bx, by, x, y) < fine_start_m - 1e-3) if tight \
-                    else cells_m < _wall_margin_m(grid, fp) - 1e-9:
+                    else cells_m < margin_m - 1e-9:
                 continue
             if any(math.hypot(x - ox, y - oy) < radius + orr + STEP_GAP_M and
                    math.hypot(x - ox, y - oy) < math.hypot(bx - ox, by - oy) for ox, oy, orr in others):
@@ -138,25 +139,10 @@ def _wall_gap_fine_m(grid: OccupancyGrid, fp: Footprint, yaw_rad: float, x0: flo
                      x1: float, y1: float) -> float:
     """`_wall_gap_along_m` to sub-cell precision: the distance map interpolated between cell
     centres, at outline points 2 cm apart every 2 cm along (call it where that is in bounds) [m]."""
-    pts = _swept_points(fp, _dense_outline(fp, yaw_rad, 0.02), x0, y0, x1, y1, 0.02)
+    outline = np.zeros((1, 2)) if fp.is_circle else StrafingRect(fp.length_m, fp.width_m, yaw_rad).outline(0.02)
+    pts = _swept_points(fp, outline, x0, y0, x1, y1, 0.02)
     res = grid.resolution_m
     coords = np.vstack([(pts[:, 1] - grid.origin_y_m) / res - 0.5, (pts[:, 0] - grid.origin_x_m) / res - 0.5])
     gap = float(ndimage.map_coordinates(grid.distance_to_obstacle_m(), coords, order=1, mode="nearest").min())
     return gap - fp.radius_m if fp.is_circle else gap
 
-
-def _dense_outline(fp: Footprint, yaw_rad: float, spacing_m: float) -> np.ndarray:
-    """(P, 2) a rectangle's outline, relative to its centre in the world frame, every `spacing_m`
-    or closer, corners included (a circle: its centre, which `_swept_points` uses alone) [m]."""
-    if fp.is_circle:
-        return np.zeros((1, 2))
-    hl, hw = 0.5 * fp.length_m, 0.5 * fp.width_m
-    corners = np.array([[-hl, -hw], [hl, -hw], [hl, hw], [-hl, hw]])
-    out = []
-    for a, b in zip(corners, np.roll(corners, -1, axis=0), strict=True):
-        k = max(1, math.ceil(float(np.hypot(*(b - a))) / spacing_m))
-        out.append(a + np.linspace(0.0, 1.0, k, endpoint=False)[:, None] * (b - a))
-    local = np.vstack(out)
-    c, s = math.cos(yaw_rad), math.sin(yaw_rad)
-    world: np.ndarray = local @ np.array([[c, s], [-s, c]])
-    return world

@@ -59,9 +59,11 @@ Ranks = dict[str, tuple[float, ...]]  # precedence by robot: the smallest claims
 WAIT_FREE_M = 0.35  # a robot that may drive less than this along its path is waiting [m]
 GIVE_WAY_TIMEOUT_S = 60.0  # a robot gives way at most this long, then tries again
 GIVE_WAY_STUCK_S = 2.0  # a robot whose way out is blocked this long looks for another
-# A robot on its way out that turns on the spot is not blocked: a TIAGo that brakes before it turns
-# round needs 2-3 s at rest to face its refuge [rad/s]
-TURNING_RADPS = 0.05
+# A robot on its way out that is slower than this, and turns slower than that, stands (its way out
+# may be blocked): one that turns on the spot is not, as a TIAGo that brakes before it turns round
+# needs 2-3 s at rest to face its refuge [m/s], [rad/s]
+WAY_OUT_STANDING_MPS = 0.02
+WAY_OUT_TURNING_RADPS = 0.05
 # ... but one that has come no nearer the end of its way out for this long is blocked as well,
 # whatever it does meanwhile (a Ridgeback making way that shuttled 0.3 m to and fro for ever) [s]
 GIVE_WAY_NO_GAIN_S = 8.0
@@ -712,7 +714,7 @@ class TrafficStage:
                 del self.giving[name]
                 continue
             v = r.nav.velocity
-            standing = v.speed_mps < 0.02 and abs(v.wz_radps) < TURNING_RADPS
+            standing = v.speed_mps < WAY_OUT_STANDING_MPS and abs(v.wz_radps) < WAY_OUT_TURNING_RADPS
             on_the_way = r.nav.mode is NavMode.SIDESTEP and \
                 (not self._gaining(gw, r, now_s) or name in self.waits_for or standing)
             # pulled over, or in its refuge, yet the other still cannot get past (its path has
