@@ -14,6 +14,9 @@ decides nothing about the floor: the stage resolves each deadlock (`sim.traffic.
 - **A cycle of three or more waits** (`CYCLE`), none of them giving way: at once.
 - **A ring of waits and holds** (`HOLDS`): robots standing aside for robots that wait, through
   the ring, for them. After PAIR_DEADLOCK_S.
+- **A ring through a station queue** (`QUEUE`): a robot queueing for a station waits for the robot
+  ahead of it there, which waits, through the ring, for the queueing one's body (its queue spot is
+  in the way in). After PAIR_DEADLOCK_S.
 """
 
 from __future__ import annotations
@@ -42,6 +45,7 @@ class DeadlockKind(enum.Enum):
     BACK_OUT = "back out"
     CYCLE = "cycle"
     HOLDS = "holds"
+    QUEUE = "queue"
 
 
 @dataclass(frozen=True)
@@ -124,4 +128,19 @@ class DeadlockWatch:
                 self._since.pop(key)
                 self._seen_s.pop(key)
                 found.append(Deadlock(DeadlockKind.HOLDS, tuple(cycle)))
+        return found
+
+    def in_queues(self, waits_for: Mapping[str, str], queues: Mapping[str, str], now_s: float) -> list[Deadlock]:
+        """The rings through station queues (`queues`: queueing robot -> the robot ahead of it
+        there) that have stood PAIR_DEADLOCK_S; a robot that waits for another's body as well
+        counts by that wait."""
+        found: list[Deadlock] = []
+        if not queues:
+            return found
+        for cycle in cycles({**queues, **waits_for}):
+            if len(cycle) < 2 or not any(n in queues and n not in waits_for for n in cycle):
+                continue
+            key = ("queue", *cycle)
+            if self._lasted(key, now_s) >= PAIR_DEADLOCK_S and self._may_resolve(key, now_s):
+                found.append(Deadlock(DeadlockKind.QUEUE, tuple(cycle)))
         return found

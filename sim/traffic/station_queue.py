@@ -72,14 +72,21 @@ class StationQueues:
     def free_for(self, name: str, station: str, rows: Rows, rank: Rank, giving: Mapping[str, GivingWay]) -> bool:
         """Whether `name`, queueing for `station`, may go: nobody works there or heads in, and no
         more urgent robot queues for it."""
+        return self.ahead(name, station, rows, rank, giving) is None
+
+    def ahead(self, name: str, station: str, rows: Rows, rank: Rank, giving: Mapping[str, GivingWay]) -> str | None:
+        """The robot `name`, queueing for `station`, waits for now (None: it may go): the one
+        working there, else one near it heading in, else the most urgent one queueing before it."""
         others = [r for r in self.bound_for(station) if r.name != name]
         for r in others:
-            if r.machine.state == RobotState.EXECUTING_GOAL or \
-                    (not _queued(giving.get(r.name)) and self.near(r, station, rows)):
-                return False
-        return all(rank(r.name) > rank(name) for r in others
-                   if (gw := giving.get(r.name)) is not None and gw.station == station)
-
+            if r.machine.state == RobotState.EXECUTING_GOAL:
+                return r.name
+        for r in others:
+            if not _queued(giving.get(r.name)) and self.near(r, station, rows):
+                return r.name
+        before = [r for r in others if (gw := giving.get(r.name)) is not None and gw.station == station
+                  and rank(r.name) < rank(name)]
+        return min(before, key=lambda r: rank(r.name)).name if before else None
 
 def _queued(gw: GivingWay | None) -> bool:
     return gw is not None and gw.action is GiveWayAction.QUEUE

@@ -114,6 +114,7 @@ class TrafficStage:
         self._claims = ClaimGrid(x0, y0, x1 - x0, y1 - y0)
         self.giving: dict[str, GivingWay] = {}
         self.waits_for: dict[str, str] = {}
+        self.queue_waits: dict[str, str] = {}  # robot queueing for a station -> the robot ahead of it
         self.results: dict[str, ClaimResult] = {}
         self.yield_blocked: set[str] = set()
         self._replanned_around: dict[tuple[str, str], float] = {}
@@ -557,7 +558,42 @@ class TrafficStage:
                  and self.robots[n].nav.mode is NavMode.HOLD}
         for d in watch.in_holds(self.waits_for, holds, now_s):
             self._most_urgent_aside_goes_on(d.robots, holds, now_s, rows, on_decided)
+        self.queue_waits = self._queue_waits(rows)
+        for d in watch.in_queues(self.waits_for, self.queue_waits, now_s):
+            self._queue_spot_backs_out(d.robots, now_s, rows, ranks, on_decided)
         watch.end_tick(now_s)
+
+    def _queue_waits(self, rows: Rows) -> dict[str, str]:
+        """robot queueing for a station -> the robot ahead of it there now (the wait-for graph's
+        station edges)."""
+        own = self._own_rank_by_name(rows)
+        out = {}
+        for name, gw in self.giving.items():
+            if gw.action is GiveWayAction.QUEUE and gw.station is not None:
+                ahead = self._queues.ahead(name, gw.station, rows, own, self.giving)
+                if ahead is not None:
+                    out[name] = ahead
+        return out
+
+    def _queue_spot_backs_out(self, cycle: Sequence[str], now_s: float, rows: Rows, ranks: Ranks,
+                              on_decided: Callable[[str], None]) -> None:
+        """A ring through a station queue: a robot queues where the robot ahead of it (or one in
+        between) waits for its body. The least urgent such robot leaves its queue spot and yields
+        to the one that waits for it, to a refuge off the ring's ways, and queues again once that
+        one has gone by (AWS soak 20261226 #67: tiago_1, heading in to office_e, waited 380 s for
+        tiago_5 queueing 1.2 m from the station, which waited for tiago_1)."""
+        blocking = [(q, p) for p, q in zip((cycle[-1], *cycle[:-1]), cycle)
+                    if q in self.queue_waits and q not in self.waits_for and self.waits_for.get(p) == q]
+        if not blocking:
+            return
+        own = self._own_rank_by_name(rows)
+        loser, waiter = max(blocking, key=lambda qp: own(qp[0]))
+        del self.giving[loser]
+        if self.robots[loser].machine.state == RobotState.YIELD:
+            self.robots[loser].machine.clear()
+        keepouts = tuple(self._keepout(n, loser, rows) for n in cycle if n != loser)
+        ok = self._give_way(loser, waiter, now_s, rows, ranks, keepouts, on_decided)
+        self._emit(DeadlockEvent(now_s, tuple(cycle), loser, "backs out" if ok else "no refuge"))
 
     def _view(self, name: str) -> RobotView:
         """The robot as the deadlock watch sees it."""
