@@ -593,6 +593,8 @@ class TrafficStage:
             self.robots[loser].machine.clear()
         keepouts = tuple(self._keepout(n, loser, rows) for n in cycle if n != loser)
         ok = self._give_way(loser, waiter, now_s, rows, ranks, keepouts, on_decided)
+        if loser in self.giving:
+            self.giving[loser].backs_out = True  # (it does not have the one it backs out for make it room)
         self._emit(DeadlockEvent(now_s, tuple(cycle), loser, "backs out" if ok else "no refuge"))
 
     def _view(self, name: str) -> RobotView:

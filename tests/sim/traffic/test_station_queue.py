@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import math
 
+from sim.contract.events import DeadlockEvent
+from fsm.robot_states import RobotState
 from sim.engine.engine import Engine
 from sim.traffic.giving_way import GiveWayAction, GivingWay
 from sim.world.scenario import load_scenario
@@ -108,3 +110,35 @@ def test_a_robot_yielding_to_one_that_queues_for_it_goes_on(tmp_path):
                              "reception" if action is GiveWayAction.QUEUE else None)
             stage.giving["tiago"] = back
             assert stage._may_go_on("ridgeback", yielding, 2.0, rows) is goes_on, action
+
+
+def test_a_queue_spot_in_the_way_of_the_robot_ahead_is_a_deadlock_its_robot_backs_out(tmp_path):
+    """From an AWS soak (seed 20261226, #67; the whole run is kept in data/): three p4 TIAGos for
+    office_e. From 115 s tiago_1, heading in, waited in PASS for tiago_5, queueing 1.2 m from the
+    station in its way (tiago_5 queued behind tiago_8, tiago_8 behind tiago_1, each lending the
+    precedence it had then); tiago_5 waited for the station, so for tiago_1. A station queue was no
+    edge of the wait-for graph, so nothing saw the ring, and the three stood to the end of the run
+    (500 s). The queue is an edge now: the ring is a deadlock, tiago_5 leaves its queue spot, and
+    tiago_1 gets to the station."""
+    robots = [robot("tiago_1", "tiago_base", 2.72, -0.56, -1.58), robot("tiago_5", "tiago_base", 2.27, -1.35, 0.69),
+              robot("tiago_8", "tiago_base", 0.55, -3.86, -1.48)]
+    tasks = [task(name, "office_e", 4, wait_time=1.5) for name in ("tiago_1", "tiago_5", "tiago_8")]
+    with after_one_step(tmp_path, "office_e_ring", robots, tasks) as e:
+        stage = e.traffic
+        e.robots["tiago_1"].machine.clear()  # (the first step had it yield to tiago_5, a robot not yet queueing)
+        for name, ahead, lent in (("tiago_8", "tiago_1", (-4.0, -30.0, -1.0, 0.0)),
+                                  ("tiago_5", "tiago_8", (-4.0, -31.0, -1.0, 7.0))):
+            e.robots[name].machine.yield_to(ahead, 4)
+            e.robots[name].nav.hold()
+            at = tuple(e.physics.pose_array()[e.robots[name].index][:2])
+            stage.giving[name] = GivingWay(ahead, GiveWayAction.QUEUE, 0.0, (), lent, at, "office_e")
+        e.step(1.0)
+        assert stage.waits_for.get("tiago_1") == "tiago_5"  # in PASS for the robot queueing in its way
+        assert stage.queue_waits == {"tiago_5": "tiago_1", "tiago_8": "tiago_1"}
+        while e.sim_time_s < 40.0 and e.robots["tiago_1"].machine.state != RobotState.EXECUTING_GOAL:
+            e.step(0.5)
+        assert e.robots["tiago_1"].machine.state == RobotState.EXECUTING_GOAL, stage.reason("tiago_1")
+        ring = [d for d in e.events if isinstance(d, DeadlockEvent)]
+        assert [(d.robots, d.resolved_by, d.resolution) for d in ring][:1] == \
+            [(("tiago_1", "tiago_5"), "tiago_5", "backs out")]
+        assert e.metrics.robot_robot_collisions == 0 and e.metrics.robot_wall_collisions == 0
