@@ -582,7 +582,7 @@ class TrafficStage:
         to the one that waits for it, to a refuge off the ring's ways, and queues again once that
         one has gone by (AWS soak 20261226 #67: tiago_1, heading in to office_e, waited 380 s for
         tiago_5 queueing 1.2 m from the station, which waited for tiago_1)."""
-        blocking = [(q, p) for p, q in zip((cycle[-1], *cycle[:-1]), cycle)
+        blocking = [(q, p) for p, q in zip((cycle[-1], *cycle[:-1]), cycle, strict=True)
                     if q in self.queue_waits and q not in self.waits_for and self.waits_for.get(p) == q]
         if not blocking:
             return
@@ -737,8 +737,9 @@ class TrafficStage:
 
     def reason(self, name: str) -> str | None:
         """Why the robot waits, in words (None: it does not)."""
+        queues = {n: gw for n, gw in self.giving.items() if gw.station is not None}
         return waiting_reason(name, self.giving.get(name), self.waiting_chain(name) if name in self.waits_for else [],
-                              {n: r.machine.priority for n, r in self.robots.items()})
+                              {n: r.machine.priority for n, r in self.robots.items()}, queues, self.queue_waits)
 
     # ---- releases --------------------------------------------------------------------------------
     def _release(self, now_s: float, rows: Rows, on_decided: Callable[[str], None]) -> None:

@@ -91,3 +91,22 @@ def test_a_ring_of_waits_and_robots_standing_aside_is_a_deadlock_after_a_while()
     assert watch.in_holds(waits, holds, 0.0) == []
     assert watch.in_holds(waits, holds, PAIR_DEADLOCK_S) == [Deadlock(DeadlockKind.HOLDS, ("a", "b", "c"))]
     assert watch.in_holds({"b": "a"}, {"a": "b"}, 10.0) == []  # a pair is the releases' business
+
+
+def test_a_ring_through_a_station_queue_is_a_deadlock_after_a_while_and_not_too_often():
+    """AWS soak 20261226 #67: tiago_1 waits for tiago_5's body, tiago_5 queues with tiago_1 ahead
+    of it at the station; tiago_8 queues behind tiago_1 as well, outside the ring."""
+    watch = DeadlockWatch()
+    waits, queues = {"tiago_1": "tiago_5"}, {"tiago_5": "tiago_1", "tiago_8": "tiago_1"}
+    ring = Deadlock(DeadlockKind.QUEUE, ("tiago_1", "tiago_5"))
+    found = []
+    for k in range(round(2.5 * PAIR_DEADLOCK_RETRY_S / 0.1) + 1):
+        t = round(0.1 * k, 2)
+        found += [(t, d) for d in watch.in_queues(waits, queues, t)]
+        watch.end_tick(t)
+    assert found == [(PAIR_DEADLOCK_S, ring), (PAIR_DEADLOCK_S + PAIR_DEADLOCK_RETRY_S, ring),
+                     (PAIR_DEADLOCK_S + 2 * PAIR_DEADLOCK_RETRY_S, ring)]
+    # a robot that waits for another's body counts by that wait, not by its queue: no ring here
+    assert DeadlockWatch().in_queues({"a": "b", "b": "c"}, {"b": "a"}, 10.0) == []
+    # queueing robots without a wait for a body among them: an order, no ring
+    assert DeadlockWatch().in_queues({}, {"a": "b", "c": "b"}, 10.0) == []

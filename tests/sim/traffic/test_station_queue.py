@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import math
 
-from sim.contract.events import DeadlockEvent
 from fsm.robot_states import RobotState
+from sim.contract.events import DeadlockEvent
 from sim.engine.engine import Engine
 from sim.traffic.giving_way import GiveWayAction, GivingWay
 from sim.world.scenario import load_scenario
