@@ -88,5 +88,6 @@ class StationQueues:
                   and rank(r.name) < rank(name)]
         return min(before, key=lambda r: rank(r.name)).name if before else None
 
+
 def _queued(gw: GivingWay | None) -> bool:
     return gw is not None and gw.action is GiveWayAction.QUEUE
