@@ -46,26 +46,34 @@ class _MapWalls:
         self.grid = grid
         self._clear = grid.distance_to_obstacle_m()
         self._bound_m = bound_m  # the footprint's bounding circle [m]
-        self._steps_cache: dict[float, np.ndarray] = {}
+        self._steps_cache: dict[float, list[float]] = {}
 
     def _corridor_clear(self, x: float, y: float, dc: float, ds: float, guard_m: float, look_m: float) -> bool:
         """True when the map's clearance along the next `look_m` of the centre's line keeps every
         wall out of the disc round the footprint (grown by `guard_m`): no wall can be met. Most
         calls end here, down a corridor or across a room."""
         grid = self.grid
-        steps = self._steps(look_m)
-        ix = np.floor((x + steps * dc - grid.origin_x_m) / grid.resolution_m).astype(np.int64)
-        iy = np.floor((y + steps * ds - grid.origin_y_m) / grid.resolution_m).astype(np.int64)
-        if ix.min() < 0 or iy.min() < 0 or ix.max() >= grid.nx or iy.max() >= grid.ny:
-            return False
         # cell centre to cell centre, less half a cell's diagonal, less half a sample step
         need = self._bound_m + guard_m + 0.75 * grid.resolution_m + 0.5 * CORRIDOR_STEP_M
-        return bool(self._clear[iy, ix].min() > need)
+        # A dozen samples, every scan of every robot: a plain loop that stops at the first one off
+        # the map or too close to a wall costs a third of the numpy calls over them (the same
+        # float arithmetic per sample, so the same cells and the same answer).
+        ox, oy, res = grid.origin_x_m, grid.origin_y_m, grid.resolution_m
+        nx, ny = grid.nx, grid.ny
+        clear = self._clear
+        floor = math.floor
+        for step in self._steps(look_m):
+            ix = floor((x + step * dc - ox) / res)
+            iy = floor((y + step * ds - oy) / res)
+            if ix < 0 or iy < 0 or ix >= nx or iy >= ny or not clear[iy, ix] > need:
+                return False
+        return True
 
-    def _steps(self, look_m: float) -> np.ndarray:
+    def _steps(self, look_m: float) -> list[float]:
+        """Distances [m] along the line at which `_corridor_clear` samples the clearance."""
         steps = self._steps_cache.get(look_m)
         if steps is None:
-            steps = self._steps_cache[look_m] = np.arange(0.0, look_m + CORRIDOR_STEP_M, CORRIDOR_STEP_M)
+            steps = self._steps_cache[look_m] = np.arange(0.0, look_m + CORRIDOR_STEP_M, CORRIDOR_STEP_M).tolist()
         return steps
 
     def _corridor_cells(self, x: float, y: float, dc: float, ds: float, side_m: float, reach_m: float) -> np.ndarray:

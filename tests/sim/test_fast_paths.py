@@ -1,0 +1,63 @@
+"""The hot loop's fast paths give exactly what the plain numpy forms they replaced gave.
+
+Each reference below is the earlier implementation, kept here verbatim as the specification: the
+fast path must agree with it bit for bit (the simulation's behaviour fingerprints depend on it),
+on the bundled hospital map and on random inputs, edge cases included (off the map, exactly
+axis-aligned directions, cell boundaries)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from sim.maps.map_loader import load_map
+from sim.motion.wall_sweep import CORRIDOR_STEP_M, DiscWallSweep, WallSweep, _MapWalls
+from sim.robots.robot_model import load_robot_model
+
+SEED = 20261225
+
+
+@pytest.fixture(scope="module")
+def hospital():
+    return load_map("hospital").grid
+
+
+def corridor_clear_reference(walls: _MapWalls, x: float, y: float, dc: float, ds: float, guard_m: float,
+                             look_m: float) -> bool:
+    grid = walls.grid
+    steps = np.arange(0.0, look_m + CORRIDOR_STEP_M, CORRIDOR_STEP_M)
+    ix = np.floor((x + steps * dc - grid.origin_x_m) / grid.resolution_m).astype(np.int64)
+    iy = np.floor((y + steps * ds - grid.origin_y_m) / grid.resolution_m).astype(np.int64)
+    if ix.min() < 0 or iy.min() < 0 or ix.max() >= grid.nx or iy.max() >= grid.ny:
+        return False
+    need = walls._bound_m + guard_m + 0.75 * grid.resolution_m + 0.5 * CORRIDOR_STEP_M
+    return bool(walls.grid.distance_to_obstacle_m()[iy, ix].min() > need)
+
+
+def random_lines(grid, n: int, rng: np.random.Generator):
+    """(x, y, dc, ds) over the map and a little beyond it, some directions exactly on an axis."""
+    x0, y0, x1, y1 = grid.bounds_m
+    for k in range(n):
+        x = float(rng.uniform(x0 - 1.0, x1 + 1.0))
+        y = float(rng.uniform(y0 - 1.0, y1 + 1.0))
+        if k % 5 == 0:  # on a cell boundary
+            x = grid.origin_x_m + round((x - grid.origin_x_m) / grid.resolution_m) * grid.resolution_m
+        a = float(rng.uniform(-math.pi, math.pi)) if k % 7 else float(rng.integers(-2, 3)) * math.pi / 2
+        yield x, y, math.cos(a), math.sin(a)
+
+
+@pytest.mark.parametrize("model", ["tiago_base", "ridgeback"])
+def test_corridor_clear_agrees_with_the_numpy_form(hospital, model):
+    footprint = load_robot_model(model).footprint
+    walls = DiscWallSweep(hospital, footprint.radius_m) if footprint.is_circle else WallSweep(hospital, footprint)
+    rng = np.random.default_rng(SEED)
+    answers = []
+    for x, y, dc, ds in random_lines(hospital, 4000, rng):
+        guard = float(rng.choice([0.03, 0.06, float(rng.uniform(0.0, 0.4))]))
+        look = float(rng.choice([1.15, 1.158, float(rng.uniform(0.0, 3.0))]))
+        expected = corridor_clear_reference(walls, x, y, dc, ds, guard, look)
+        assert walls._corridor_clear(x, y, dc, ds, guard, look) is expected, (x, y, dc, ds, guard, look)
+        answers.append(expected)
+    assert 0.1 < np.mean(answers) < 0.9  # both answers were tested, many times
