@@ -31,7 +31,6 @@ it off the ray's hit body.
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -152,43 +151,33 @@ def assess_scans(models: list[RobotModel], directions_rad: list[float], ranges: 
     if n == 0:
         return []
     counts_arr = np.asarray(counts, dtype=np.int64)
-    # per-robot constants (Python floats)
-    ox, c, s, corridor, wall_corridor, near_w, front, thr = ([0.0] * n for _ in range(8))
-    circle = np.zeros(n, dtype=bool)
-    radius, hl, hw, bound = ([0.0] * n for _ in range(4))
-    for i, (model, d) in enumerate(zip(models, directions_rad, strict=True)):
-        ox[i] = model.lidar_offset_x_m
-        c[i], s[i] = math.cos(d), math.sin(d)
-        half, front[i] = footprint_extent(model, d)
-        corridor[i] = half + LOCAL_MARGIN_M
-        wall_corridor[i] = half + WALL_MARGIN_M
-        near_w[i] = half + NEAR_MARGIN_M
-        thr[i] = max_range_m[i] - 1e-6
-        if model.footprint.is_circle:
-            circle[i] = True
-            radius[i] = model.radius_m
-        else:
-            hl[i], hw[i], bound[i] = model.length_m / 2.0, model.width_m / 2.0, model.bounding_radius_m
-
-    def rep(values: Sequence[float] | np.ndarray) -> np.ndarray:
-        return np.repeat(np.asarray(values, dtype=float), counts_arr)
+    # per-robot constants, one column per robot, repeated to the rays in one call (a dozen
+    # np.repeat calls, one per constant, cost more than the arithmetic on the rays)
+    constants: list[tuple[float, ...]] = []
+    circle = [model.footprint.is_circle for model in models]
+    for model, d, range_m, round_ in zip(models, directions_rad, max_range_m, circle, strict=True):
+        half, front = footprint_extent(model, d)
+        shape = (model.radius_m, 0.0, 0.0, 0.0) if round_ else \
+            (0.0, model.length_m / 2.0, model.width_m / 2.0, model.bounding_radius_m)
+        constants.append((model.lidar_offset_x_m, math.cos(d), math.sin(d), half + LOCAL_MARGIN_M,
+                          half + WALL_MARGIN_M, half + NEAR_MARGIN_M, front, range_m - 1e-6, *shape))
+    (ox_r, cr, sr, corridor_r, wall_corridor_r, near_w_r, front_r, thr_r, radius_r, hl_r, hw_r,
+     bound_r) = np.repeat(np.array(constants, dtype=float).T, counts_arr, axis=1)
 
     r = ranges
-    valid = np.isfinite(r) & (r < rep(thr))
-    px = rep(ox) + r * np.cos(angles)
+    valid = np.isfinite(r) & (r < thr_r)
+    px = ox_r + r * np.cos(angles)
     py = r * np.sin(angles)
-    cr, sr = rep(c), rep(s)
     along = px * cr + py * sr
     lateral = np.abs(py * cr - px * sr)
     forward = valid & (along > 0.0)
-    in_corridor = forward & (lateral <= rep(corridor))
-    in_wall_corridor = forward & (lateral <= rep(wall_corridor))
+    in_corridor = forward & (lateral <= corridor_r)
+    in_wall_corridor = forward & (lateral <= wall_corridor_r)
     is_wall = hit_kinds == HIT_NOTHING_OR_WALL
     is_robot = hit_kinds == HIT_ROBOT
     dist = np.hypot(px, py)
-    circle_r = np.repeat(circle, counts_arr)
+    circle_r = np.repeat(np.array(circle, dtype=bool), counts_arr)
     # from the footprint's nearest point to the return (a circle's: along the radius)
-    hl_r, hw_r, radius_r = rep(hl), rep(hw), rep(radius)
     ex = np.where(circle_r, px, np.sign(px) * np.maximum(np.abs(px) - hl_r, 0.0))
     ey = np.where(circle_r, py, np.sign(py) * np.maximum(np.abs(py) - hw_r, 0.0))
     clear = np.where(circle_r, dist - radius_r, np.hypot(ex, ey))
@@ -201,11 +190,10 @@ def assess_scans(models: list[RobotModel], directions_rad: list[float], ranges: 
     # the motion against the grown outline). The rotated rectangle's bounding box in the frame of
     # the motion, the corridor a disc would use, is far wider when it moves aslant: a jamb beside
     # its side stood "ahead" of a Ridgeback strafing away from it, and held it there.
-    front_r = rep(front)
     inf = np.inf
     ahead_wall = np.where(in_wall_corridor, along - front_r, inf)
     ahead_robot = np.where(in_corridor, along - front_r, inf)
-    ahead_near = np.where(forward & (lateral <= rep(near_w)), along - front_r, inf)
+    ahead_near = np.where(forward & (lateral <= near_w_r), along - front_r, inf)
     # any robot's return, into the disc's sweep grown by the contact guard
     guard_r = radius_r + CONTACT_GUARD_M
     in_guard = forward & (lateral <= guard_r)
@@ -221,7 +209,7 @@ def assess_scans(models: list[RobotModel], directions_rad: list[float], ranges: 
         ahead_wall[rect_rays], ahead_robot[rect_rays], ahead_near[rect_rays], robot_swept[rect_rays] = box
         robot_swept[rect_rays] = np.where(is_wall[rect_rays], inf, robot_swept[rect_rays])
 
-    swing = dist - rep(bound)
+    swing = dist - bound_r
     columns = np.stack([
         np.where(is_wall, ahead_wall, inf),
         np.where(is_robot, ahead_robot, inf),
