@@ -33,24 +33,37 @@ class FineClearance:
     def __init__(self, grid: OccupancyGrid, robot_radius_m: float) -> None:
         self.grid = grid
         self.clear = grid.distance_to_obstacle_m()
+        self._clear_flat = self.clear.ravel()  # a view: `segment` indexes it by iy * nx + ix
         self.hard_m = robot_radius_m + 0.5 * grid.resolution_m
         self._nearest_wall: np.ndarray | None = None  # nearest blocked cell, made when needed
 
     def segment(self, a: np.ndarray, b: np.ndarray) -> float:
         """Smallest fine-map clearance [m] sampled along segment a-b."""
-        length = float(np.hypot(*(b - a)))
-        n = max(2, math.ceil(length / (0.5 * self.grid.resolution_m)) + 1)
+        # Thousands of calls per planned path (the smoothing's visibility tests): scalar ends,
+        # in-place array arithmetic and a flat index cut the numpy calls and temporaries; each
+        # sample is still (a + t * (b - a) - origin) / resolution, floored, as ever.
+        grid = self.grid
+        (ax, ay), (bx, by) = a.tolist(), b.tolist()
+        dx, dy = bx - ax, by - ay
+        n = max(2, math.ceil(float(np.hypot(dx, dy)) / (0.5 * grid.resolution_m)) + 1)
         t = _unit_steps(n)
-        px = a[0] + t * (b[0] - a[0])
-        py = a[1] + t * (b[1] - a[1])
-        ix = np.floor((px - self.grid.origin_x_m) / self.grid.resolution_m).astype(np.int64)
-        iy = np.floor((py - self.grid.origin_y_m) / self.grid.resolution_m).astype(np.int64)
+        px = t * dx
+        px += ax
+        px -= grid.origin_x_m
+        px /= grid.resolution_m
+        py = t * dy
+        py += ay
+        py -= grid.origin_y_m
+        py /= grid.resolution_m
+        ix = np.floor(px, out=px).astype(np.int64)
+        iy = np.floor(py, out=py).astype(np.int64)
         # px, py are monotone in t (so are their cells): the extremes are the two ends
-        ix_lo, ix_hi = (ix[0], ix[-1]) if ix[0] <= ix[-1] else (ix[-1], ix[0])
-        iy_lo, iy_hi = (iy[0], iy[-1]) if iy[0] <= iy[-1] else (iy[-1], iy[0])
-        if ix_lo < 0 or iy_lo < 0 or ix_hi >= self.grid.nx or iy_hi >= self.grid.ny:
+        ix0, ix1, iy0, iy1 = int(ix[0]), int(ix[-1]), int(iy[0]), int(iy[-1])
+        if min(ix0, ix1) < 0 or min(iy0, iy1) < 0 or max(ix0, ix1) >= grid.nx or max(iy0, iy1) >= grid.ny:
             return 0.0
-        return float(self.clear[iy, ix].min())
+        iy *= grid.nx
+        iy += ix
+        return float(self._clear_flat[iy].min())
 
     def at(self, x: float, y: float) -> float:
         """Clearance [m] of the map cell holding (x, y); 0 off the map."""

@@ -13,6 +13,7 @@ import numpy as np
 import pytest
 
 from sim.maps.map_loader import load_map
+from sim.motion.fine_clearance import FineClearance
 from sim.motion.wall_sweep import CORRIDOR_STEP_M, DiscWallSweep, WallSweep, _MapWalls
 from sim.robots.robot_model import load_robot_model
 
@@ -61,3 +62,29 @@ def test_corridor_clear_agrees_with_the_numpy_form(hospital, model):
         assert walls._corridor_clear(x, y, dc, ds, guard, look) is expected, (x, y, dc, ds, guard, look)
         answers.append(expected)
     assert 0.1 < np.mean(answers) < 0.9  # both answers were tested, many times
+
+
+def segment_reference(fine: FineClearance, a: np.ndarray, b: np.ndarray) -> float:
+    length = float(np.hypot(*(b - a)))
+    n = max(2, math.ceil(length / (0.5 * fine.grid.resolution_m)) + 1)
+    t = np.linspace(0.0, 1.0, n)
+    px = a[0] + t * (b[0] - a[0])
+    py = a[1] + t * (b[1] - a[1])
+    ix = np.floor((px - fine.grid.origin_x_m) / fine.grid.resolution_m).astype(np.int64)
+    iy = np.floor((py - fine.grid.origin_y_m) / fine.grid.resolution_m).astype(np.int64)
+    ix_lo, ix_hi = (ix[0], ix[-1]) if ix[0] <= ix[-1] else (ix[-1], ix[0])
+    iy_lo, iy_hi = (iy[0], iy[-1]) if iy[0] <= iy[-1] else (iy[-1], iy[0])
+    if ix_lo < 0 or iy_lo < 0 or ix_hi >= fine.grid.nx or iy_hi >= fine.grid.ny:
+        return 0.0
+    return float(fine.clear[iy, ix].min())
+
+
+def test_segment_clearance_agrees_with_the_numpy_form(hospital):
+    fine = FineClearance(hospital, 0.3)
+    rng = np.random.default_rng(SEED)
+    lines = list(random_lines(hospital, 6000, rng))
+    for k, (x, y, dc, ds) in enumerate(lines):
+        length = [0.0, 0.01, float(rng.uniform(0.0, 2.0)), float(rng.uniform(0.0, 30.0))][k % 4]
+        a = np.array([x, y])
+        b = np.array([x + length * dc, y + length * ds])
+        assert fine.segment(a, b) == segment_reference(fine, a, b), (a, b)
