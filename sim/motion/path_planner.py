@@ -112,9 +112,10 @@ class GridPlanner:
         cached = self._cache.get(goal) if graph is None else None
         if cached is not None:
             dist, pred, limit = cached
-            if np.isfinite(dist[start]) or math.isinf(limit):
+            reached = math.isfinite(dist[start])  # a scalar: math's test, not a numpy call
+            if reached or math.isinf(limit):
                 self._cache.move_to_end(goal)
-                return (dist, pred) if np.isfinite(dist[start]) else None
+                return (dist, pred) if reached else None
         if self.graph.component[goal] != self.graph.component[start]:
             return None
         g = self.graph.edges if graph is None else graph

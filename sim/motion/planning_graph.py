@@ -76,6 +76,10 @@ class PlanningGraph:
         else:
             self._escape_dist_m = np.full(self.shape, np.inf)
             self._escape_node = np.full(self.shape, -1)
+        # node_at's answer per cell, read with one lookup each (it runs for every robot every
+        # step: the progress watch's cost-to-go)
+        self._node_at = np.where(self.free, self.node_of, self._escape_node)
+        self._escape_at = np.where(self.free, 0.0, self._escape_dist_m)
 
     def _build_edges(self) -> None:
         ny, nx = self.shape
@@ -147,9 +151,9 @@ class PlanningGraph:
         iy = math.floor((y - self.grid.origin_y_m) / self.resolution_m)
         if not (0 <= ix < self.shape[1] and 0 <= iy < self.shape[0]):
             return -1, math.inf
-        if self.free[iy, ix]:
-            return int(self.node_of[iy, ix]), 0.0
-        return int(self._escape_node[iy, ix]), float(self._escape_dist_m[iy, ix])
+        node: int = self._node_at.item(iy, ix)
+        escape_m: float = self._escape_at.item(iy, ix)
+        return node, escape_m
 
     def node_center(self, node: int) -> tuple[float, float]:
         """World position [m] of a planning-grid node (its cell's centre, or for a narrow-passage

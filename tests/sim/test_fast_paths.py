@@ -14,6 +14,8 @@ import pytest
 
 from sim.maps.map_loader import load_map
 from sim.motion.fine_clearance import FineClearance
+from sim.motion.path_planner import GridPlanner
+from sim.motion.planning_graph import PlanningGraph
 from sim.motion.wall_sweep import CORRIDOR_STEP_M, DiscWallSweep, WallSweep, _MapWalls
 from sim.robots.robot_model import load_robot_model
 
@@ -88,3 +90,27 @@ def test_segment_clearance_agrees_with_the_numpy_form(hospital):
         a = np.array([x, y])
         b = np.array([x + length * dc, y + length * ds])
         assert fine.segment(a, b) == segment_reference(fine, a, b), (a, b)
+
+
+def node_at_reference(graph: PlanningGraph, x: float, y: float) -> tuple[int, float]:
+    ix = math.floor((x - graph.grid.origin_x_m) / graph.resolution_m)
+    iy = math.floor((y - graph.grid.origin_y_m) / graph.resolution_m)
+    if not (0 <= ix < graph.shape[1] and 0 <= iy < graph.shape[0]):
+        return -1, math.inf
+    if graph.free[iy, ix]:
+        return int(graph.node_of[iy, ix]), 0.0
+    return int(graph._escape_node[iy, ix]), float(graph._escape_dist_m[iy, ix])
+
+
+def test_node_lookup_and_cells_agree_with_the_numpy_forms(hospital):
+    graph = GridPlanner(hospital, 0.3).graph
+    rng = np.random.default_rng(SEED)
+    free_seen = 0
+    for x, y, _dc, _ds in random_lines(hospital, 20000, rng):
+        node, escape = graph.node_at(x, y)
+        expected = node_at_reference(graph, x, y)
+        assert (node, escape) == expected and type(node) is int and type(escape) is float, (x, y)
+        free_seen += escape == 0.0
+        assert hospital.world_to_cell(x, y) == (int(np.floor((x - hospital.origin_x_m) / hospital.resolution_m)),
+                                                int(np.floor((y - hospital.origin_y_m) / hospital.resolution_m)))
+    assert 1000 < free_seen < 19000
