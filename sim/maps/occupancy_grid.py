@@ -10,6 +10,7 @@ Conventions (the same as ROS ``nav_msgs/OccupancyGrid``):
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -76,8 +77,10 @@ class OccupancyGrid:
 
     def world_to_cell(self, x: float, y: float) -> tuple[int, int]:
         """The cell ``(ix, iy)`` containing world point (x, y) [m]; may be out of bounds."""
-        ix = int(np.floor((x - self.origin_x_m) / self.resolution_m))
-        iy = int(np.floor((y - self.origin_y_m) / self.resolution_m))
+        # math.floor: the same integer as int(np.floor(...)) for any finite float, without two
+        # numpy scalar calls (the wall checks ask this for every robot every step)
+        ix = math.floor((x - self.origin_x_m) / self.resolution_m)
+        iy = math.floor((y - self.origin_y_m) / self.resolution_m)
         return ix, iy
 
     def world_to_cell_many(self, xs: np.ndarray, ys: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
