@@ -33,7 +33,11 @@ class FineClearance:
     def __init__(self, grid: OccupancyGrid, robot_radius_m: float) -> None:
         self.grid = grid
         self.clear = grid.distance_to_obstacle_m()
-        self._clear_flat = self.clear.ravel()  # a view: `segment` indexes it by iy * nx + ix
+        # what `segment` reads, as plain numbers (the grid does not change)
+        self._clear_flat = self.clear.ravel()  # a view, indexed by iy * nx + ix
+        self._origin_x_m, self._origin_y_m = grid.origin_x_m, grid.origin_y_m
+        self._resolution_m, self._half_cell_m = grid.resolution_m, 0.5 * grid.resolution_m
+        self._nx, self._ny = grid.nx, grid.ny
         self.hard_m = robot_radius_m + 0.5 * grid.resolution_m
         self._nearest_wall: np.ndarray | None = None  # nearest blocked cell, made when needed
 
@@ -42,28 +46,28 @@ class FineClearance:
         # Thousands of calls per planned path (the smoothing's visibility tests): scalar ends,
         # in-place array arithmetic and a flat index cut the numpy calls and temporaries; each
         # sample is still (a + t * (b - a) - origin) / resolution, floored, as ever.
-        grid = self.grid
         (ax, ay), (bx, by) = a.tolist(), b.tolist()
         dx, dy = bx - ax, by - ay
-        n = max(2, math.ceil(float(np.hypot(dx, dy)) / (0.5 * grid.resolution_m)) + 1)
+        n = max(2, math.ceil(float(np.hypot(dx, dy)) / self._half_cell_m) + 1)
         t = _unit_steps(n)
         px = t * dx
         px += ax
-        px -= grid.origin_x_m
-        px /= grid.resolution_m
+        px -= self._origin_x_m
+        px /= self._resolution_m
         py = t * dy
         py += ay
-        py -= grid.origin_y_m
-        py /= grid.resolution_m
-        ix = np.floor(px, out=px).astype(np.int64)
-        iy = np.floor(py, out=py).astype(np.int64)
-        # px, py are monotone in t (so are their cells): the extremes are the two ends
-        ix0, ix1, iy0, iy1 = int(ix[0]), int(ix[-1]), int(iy[0]), int(iy[-1])
-        if min(ix0, ix1) < 0 or min(iy0, iy1) < 0 or max(ix0, ix1) >= grid.nx or max(iy0, iy1) >= grid.ny:
+        py -= self._origin_y_m
+        py /= self._resolution_m
+        # px, py are monotone in t: the extremes are the two ends. floor(v) < 0 exactly when
+        # v < 0, and floor(v) >= nx exactly when v >= nx; on the map (v >= 0) the integer cast,
+        # which truncates, floors.
+        x0, x1, y0, y1 = px[0], px[-1], py[0], py[-1]
+        if min(x0, x1) < 0.0 or min(y0, y1) < 0.0 or max(x0, x1) >= self._nx or max(y0, y1) >= self._ny:
             return 0.0
-        iy *= grid.nx
-        iy += ix
-        return float(self._clear_flat[iy].min())
+        cells = py.astype(np.int64)
+        cells *= self._nx
+        cells += px.astype(np.int64)
+        return float(self._clear_flat[cells].min())
 
     def at(self, x: float, y: float) -> float:
         """Clearance [m] of the map cell holding (x, y); 0 off the map."""

@@ -90,6 +90,14 @@ def test_segment_clearance_agrees_with_the_numpy_form(hospital):
         a = np.array([x, y])
         b = np.array([x + length * dc, y + length * ds])
         assert fine.segment(a, b) == segment_reference(fine, a, b), (a, b)
+    # ends on and just off the map's edges (the bounds test moved before the floor)
+    x0, y0, x1, y1 = hospital.bounds_m
+    eps = 1e-12
+    for ax, ay in [(x0, y0), (x0 - eps, y0 + 5.0), (x1, y0 + 5.0), (x1 - eps, y0 + 5.0), (x0 + 5.0, y1),
+                   (x0 + 5.0, y1 - eps), (x0 + 5.0, y0 - eps)]:
+        for bx, by in [(x0 + 10.0, y0 + 10.0), (ax, ay), (x1 - 1e-9, y1 - 1e-9)]:
+            a, b = np.array([ax, ay]), np.array([bx, by])
+            assert fine.segment(a, b) == segment_reference(fine, a, b), (a, b)
 
 
 def node_at_reference(graph: PlanningGraph, x: float, y: float) -> tuple[int, float]:
