@@ -32,6 +32,7 @@ class OccupancyGrid:
     _edt_cache: np.ndarray | None = field(default=None, init=False, repr=False, compare=False)
     _inflation_cache: dict[float, np.ndarray] = field(default_factory=dict, init=False, repr=False, compare=False)
     _surface_cache: np.ndarray | None = field(default=None, init=False, repr=False, compare=False)
+    _nearest_blocked_cache: np.ndarray | None = field(default=None, init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         occ = np.asarray(self.occupied)
@@ -135,6 +136,16 @@ class OccupancyGrid:
             edt.setflags(write=False)
             self._edt_cache = edt
         return self._edt_cache
+
+    def nearest_blocked_cell(self) -> np.ndarray | None:
+        """Int array ``[2, iy, ix]``: the ``(iy, ix)`` of the blocked cell nearest each cell centre
+        (the feature transform of `distance_to_obstacle_m`); None when no cell is blocked; cached
+        (a ~0.1 s transform of the bundled hospital: every planner of the map shares it)."""
+        if self._nearest_blocked_cache is None and self.occupied.any():
+            _d, indices = ndimage.distance_transform_edt(~self.occupied, return_indices=True)
+            indices.setflags(write=False)
+            self._nearest_blocked_cache = indices
+        return self._nearest_blocked_cache
 
     def surface(self) -> np.ndarray:
         """Bool array ``[iy, ix]``: the blocked cells beside a free one (4-neighbours), the only

@@ -13,7 +13,6 @@ import math
 from functools import lru_cache
 
 import numpy as np
-from scipy import ndimage
 
 from sim.maps.occupancy_grid import OccupancyGrid
 
@@ -39,7 +38,6 @@ class FineClearance:
         self._resolution_m, self._half_cell_m = grid.resolution_m, 0.5 * grid.resolution_m
         self._nx, self._ny = grid.nx, grid.ny
         self.hard_m = robot_radius_m + 0.5 * grid.resolution_m
-        self._nearest_wall: np.ndarray | None = None  # nearest blocked cell, made when needed
 
     def segment(self, a: np.ndarray, b: np.ndarray) -> float:
         """Smallest fine-map clearance [m] sampled along segment a-b."""
@@ -76,14 +74,12 @@ class FineClearance:
 
     def nearest_wall_xy(self, x: float, y: float) -> tuple[float, float] | None:
         """Centre [m] of the blocked map cell nearest to (x, y)."""
-        if self._nearest_wall is None:
-            occupied = self.grid.occupied
-            if not occupied.any():
-                return None
-            _d, self._nearest_wall = ndimage.distance_transform_edt(~occupied, return_indices=True)
+        nearest = self.grid.nearest_blocked_cell()  # made when first needed, shared by the map's planners
+        if nearest is None:
+            return None
         ix, iy = self.grid.world_to_cell(x, y)
         if not self.grid.in_bounds(ix, iy):
             return None
-        wy, wx = self._nearest_wall[0][iy, ix], self._nearest_wall[1][iy, ix]
+        wy, wx = nearest[0][iy, ix], nearest[1][iy, ix]
         res = self.grid.resolution_m
         return self.grid.origin_x_m + (wx + 0.5) * res, self.grid.origin_y_m + (wy + 0.5) * res

@@ -122,3 +122,13 @@ def test_node_lookup_and_cells_agree_with_the_numpy_forms(hospital):
         assert hospital.world_to_cell(x, y) == (int(np.floor((x - hospital.origin_x_m) / hospital.resolution_m)),
                                                 int(np.floor((y - hospital.origin_y_m) / hospital.resolution_m)))
     assert 1000 < free_seen < 19000
+
+
+def test_the_nearest_wall_transform_is_made_once_per_map_and_is_the_feature_transform(hospital):
+    from scipy import ndimage
+
+    first, second = FineClearance(hospital, 0.25), FineClearance(hospital, 0.35)
+    assert first.nearest_wall_xy(20.0, 19.25) == second.nearest_wall_xy(20.0, 19.25)
+    assert hospital.nearest_blocked_cell() is hospital.nearest_blocked_cell()  # cached on the grid
+    _d, indices = ndimage.distance_transform_edt(~hospital.occupied, return_indices=True)
+    assert np.array_equal(hospital.nearest_blocked_cell(), indices)
