@@ -20,6 +20,7 @@ grown outline, and the outline's corners against the grown cells).
 from __future__ import annotations
 
 import math
+from functools import lru_cache
 
 import numpy as np
 
@@ -37,6 +38,15 @@ SWEEP_STEP_RAD = 0.03  # poses along the horizon at most this far apart in headi
 SWEEP_REACH_M = 0.25
 CORRIDOR_STEP_M = 0.1  # the map's clearance is sampled this often along the line of a straight drive
 DISC_STEP_M = 0.02  # a round robot's straight drive is checked against the wall cells this often [m]
+
+
+@lru_cache(maxsize=64)
+def _horizon_times(n: int) -> np.ndarray:
+    """``np.linspace(0, SWEEP_HORIZON_S, n + 1)``, read-only and cached (a turn's check uses one
+    of a few n; np.linspace costs ~10 us a call)."""
+    t = np.linspace(0.0, SWEEP_HORIZON_S, n + 1)
+    t.setflags(write=False)
+    return t
 
 
 class _MapWalls:
@@ -161,7 +171,7 @@ class WallSweep(_MapWalls):
         if cells.shape[0] == 0:
             return None
         n = max(1, math.ceil(abs(wz_radps) * SWEEP_HORIZON_S / SWEEP_STEP_RAD))
-        t = np.linspace(0.0, SWEEP_HORIZON_S, n + 1)
+        t = _horizon_times(n)
         gaps = self._gaps(cells, x + vx_mps * t, y + vy_mps * t, yaw + wz_radps * t)
         return float(gaps[0]), float(gaps[1:].min())
 
