@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import enum
 import math
+import struct
 from dataclasses import dataclass
 
 import numpy as np
@@ -28,7 +29,7 @@ from sim.motion.local_obstacles import (
     speed_limit_mps,
 )
 from sim.motion.path_follower import AT_REST_MPS, TURN_ON_THE_SPOT_MPS, make_follower
-from sim.motion.path_planner import GridPlanner
+from sim.motion.path_planner import GridPlanner, Path
 from sim.motion.wall_escape import ESCAPE_SPEED_MPS, escape_route
 from sim.motion.wall_sweep import DiscWallSweep, WallSweep
 from sim.robots.footprint import Drive, Footprint
@@ -88,6 +89,7 @@ class RobotNavigator:
         self._best_remaining_m = math.inf
         self._last_progress_s = 0.0
         self._last_replan_s = -math.inf
+        self._last_plan: tuple[GridPlanner, bytes, Path | None] | None = None  # (planner, request, answer)
         self.sidestep_done = False
         self._held_at_rest_s = 0.0  # how long a wall ahead has held it at rest with room around [s]
         # how long a robot close by has held it at rest while the traffic layer let it go [s]: its
@@ -119,13 +121,31 @@ class RobotNavigator:
         """Plan from `pose` to the goal; a re-plan because of no progress keeps the stall clock."""
         assert self.goal_xy is not None
         self._last_replan_s = now_s
-        path = self.planner.plan((pose[0], pose[1]), self.goal_xy, blocked=blocked)
+        path = self._plan((pose[0], pose[1]), blocked)
         if path is None:
             return False
         self.follow(path.points)
         if reset_progress:
             self._last_progress_s = now_s
         return True
+
+    def _plan(self, start_xy: tuple[float, float], blocked: list[tuple[float, float, float]] | None) -> Path | None:
+        """The planner's path from `start_xy` to the goal. A robot that resumes where it stood
+        (back from PASS or YIELD without having moved: over a third of the re-plans of the
+        30-robot fleet) asks the same unblocked question again; `GridPlanner.plan` is a function of its
+        request (its field cache changes only its speed), so the last answer to exactly that
+        request, bit for bit, is given again: as a new array, since callers tell paths apart by
+        identity."""
+        assert self.goal_xy is not None
+        if blocked:
+            return self.planner.plan(start_xy, self.goal_xy, blocked=blocked)
+        key = struct.pack("4d", start_xy[0], start_xy[1], self.goal_xy[0], self.goal_xy[1])
+        last = self._last_plan
+        if last is not None and last[0] is self.planner and last[1] == key:
+            return None if last[2] is None else last[2].copy()
+        path = self.planner.plan(start_xy, self.goal_xy)
+        self._last_plan = (self.planner, key, path)
+        return path
 
     def follow(self, points: np.ndarray) -> None:
         """Drive to the goal along `points` (N, 2) [m], a path planned for it elsewhere."""

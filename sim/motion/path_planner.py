@@ -65,6 +65,12 @@ class Path:
     points: np.ndarray
     length_m: float
 
+    def copy(self) -> Path:
+        """The same path in a new (read-only) array."""
+        pts = self.points.copy()
+        pts.setflags(write=False)
+        return Path(pts, self.length_m)
+
     @staticmethod
     def from_points(points: np.ndarray) -> Path:
         pts = np.asarray(points, dtype=float).reshape(-1, 2)

@@ -14,6 +14,7 @@ import pytest
 
 from sim.maps.map_loader import load_map
 from sim.motion.fine_clearance import FineClearance
+from sim.motion.navigation import RobotNavigator
 from sim.motion.path_planner import GridPlanner
 from sim.motion.planning_graph import PlanningGraph
 from sim.motion.wall_sweep import CORRIDOR_STEP_M, DiscWallSweep, WallSweep, _MapWalls
@@ -132,3 +133,32 @@ def test_the_nearest_wall_transform_is_made_once_per_map_and_is_the_feature_tran
     assert hospital.nearest_blocked_cell() is hospital.nearest_blocked_cell()  # cached on the grid
     _d, indices = ndimage.distance_transform_edt(~hospital.occupied, return_indices=True)
     assert np.array_equal(hospital.nearest_blocked_cell(), indices)
+
+
+def test_a_replan_from_where_the_last_one_was_made_gives_the_planners_answer_again(hospital):
+    model = load_robot_model("tiago_base")
+    planner = GridPlanner(hospital, 0.3)
+    nav = RobotNavigator("r", model, planner)
+    calls = []
+    plan = planner.plan
+
+    def counting(*args, **kwargs):
+        calls.append(args)
+        return plan(*args, **kwargs)
+
+    planner.plan = counting  # type: ignore[method-assign]
+    pose, goal = (14.0, 19.25, 0.0), (46.5, 19.25)
+    assert nav.set_goal(1, goal, pose, 0.0)
+    first = nav.path
+    assert nav.replan((14.0, 19.25, 1.0), 1.0)  # the same place (the heading is no part of a plan)
+    assert len(calls) == 1 and nav.path is not first and np.array_equal(nav.path, first)
+    assert np.array_equal(nav.path, plan(pose[:2], goal).points)
+    nav.replan((14.0, 19.25 + 1e-12, 0.0), 2.0)  # anywhere else: asked again
+    nav.replan((14.0, 19.25, 0.0), 3.0, blocked=[(30.0, 19.25, 0.3)])  # blocked: always asked
+    assert len(calls) == 3 and nav.replan((14.0, 19.25 + 1e-12, 0.0), 4.0)  # the last unblocked request
+    assert len(calls) == 3
+    nav.replan((14.0, 19.25, 0.0), 4.0)  # only the last request is kept
+    assert len(calls) == 4 and np.array_equal(nav.path, first)
+    nav.goal_xy = (13.0, 19.25)
+    nav.replan((14.0, 19.25, 0.0), 5.0)  # another goal: asked
+    assert calls[-1][1] == (13.0, 19.25)
