@@ -46,10 +46,11 @@ from collections import OrderedDict
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.sparse import csr_matrix
+from scipy.sparse import csc_matrix, csr_matrix
 from scipy.sparse.csgraph import dijkstra
 
 from sim.maps.occupancy_grid import OccupancyGrid
+from sim.motion.bounded_field import bounded_field
 from sim.motion.fine_clearance import FineClearance
 from sim.motion.path_smoothing import shortcut
 from sim.motion.planning_graph import BLOCKED_WEIGHT, PlanningGraph
@@ -106,6 +107,8 @@ class GridPlanner:
         self.fine = FineClearance(grid, self.robot_radius_m)
         self.graph = PlanningGraph(self.fine, self.robot_radius_m, planning_resolution_m,
                                    float(wall_cost), float(wall_decay_m))
+        self._in_edges: csc_matrix | None = None  # the graph's edges by target node, for `bounded_field`
+        self.one_off_searches = 0  # one-off goals planned with a bounded search (a statistic)
 
     def node_center(self, node: int) -> tuple[float, float]:
         """World position [m] of a planning-grid node (`PlanningGraph.node_center`)."""
@@ -148,6 +151,23 @@ class GridPlanner:
         if not np.isfinite(dist[start]) or dist[start] >= BLOCKED_WEIGHT:
             return None
         return dist, pred
+
+    def _one_off_field(self, goal: int, start: int) -> tuple[np.ndarray, np.ndarray] | None:
+        """For a goal without a field (a one-off, e.g. a refuge spot the traffic layer tries): a
+        search bounded as a blocked request's first one, not cached, when it gives the complete
+        field's path from `start` (`sim.motion.bounded_field`); None otherwise (then the caller
+        makes the complete field, as for any goal)."""
+        if self.graph.component[goal] != self.graph.component[start]:
+            return None
+        if self._in_edges is None:
+            self._in_edges = self.graph.edges.tocsc()
+        gx, gy = self.node_center(goal)
+        sx, sy = self.node_center(start)
+        field = bounded_field(self.graph.edges, self._in_edges, goal, start, 3.0 * math.hypot(gx - sx, gy - sy) + 5.0)
+        if field is None or not field[0][start] < BLOCKED_WEIGHT:
+            return None
+        self.one_off_searches += 1
+        return field
 
     def cost_to_go(self, start_xy: tuple[float, float], goal_xy: tuple[float, float]) -> float | None:
         """The cost-to-go field's value at `start_xy` for `goal_xy` (path length weighted by the
@@ -207,7 +227,9 @@ class GridPlanner:
         graph = self.graph.blocked_edges(blocked, (sx, sy), (gx, gy)) if blocked else None
         if start == goal:
             return Path.from_points(np.array([[sx, sy], goal_point]))
-        field = self._field(goal, start, graph)
+        field = self._one_off_field(goal, start) if graph is None and goal not in self._cache else None
+        if field is None:
+            field = self._field(goal, start, graph)
         if field is None:
             return None
         _dist, pred = field

@@ -162,3 +162,35 @@ def test_a_replan_from_where_the_last_one_was_made_gives_the_planners_answer_aga
     nav.goal_xy = (13.0, 19.25)
     nav.replan((14.0, 19.25, 0.0), 5.0)  # another goal: asked
     assert calls[-1][1] == (13.0, 19.25)
+
+
+def test_a_one_off_goal_gets_the_complete_fields_path_from_the_bounded_search(hospital):
+    bounded, reference = GridPlanner(hospital, 0.3, cache_size=4), GridPlanner(hospital, 0.3, cache_size=4)
+    reference._one_off_field = lambda goal, start: None  # type: ignore[method-assign]  # always the complete field
+    rng = np.random.default_rng(SEED)
+    free = np.argwhere(~hospital.inflated(0.35))
+    found = 0
+    for k in range(120):
+        iy, ix = free[rng.integers(len(free))]
+        sx, sy = hospital.cell_center(int(ix), int(iy))
+        r, a = float(rng.uniform(0.5, 8.0) if k % 4 else rng.uniform(5.0, 40.0)), float(rng.uniform(-math.pi, math.pi))
+        goal = (sx + r * math.cos(a), sy + r * math.sin(a))
+        got, expected = bounded.plan((sx, sy), goal), reference.plan((sx, sy), goal)
+        assert (got is None) == (expected is None), ((sx, sy), goal)
+        if got is not None and expected is not None:
+            assert got.points.tobytes() == expected.points.tobytes() and got.length_m == expected.length_m
+            found += 1
+    assert found > 50 and bounded.one_off_searches > 40 and reference.one_off_searches == 0
+
+
+def test_a_tie_on_the_path_is_not_forced():
+    from scipy.sparse import csr_matrix
+    from scipy.sparse.csgraph import dijkstra
+
+    from sim.motion.bounded_field import path_is_forced
+
+    # goal 0 -> 1 -> 3 and 0 -> 2 -> 3: the start 3 is reached the same way through 1 and 2
+    for w2, forced in ((1.0, False), (1.5, True)):
+        edges = csr_matrix(([1.0, w2, 1.0, 1.0], ([0, 0, 1, 2], [1, 2, 3, 3])), shape=(4, 4))
+        dist, pred = dijkstra(edges, directed=True, indices=0, return_predecessors=True)
+        assert path_is_forced(edges.tocsc(), dist, pred, 3, 0) is forced
