@@ -132,10 +132,10 @@ class RobotNavigator:
     def _plan(self, start_xy: tuple[float, float], blocked: list[tuple[float, float, float]] | None) -> Path | None:
         """The planner's path from `start_xy` to the goal. A robot that resumes where it stood
         (back from PASS or YIELD without having moved: over a third of the re-plans of the
-        30-robot fleet) asks the same unblocked question again; `GridPlanner.plan` is a function of its
-        request (its field cache changes only its speed), so the last answer to exactly that
-        request, bit for bit, is given again: as a new array, since callers tell paths apart by
-        identity."""
+        30-robot fleet) asks the same unblocked question again. `GridPlanner.plan` is a function
+        of its request (its field cache changes only its speed), so the last answer to exactly
+        that request, bit for bit, is given again: as a new array, since callers tell paths
+        apart by identity."""
         assert self.goal_xy is not None
         if blocked:
             return self.planner.plan(start_xy, self.goal_xy, blocked=blocked)

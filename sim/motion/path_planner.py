@@ -17,7 +17,9 @@ coarse planning grid, then line-of-sight shortcutting.
   its predecessor links from any start is a path. Fields are cached per goal cell (goals are mostly
   stations: after the first request every start to that station costs only the path walk and the
   smoothing). The search is limited to a cost bound that grows until the start is reached, so near
-  goals are cheap even uncached.
+  goals are cheap even uncached. A goal without a field (a one-off: a refuge spot) is first
+  searched within such a bound, uncached, and that search's path is taken where it provably is
+  the complete field's (`sim.motion.bounded_field`).
 * Smoothing: greedy line-of-sight shortcuts on the fine map. A shortcut must keep a clearance of
   ``radius + margin`` or at least as much as the grid path it replaces had (through a door the grid
   path itself may be closer than ``radius + margin``), so smoothed paths are not staircase-shaped
