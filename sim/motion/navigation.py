@@ -222,7 +222,13 @@ class RobotNavigator:
         """The velocity to apply this step and whether the current goal/sidestep is reached."""
         if self.mode is NavMode.HOLD:
             self.held_by_robot_s = 0.0
-            self.velocity = self._braked(dt_s)
+            v = self._braked(dt_s)
+            if v.wz_radps != 0.0 and self._turn_meets_wall(pose, v.vx_mps, v.vy_mps, v.wz_radps):
+                # a robot held mid-turn stops turning where its corner would meet a wall, as a
+                # moving one does (hospital soak 20261228 #8: a Ridgeback put in PASS while turning
+                # on the spot at 1.5 rad/s braked the turn for 0.56 rad into the wall)
+                v = Velocity(v.vx_mps, v.vy_mps, 0.0)
+            self.velocity = v
             return self.velocity, False
         obstacles = obstacles or ObstacleView()
         if self._escape is not None:

@@ -9,7 +9,7 @@ import pytest
 
 from sim.maps.occupancy_grid import OccupancyGrid
 from sim.motion.local_obstacles import WALL_CONTACT_GUARD_M, ObstacleView
-from sim.motion.navigation import RobotNavigator
+from sim.motion.navigation import RobotNavigator, Velocity
 from sim.motion.path_planner import GridPlanner
 from sim.motion.wall_sweep import WallSweep
 from sim.robots.robot_model import load_robot_model
@@ -101,3 +101,33 @@ def test_a_straight_drive_meets_a_wall_corner_beside_its_leading_side():
     assert d == pytest.approx((2.20 - guard - (POSE[0] + 0.48)) * math.sqrt(2.0), abs=1e-9)
     assert sweep.swept_m(POSE, math.radians(-135.0), guard, 3.0) is None
     assert sweep.swept_m(POSE, math.radians(-45.0), guard, d - 0.01) is None  # beyond the look
+
+
+def test_a_ridgeback_held_mid_turn_stops_turning_where_its_corner_would_meet_a_wall():
+    """From hospital soak 20261228 #8: a Ridgeback turning on the spot at 1.5 rad/s was put in
+    PASS. Held, it braked the turn at its yaw-acceleration limit (2 rad/s²: 0.56 rad more), which
+    nothing checked against the walls, and a corner met the wall. Here its front-left corner is
+    10.5 cm below a wall that 0.25 rad of turning brings it to: held, it stops turning short of the
+    wall guard, where braking alone would have swung the corner into the wall."""
+    grid = grid_with_wall(1.6, 2.2, 2.0, 2.4)
+    nav = RobotNavigator("rb", RIDGEBACK, GridPlanner(grid, 0.42))
+    assert nav.wall_sweep is not None
+
+    def held(check: bool) -> float:
+        """The smallest wall gap [m] while held from 1.5 rad/s (`check`: the navigator's command)."""
+        nav.hold()
+        nav.velocity = Velocity(0.0, 0.0, 1.5)
+        pose = (1.5, 1.5, 0.0)
+        least = math.inf
+        for _ in range(40):
+            if check:
+                v = nav.command(pose, 0.05, ObstacleView())[0]
+            else:
+                v = nav.velocity = nav._braked(0.05)
+            pose = (pose[0], pose[1], pose[2] + v.wz_radps * 0.05)
+            gaps = nav.wall_sweep.gaps_m(pose, 0.0, 0.0, 0.0)
+            least = min(least, math.inf if gaps is None else gaps[0])
+        return least
+
+    assert held(check=False) <= 0.0  # braking alone: the corner goes into the wall (a gap of 0: touching)
+    assert held(check=True) > 0.5 * WALL_CONTACT_GUARD_M  # held: it stops turning in time
