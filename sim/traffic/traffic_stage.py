@@ -243,8 +243,14 @@ class TrafficStage:
         it backs out for: that undid the resolution in the same tick (hospital soak 424243 #42, on
         an earlier version of the rules)."""
         ga = self.giving[a]
+        other = self.robots.get(ga.for_robot)
+        # ... nor one as urgent as the robot it gives way to: an idle robot making way for a p3
+        # may have a p2 in its way out make room (hospital soak 20261228 #111: the p2 waited in
+        # PASS for the idle Ridgeback, which could not step apart from it, to the end of the run)
+        inherited = _urgency(other) if other is not None else -math.inf
         if self.robots[a].nav.mode is NavMode.SIDESTEP and ranks[b] > ranks[a] and b not in self.giving \
-                and (b == ga.for_robot or _urgency(self.robots[b]) <= _urgency(self.robots[a])) \
+                and (b == ga.for_robot or _urgency(self.robots[b]) <= _urgency(self.robots[a])
+                     or _urgency(self.robots[b]) < inherited) \
                 and not (ga.backs_out and b == ga.for_robot):
             self._clear_the_way(a, b, now_s, rows, ranks, on_decided)
 
