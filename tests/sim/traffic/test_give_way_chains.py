@@ -188,3 +188,32 @@ def test_a_yield_is_not_over_while_the_robot_yielded_to_still_waits_for_it(tmp_p
         assert stage._may_go_on("tiago", yielding, 1.0, rows)  # the keep-out alone would release it
         stage.waits_for = {"ridgeback": "tiago"}
         assert not stage._may_go_on("tiago", yielding, 1.0, rows)
+
+
+@pytest.mark.parametrize(("third", "asked"), [(2, True), (3, False)])
+def test_a_robot_making_way_has_one_less_urgent_than_the_robot_it_makes_way_for_make_it_room(tmp_path, third, asked):
+    """From a hospital soak (seed 20261228, #111): an idle Ridgeback making way for a p3 Ridgeback
+    had a p2 Ridgeback across its way out, in PASS for it, and no room to step apart from it; the
+    p2 stood there 494 s, to the end of the run. On its way out a robot has a robot less urgent
+    than the one it gives way to make it room (priority inheritance, after PIBT); one as urgent as
+    that is not asked (hospital soak 1618033 #13: a p9 so made to yield to another's way out stood
+    aside for good)."""
+    robots = [robot("idle", "ridgeback", 15.79, 9.15, -1.54), robot("p3", "ridgeback", 14.43, 8.99, -0.62),
+              robot("third", "ridgeback", 17.35, 8.67, -3.13)]
+    tasks = [task("p3", "ward_d", 3), task("third", "ward_d", third)]
+    with after_one_step(tmp_path, "making_way_out", robots, tasks, map_name="hospital") as e:
+        stage = e.traffic
+        for r in stage.robots.values():
+            if r.machine.state in (RobotState.YIELD, RobotState.PASS):
+                r.machine.clear()
+        rows = stage._poses().tolist()
+        # the precedence it borrows, just before the p3's (as if the p3 had 100 m left: ahead of
+        # the third robot by rank in both cases, so only the urgency rule decides)
+        stage.giving["idle"] = GivingWay("p3", GiveWayAction.MAKE_WAY, e.sim_time_s, (), (-3.0, -100.0, -1.0, 1.0),
+                                         (15.79, 9.15))
+        stage.robots["idle"].nav.mode = NavMode.SIDESTEP
+        ranks = stage._ranks(rows)
+        assert ranks["third"] > ranks["idle"]  # the one making way goes first
+        stage._clear_the_way_out("idle", "third", e.sim_time_s, rows, ranks, lambda _name: None)
+        gw = stage.giving.get("third")
+        assert (gw is not None and gw.for_robot == "idle") is asked
