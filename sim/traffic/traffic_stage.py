@@ -325,10 +325,7 @@ class TrafficStage:
                 # it stands aside for a robot that stands aside itself, so for nobody who moves,
                 # and blocks `a`: it gives way to `a` instead (hospital soak 20261220 #35: a
                 # Ridgeback stood aside for one that yielded to the p9 it blocked, 200 s)
-                del self.giving[b]
-                if state == RobotState.YIELD:
-                    rb.machine.clear()
-                self._give_way(b, a, now_s, rows, ranks, (self._keepout(a, b, rows),), on_decided)
+                self._gives_way_instead(b, a, now_s, rows, ranks, (self._keepout(a, b, rows),), on_decided)
                 return
             if gb.beside and rb.nav.mode is NavMode.HOLD:
                 self._plan_around(a, b, now_s, rows)  # it pulled over for `a` (or another): go round
@@ -594,14 +591,10 @@ class TrafficStage:
             return
         own = self._own_rank_by_name(rows)
         loser, waiter = max(blocking, key=lambda qp: own(qp[0]))
-        del self.giving[loser]
-        if self.robots[loser].machine.state == RobotState.YIELD:
-            self.robots[loser].machine.clear()
-        keepouts = tuple(self._keepout(n, loser, rows) for n in cycle if n != loser)
-        ok = self._give_way(loser, waiter, now_s, rows, ranks, keepouts, on_decided)
+        self._stops_giving_way(loser)  # it leaves its queue spot, and yields from there instead
+        self._backs_out_of(cycle, loser, waiter, now_s, rows, ranks, on_decided)
         if loser in self.giving:
             self.giving[loser].backs_out = True  # (it does not have the one it backs out for make it room)
-        self._emit(DeadlockEvent(now_s, tuple(cycle), loser, "backs out" if ok else "no refuge"))
 
     def _view(self, name: str) -> RobotView:
         """The robot as the deadlock watch sees it."""
@@ -612,10 +605,28 @@ class TrafficStage:
     def _least_urgent_backs_out(self, cycle: Sequence[str], now_s: float, rows: Rows, ranks: Ranks,
                                 on_decided: Callable[[str], None]) -> None:
         loser = max(cycle, key=lambda n: ranks[n])
-        waited = self.waits_for[loser]
+        self._backs_out_of(cycle, loser, self.waits_for[loser], now_s, rows, ranks, on_decided)
+
+    def _backs_out_of(self, cycle: Sequence[str], loser: str, waited: str, now_s: float, rows: Rows, ranks: Ranks,
+                      on_decided: Callable[[str], None]) -> bool:
+        """`loser` gives way to `waited`, keeping out of every other ring robot's way; the deadlock
+        and its resolution are an event. Whether it gives way."""
         keepouts = tuple(self._keepout(n, loser, rows) for n in cycle if n != loser)
         ok = self._give_way(loser, waited, now_s, rows, ranks, keepouts, on_decided)
         self._emit(DeadlockEvent(now_s, tuple(cycle), loser, "backs out" if ok else "no refuge"))
+        return ok
+
+    def _gives_way_instead(self, b: str, a: str, now_s: float, rows: Rows, ranks: Ranks,
+                           keepouts: tuple[Keepout, ...], on_decided: Callable[[str], None]) -> bool:
+        """`b` stops giving way to whom it gives way now, and gives way to `a` instead."""
+        self._stops_giving_way(b)
+        return self._give_way(b, a, now_s, rows, ranks, keepouts, on_decided)
+
+    def _stops_giving_way(self, b: str) -> None:
+        """`b` gives way no longer (leaving YIELD: the caller has it give way anew at once)."""
+        del self.giving[b]
+        if self.robots[b].machine.state == RobotState.YIELD:
+            self.robots[b].machine.clear()
 
     def _most_urgent_aside_goes_on(self, cycle: Sequence[str], holds: dict[str, str], now_s: float, rows: Rows,
                                    on_decided: Callable[[str], None]) -> None:
