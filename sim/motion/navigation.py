@@ -246,6 +246,8 @@ class RobotNavigator:
             self.held_by_robot_s = 0.0
         if self.traffic_cap_mps is not None:
             limit = min(limit, self.traffic_cap_mps)
+        if self.model.drive is Drive.OMNIDIRECTIONAL and not self.model.footprint.is_circle:
+            self.follower.hold_axis = self._no_room_to_turn(pose)  # type: ignore[attr-defined]
         cmd = self.follower.command(pose[0], pose[1], pose[2], self.velocity.vx_mps, self.velocity.vy_mps,
                                     self.velocity.wz_radps, dt_s, speed_limit_mps=limit)
         wz = cmd.yaw_rate
@@ -267,6 +269,11 @@ class RobotNavigator:
             self.sidestep_done = True
             self.mode = NavMode.HOLD
         return self.velocity, bool(cmd.done)
+
+    def _no_room_to_turn(self, pose: tuple[float, float, float]) -> bool:
+        """Whether a wall of the map is within the footprint's turning circle (its bounding radius)."""
+        fine = self.planner.fine
+        return fine.at(pose[0], pose[1]) - 0.5 * fine.grid.resolution_m < self.model.footprint.bounding_radius_m
 
     def _creep_along_path_mps(self, pose: tuple[float, float, float], obstacles: ObstacleView) -> float:
         """The speed at which a round differential robot that a wall ahead holds at rest may still

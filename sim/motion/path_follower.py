@@ -430,6 +430,8 @@ class HolonomicFollower(PathFollower):
 
     def _reset_state(self) -> None:
         self.aligning = False
+        # set by the navigator each step: the footprint has no room to turn round (see `_track`)
+        self.hold_axis = False
         self._align_stalled_s = 0.0
         self._align_given_up = False
 
@@ -483,7 +485,17 @@ class HolonomicFollower(PathFollower):
         if self.align_yaw_to_motion:
             yaw_t = math.atan2(uy, ux) if d > 1e-9 else None
             if yaw_t is not None and not self.model.footprint.is_circle:
-                yaw_t = self._path_heading(self.progress_m + lookahead, yaw_t)
+                if self.hold_axis:
+                    # No room to turn round (in a door, beside a jamb): the heading of the path
+                    # under the robot, forwards or backwards, whichever is nearer. Turning early to
+                    # the next leg swung a Ridgeback's rear into the 0.90 m door it was still in,
+                    # and turning round to face a way out back through it wedged one there (AWS
+                    # soak 20261226 #12, #25); the map's wall sweep guards a drive backwards.
+                    yaw_t = self._path_heading(self.progress_m, yaw_t)
+                    if abs(wrap_angle(yaw_t - yaw)) > 0.5 * math.pi:
+                        yaw_t = wrap_angle(yaw_t + math.pi)
+                else:
+                    yaw_t = self._path_heading(self.progress_m + lookahead, yaw_t)
                 fraction = self._alignment_fraction(wrap_angle(yaw_t - yaw), wz, dt)
                 if fraction == 0.0:  # turn into line on the spot first
                     nvx, nvy = self._limit_vector(0.0, 0.0, vx, vy, dt)
