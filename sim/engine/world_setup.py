@@ -19,27 +19,19 @@ START_JITTER_M = 0.05
 # prefers PLANNING_MARGIN_M more (a soft cost): wider than the local obstacle window
 # (sim.motion.local_obstacles.LOCAL_MARGIN_M), so walls beside a planned path do not stop a robot.
 PLANNING_MARGIN_M = 0.10
-# A rectangle is planned no narrower than its inscribed radius plus this (its circumscribed radius
-# would shut it out of the hospital's 1.4 m doors).
-RECT_TURNING_ALLOWANCE_M = 0.10
-
-
 def planning_radius_m(model: RobotModel, resolution_m: float) -> float:
     """The disc the global planner keeps clear of walls (before PLANNING_MARGIN_M) [m], on a map of
     `resolution_m`: the doorway rule's (`sim.motion.clearance.planning_radius_m`: the half width
-    plus 5 cm), for a rectangle at least its inscribed radius plus RECT_TURNING_ALLOWANCE_M.
+    plus 5 cm), for both footprints.
 
     A round robot planned with its bare radius ran, on a path round a robot standing aside, 5 mm
     off a wall, where its obstacle check held it until the task failed (hospital soak 1618033 #0).
-    A Ridgeback planned with the rule alone (0.84 m wide against 0.99 m) is let into the AWS
-    world's 0.90 m single doors, and does not yet cross them reliably: in the first 60 AWS runs
-    of seed 20261220 it stood wedged in one, 0.13 rad off the door's axis with a rear corner 2.4 cm
-    off the jamb (4 tasks failed as stuck, 1 run out of time, against 1 and 0). Until it does,
-    such rooms are refused to it at assignment, with the narrowest passage named."""
-    rule = clearance.planning_radius_m(model, resolution_m)
-    if model.footprint.is_circle:
-        return rule
-    return max(rule, model.inscribed_radius_m + RECT_TURNING_ALLOWANCE_M)
+    A Ridgeback was planned with its inscribed radius plus 0.10 m (0.99 m wide) and refused the
+    AWS world's 0.90 m single doors, which it fits with 5.5 cm a side, until it crossed them
+    reliably: a tight door's line square to its narrowest chord (`sim.motion.tight_passages`), a
+    path out of a door along its axis, and no turning round where it has no room
+    (`sim.motion.path_follower`)."""
+    return clearance.planning_radius_m(model, resolution_m)
 
 
 def jittered_starts(world: WorldInfo, seed: int, rng: np.random.Generator) -> dict[str, tuple[float, float, float]]:

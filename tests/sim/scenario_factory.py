@@ -5,6 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import yaml
 
 # The bundled hospital's north corridor runs east-west at y 18.0-20.5 (centre line 19.25 m), the
@@ -48,3 +49,26 @@ def write_scenario(directory: Path, name: str, robots: list[dict], tasks: list[d
     path = directory / f"{name}.yaml"
     path.write_text(yaml.safe_dump(data, sort_keys=False), encoding="utf-8")
     return path
+
+
+# A 10 x 6 m ROS map (write_narrow_door_map): a hall on the left and a room on the right behind a
+# wall at x 6.5-6.7 m with one door, `door_m` wide, round y = 3 m.
+NARROW_DOOR_STATIONS = [{"id": "hall", "x": 3.0, "y": 3.0}, {"id": "lobby", "x": 3.0, "y": 1.2},
+                        {"id": "room", "x": 8.5, "y": 3.0}]
+
+
+def write_narrow_door_map(directory: Path, door_m: float = 0.80) -> str:
+    """The map file's name (beside the scenario): a TIAGo (0.54 m) fits a 0.80 m door, a
+    Ridgeback (0.79 m, 0.89 m with 5 cm a side) does not."""
+    res = 0.05
+    img = np.full((120, 200), 254, dtype=np.uint8)  # rows top-down
+    img[:3, :] = img[-3:, :] = 0
+    img[:, :3] = img[:, -3:] = 0
+    img[:, 130:134] = 0
+    half = round(door_m / res) // 2
+    img[60 - half:60 + half, 130:134] = 254
+    (directory / "narrow_door.pgm").write_bytes(b"P5\n200 120\n255\n" + img.tobytes())
+    (directory / "narrow_door.yaml").write_text(yaml.safe_dump({
+        "image": "narrow_door.pgm", "resolution": res, "origin": [0.0, 0.0, 0.0], "negate": 0,
+        "occupied_thresh": 0.65, "free_thresh": 0.196}), encoding="utf-8")
+    return "narrow_door.yaml"

@@ -128,30 +128,21 @@ def test_a_vanishing_limit_is_a_stop(models) -> None:
 
 
 # --- driving alone through doors (the engine with the doorway rule) -------------------------
-def test_the_engine_plans_a_round_robot_with_the_rule_and_a_rectangle_no_narrower() -> None:
+def test_the_engine_plans_both_footprints_with_the_rule() -> None:
     """A TIAGo's planner keeps its centre its radius plus the gap off walls: planned with its bare
     radius, a path round a robot standing aside ran 5 mm off a wall, where the obstacle check held
-    it until its task failed (soak 1618033 hospital #0). A Ridgeback keeps the wider radius it had
-    (`sim.engine.world_setup.planning_radius_m`)."""
+    it until its task failed (soak 1618033 hospital #0). A Ridgeback's keeps its half width plus
+    the gap: planned wider (its inscribed radius + 0.10 m), it was refused the AWS single doors."""
     engine = engine_module.Engine(load_scenario("paper_aws"))
     try:
         res = engine.world.grid.resolution_m
         for r in engine.traffic.robots.values():
             model = r.nav.model
-            rule = planning_radius_m(model, res)
-            wider = model.inscribed_radius_m + world_setup.RECT_TURNING_ALLOWANCE_M
-            want = rule if model.footprint.is_circle else wider
-            assert want >= rule
-            assert r.nav.planner.robot_radius_m == pytest.approx(want, abs=1e-3)
+            assert r.nav.planner.robot_radius_m == pytest.approx(planning_radius_m(model, res), abs=1e-3)
+        ridgeback = next(r.nav.model for r in engine.traffic.robots.values() if not r.nav.model.footprint.is_circle)
+        assert world_setup.planning_radius_m(ridgeback, res) < ridgeback.inscribed_radius_m + 0.10
     finally:
         engine.close()
-
-
-@pytest.fixture
-def doorway_rule(monkeypatch):
-    """The engine planning every robot with the doorway rule in full (`sim.motion.clearance`); it
-    plans a rectangle wider until it crosses the AWS single doors reliably in traffic."""
-    monkeypatch.setattr(world_setup, "planning_radius_m", clearance.planning_radius_m)
 
 
 def drive_alone(map_name: str, model: str, start: str, goal: str):
@@ -179,12 +170,12 @@ def drive_alone(map_name: str, model: str, start: str, goal: str):
     ("aws_hospital", "tiago_base", "storage_nw", "supply_ne"),
     ("aws_hospital", "ridgeback", "elevator_lobby", "storage_nw"),
 ])
-def test_alone_through_doors(doorway_rule, map_name, model, start, goal) -> None:
+def test_alone_through_doors(map_name, model, start, goal) -> None:
     assert drive_alone(map_name, model, start, goal) == ("completed", None, 0)
 
 
 @pytest.mark.slow
-def test_ridgeback_through_two_single_doors_alone(doorway_rule) -> None:
+def test_ridgeback_through_two_single_doors_alone() -> None:
     """Out of one 0.90 m door and into another, 5.5 cm a side: it stalled at the first when a turn
     swung its rear corner onto the jamb behind it (`sim.motion.wall_sweep`)."""
     assert drive_alone("aws_hospital", "ridgeback", "storage_nw", "supply_ne") == ("completed", None, 0)

@@ -12,7 +12,14 @@ from sim.contract.events import RejectedEvent
 from sim.engine.engine import Engine
 from sim.engine.metrics import summary
 from sim.world.scenario import load_scenario
-from tests.sim.scenario_factory import NORTH_CORRIDOR_Y, robot, task, write_scenario
+from tests.sim.scenario_factory import (
+    NARROW_DOOR_STATIONS,
+    NORTH_CORRIDOR_Y,
+    robot,
+    task,
+    write_narrow_door_map,
+    write_scenario,
+)
 
 
 def test_queue_of_three_priorities_runs_highest_first(tmp_path):
@@ -113,43 +120,40 @@ def test_step_zero_applies_commands_without_advancing_time(tmp_path):
 
 
 def test_a_goal_the_robot_does_not_fit_to_is_rejected_at_assignment_naming_its_width_and_the_passage(tmp_path):
-    """A Ridgeback sent into one of the AWS map's single-door rooms: the task is refused at
-    assignment (not after a 60 s stall) with one line, and the robot's next task still runs."""
-    path = tmp_path / "unfit.yaml"
-    path.write_text(
-        "name: unfit\nmap: aws_hospital\nrobots:\n  - {name: rb, model: ridgeback, start: reception}\n"
-        "tasks:\n  - {robot: rb, goal: storage_nw, priority: 5, task_type: delivery, at: 0.0}\n"
-        "  - {robot: rb, goal: elevator_lobby, priority: 5, task_type: delivery, at: 0.0}\n"
-        "options: {max_sim_time: 200}\n", encoding="utf-8")
+    """A Ridgeback sent into a room behind a 0.80 m door: the task is refused at assignment (not
+    after a 60 s stall) with one line, and the robot's next task still runs."""
+    path = write_scenario(tmp_path, "unfit", [robot("rb", "ridgeback", 1.5, 3.0)],
+                          [task("rb", "room", 5), task("rb", "lobby", 5)],
+                          map_name=write_narrow_door_map(tmp_path), stations=NARROW_DOOR_STATIONS,
+                          max_sim_time=200)
     e = Engine(load_scenario(path))
     try:
         e.run()
     finally:
         e.close()
     (reachable,) = e.all_tasks()
-    assert reachable.goal_id == "elevator_lobby" and reachable.status.value == "completed"
+    assert reachable.goal_id == "lobby" and reachable.status.value == "completed"
     (rejected,) = [ev for ev in e.events if isinstance(ev, RejectedEvent)]
-    assert rejected.goal == "storage_nw" and rejected.t_s == 0.0 and "\n" not in rejected.reason
-    assert rejected.reason.startswith("rb cannot reach station 'storage_nw': the robot is 0.79 m wide")
+    assert rejected.goal == "room" and rejected.t_s == 0.0 and "\n" not in rejected.reason
+    assert rejected.reason.startswith("rb cannot reach station 'room': the robot is 0.79 m wide")
     assert "the narrowest passage on the way is" in rejected.reason
 
 
 def test_an_operator_task_the_robot_does_not_fit_to_is_refused_and_any_robot_picks_one_that_fits(tmp_path):
-    """From the console: assigning the Ridgeback to a single-door room is refused in one line and
-    creates no task; the same task for any robot goes to the TIAGo, which fits."""
-    path = tmp_path / "unfit_cmd.yaml"
-    path.write_text(
-        "name: unfit_cmd\nmap: aws_hospital\nrobots:\n  - {name: rb, model: ridgeback, start: reception}\n"
-        "  - {name: tb, model: tiago_base, start: elevator_lobby}\ntasks: []\n"
-        "options: {max_sim_time: 60}\n", encoding="utf-8")
+    """From the console: assigning the Ridgeback to a room behind a 0.80 m door is refused in one
+    line and creates no task; the same task for any robot goes to the TIAGo, which fits."""
+    path = write_scenario(tmp_path, "unfit_cmd", [robot("rb", "ridgeback", 1.5, 3.0),
+                                                  robot("tb", "tiago_base", 3.0, 1.2)],
+                          map_name=write_narrow_door_map(tmp_path), stations=NARROW_DOOR_STATIONS,
+                          max_sim_time=60)
     e = Engine(load_scenario(path))
     try:
-        refused = e.submit(cmds.AssignTask("rb", "storage_nw", 5, "delivery"))
-        anyone = e.submit(cmds.AssignTask(None, "storage_nw", 5, "delivery"))
+        refused = e.submit(cmds.AssignTask("rb", "room", 5, "delivery"))
+        anyone = e.submit(cmds.AssignTask(None, "room", 5, "delivery"))
         e.step(0.0)
         with pytest.raises(TaskRejected) as info:
             refused.result(timeout=0)
-        assert info.value.field == "station" and "rb cannot reach station 'storage_nw'" in str(info.value)
+        assert info.value.field == "station" and "rb cannot reach station 'room'" in str(info.value)
         assert "\n" not in str(info.value)
         assert anyone.result(timeout=0).robot_name == "tb"
         assert [t.robot_name for t in e.all_tasks()] == ["tb"]
