@@ -177,7 +177,8 @@ def _start_in_tight(fine: FineClearance, raw: np.ndarray, raw_clear: np.ndarray)
             # on cells' centres, so that the cache serves every start near the door
             ix, iy = g.world_to_cell(sx + dx, sy + dy)
             cx, cy = g.origin_x_m + (ix + 0.5) * res, g.origin_y_m + (iy + 0.5) * res
-            if fine.at(cx, cy) < fine.hard_m:
+            # a chord's ends are walls, so a point this far off every wall has no short chord
+            if not fine.hard_m <= fine.at(cx, cy) < fine.hard_m + CHORD_TIGHT_M + res:
                 continue
             chord = narrowest_chord(fine, cx, cy)
             if chord is not None and (best is None or chord[2] < best[0]):
