@@ -81,6 +81,10 @@ ALIGN_EXIT_RAD = 0.08
 #: ... unless turning gets nowhere (yaw rate below ALIGN_STALL_RADPS) for this long [s].
 ALIGN_GIVE_UP_S = 1.0
 ALIGN_STALL_RADPS = 0.05
+#: A rectangle with no room to turn round drives backwards along its path no faster than this
+#: (ours: its lidar looks the other way; the traffic layer's claims and the map's wall sweep
+#: still guard it) [m/s].
+BACKING_SPEED_MPS = 0.3
 #: The omnidirectional follower steers at the lookahead point plus this times its offset from the
 #: path, so it is back on the path within a few tens of centimetres (a door it fits with 5 cm to
 #: spare on each side needs it there) [-].
@@ -494,6 +498,7 @@ class HolonomicFollower(PathFollower):
                     yaw_t = self._path_heading(self.progress_m, yaw_t)
                     if abs(wrap_angle(yaw_t - yaw)) > 0.5 * math.pi:
                         yaw_t = wrap_angle(yaw_t + math.pi)
+                        s_t = min(s_t, BACKING_SPEED_MPS)
                 else:
                     yaw_t = self._path_heading(self.progress_m + lookahead, yaw_t)
                 fraction = self._alignment_fraction(wrap_angle(yaw_t - yaw), wz, dt)

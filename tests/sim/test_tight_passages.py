@@ -12,7 +12,7 @@ import pytest
 from sim.maps.map_loader import load_map
 from sim.motion.clearance import planning_radius_m
 from sim.motion.fine_clearance import FineClearance
-from sim.motion.path_follower import make_follower
+from sim.motion.path_follower import BACKING_SPEED_MPS, make_follower
 from sim.motion.path_planner import GridPlanner
 from sim.motion.tight_passages import narrowest_chord
 from sim.robots.robot_model import load_robot_model
@@ -94,11 +94,14 @@ def test_a_rectangle_with_no_room_to_turn_drives_backwards_along_the_axis(ridgeb
         follower.hold_axis = hold  # type: ignore[attr-defined]
         x, y, yaw = 2.45, 3.0, -math.pi / 2 + 0.04
         vx = vy = wz = 0.0
+        top_mps = 0.0
         for _ in range(40):
-            cmd = follower.command(x, y, yaw, vx, vy, wz, 0.05, speed_limit_mps=0.25)
+            cmd = follower.command(x, y, yaw, vx, vy, wz, 0.05, speed_limit_mps=1.1)
             vx, vy, wz = cmd.vx_world, cmd.vy_world, cmd.yaw_rate
             x, y, yaw = x + vx * 0.05, y + vy * 0.05, yaw + wz * 0.05
+            top_mps = max(top_mps, math.hypot(vx, vy))
         if turns:
             assert abs(yaw + math.pi / 2) > 0.3  # turning round (the old way)
         else:
             assert abs(yaw + math.pi / 2) < 0.01 and y > 3.2  # backed out, square to the door
+            assert top_mps <= BACKING_SPEED_MPS + 1e-9  # slowly: its lidar looks the other way
