@@ -5,6 +5,12 @@ door, a narrow gap). The path crosses it on a straight line along the passage's 
 (perpendicular to the nearest wall at its narrowest point, through the passage's middle), reaching
 up to `ALIGN_APPROACH_M` either side where that is free; the line's ends and middle are anchors no
 shortcut may skip. So a robot enters a door square to it, not diagonally off a corner.
+
+Where the passage is tight for the robot (`CHORD_TIGHT_M`: a Ridgeback in the AWS world's 0.90 m
+doors, 5.5 cm a side), the nearest wall is not enough: at a jamb's corner its direction is aslant.
+There the axis is square to the passage's narrowest chord, measured from wall face to wall face
+(`narrowest_chord`), and the line runs through that chord's middle. A path that starts with the
+robot in or beside such a passage first leaves it along the axis (`_start_in_tight`).
 """
 
 from __future__ import annotations
@@ -133,7 +139,7 @@ def straighten_tight(fine: FineClearance, raw: np.ndarray,
         out = _lay_line(fine, out, cum, 0, (float(raw[0][0]), float(raw[0][1])), start, anchors)
     edges = np.diff(np.concatenate([[0], tight.astype(np.int8), [0]]))
     for s, e in zip(np.nonzero(edges == 1)[0], np.nonzero(edges == -1)[0] - 1, strict=True):
-        exact = _tight_axis(fine, raw, raw_clear, s, e)
+        exact = _tight_axis(fine, raw, raw_clear, int(s), int(e))
         if exact is not None:
             k, (px, py), (ax, ay) = exact
         else:
