@@ -19,6 +19,8 @@ START_JITTER_M = 0.05
 # prefers PLANNING_MARGIN_M more (a soft cost): wider than the local obstacle window
 # (sim.motion.local_obstacles.LOCAL_MARGIN_M), so walls beside a planned path do not stop a robot.
 PLANNING_MARGIN_M = 0.10
+
+
 def planning_radius_m(model: RobotModel, resolution_m: float) -> float:
     """The disc the global planner keeps clear of walls (before PLANNING_MARGIN_M) [m], on a map of
     `resolution_m`: the doorway rule's (`sim.motion.clearance.planning_radius_m`: the half width

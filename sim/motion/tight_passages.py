@@ -16,7 +16,7 @@ robot in or beside such a passage first leaves it along the axis (`_start_in_tig
 from __future__ import annotations
 
 import math
-from functools import lru_cache
+from weakref import WeakKeyDictionary
 
 import numpy as np
 
@@ -60,9 +60,12 @@ CHORD_REACH_M = 1.5  # ... out to this far either side of the point
 CHORD_STEP_CELLS = 0.25  # the rays' march step [cells]; each hit is then moved to the cell's face
 
 
-@lru_cache(maxsize=8192)
-def narrowest_chord(fine: FineClearance, x: float, y: float
-                    ) -> tuple[tuple[float, float], tuple[float, float], float] | None:
+Chord = tuple[tuple[float, float], tuple[float, float], float]
+# each map's chords, kept as long as its planner (a soak builds hundreds of planners in one process)
+_CHORDS: WeakKeyDictionary[FineClearance, dict[tuple[float, float], Chord | None]] = WeakKeyDictionary()
+
+
+def narrowest_chord(fine: FineClearance, x: float, y: float) -> Chord | None:
     """The middle [m], the unit direction across and the length [m] of the shortest free chord
     through (x, y), from wall face to wall face, or None when none ends within CHORD_REACH_M.
 
@@ -71,6 +74,13 @@ def narrowest_chord(fine: FineClearance, x: float, y: float
     0.11 rad off the door's axis, where its 5.5 cm a side allow about 0.05). The faces, not the
     cells' centres: a chord's length then grows smoothly with its angle off square, so its
     minimum is one direction, not a run of ties on the grid. Cached: the map does not change."""
+    known = _CHORDS.setdefault(fine, {})
+    if (x, y) not in known:
+        known[(x, y)] = _narrowest_chord(fine, x, y)
+    return known[(x, y)]
+
+
+def _narrowest_chord(fine: FineClearance, x: float, y: float) -> Chord | None:
     g = fine.grid
     res = g.resolution_m
     step = CHORD_STEP_CELLS * res
