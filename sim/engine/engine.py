@@ -100,7 +100,7 @@ class Engine:
         for i, (name, model) in enumerate(world.robot_models.items()):
             x, y, yaw = starts[name]
             self.physics.add_robot(name, model, x, y, yaw)
-            robots.append(SimRobot(name, i, RobotNavigator(name, model, planners[name]), self.fleet.robots[name]))
+            robots.append(SimRobot(name, i, RobotNavigator(name, model, *planners[name]), self.fleet.robots[name]))
         self.robots: dict[str, SimRobot] = {r.name: r for r in robots}
         manager.set_station_locator(self.nearest_station)
         body_ids = {r.name: self.physics.body_id(r.name) for r in robots}
@@ -264,7 +264,7 @@ class Engine:
         else:
             start = (self.world.stations[origin].x_m, self.world.stations[origin].y_m)
         station = self.world.stations[goal]
-        path = r.nav.planner.plan(start, (station.x_m, station.y_m))
+        path = r.nav.planner_for(start, (station.x_m, station.y_m)).plan(start, (station.x_m, station.y_m))
         return math.inf if path is None else path.length_m / r.nav.model.max_speed_mps
 
     def _fit_problem(self, robot: str, station: str) -> str | None:
@@ -273,7 +273,7 @@ class Engine:
         r = self.robots[robot]
         x, y, yaw = (float(v) for v in self.physics.pose_array()[r.index])
         goal = self.world.stations[station]
-        if r.nav.planner.reachable((x, y), (goal.x_m, goal.y_m)):
+        if r.nav.reachable((x, y), (goal.x_m, goal.y_m)):
             return None
         return self._navigation.fit_reason(r, station, (x, y, yaw))
 

@@ -125,7 +125,7 @@ class NavigationStage:
         x, y = float(poses[r.index][0]), float(poses[r.index][1])
         if math.hypot(home[0] - x, home[1] - y) <= HOME_TOLERANCE_M:
             return
-        path = r.nav.planner.plan((x, y), home)
+        path = r.nav.choose_planner((x, y), home).plan((x, y), home)
         if path is None:
             self._home_retry_s[r.name] = now_s + HOME_RETRY_S
             return
@@ -148,7 +148,7 @@ class NavigationStage:
             return "no free way there at all"
         width, (x, y) = found
         return (f"the robot is {robot_width_m(r.nav.model):.2f} m wide and is planned "
-                f"{2.0 * r.nav.planner.robot_radius_m:.2f} m wide; the narrowest passage on the way is "
+                f"{2.0 * r.nav.narrowest_planner.robot_radius_m:.2f} m wide; the narrowest passage on the way is "
                 f"{width:.2f} m wide at ({x:.2f}, {y:.2f})")
 
     def fail(self, name: str, reason: str) -> None:

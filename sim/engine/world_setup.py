@@ -21,19 +21,35 @@ START_JITTER_M = 0.05
 PLANNING_MARGIN_M = 0.10
 
 
+# A rectangle is planned no narrower than its inscribed radius plus this where it can (its
+# circumscribed radius would shut it out of the hospital's 1.4 m doors)...
+RECT_TURNING_ALLOWANCE_M = 0.10
+
+
 def planning_radius_m(model: RobotModel, resolution_m: float) -> float:
     """The disc the global planner keeps clear of walls (before PLANNING_MARGIN_M) [m], on a map of
     `resolution_m`: the doorway rule's (`sim.motion.clearance.planning_radius_m`: the half width
-    plus 5 cm), for both footprints.
+    plus 5 cm), for a rectangle at least its inscribed radius plus RECT_TURNING_ALLOWANCE_M.
 
     A round robot planned with its bare radius ran, on a path round a robot standing aside, 5 mm
     off a wall, where its obstacle check held it until the task failed (hospital soak 1618033 #0).
-    A Ridgeback was planned with its inscribed radius plus 0.10 m (0.99 m wide) and refused the
-    AWS world's 0.90 m single doors, which it fits with 5.5 cm a side, until it crossed them
-    reliably: a tight door's line square to its narrowest chord (`sim.motion.tight_passages`), a
-    path out of a door along its axis, and no turning round where it has no room
-    (`sim.motion.path_follower`)."""
-    return clearance.planning_radius_m(model, resolution_m)
+    A Ridgeback planned with the rule alone everywhere found paths squeezing past a robot standing
+    aside in the hospital's 2.5 m cross corridor, where it had no room to turn back onto its way
+    (an urgent one took 17 s instead of 6: `test_two_ridgebacks_head_on_in_a_corridor...`).
+    Where only the rule gets it there, it is planned with that (`tight_planning_radius_m`)."""
+    rule = clearance.planning_radius_m(model, resolution_m)
+    if model.footprint.is_circle:
+        return rule
+    return max(rule, model.inscribed_radius_m + RECT_TURNING_ALLOWANCE_M)
+
+
+def tight_planning_radius_m(model: RobotModel, resolution_m: float) -> float | None:
+    """... and where only the doorway rule's radius gets it there (a room behind one of the AWS
+    world's 0.90 m single doors, which a Ridgeback fits with 5.5 cm a side), with that: crossed
+    square to the door's narrowest chord (`sim.motion.tight_passages`), and with no turning round
+    where it has no room (`sim.motion.path_follower`). None: the robot is planned with the rule."""
+    rule = clearance.planning_radius_m(model, resolution_m)
+    return rule if rule < planning_radius_m(model, resolution_m) else None
 
 
 def jittered_starts(world: WorldInfo, seed: int, rng: np.random.Generator) -> dict[str, tuple[float, float, float]]:
@@ -52,21 +68,29 @@ def jittered_starts(world: WorldInfo, seed: int, rng: np.random.Generator) -> di
     return starts
 
 
-def build_planners(world: WorldInfo, models: Mapping[str, RobotModel]) -> tuple[dict[str, GridPlanner], float]:
+def build_planners(world: WorldInfo, models: Mapping[str, RobotModel]
+                   ) -> tuple[dict[str, tuple[GridPlanner, GridPlanner | None]], float]:
     """One planner per planning radius (robots of one size share it), every station's cost-to-go
-    field built now; the planner of each robot, and the seconds the fields took.
+    field built now; each robot's planner and its tight one (`tight_planning_radius_m`; None:
+    none), and the seconds the fields took.
 
     A field costs ~25 ms of C code that holds the GIL: built on a robot's first trip it would stall
     the console's GUI thread mid-run and make planning latency jumpy; afterwards a plan takes ~1-2 ms."""
     planners: dict[float, GridPlanner] = {}
-    by_robot: dict[str, GridPlanner] = {}
-    for name, model in models.items():
-        radius = round(planning_radius_m(model, world.grid.resolution_m), 3)
+
+    def planner(radius: float) -> GridPlanner:
+        radius = round(radius, 3)
         if radius not in planners:
             planners[radius] = GridPlanner(world.grid, robot_radius_m=radius, margin_m=PLANNING_MARGIN_M)
-        by_robot[name] = planners[radius]
+        return planners[radius]
+
+    by_robot: dict[str, tuple[GridPlanner, GridPlanner | None]] = {}
+    res = world.grid.resolution_m
+    for name, model in models.items():
+        tight = tight_planning_radius_m(model, res)
+        by_robot[name] = (planner(planning_radius_m(model, res)), None if tight is None else planner(tight))
     t0 = time.perf_counter()
     goals = [(st.x_m, st.y_m) for st in world.stations.values()]
-    for planner in planners.values():
-        planner.warm(goals)
+    for p in planners.values():
+        p.warm(goals)
     return by_robot, time.perf_counter() - t0

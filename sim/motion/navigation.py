@@ -75,9 +75,14 @@ class Velocity:
 class RobotNavigator:
     """Drives one robot: plans, follows, brakes for obstacles, watches progress."""
 
-    def __init__(self, name: str, model: RobotModel, planner: GridPlanner) -> None:
+    def __init__(self, name: str, model: RobotModel, planner: GridPlanner,
+                 tight_planner: GridPlanner | None = None) -> None:
         self.name = name
         self.model = model
+        # `planner` is the one in use (`choose_planner`): the roomy one, or the tight one (the
+        # doorway rule's radius) where only that gets the robot there
+        self.roomy_planner = planner
+        self.tight_planner = tight_planner
         self.planner = planner
         self.follower = make_follower(model)
         self.mode = NavMode.HOLD
@@ -113,7 +118,33 @@ class RobotNavigator:
         self.task_id = task_id
         self.goal_xy = goal_xy
         self._best_remaining_m = math.inf  # progress towards this goal starts now
+        self.choose_planner((pose[0], pose[1]), goal_xy)
         return self.replan(pose, now_s, blocked)
+
+    def planner_for(self, start_xy: tuple[float, float], goal_xy: tuple[float, float]) -> GridPlanner:
+        """The roomy planner, unless only the tight one gets from `start_xy` to `goal_xy` (a room
+        behind a door the robot fits with the rule's 5 cm a side only) or the robot stands where
+        only the tight one admits it (in such a door)."""
+        roomy, tight = self.roomy_planner, self.tight_planner
+        if tight is None:
+            return roomy
+        if roomy.fine.at(*start_xy) >= roomy.fine.hard_m and roomy.reachable(start_xy, goal_xy):
+            return roomy
+        return tight if tight.reachable(start_xy, goal_xy) else roomy
+
+    def choose_planner(self, start_xy: tuple[float, float], goal_xy: tuple[float, float]) -> GridPlanner:
+        """`planner_for` the trip, made the one in use (its re-plans and its progress watch)."""
+        self.planner = self.planner_for(start_xy, goal_xy)
+        return self.planner
+
+    def reachable(self, start_xy: tuple[float, float], goal_xy: tuple[float, float]) -> bool:
+        """Whether either planner gets the robot from `start_xy` to `goal_xy`."""
+        return self.narrowest_planner.reachable(start_xy, goal_xy)
+
+    @property
+    def narrowest_planner(self) -> GridPlanner:
+        """The planner that admits the most: the tight one where there is one."""
+        return self.tight_planner if self.tight_planner is not None else self.roomy_planner
 
     def replan(self, pose: tuple[float, float, float], now_s: float,
                blocked: list[tuple[float, float, float]] | None = None, *,

@@ -128,19 +128,46 @@ def test_a_vanishing_limit_is_a_stop(models) -> None:
 
 
 # --- driving alone through doors (the engine with the doorway rule) -------------------------
-def test_the_engine_plans_both_footprints_with_the_rule() -> None:
+def test_the_engine_plans_a_round_robot_with_the_rule_and_a_rectangle_wider_where_it_can() -> None:
     """A TIAGo's planner keeps its centre its radius plus the gap off walls: planned with its bare
     radius, a path round a robot standing aside ran 5 mm off a wall, where the obstacle check held
-    it until its task failed (soak 1618033 hospital #0). A Ridgeback's keeps its half width plus
-    the gap: planned wider (its inscribed radius + 0.10 m), it was refused the AWS single doors."""
+    it until its task failed (soak 1618033 hospital #0). A Ridgeback keeps the wider radius it had
+    (`sim.engine.world_setup.planning_radius_m`) where that gets it there, and has a second
+    planner with the rule for the rest (the AWS world's 0.90 m single doors)."""
     engine = engine_module.Engine(load_scenario("paper_aws"))
     try:
         res = engine.world.grid.resolution_m
         for r in engine.traffic.robots.values():
             model = r.nav.model
-            assert r.nav.planner.robot_radius_m == pytest.approx(planning_radius_m(model, res), abs=1e-3)
-        ridgeback = next(r.nav.model for r in engine.traffic.robots.values() if not r.nav.model.footprint.is_circle)
-        assert world_setup.planning_radius_m(ridgeback, res) < ridgeback.inscribed_radius_m + 0.10
+            rule = planning_radius_m(model, res)
+            wider = model.inscribed_radius_m + world_setup.RECT_TURNING_ALLOWANCE_M
+            if model.footprint.is_circle:
+                assert r.nav.roomy_planner.robot_radius_m == pytest.approx(rule, abs=1e-3)
+                assert r.nav.tight_planner is None
+            else:
+                assert r.nav.roomy_planner.robot_radius_m == pytest.approx(wider, abs=1e-3)
+                assert r.nav.tight_planner is not None
+                assert r.nav.tight_planner.robot_radius_m == pytest.approx(rule, abs=1e-3)
+    finally:
+        engine.close()
+
+
+def test_a_ridgeback_uses_its_tight_planner_only_where_the_roomy_one_does_not_get_there() -> None:
+    """Along the AWS world's corridors the roomy planner; into a room behind a 0.90 m door, and out
+    of that door, the tight one."""
+    engine = engine_module.Engine(load_scenario("paper_aws"))
+    try:
+        nav = next(r.nav for r in engine.traffic.robots.values() if not r.nav.model.footprint.is_circle)
+        st = engine.world.stations
+        corridor = nav.planner_for((st["reception"].x_m, st["reception"].y_m),
+                                   (st["elevator_lobby"].x_m, st["elevator_lobby"].y_m))
+        into_room = nav.planner_for((st["reception"].x_m, st["reception"].y_m),
+                                    (st["storage_nw"].x_m, st["storage_nw"].y_m))
+        out_of_door = nav.planner_for((-2.80, -10.05), (st["reception"].x_m, st["reception"].y_m))
+        assert corridor is nav.roomy_planner
+        assert into_room is nav.tight_planner and out_of_door is nav.tight_planner
+        assert not nav.roomy_planner.reachable((st["reception"].x_m, st["reception"].y_m),
+                                               (st["storage_nw"].x_m, st["storage_nw"].y_m))
     finally:
         engine.close()
 
