@@ -42,11 +42,16 @@ def test_sigkill_while_assigning_loses_nothing_that_was_reported(tmp_path) -> No
             assert line, f"child ended early: {child.stderr.read()}"
             printed.append(int(line))
         child.send_signal(signal.SIGKILL)  # while it is still assigning
-        rest, _ = child.communicate(timeout=10)
+        # the reader's buffer first, then the pipe to its end: `communicate` reads the pipe's fd
+        # and skips lines `readline` has already buffered (under load, the child writes ahead)
+        rest = child.stdout.read()
+        child.wait(timeout=10)
     finally:
         if child.poll() is None:
             child.kill()
             child.communicate()
+        child.stdout.close()
+        child.stderr.close()
     assert child.returncode == -signal.SIGKILL
     lines = rest.split("\n")
     printed += [int(x) for x in lines[:-1]]  # the last piece may be a half-written line
