@@ -239,6 +239,21 @@ class PathFollower(ABC):
         s, _ = self._project(x, y)
         return self._point_at(s + self._rest_lookahead_m())
 
+    def line_ahead(self, x: float, y: float) -> tuple[tuple[float, float], tuple[float, float]] | None:
+        """The point the controller steers at from (x, y) at rest and the path's unit direction
+        there; None when no path is active or it has no direction there."""
+        if not self._active or len(self._pts_list) < 2:
+            return None
+        s, _ = self._project(x, y)
+        s += self._rest_lookahead_m()
+        cum, pts = self._cum_list, self._pts_list
+        i = min(max(0, bisect.bisect_right(cum, s) - 1), len(pts) - 2)
+        (ax, ay), (bx, by) = pts[i], pts[i + 1]
+        n = math.hypot(bx - ax, by - ay)
+        if n < 1e-9:
+            return None
+        return self._point_at(s), ((bx - ax) / n, (by - ay) / n)
+
     def remaining_points(self, x: float, y: float) -> np.ndarray:
         """The path still ahead of (x, y): its projection followed by the later vertices (M, 2) [m]."""
         ahead = self.remaining_point_list(x, y)

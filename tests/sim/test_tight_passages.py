@@ -12,11 +12,15 @@ import pytest
 from sim.maps.map_loader import load_map
 from sim.motion.clearance import planning_radius_m
 from sim.motion.fine_clearance import FineClearance
+from sim.motion.local_obstacles import WALL_CONTACT_GUARD_M
+from sim.motion.navigation import RobotNavigator
 from sim.motion.path_follower import BACKING_SPEED_MPS, make_follower
 from sim.motion.path_planner import GridPlanner
 from sim.motion.tight_passages import narrowest_chord
+from sim.motion.wall_sweep import WallSweep
 from sim.robots.robot_model import load_robot_model
 from tests.sim.test_doorways import RES, wall_with_door
+from tests.sim.test_wall_escape import map_view
 
 DOOR_Y = (2.9, 3.1)  # wall_with_door's wall [m]
 
@@ -105,3 +109,30 @@ def test_a_rectangle_with_no_room_to_turn_drives_backwards_along_the_axis(ridgeb
         else:
             assert abs(yaw + math.pi / 2) < 0.01 and y > 3.2  # backed out, square to the door
             assert top_mps <= BACKING_SPEED_MPS + 1e-9  # slowly: its lidar looks the other way
+
+
+@pytest.mark.parametrize("off_m", [0.04, -0.04])
+def test_a_ridgeback_held_off_a_tight_doors_line_drives_onto_it_and_through(ridgeback, off_m) -> None:
+    """4 cm off the line in front of a 0.90 m door (5.5 cm a side, a 3 cm wall margin), the jamb
+    "ahead" holds it. It drives sideways onto the line and through; it used to drive 0.15 m off
+    the wall, off the line again, and shuttle there until its task failed (AWS 20261223 #46)."""
+    grid, middle = door(0.90)
+    planner = GridPlanner(grid, planning_radius_m(ridgeback, RES), 0.1)
+    sweep = WallSweep(grid, ridgeback.footprint)
+    nav = RobotNavigator("rb", ridgeback, planner)
+    x, y, yaw = middle + off_m, DOOR_Y[0] - ridgeback.length_m / 2 - 0.03, math.pi / 2
+    path = planner.plan((x, y), (middle, 4.8))
+    assert path is not None
+    nav.follow(path.points)
+    dt = 0.05
+    done = False
+    gaps = []
+    for _ in range(int(20.0 / dt)):
+        pose = (x, y, yaw)
+        vel, done = nav.command(pose, dt, map_view(sweep, nav, pose))
+        x, y, yaw = x + vel.vx_mps * dt, y + vel.vy_mps * dt, yaw + vel.wz_radps * dt
+        gaps.append(sweep.gaps_m((x, y, yaw), 0.0, 0.0, 0.0))
+        if done:
+            break
+    assert done, f"held at {(x, y, yaw)}"
+    assert min(g[0] for g in gaps if g is not None) >= WALL_CONTACT_GUARD_M
