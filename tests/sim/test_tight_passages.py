@@ -12,7 +12,6 @@ import pytest
 from sim.maps.map_loader import load_map
 from sim.motion.clearance import planning_radius_m
 from sim.motion.fine_clearance import FineClearance
-from sim.motion.local_obstacles import WALL_CONTACT_GUARD_M
 from sim.motion.navigation import RobotNavigator
 from sim.motion.path_follower import BACKING_SPEED_MPS, make_follower
 from sim.motion.path_planner import GridPlanner
@@ -20,7 +19,7 @@ from sim.motion.tight_passages import narrowest_chord
 from sim.motion.wall_sweep import WallSweep
 from sim.robots.robot_model import load_robot_model
 from tests.sim.test_doorways import RES, wall_with_door
-from tests.sim.test_wall_escape import map_view
+from tests.sim.test_wall_escape import drive_to_the_end_clear_of_walls
 
 DOOR_Y = (2.9, 3.1)  # wall_with_door's wall [m]
 
@@ -124,15 +123,4 @@ def test_a_ridgeback_held_off_a_tight_doors_line_drives_onto_it_and_through(ridg
     path = planner.plan((x, y), (middle, 4.8))
     assert path is not None
     nav.follow(path.points)
-    dt = 0.05
-    done = False
-    gaps = []
-    for _ in range(int(20.0 / dt)):
-        pose = (x, y, yaw)
-        vel, done = nav.command(pose, dt, map_view(sweep, nav, pose))
-        x, y, yaw = x + vel.vx_mps * dt, y + vel.vy_mps * dt, yaw + vel.wz_radps * dt
-        gaps.append(sweep.gaps_m((x, y, yaw), 0.0, 0.0, 0.0))
-        if done:
-            break
-    assert done, f"held at {(x, y, yaw)}"
-    assert min(g[0] for g in gaps if g is not None) >= WALL_CONTACT_GUARD_M
+    drive_to_the_end_clear_of_walls(nav, sweep, (x, y, yaw))

@@ -69,10 +69,18 @@ def test_a_ridgeback_held_beside_a_wall_works_its_way_off_it_and_on_along_its_pa
     nav = RobotNavigator("rb", RIDGEBACK, GridPlanner(grid, RIDGEBACK.footprint.inscribed_radius_m))
     nav.follow(np.array([START[:2], GOAL]))
     nav.turn_blocked = True
-    x, y, yaw = START
+    drive_to_the_end_clear_of_walls(nav, sweep, START)
+
+
+def drive_to_the_end_clear_of_walls(nav: RobotNavigator, sweep: WallSweep, start: tuple[float, float, float],
+                                    seconds: float = 20.0) -> None:
+    """Drive `nav` along its path from `start` (kinematics, the map's view only) and assert that
+    it gets to the end, never closer to a wall than the contact guard."""
+    x, y, yaw = start
     dt = 0.05
     gaps = []
-    for _ in range(int(20.0 / dt)):
+    done = False
+    for _ in range(int(seconds / dt)):
         pose = (x, y, yaw)
         vel, done = nav.command(pose, dt, map_view(sweep, nav, pose))
         x, y, yaw = x + vel.vx_mps * dt, y + vel.vy_mps * dt, yaw + vel.wz_radps * dt
