@@ -220,6 +220,13 @@ class PathFollower(ABC):
         (ax, ay), (bx, by) = pts[i], pts[i + 1]
         return ax + t * (bx - ax), ay + t * (by - ay)
 
+    def _segment_at(self, s: float) -> tuple[tuple[float, float], tuple[float, float]]:
+        """The end points of the path segment at arc length `s` (the later one at a vertex; the
+        last one past the end); the path has at least two points."""
+        cum, pts = self._cum_list, self._pts_list
+        i = min(max(0, bisect.bisect_right(cum, s) - 1), len(pts) - 2)
+        return pts[i], pts[i + 1]
+
     def remaining_length_m(self, x: float, y: float) -> float:
         """Path length still to drive from (x, y): to the path, then along it to the goal [m]."""
         if not self._active:
@@ -246,9 +253,7 @@ class PathFollower(ABC):
             return None
         s, _ = self._project(x, y)
         s += self._rest_lookahead_m()
-        cum, pts = self._cum_list, self._pts_list
-        i = min(max(0, bisect.bisect_right(cum, s) - 1), len(pts) - 2)
-        (ax, ay), (bx, by) = pts[i], pts[i + 1]
+        (ax, ay), (bx, by) = self._segment_at(s)
         n = math.hypot(bx - ax, by - ay)
         if n < 1e-9:
             return None
@@ -463,11 +468,9 @@ class HolonomicFollower(PathFollower):
     def _path_heading(self, s: float, default: float) -> float:
         """Heading [rad] of the path segment at arc length `s` (the later one at a vertex; the
         last one past the end; `default` for a single point)."""
-        cum, pts = self._cum_list, self._pts_list
-        if len(pts) < 2:
+        if len(self._pts_list) < 2:
             return default
-        i = min(max(0, bisect.bisect_right(cum, s) - 1), len(pts) - 2)
-        (ax, ay), (bx, by) = pts[i], pts[i + 1]
+        (ax, ay), (bx, by) = self._segment_at(s)
         return math.atan2(by - ay, bx - ax) if math.hypot(bx - ax, by - ay) > 1e-9 else default
 
     def _alignment_fraction(self, yaw_error: float, wz: float, dt: float) -> float:
