@@ -282,7 +282,7 @@ class RobotNavigator:
         if self.traffic_cap_mps is not None:
             limit = min(limit, self.traffic_cap_mps)
         if self.model.drive is Drive.OMNIDIRECTIONAL and not self.model.footprint.is_circle:
-            self.follower.hold_axis = self._no_room_to_turn(pose)  # type: ignore[attr-defined]
+            self.follower.hold_axis = self._no_room_to_turn(pose)
         cmd = self.follower.command(pose[0], pose[1], pose[2], self.velocity.vx_mps, self.velocity.vy_mps,
                                     self.velocity.wz_radps, dt_s, speed_limit_mps=limit)
         wz = cmd.yaw_rate

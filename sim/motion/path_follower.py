@@ -135,6 +135,9 @@ class PathFollower(ABC):
         self.align_yaw_to_motion = True
         self.set_off_along_path = False
         self.aligning = False  # turning on the spot into line with the path (rectangular footprints)
+        # set by the navigator each step: the footprint has no room to turn round, so the yaw keeps
+        # the path's heading under the robot (the holonomic follower's `_track`; pure pursuit ignores it)
+        self.hold_axis = False
         self.progress_m = 0.0
         self._reached = True
         self._active = False
@@ -454,7 +457,6 @@ class HolonomicFollower(PathFollower):
 
     def _reset_state(self) -> None:
         self.aligning = False
-        # set by the navigator each step: the footprint has no room to turn round (see `_track`)
         self.hold_axis = False
         self._align_stalled_s = 0.0
         self._align_given_up = False

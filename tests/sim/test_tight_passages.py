@@ -94,7 +94,7 @@ def test_a_rectangle_with_no_room_to_turn_drives_backwards_along_the_axis(ridgeb
     for hold, turns in ((True, False), (False, True)):
         follower = make_follower(ridgeback)
         follower.reset(path, align_yaw_to_motion=True)
-        follower.hold_axis = hold  # type: ignore[attr-defined]
+        follower.hold_axis = hold
         x, y, yaw = 2.45, 3.0, -math.pi / 2 + 0.04
         vx = vy = wz = 0.0
         top_mps = 0.0
