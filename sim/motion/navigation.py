@@ -44,10 +44,6 @@ STUCK_FAIL_S = 60.0
 HELD_AT_REST_S = 0.5  # held at rest by a wall ahead this long, with room around: set off along the path
 SET_OFF_DONE_MPS = 0.2  # ... until moving this fast
 WALL_HOLD_SLACK_M = 0.05  # a wall this much beyond the stop gap still counts as what holds it
-# ... and one held a little off the line of its path ahead drives sideways onto it first, when
-# it is this far off it [m] (a tight door's line: 5.5 cm a side for a Ridgeback in 0.90 m)
-ONTO_LINE_MIN_M = 0.005
-ONTO_LINE_MAX_M = 0.15
 # A round differential robot that a wall ahead holds at rest creeps at most this fast [m/s] the
 # straight way to the point its path follower steers at (the next corner, or a little way along a
 # path that runs close beside a wall) when that is at most WALL_CREEP_MAX_M [m] away, within
@@ -379,32 +375,12 @@ class RobotNavigator:
                 # only a wall's hold: a robot ahead is the traffic layer's (or, without it, the
                 # re-plan's) business, and driving off towards it helps nobody
                 if self.wall_sweep.swept_m(pose, yaw, WALL_MARGIN_M, STOP_GAP_M + WALL_HOLD_SLACK_M) is not None:
-                    self._escape = self._onto_line(pose) or escape_route(self.wall_sweep, pose, yaw)
+                    self._escape = escape_route(self.wall_sweep, pose, yaw,
+                                                self.follower.line_ahead(pose[0], pose[1]))
                     self._escape_mode = self.mode
                 self._held_at_rest_s = 0.0
         else:
             self._held_at_rest_s = 0.0
-
-    def _onto_line(self, pose: tuple[float, float, float]) -> tuple[float, float] | None:
-        """(world direction [rad], distance [m]) of a sideways drive onto the line of the path ahead,
-        for a robot a wall ahead holds a little off it (ONTO_LINE_MIN_M .. ONTO_LINE_MAX_M), where
-        that drive is free; else None. A Ridgeback 4 cm off the line through a 0.90 m door (5.5 cm
-        a side, a 3 cm wall margin) was held by the jamb, drove 0.15 m off the wall and was off
-        the line again, for 60 s (AWS 20261223 #46)."""
-        assert self.wall_sweep is not None
-        ahead = self.follower.line_ahead(pose[0], pose[1])
-        if ahead is None:
-            return None
-        (px, py), (hx, hy) = ahead
-        # the foot of the perpendicular from the robot to the line through the point ahead
-        t = (pose[0] - px) * hx + (pose[1] - py) * hy
-        fx, fy = px + t * hx, py + t * hy
-        dist = math.hypot(fx - pose[0], fy - pose[1])
-        if not ONTO_LINE_MIN_M <= dist <= ONTO_LINE_MAX_M:
-            return None
-        yaw = math.atan2(fy - pose[1], fx - pose[0])
-        free = self.wall_sweep.swept_m(pose, yaw, WALL_MARGIN_M, dist + STOP_GAP_M)
-        return (yaw, dist) if free is None or free >= dist else None
 
     def _drive_escape(self, obstacles: ObstacleView, dt_s: float) -> Velocity:
         """One step of the drive off a wall, within the traffic layer's speed cap; it ends after
