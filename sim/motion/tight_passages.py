@@ -63,6 +63,7 @@ CHORD_STEP_CELLS = 0.25  # the rays' march step [cells]; each hit is then moved 
 Chord = tuple[tuple[float, float], tuple[float, float], float]
 # each map's chords, kept as long as its planner (a soak builds hundreds of planners in one process)
 _CHORDS: WeakKeyDictionary[FineClearance, dict[tuple[float, float], Chord | None]] = WeakKeyDictionary()
+_SHORT_CHORDS: WeakKeyDictionary[FineClearance, dict[tuple[float, float, float], Chord | None]] = WeakKeyDictionary()
 
 
 def narrowest_chord(fine: FineClearance, x: float, y: float) -> Chord | None:
@@ -80,12 +81,40 @@ def narrowest_chord(fine: FineClearance, x: float, y: float) -> Chord | None:
     return known[(x, y)]
 
 
-def _narrowest_chord(fine: FineClearance, x: float, y: float) -> Chord | None:
+def narrowest_chord_below(fine: FineClearance, x: float, y: float, width_m: float) -> Chord | None:
+    """`narrowest_chord(fine, x, y)` if it is shorter than `width_m` [m], else None; cheaper where
+    it is not cached. A chord's two ends are walls, each at least about the point's clearance away,
+    so when it is shorter than `width_m` neither end lies farther than `width_m` less that: the
+    rays march that far, not CHORD_REACH_M (the same samples, the same first hits; most points a
+    path starts at beside a wall have no short chord, and there the full march was 0.8 s of 60 s
+    of 30 robots). Cached like `narrowest_chord`."""
+    full = _CHORDS.get(fine, {})
+    if (x, y) in full:
+        chord = full[(x, y)]
+        return chord if chord is not None and chord[2] < width_m else None
+    known = _SHORT_CHORDS.setdefault(fine, {})
+    key = (x, y, width_m)
+    if key not in known:
+        g = fine.grid
+        res = g.resolution_m
+        # a lower bound on how far either end lies: the clearance is measured between cells'
+        # centres (less a cell for where the point and the face sit), and the map's edge stops
+        # a ray too
+        edge_m = min(x - g.origin_x_m, g.origin_x_m + g.nx * res - x, y - g.origin_y_m, g.origin_y_m + g.ny * res - y)
+        near_m = max(0.0, min(fine.at(x, y) - res, edge_m))
+        # the sample that finds a wall lies less than a step past its face: two steps' slack
+        step = CHORD_STEP_CELLS * res
+        chord = _narrowest_chord(fine, x, y, min(CHORD_REACH_M, width_m - near_m + 2.0 * step))
+        known[key] = chord if chord is not None and chord[2] < width_m else None
+    return known[key]
+
+
+def _narrowest_chord(fine: FineClearance, x: float, y: float, reach_m: float = CHORD_REACH_M) -> Chord | None:
     g = fine.grid
     res = g.resolution_m
     step = CHORD_STEP_CELLS * res
     theta = np.arange(CHORD_ANGLES) * (math.pi / CHORD_ANGLES)
-    t = np.arange(1, int(CHORD_REACH_M / step) + 1) * step
+    t = np.arange(1, int(reach_m / step) + 1) * step
 
     def face_m(ux: np.ndarray, uy: np.ndarray) -> np.ndarray:
         ix = np.floor((x + ux[:, None] * t - g.origin_x_m) / res).astype(np.int64)
@@ -187,6 +216,7 @@ def _start_in_tight(fine: FineClearance, raw: np.ndarray, raw_clear: np.ndarray)
     res = g.resolution_m
     sx, sy = float(raw[0][0]), float(raw[0][1])
     offsets = np.arange(-START_LOOK_M, START_LOOK_M + 1e-9, START_LOOK_STEP_M)
+    tight_m = 2.0 * (fine.hard_m + CHORD_TIGHT_M)  # a passage with a chord shorter than this
     best: tuple[float, tuple[float, float]] | None = None
     for dx in offsets:
         for dy in offsets:
@@ -196,10 +226,10 @@ def _start_in_tight(fine: FineClearance, raw: np.ndarray, raw_clear: np.ndarray)
             # a chord's ends are walls, so a point this far off every wall has no short chord
             if not fine.hard_m <= fine.at(cx, cy) < fine.hard_m + CHORD_TIGHT_M + res:
                 continue
-            chord = narrowest_chord(fine, cx, cy)
+            chord = narrowest_chord_below(fine, cx, cy, tight_m)
             if chord is not None and (best is None or chord[2] < best[0]):
                 best = (chord[2], chord[1])
-    if best is None or best[0] >= 2.0 * (fine.hard_m + CHORD_TIGHT_M):
+    if best is None:
         return None
     ux, uy = best[1]
     ax, ay = -uy, ux

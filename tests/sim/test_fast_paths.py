@@ -17,6 +17,7 @@ from sim.motion.fine_clearance import FineClearance
 from sim.motion.navigation import RobotNavigator
 from sim.motion.path_planner import GridPlanner
 from sim.motion.planning_graph import PlanningGraph
+from sim.motion.tight_passages import CHORD_TIGHT_M, _narrowest_chord, narrowest_chord_below
 from sim.motion.wall_sweep import CORRIDOR_STEP_M, DiscWallSweep, WallSweep, _MapWalls
 from sim.robots.robot_model import load_robot_model
 
@@ -194,3 +195,24 @@ def test_a_tie_on_the_path_is_not_forced():
         edges = csr_matrix(([1.0, w2, 1.0, 1.0], ([0, 0, 1, 2], [1, 2, 3, 3])), shape=(4, 4))
         dist, pred = dijkstra(edges, directed=True, indices=0, return_predecessors=True)
         assert path_is_forced(edges.tocsc(), dist, pred, 3, 0) is forced
+
+
+@pytest.mark.parametrize("map_name", ["hospital", "aws_hospital"])
+def test_a_chord_shorter_than_a_width_is_the_narrowest_chord_where_that_is_shorter(map_name):
+    """The march cut short at the width less the point's clearance finds exactly the full march's
+    chord whenever that one is shorter than the width, and none otherwise."""
+    grid = load_map(map_name).grid
+    rng = np.random.default_rng(SEED)
+    short = 0
+    for radius_m in (0.27, 0.42):
+        fine = FineClearance(grid, radius_m)
+        width_m = 2.0 * (fine.hard_m + CHORD_TIGHT_M)  # what a start in a tight passage asks
+        iy, ix = np.nonzero((fine.clear >= fine.hard_m) & (fine.clear < fine.hard_m + 0.2))
+        for k in rng.choice(len(ix), 300, replace=False).tolist():
+            x = grid.origin_x_m + (ix[k] + 0.5) * grid.resolution_m
+            y = grid.origin_y_m + (iy[k] + 0.5) * grid.resolution_m
+            full = _narrowest_chord(fine, x, y)
+            want = full if full is not None and full[2] < width_m else None
+            assert narrowest_chord_below(fine, x, y, width_m) == want, (x, y)
+            short += want is not None
+    assert short > 0  # some points do have a short chord: the comparison is not all None
