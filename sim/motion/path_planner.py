@@ -117,9 +117,10 @@ class GridPlanner:
         return self.graph.node_center(node)
 
     # --- fields ---------------------------------------------------------------------------------
-    def _field(self, goal: int, start: int, graph: csr_matrix | None = None
+    def _field(self, goal: int, start: int, graph: csr_matrix | None = None, bounded_only: bool = False
                ) -> tuple[np.ndarray, np.ndarray] | None:
-        """Cost-to-go (dist, predecessors) from ``goal`` reaching ``start``; None if unreachable."""
+        """Cost-to-go (dist, predecessors) from ``goal`` reaching ``start``; None if unreachable
+        (``bounded_only``: a blocked request's first, bounded search alone)."""
         cached = self._cache.get(goal) if graph is None else None
         if cached is not None:
             dist, pred, limit = cached
@@ -142,7 +143,7 @@ class GridPlanner:
                                   limit=limit)
             if np.count_nonzero(np.isfinite(dist)) == self.graph.n_nodes:
                 limit = math.inf  # the whole graph was reached: the field is complete
-            if np.isfinite(dist[start]) or math.isinf(limit):
+            if np.isfinite(dist[start]) or math.isinf(limit) or bounded_only:
                 break
             limit = math.inf
         if graph is None:
@@ -214,10 +215,13 @@ class GridPlanner:
         return start == goal or self._field(goal, start) is not None
 
     def plan(self, start_xy: tuple[float, float], goal_xy: tuple[float, float],
-             blocked: list[tuple[float, float, float]] | None = None) -> Path | None:
+             blocked: list[tuple[float, float, float]] | None = None, *, within_bound: bool = False) -> Path | None:
         """A smoothed path from ``start_xy`` to ``goal_xy`` [m], or None when unreachable.
 
-        ``blocked``: circles (x, y, radius) [m] to keep the robot's disc out of for this request.
+        ``blocked``: circles (x, y, radius) [m] to keep the robot's disc out of for this request;
+        ``within_bound``: with them, only a path whose cost-to-go is within the bounded search's
+        reach (3x the straight line + 5 m), else None: for a caller that takes no longer detour,
+        the search of the whole map that finds one (or finds there is none) is saved.
         """
         sx, sy = float(start_xy[0]), float(start_xy[1])
         gx, gy = float(goal_xy[0]), float(goal_xy[1])
@@ -231,7 +235,7 @@ class GridPlanner:
             return Path.from_points(np.array([[sx, sy], goal_point]))
         field = self._one_off_field(goal, start) if graph is None and goal not in self._cache else None
         if field is None:
-            field = self._field(goal, start, graph)
+            field = self._field(goal, start, graph, bounded_only=within_bound and graph is not None)
         if field is None:
             return None
         _dist, pred = field

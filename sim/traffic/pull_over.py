@@ -116,7 +116,11 @@ def pull_over(grid: OccupancyGrid, rb: SimRobot, ra: SimRobot, robots: Sequence[
         # #91: a p8 TIAGo and a p6 Ridgeback in the 2.3 m north corridor, a p9 Ridgeback
         # behind them; each spot given up in turn, both moved on 0.6 m, abreast again, for 95 s)
         past = [*circles, *aside]
-        path = ra.nav.planner.plan((pa[0], pa[1]), goal, blocked=for_planner(past, (pa[0], pa[1]), reach_a))
+        # a way past that costs more than the bounded search reaches is a detour far beyond
+        # PULL_OVER_DETOUR_M: the search of the whole map for it was a third of the pull-overs'
+        # planner time (30 robots, 60 s: 20 such searches, none of their paths taken)
+        path = ra.nav.planner.plan((pa[0], pa[1]), goal, blocked=for_planner(past, (pa[0], pa[1]), reach_a),
+                                   within_bound=True)
         if path is not None and path.length_m <= remaining + PULL_OVER_DETOUR_M and \
                 _keeps_off(path.points, past, reach_a):
             return PullOver(route, circles, path.points)

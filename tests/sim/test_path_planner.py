@@ -146,3 +146,20 @@ def test_paths_stay_centred_in_a_corridor() -> None:
     path = GridPlanner(grid, 0.27).plan((14.0, 8.75), (46.0, 8.75))  # along the south corridor
     assert path is not None
     assert np.abs(path.points[:, 1] - 8.75).max() < 0.3
+
+
+def test_a_search_within_the_bound_gives_no_far_detour_and_the_same_near_one() -> None:
+    grid = load_map("hospital").grid
+    planner = GridPlanner(grid, 0.27)
+    blocked = [(28.0, 19.25, 1.0)]  # the north corridor filled at x = 28
+    # 4 m apart: the way round by the south corridor costs far more than 3x the straight line + 5 m
+    near_start, near_goal = (26.0, 19.25), (30.0, 19.25)
+    far_way = planner.plan(near_start, near_goal, blocked=blocked)
+    assert far_way is not None and far_way.length_m > 25.0
+    assert planner.plan(near_start, near_goal, blocked=blocked, within_bound=True) is None
+    # 24 m apart: the same detour is within the bound, and is the same path
+    start, goal = (16.0, 19.25), (40.0, 19.25)
+    detour = planner.plan(start, goal, blocked=blocked)
+    bounded = planner.plan(start, goal, blocked=blocked, within_bound=True)
+    assert detour is not None and bounded is not None
+    np.testing.assert_array_equal(bounded.points, detour.points)
