@@ -68,7 +68,7 @@ from sim.engine.world_setup import PLANNING_MARGIN_M, planning_radius_m  # noqa:
 from sim.experiment.progress_bar import ProgressBar  # noqa: E402
 from sim.experiment.records import RunRecord, RunStatus  # noqa: E402
 from sim.experiment.runner import Job, run_jobs  # noqa: E402
-from sim.maps.map_loader import LoadedMap, load_map  # noqa: E402
+from sim.maps.map_loader import LoadedMap, bundled_map_names, load_map  # noqa: E402
 from sim.motion.path_planner import GridPlanner  # noqa: E402
 from sim.robots.robot_model import RobotModel, load_robot_model  # noqa: E402
 
@@ -95,8 +95,11 @@ class ScenarioMaker:
     """Random scenarios on one map (see the module docstring)."""
 
     def __init__(self, map_name: str, robots: tuple[int, int], tasks_per_robot: tuple[int, int]) -> None:
-        self.map_name = map_name
-        self.loaded: LoadedMap = load_map(map_name)
+        # a map given by path (a generated floor: benchmarks/random_floor.py) is written into the
+        # scenarios absolute, since a scenario resolves its map against its own directory; the
+        # scenarios are named after the map's own name, not its path
+        self.map_name = map_name if map_name in bundled_map_names() else str(Path(map_name).expanduser().resolve())
+        self.loaded: LoadedMap = load_map(self.map_name)
         self.robots = robots
         self.tasks_per_robot = tasks_per_robot
         self.models: dict[str, RobotModel] = {m: load_robot_model(m) for m in MODELS}
@@ -150,7 +153,7 @@ class ScenarioMaker:
                               "wait_time": round(float(rng.uniform(*WAIT_S)), 2),
                               "at": round(float(rng.uniform(*RELEASE_S)), 2),
                               **({"secure": False} if task_type in self.secure_types else {})})
-        return {"name": f"soak_{self.map_name}_{seed}_{index}", "map": self.map_name, "robots": robots,
+        return {"name": f"soak_{self.loaded.name}_{seed}_{index}", "map": self.map_name, "robots": robots,
                 "tasks": tasks, "options": {"traffic_rules": traffic_rules, "preempt": True, "seed": 0,
                                             "max_sim_time": MAX_SIM_TIME_S}}
 

@@ -112,3 +112,19 @@ def test_cli_bad_map_is_one_line(capsys) -> None:
     assert soak.main(["-n", "1", "--map", "nowhere"]) == 2
     err = capsys.readouterr().err.strip()
     assert "nowhere" in err and "\n" not in err
+
+
+def test_a_map_given_by_path_is_written_absolute_and_names_the_scenarios(tmp_path: Path, monkeypatch) -> None:
+    # a generated floor is a directory given by path; a scenario resolves its map against its own
+    # directory, so the path it holds must not depend on where the soak was started
+    monkeypatch.chdir(Path(__file__).resolve().parents[2])
+    maker = soak.ScenarioMaker("resources/maps/aws_hospital", (2, 2), (1, 1))
+    data = maker.make(seed=5, index=0, traffic_rules=True)
+    assert data["name"] == "soak_aws_hospital_5_0"
+    assert Path(data["map"]).is_absolute() and Path(data["map"]).is_dir()
+    scenario_file = tmp_path / "elsewhere" / "s.yaml"
+    scenario_file.parent.mkdir()
+    scenario_file.write_text(yaml.safe_dump(data))
+    from sim.maps.map_loader import load_map
+    from sim.world.scenario import load_scenario
+    assert load_map(load_scenario(scenario_file).map, base_dir=scenario_file.parent).name == "aws_hospital"
