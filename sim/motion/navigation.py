@@ -20,6 +20,7 @@ import numpy as np
 
 from fsm.traffic_rules import wrap_angle
 from sim.motion.local_obstacles import (
+    CONTACT_GUARD_M,
     STOP_GAP_M,
     TIGHT_GAP_M,
     WALL_CONTACT_GUARD_M,
@@ -30,7 +31,7 @@ from sim.motion.local_obstacles import (
 )
 from sim.motion.path_follower import AT_REST_MPS, TURN_ON_THE_SPOT_MPS, make_follower
 from sim.motion.path_planner import GridPlanner, Path
-from sim.motion.wall_escape import ESCAPE_SPEED_MPS, escape_route
+from sim.motion.wall_escape import ESCAPE_SPEED_MPS, escape_route, has_turning_room
 from sim.motion.wall_sweep import DiscWallSweep, WallSweep
 from sim.robots.footprint import Drive, Footprint
 from sim.robots.robot_model import RobotModel
@@ -109,6 +110,7 @@ class RobotNavigator:
         self.disc_sweep = DiscWallSweep(planner.grid, model.footprint.radius_m) if model.footprint.is_circle else None
         self._escape: tuple[float, float] | None = None  # (world direction [rad], distance left [m]) off a wall
         self._escape_mode = NavMode.GOAL  # ... driven while the robot still follows what it followed then
+        self._align_after_escape = False  # ... to where it can turn: it tries to turn into line again there
         self.half_width_m = model.footprint.half_width_m
 
     # ------------------------------------------------------------------ goals and modes
@@ -375,9 +377,17 @@ class RobotNavigator:
                 # only a wall's hold: a robot ahead is the traffic layer's (or, without it, the
                 # re-plan's) business, and driving off towards it helps nobody
                 if self.wall_sweep.swept_m(pose, yaw, WALL_MARGIN_M, STOP_GAP_M + WALL_HOLD_SLACK_M) is not None:
+                    # a rectangle that gave up turning into line, with a wall within its turning
+                    # circle (not a robot: the traffic layer's turn_blocked), first drives to where
+                    # it can turn, and tries again there
+                    fine, room_m = self.planner.fine, self.model.footprint.bounding_radius_m + CONTACT_GUARD_M
+                    must_turn = follower.align_given_up and not self.turn_blocked and \
+                        not has_turning_room(fine, pose[0], pose[1], room_m)
+                    turn_room = (fine, room_m) if must_turn else None
                     self._escape = escape_route(self.wall_sweep, pose, yaw,
-                                                self.follower.line_ahead(pose[0], pose[1]))
+                                                follower.line_ahead(pose[0], pose[1]), turn_room)
                     self._escape_mode = self.mode
+                    self._align_after_escape = must_turn
                 self._held_at_rest_s = 0.0
         else:
             self._held_at_rest_s = 0.0
@@ -395,6 +405,9 @@ class RobotNavigator:
             speed = 0.0  # the traffic layer's business: it will plan round it
         left_m -= speed * dt_s
         self._escape = (yaw, left_m) if speed > 0.0 and left_m > 1e-3 else None
+        if self._escape is None and self._align_after_escape:
+            self.follower.retry_align()  # where it can turn now (or, cut short, where it is)
+            self._align_after_escape = False
         self.velocity = Velocity(speed * math.cos(yaw), speed * math.sin(yaw), 0.0)
         return self.velocity
 

@@ -223,6 +223,14 @@ class PathFollower(ABC):
         (ax, ay), (bx, by) = pts[i], pts[i + 1]
         return ax + t * (bx - ax), ay + t * (by - ay)
 
+    @property
+    def align_given_up(self) -> bool:
+        """Whether it gave up turning into line with the path (it drives on misaligned)."""
+        return False
+
+    def retry_align(self) -> None:  # noqa: B027 - an optional hook: only a follower that aligns overrides it
+        """Try turning into line again (the robot has moved to where it may have room)."""
+
     def _segment_at(self, s: float) -> tuple[tuple[float, float], tuple[float, float]]:
         """The end points of the path segment at arc length `s` (the later one at a vertex; the
         last one past the end); the path has at least two points."""
@@ -463,6 +471,13 @@ class HolonomicFollower(PathFollower):
 
     def _rest_lookahead_m(self) -> float:
         return REST_LOOKAHEAD_M if self.set_off_along_path else self._lookahead(0.0)
+
+    @property
+    def align_given_up(self) -> bool:
+        return self._align_given_up
+
+    def retry_align(self) -> None:
+        self._align_given_up, self._align_stalled_s = False, 0.0
 
     def _brake_linear(self, yaw: float, vx: float, vy: float, dt: float) -> tuple[float, float]:
         return self._limit_vector(0.0, 0.0, vx, vy, dt)

@@ -4,6 +4,7 @@ aslant approach and from a start inside it; a rectangle with no room to turn hol
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -12,6 +13,7 @@ import pytest
 from sim.maps.map_loader import load_map
 from sim.motion.clearance import planning_radius_m
 from sim.motion.fine_clearance import FineClearance
+from sim.motion.local_obstacles import ObstacleView
 from sim.motion.navigation import RobotNavigator
 from sim.motion.path_follower import BACKING_SPEED_MPS, make_follower
 from sim.motion.path_planner import GridPlanner
@@ -19,7 +21,7 @@ from sim.motion.tight_passages import narrowest_chord
 from sim.motion.wall_sweep import WallSweep
 from sim.robots.robot_model import load_robot_model
 from tests.sim.test_doorways import RES, wall_with_door
-from tests.sim.test_wall_escape import drive_to_the_end_clear_of_walls
+from tests.sim.test_wall_escape import drive_to_the_end_clear_of_walls, map_view
 
 DOOR_Y = (2.9, 3.1)  # wall_with_door's wall [m]
 
@@ -124,3 +126,32 @@ def test_a_ridgeback_held_off_a_tight_doors_line_drives_onto_it_and_through(ridg
     assert path is not None
     nav.follow(path.points)
     drive_to_the_end_clear_of_walls(nav, sweep, (x, y, yaw))
+
+
+
+def test_a_ridgeback_that_cannot_turn_square_in_front_of_a_tight_door_backs_out_turns_and_goes_through(
+        ridgeback) -> None:
+    """A 0.90 m door in a corner: its east jamb runs on south as a wall 0.1 m on. 0.6 rad off the
+    door's axis, 0.55 m in front of its wall and 0.65 m from the side wall (its turning circle
+    0.63 m and the obstacle check's 6 cm guard round it), it cannot turn into line where it stands,
+    and aslant it does not fit the door. It drives to the nearest spot with room to turn, turns
+    there and goes through square; it used to give up turning, shuttle 0.1-0.25 m off the jamb and
+    back, and fail its task (AWS soak of 9-12 robots, 20261235 #3)."""
+    grid = wall_with_door(0.90)
+    grid.occupied[0:62, 60:64] = True  # the side wall, x 3.0-3.2, up to the door's wall
+    fine = FineClearance(grid, 0.0)
+    planner = GridPlanner(grid, planning_radius_m(ridgeback, RES), 0.1)
+    sweep = WallSweep(grid, ridgeback.footprint)
+    nav = RobotNavigator("rb", ridgeback, planner)
+    start = (2.35, DOOR_Y[0] - 0.55, math.pi / 2 + 0.6)
+    path = planner.plan(start[:2], (2.45, 4.8))
+    assert path is not None
+    nav.follow(path.points)
+
+    def view(pose: tuple[float, float, float]) -> ObstacleView:
+        # the map's view, and what the lidar says of the room to turn: the walls' distance
+        # beyond the circle the corners sweep (the returns lie on the cells' faces)
+        swing = fine.at(pose[0], pose[1]) - 0.5 * RES - ridgeback.footprint.bounding_radius_m
+        return dataclasses.replace(map_view(sweep, nav, pose), swing_room_m=swing)
+
+    drive_to_the_end_clear_of_walls(nav, sweep, start, seconds=30.0, view=view)

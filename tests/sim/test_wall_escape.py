@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 
 import numpy as np
 import pytest
@@ -73,16 +74,17 @@ def test_a_ridgeback_held_beside_a_wall_works_its_way_off_it_and_on_along_its_pa
 
 
 def drive_to_the_end_clear_of_walls(nav: RobotNavigator, sweep: WallSweep, start: tuple[float, float, float],
-                                    seconds: float = 20.0) -> None:
-    """Drive `nav` along its path from `start` (kinematics, the map's view only) and assert that
-    it gets to the end, never closer to a wall than the contact guard."""
+                                    seconds: float = 20.0,
+                                    view: Callable[[tuple[float, float, float]], ObstacleView] | None = None) -> None:
+    """Drive `nav` along its path from `start` (kinematics, the map's view only, or `view`'s)
+    and assert that it gets to the end, never closer to a wall than the contact guard."""
     x, y, yaw = start
     dt = 0.05
     gaps = []
     done = False
     for _ in range(int(seconds / dt)):
         pose = (x, y, yaw)
-        vel, done = nav.command(pose, dt, map_view(sweep, nav, pose))
+        vel, done = nav.command(pose, dt, map_view(sweep, nav, pose) if view is None else view(pose))
         x, y, yaw = x + vel.vx_mps * dt, y + vel.vy_mps * dt, yaw + vel.wz_radps * dt
         gaps.append(sweep.gaps_m((x, y, yaw), 0.0, 0.0, 0.0))
         if done:
