@@ -387,7 +387,7 @@ class RobotNavigator:
                     self._escape = escape_route(self.wall_sweep, pose, yaw,
                                                 follower.line_ahead(pose[0], pose[1]), turn_room)
                     self._escape_mode = self.mode
-                    self._align_after_escape = must_turn
+                    self._align_after_escape = must_turn and self._escape is not None
                 self._held_at_rest_s = 0.0
         else:
             self._held_at_rest_s = 0.0
