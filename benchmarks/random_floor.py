@@ -64,6 +64,7 @@ from sim.maps.map_loader import FLOOR_PLAN_FILE, RASTER_RESOLUTION_M, STATIONS_F
 from sim.maps.occupancy_grid import OccupancyGrid  # noqa: E402
 from sim.motion.path_planner import GridPlanner  # noqa: E402
 from sim.robots.robot_model import RobotModel, load_robot_model  # noqa: E402
+from sim.traffic.geometry import distance_to_polyline  # noqa: E402
 
 log = logging.getLogger("random_floor")
 
@@ -978,15 +979,6 @@ def unreachable(planners: Planners, places: Sequence[Place], anchor: Place) -> l
     return problems
 
 
-def _distance_to_polyline(x: float, y: float, pts: np.ndarray) -> float:
-    """As tests/sim/test_parking.py measures a spot's distance to a path [m]."""
-    a, b = pts[:-1], pts[1:]
-    ab = b - a
-    l2 = np.maximum((ab * ab).sum(axis=1), 1e-18)
-    t = np.clip(((x - a[:, 0]) * ab[:, 0] + (y - a[:, 1]) * ab[:, 1]) / l2, 0.0, 1.0)
-    return float(np.hypot(a[:, 0] + t * ab[:, 0] - x, a[:, 1] + t * ab[:, 1] - y).min())
-
-
 def station_paths(planners: Planners, stations: Sequence[Place]) -> list[np.ndarray] | None:
     """Every station pair's path as the parking test plans it (None: one has none)."""
     paths = []
@@ -1046,7 +1038,7 @@ def place_parking(rng: np.random.Generator, floor: Floor, grid: OccupancyGrid, s
             continue
         best = min(spots, key=lambda c: min(math.hypot(cx[c] - a, cy[c] - b) for a, b in corners))
         x, y = _cell_xy(grid, *best)
-        if min(_distance_to_polyline(x, y, p) for p in paths) < PARKING_PATH_M + RASTER_MARGIN_M:
+        if min(distance_to_polyline(x, y, p) for p in paths) < PARKING_PATH_M + RASTER_MARGIN_M:
             continue
         ident = f"park_{room.ident or _slug(room.name)}"
         spot = Place(ident, x, y, f"Parking {room.name} ({_corner_name(room, x, y)})")

@@ -6,24 +6,16 @@ import itertools
 import math
 from pathlib import Path
 
-import numpy as np
 import pytest
 
 from fsm.config.errors import ConfigError
 from sim.maps.map_loader import bundled_map_dir, bundled_map_names, load_map
 from sim.motion.path_planner import GridPlanner
+from sim.traffic.geometry import distance_to_polyline
 
 MAPS = ("hospital", "aws_hospital")
 LARGEST_FLEET = 8  # the most robots a soak scenario has (benchmarks/soak.py); the paper's had 3
 PARKING_APART_M = 2.0  # two robots parked on neighbouring spots stay clear of each other
-
-
-def _distance_to_polyline(x: float, y: float, pts: np.ndarray) -> float:
-    a, b = pts[:-1], pts[1:]
-    ab = b - a
-    l2 = np.maximum((ab * ab).sum(axis=1), 1e-18)
-    t = np.clip(((x - a[:, 0]) * ab[:, 0] + (y - a[:, 1]) * ab[:, 1]) / l2, 0.0, 1.0)
-    return float(np.hypot(a[:, 0] + t * ab[:, 0] - x, a[:, 1] + t * ab[:, 1] - y).min())
 
 
 def test_aws_hospital_is_bundled_with_its_licence() -> None:
@@ -57,7 +49,7 @@ def test_parking_spots_out_of_the_way(name: str) -> None:
         ix, iy = loaded.grid.world_to_cell(spot.x_m, spot.y_m)
         assert clearance[iy, ix] >= 1.0, spot.id
         assert min(math.hypot(s.x_m - spot.x_m, s.y_m - spot.y_m) for s in stations) >= 2.5, spot.id
-        assert min(_distance_to_polyline(spot.x_m, spot.y_m, p.points) for p in paths) >= 1.4, spot.id
+        assert min(distance_to_polyline(spot.x_m, spot.y_m, p.points) for p in paths) >= 1.4, spot.id
 
 
 def _write_map(tmp_path: Path, stations_text: str) -> Path:
