@@ -58,7 +58,7 @@ ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
 from fsm.config.errors import ConfigError, FleetInputError  # noqa: E402
-from sim.engine.world_setup import PLANNING_MARGIN_M, planning_radius_m, tight_planning_radius_m  # noqa: E402
+from sim.engine.world_setup import model_planners  # noqa: E402
 from sim.maps.floor_plan import FloorPlan, parse_floor_plan  # noqa: E402
 from sim.maps.map_loader import FLOOR_PLAN_FILE, RASTER_RESOLUTION_M, STATIONS_FILE  # noqa: E402
 from sim.maps.occupancy_grid import OccupancyGrid  # noqa: E402
@@ -946,16 +946,9 @@ class Planners:
 
 
 def build_planners(grid: OccupancyGrid, models: dict[str, RobotModel]) -> Planners:
-    res = grid.resolution_m
-
-    def planner(radius: float) -> GridPlanner:
-        return GridPlanner(grid, round(radius, 3), PLANNING_MARGIN_M)
-
-    tight = tight_planning_radius_m(models["ridgeback"], res)
-    return Planners(planner(planning_radius_m(models["tiago_base"], res)),
-                    planner(planning_radius_m(models["ridgeback"], res)),
-                    None if tight is None else planner(tight),
-                    GridPlanner(grid, PARKING_TEST_RADIUS_M, 0.1))
+    by_model = model_planners(grid, models)  # the engine's own, one per planning radius
+    (tiago, _), (ridgeback, ridgeback_tight) = by_model["tiago_base"], by_model["ridgeback"]
+    return Planners(tiago, ridgeback, ridgeback_tight, GridPlanner(grid, PARKING_TEST_RADIUS_M, 0.1))
 
 
 def _ridgeback_reaches(planners: Planners, a: Point, b: Point) -> bool:

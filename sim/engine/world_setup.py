@@ -7,6 +7,7 @@ from collections.abc import Mapping
 
 import numpy as np
 
+from sim.maps.occupancy_grid import OccupancyGrid
 from sim.motion import clearance
 from sim.motion.path_planner import GridPlanner
 from sim.robots.robot_model import RobotModel
@@ -68,27 +69,34 @@ def jittered_starts(world: WorldInfo, seed: int, rng: np.random.Generator) -> di
     return starts
 
 
-def build_planners(world: WorldInfo, models: Mapping[str, RobotModel]
-                   ) -> tuple[dict[str, tuple[GridPlanner, GridPlanner | None]], float]:
-    """One planner per planning radius (robots of one size share it), every station's cost-to-go
-    field built now; each robot's planner and its tight one (`tight_planning_radius_m`; None:
-    none), and the seconds the fields took.
-
-    A field costs ~25 ms of C code that holds the GIL: built on a robot's first trip it would stall
-    the console's GUI thread mid-run and make planning latency jumpy; afterwards a plan takes ~1-2 ms."""
+def model_planners(grid: OccupancyGrid, models: Mapping[str, RobotModel]
+                   ) -> dict[str, tuple[GridPlanner, GridPlanner | None]]:
+    """Each robot's planner and its tight one (`tight_planning_radius_m`; None: none), one planner
+    per planning radius (robots of one size share it), no field built yet."""
     planners: dict[float, GridPlanner] = {}
 
     def planner(radius: float) -> GridPlanner:
         radius = round(radius, 3)
         if radius not in planners:
-            planners[radius] = GridPlanner(world.grid, robot_radius_m=radius, margin_m=PLANNING_MARGIN_M)
+            planners[radius] = GridPlanner(grid, robot_radius_m=radius, margin_m=PLANNING_MARGIN_M)
         return planners[radius]
 
     by_robot: dict[str, tuple[GridPlanner, GridPlanner | None]] = {}
-    res = world.grid.resolution_m
+    res = grid.resolution_m
     for name, model in models.items():
         tight_m = tight_planning_radius_m(model, res)
         by_robot[name] = (planner(planning_radius_m(model, res)), None if tight_m is None else planner(tight_m))
+    return by_robot
+
+
+def build_planners(world: WorldInfo, models: Mapping[str, RobotModel]
+                   ) -> tuple[dict[str, tuple[GridPlanner, GridPlanner | None]], float]:
+    """`model_planners`, with every station's cost-to-go field built now, and the seconds the
+    fields took.
+
+    A field costs ~25 ms of C code that holds the GIL: built on a robot's first trip it would stall
+    the console's GUI thread mid-run and make planning latency jumpy; afterwards a plan takes ~1-2 ms."""
+    by_robot = model_planners(world.grid, models)
     t0 = time.perf_counter()
     goals = [(st.x_m, st.y_m) for st in world.stations.values()]
     pairs = {(roomy, tight) for roomy, tight in by_robot.values()}
