@@ -21,13 +21,19 @@ from sim.maps.occupancy_grid import OccupancyGrid
 from sim.motion.sim_robot import SimRobot
 from sim.robots.footprint import Drive
 from sim.traffic.claims import CLAIM_MARGIN_M, resample_path
-from sim.traffic.geometry import Rows, distances_to_polyline, unit
-from sim.traffic.refuge import REFUGE_FAILED_M, StrafingRect, spot_candidates, straight_free
+from sim.traffic.geometry import Rows, distance_to_polyline, distances_to_polyline, unit
+from sim.traffic.refuge import REFUGE_FAILED_M, Keepout, StrafingRect, spot_candidates, straight_free
 from sim.traffic.way_out import KEEPOUT_QUANTUM_M, RECT_TURN_ROOM_M, corridor_keepout, may_strafe
 
 PULL_OVER_REACH_M = 1.5  # spots up to this far from where the robot stands [m]
 PULL_OVER_TRIES = 6  # ... at most this many, each a planner search for the other robot
 PULL_OVER_DETOUR_M = 3.0  # the other's path past it may be this much longer than its path now [m]
+# A robot pulled over goes on once the other's path ahead passes it this much farther than its keep-out
+# and the other has gone by it ... [m]
+PULLED_OVER_PASSED_M = 0.6
+# ... or once that path passes it farther still by this, wherever the other is (it does not come by) [m]
+PULLED_OVER_APART_M = 1.0
+GONE_BY_TOLERANCE_M = 0.02  # the other has gone by where no point of its path ahead is nearer than it [m]
 
 Circle = tuple[float, float, float]
 
@@ -125,6 +131,25 @@ def pull_over(grid: OccupancyGrid, rb: SimRobot, ra: SimRobot, robots: Sequence[
                 _keeps_off(path.points, past, reach_a):
             return PullOver(route, circles, path.points)
     return None
+
+
+def may_go_on_beside(x_m: float, y_m: float, keepout: Keepout) -> bool:
+    """Whether a robot pulled over at (x, y) beside the corridor `keepout` of the robot it gives
+    way to may go on: that robot has gone by it (no point of its path ahead is nearer than where it
+    is now), or its path ahead does not come by (passes farther than PULLED_OVER_APART_M more).
+    Either way that path keeps PULLED_OVER_PASSED_M beyond the keep-out. The robot pulled over
+    just beyond the keep-out and went on while the other still came towards it, as soon as the
+    keep-out narrowed a little (its widest part, a bend, fell off the 10 m the keep-out reaches):
+    back on its way, head-on again, the other gave way to it in turn (two p9 Ridgebacks on a random
+    floor: 15 s for one, then 32 s for the other)."""
+    pts = keepout.path_xy
+    d = distance_to_polyline(x_m, y_m, pts)
+    reach = keepout.clearance_m + PULLED_OVER_PASSED_M
+    if d < reach:
+        return False
+    if d >= reach + PULLED_OVER_APART_M or len(pts) == 0:
+        return True
+    return d >= math.hypot(x_m - pts[0][0], y_m - pts[0][1]) - GONE_BY_TOLERANCE_M
 
 
 def _gap_beside(grid: OccupancyGrid, path: np.ndarray, circles: Sequence[Circle], reach_m: float) -> bool:

@@ -43,7 +43,15 @@ from sim.traffic.explain import waiting_reason
 from sim.traffic.following import follows
 from sim.traffic.geometry import Rows, distance_to_polyline
 from sim.traffic.giving_way import GiveWayAction, GivingWay
-from sim.traffic.pull_over import PULL_OVER_REACH_M, Circle, PullOver, for_planner, pass_by_circles, pull_over
+from sim.traffic.pull_over import (
+    PULL_OVER_REACH_M,
+    Circle,
+    PullOver,
+    for_planner,
+    may_go_on_beside,
+    pass_by_circles,
+    pull_over,
+)
 from sim.traffic.refuge import REFUGE_FAILED_M, Keepout
 from sim.traffic.robot_claims import claim_request, speed_cap_mps
 from sim.traffic.station_queue import StationQueues
@@ -74,8 +82,6 @@ HELD_BY_ROBOT_S = 1.0  # a robot held at rest by another beside it this long wai
 MAKE_WAY_RETRY_S = 0.5  # an idle robot that found no spot to make way to looks again this often
 MAKE_ROOM_RADIUS_M = 2.0  # ... and the waiting robots this near it move away to make it room
 MAKE_ROOM_GAP_M = 0.8  # ... this much farther than touching
-# A robot pulled over goes on once the other's path ahead passes it this much farther than its keep-out [m]
-PULLED_OVER_PASSED_M = 0.6
 SEARCH_RETRY_S = 2.0  # a refuge or pull-over search that found nothing: again for the same places after [s]
 REPLAN_AROUND_EVERY_S = 5.0  # planning around a robot that cannot move, at most this often
 # A robot in the way is planned around with this much room beyond its footprint.
@@ -855,11 +861,9 @@ class TrafficStage:
             # again to a spot 0.3 m off, and back, every 3.9 s, and the p8 it yielded to stood 550 s)
             return False
         ko = self._keepout(gw.for_robot, name, rows)
-        if gw.beside:
-            # pulled over beside the other's path, which passes it closer than the keep-out: go
-            # on once the path still ahead of the other no longer comes by
+        if gw.beside:  # pulled over beside the other's path, which passes it closer than the keep-out
             p = rows[r.index]
-            return distance_to_polyline(p[0], p[1], ko.path_xy) >= ko.clearance_m + PULLED_OVER_PASSED_M
+            return may_go_on_beside(p[0], p[1], ko)
         # the other has gone by the point where this one left its way (paper Sect. 4.2, rule 1)
         return distance_to_polyline(gw.leave_xy[0], gw.leave_xy[1], ko.path_xy) >= ko.clearance_m
 

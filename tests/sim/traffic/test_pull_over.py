@@ -3,16 +3,19 @@
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
 
+from benchmarks import random_floor
 from sim.engine.engine import Engine
 from sim.robots.footprint import Footprint
 from sim.traffic.giving_way import GiveWayAction, GivingWay
-from sim.traffic.pull_over import _keeps_off, pass_by_circles, pull_over
+from sim.traffic.pull_over import _keeps_off, may_go_on_beside, pass_by_circles, pull_over
+from sim.traffic.refuge import Keepout
 from sim.world.scenario import load_scenario
-from tests.sim.scenario_factory import robot, write_scenario
+from tests.sim.scenario_factory import robot, task, write_scenario
 
 
 @pytest.mark.parametrize("yaw", [0.0, 0.4, math.pi / 2, 2.5])
@@ -155,3 +158,59 @@ def test_a_robot_does_not_pull_over_abreast_of_another_standing_aside_for_the_sa
         assert _keeps_off(over.path_past, pass_by_circles(urgent, aside, x, y, yaw), reach)
     finally:
         e.physics.close()
+
+
+def _corridor_ahead(x0: float, x1: float, y: float = 6.5) -> np.ndarray:
+    """The other robot's path ahead: from x0 to x1 along y, a sample every 0.1 m."""
+    n = round(abs(x1 - x0) / 0.1) + 1
+    return np.column_stack([np.linspace(x0, x1, n), np.full(n, y)])
+
+
+def test_a_robot_pulled_over_beside_a_path_goes_on_once_the_other_has_gone_by_it_not_while_it_comes():
+    keepout_m = 1.04
+    spot = (31.6, 4.8)  # 1.7 m beside the path: just beyond the keep-out and the 0.6 m it is passed by
+    coming = Keepout(_corridor_ahead(27.0, 37.0), keepout_m)
+    assert not may_go_on_beside(*spot, coming)  # the other is 4.6 m off and heads past it
+    gone = Keepout(_corridor_ahead(33.0, 43.0), keepout_m)
+    assert may_go_on_beside(*spot, gone)  # 1.4 m beyond it, driving away
+    # a path that keeps well clear of it frees it wherever the other is
+    assert may_go_on_beside(31.6, 3.8, coming)
+    # one that passes it closer than the keep-out and 0.6 m keeps it there, even once past it
+    assert not may_go_on_beside(33.5, 5.2, gone)
+
+
+def _status(e: Engine, robot_name: str) -> str | None:
+    """The status of the robot's one task (None before it is assigned)."""
+    tasks = [t.status.value for t in e.fleet.manager.tasks() if t.robot_name == robot_name]
+    return tasks[0] if tasks else None
+
+
+@pytest.fixture(scope="module")
+def random_floor_1(tmp_path_factory) -> Path:
+    directory = tmp_path_factory.mktemp("floor_1")
+    random_floor.make_floor(1, directory, out_label="DIR")
+    return directory
+
+
+def test_two_p9_ridgebacks_head_on_do_not_take_turns_giving_way(random_floor_1, tmp_path):
+    """From a soak of a random floor nobody drew (`random_floor.py --seed 1`, soak seed 20261236
+    #9): two p9 Ridgebacks head-on in its 2.0 m corridor. ridgeback_1 pulled over 1.64 m beside
+    ridgeback_2's way and went on at 32.5 s while ridgeback_2 still came towards it (the keep-out
+    narrowed as ridgeback_2's bend fell off its 10 m); head-on again, ridgeback_2 gave way to it
+    in turn, four times, and its task took 93 s instead of its 60 s alone. Now the one pulled
+    over waits till the other has gone by, and the other never gives way."""
+    path = write_scenario(tmp_path, "two_p9_ridgebacks", [
+        robot("ridgeback_1", "ridgeback", 39.62, 6.43, 2.486), robot("ridgeback_2", "ridgeback", 21.62, 11.33, -1.477)],
+        [task("ridgeback_1", "ward_1", 9, at=8.25, wait_time=3.75),
+         task("ridgeback_2", "elevator_1", 9, at=1.11, wait_time=4.97)],
+        map_name=str(random_floor_1), stations=[], traffic_rules=True)
+    e = Engine(load_scenario(path))
+    try:
+        while e.sim_time_s < 70.0 and _status(e, "ridgeback_2") != "completed":
+            e.step(1.0)
+        yields = [(ev["robot"], ev["other"]) for ev in e.events_log
+                  if ev["event"] == "state" and ev["to"] == "YIELD"]
+        assert yields == [("ridgeback_1", "ridgeback_2")]
+        assert _status(e, "ridgeback_2") == "completed" and e.sim_time_s < 66.0  # alone: 60 s from 1.1 s
+    finally:
+        e.close()
