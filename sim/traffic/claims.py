@@ -51,6 +51,10 @@ class ClaimRequest:
     # disc its outline), at its yaw now [rad] (the discs' width is its width across its motion now)
     rect_half_m: tuple[float, float] | None = None
     yaw_rad: float = 0.0
+    # the cells it rolls over while it brakes, where that strays from its path (None: it does not):
+    # claimed right after the bodies, and where they meet another robot's body or its own such
+    # cells, both robots brake (whatever their precedence: neither may roll into the other)
+    carried_cells: np.ndarray | None = None
 
 
 @dataclass(frozen=True)
@@ -275,6 +279,8 @@ def resolve_claims(grid: ClaimGrid, requests: Sequence[ClaimRequest]) -> dict[st
         for req, cells in zip(requests, sample_cells, strict=True):
             owner[req.body_cells] = -1
             owner[cells.ravel()] = -1
+            if req.carried_cells is not None:
+                owner[req.carried_cells] = -1
         for cells in outlines:
             owner[cells] = -1
 
@@ -360,6 +366,16 @@ def _resolve(grid: ClaimGrid, requests: Sequence[ClaimRequest], sample_cells: li
         cells = requests[i].body_cells
         taken = owner[cells]
         owner[cells[taken < 0]] = i
+    for i in order:  # then where robots roll while they brake, off their paths: a clash stops both
+        carried = requests[i].carried_cells
+        if carried is None:
+            continue
+        taken = owner[carried]
+        clash = _first_foreign(taken, i)
+        if clash is not None:
+            pre_blocked.setdefault(i, clash)
+            pre_blocked.setdefault(clash, i)
+        owner[carried[taken < 0]] = i
     for i in order:  # then the stretches needed to stop (a rectangle: with its outline there), everyone
         cells = sample_cells[i][:committed_k[i]].ravel()
         cells = cells[cells >= 0]

@@ -12,6 +12,7 @@ from sim.motion.navigation import NavMode
 from sim.motion.sim_robot import SimRobot
 from sim.traffic.claims import (
     CLAIM_MARGIN_M,
+    CLAIM_SAMPLE_M,
     STOP_EXTRA_M,
     ClaimGrid,
     ClaimRequest,
@@ -25,6 +26,8 @@ BRAKING_FRACTION = 0.7  # of the deceleration limit, braking towards the end of 
 # A robot faster than this whose path leads elsewhere claims, with its body, the floor it rolls
 # over while it brakes (ours) [m/s]
 CARRY_MIN_SPEED_MPS = 0.1
+# ... and which strays this far from its path while it brakes (the claim margin's worth) [m]
+CARRY_STRAY_M = CLAIM_MARGIN_M
 # A rectangular robot allowed to turn that turns faster than this, or is turning into line,
 # claims the circle its corners sweep (ours) [rad/s]
 TURNING_RADPS = 0.02
@@ -64,19 +67,19 @@ def claim_request(grid: ClaimGrid, r: SimRobot, pose: Sequence[float], rank: tup
         max(fp.half_width_m, fp.extent(nav.motion_yaw((x, y, yaw)) - yaw)[0])
     stop_m = stopping_distance_m(nav.velocity.speed_mps, nav.model.max_decel_mps2)
     body = grid.body_cells(fp, x, y, yaw)
-    # discs of the bounding circle the body also covers: where it rolls while braking, and where
-    # its corners swing while it turns on the spot
-    discs = []
+    # discs of the bounding circle the body also covers: where its corners swing while it turns on
+    # the spot, and where it rolls while it brakes (the latter also apart: see ClaimRequest)
+    reach = fp.bounding_radius_m + CLAIM_MARGIN_M
+    if _turning(r):
+        cells = grid.cells_of_points(np.array([(x, y)]), reach)
+        body = np.unique(np.concatenate([body, cells[cells >= 0]]))
+    carried = None
     carry = _carried_to(nav.velocity.vx_mps, nav.velocity.vy_mps, path, stop_m - STOP_EXTRA_M)
     if carry is not None:
-        discs += [(x + carry[0] * f, y + carry[1] * f) for f in (0.5, 1.0)]
-    if _turning(r):
-        discs.append((x, y))
-    if discs:
-        cells = grid.cells_of_points(np.array(discs), fp.bounding_radius_m + CLAIM_MARGIN_M)
-        body = np.unique(np.concatenate([body, cells[cells >= 0]]))
+        cells = grid.cells_of_points(np.array([(x + carry[0] * f, y + carry[1] * f) for f in (0.5, 1.0)]), reach)
+        carried = np.unique(cells[cells >= 0])
     rect = None if fp.is_circle else (0.5 * fp.length_m, 0.5 * fp.width_m)
-    return ClaimRequest(r.name, rank, body, path, half + CLAIM_MARGIN_M, stop_m, passes_beside, rect, yaw)
+    return ClaimRequest(r.name, rank, body, path, half + CLAIM_MARGIN_M, stop_m, passes_beside, rect, yaw, carried)
 
 
 def _path_ahead(grid: ClaimGrid, r: SimRobot, x: float, y: float) -> np.ndarray:
@@ -110,14 +113,20 @@ def _turning(r: SimRobot) -> bool:
 
 
 def _carried_to(vx_mps: float, vy_mps: float, path: np.ndarray, braking_m: float) -> tuple[float, float] | None:
-    """Where (dx, dy) [m] a robot moving at (vx, vy) is carried while it brakes, when that is not
-    along its path (it has none, or a new one leads elsewhere: a robot told to YIELD back the way
-    it came still rolls on towards the other); None when its path covers it."""
+    """Where (dx, dy) [m] a robot moving at (vx, vy) is carried while it brakes, when that strays
+    from its path by more than CARRY_STRAY_M (it has none, a new one leads elsewhere, or it drives
+    aslant of it: a robot told to YIELD back the way it came still rolls on towards the other);
+    None when its path covers it. Measured against the path's point as far along as the braking
+    distance: a TIAGo on its way out of another's way drove 39 degrees off its new route at
+    0.8 m/s, outside its claim (the old rule carried beyond 45 degrees only), and touched the
+    robot it made way for (AWS soak 20261240 #12)."""
     if math.hypot(vx_mps, vy_mps) < CARRY_MIN_SPEED_MPS or braking_m <= 0.0:
         return None
     ux, uy = unit(vx_mps, vy_mps) or (0.0, 0.0)
-    ahead = unit(*(path[min(len(path) - 1, 3)] - path[0])) if len(path) > 1 else None
-    if ahead is not None and ahead[0] * ux + ahead[1] * uy > math.cos(math.radians(45.0)):
-        return None
-    return ux * braking_m, uy * braking_m
-
+    cx, cy = ux * braking_m, uy * braking_m
+    if len(path) > 1:
+        k = min(len(path) - 1, round(braking_m / CLAIM_SAMPLE_M))
+        (x0, y0), (xk, yk) = path[0].tolist(), path[k].tolist()
+        if math.hypot(cx - (xk - x0), cy - (yk - y0)) <= CARRY_STRAY_M:
+            return None
+    return cx, cy

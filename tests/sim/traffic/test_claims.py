@@ -17,7 +17,7 @@ from sim.traffic.claims import (
     resolve_claims,
     stopping_distance_m,
 )
-from sim.traffic.robot_claims import speed_cap_mps
+from sim.traffic.robot_claims import _carried_to, speed_cap_mps
 
 GRID = ClaimGrid(0.0, 0.0, 30.0, 10.0)
 TIAGO = Footprint.circle(0.54)
@@ -218,3 +218,39 @@ def test_a_body_by_the_grid_edge_claims_the_cells_a_body_inside_does_dropping_th
         assert sorted(cells.tolist()) == sorted(counted(x, y, yaw)), (x, y, yaw)
         edge += len(cells) < len(grid._body_cells(footprint, 2.0, 4.0, yaw))
     assert edge >= 5  # the edge's bounds-checked form was asked, and dropped cells
+
+
+def test_where_two_robots_roll_while_braking_meets_both_brake_whatever_their_precedence():
+    """Claims are made along paths; a robot driving aslant of its path rolls, while it brakes,
+    over floor its path does not claim (AWS soak 20261240 #12: a TIAGo on its way out of another's
+    way drove 39 degrees off its new route at 0.8 m/s and touched the one it made way for). Those
+    cells are claimed right after the bodies, and where they meet another robot's body or its own
+    such cells, both robots brake, the more urgent one too."""
+    def rolling(name: str, x: float, to_x: float, rank: float, carried_to_x: float) -> ClaimRequest:
+        req = request(name, x, 5.0, to_x, rank, speed=0.8)
+        carried = GRID.cells_of_points(np.array([[carried_to_x, 5.0]]), 0.27 + 0.06).ravel()
+        return ClaimRequest(req.name, req.rank, req.body_cells, req.path_xy, req.half_width_m, req.committed_m,
+                            carried_cells=carried)
+    # paths that lead apart (north-west and north-east, as samples along y = 5 would not), bodies
+    # 1.4 m apart, each rolling 0.4 m towards the other
+    far = {"urgent": rolling("urgent", 10.0, 10.0, 0, 10.4), "other": rolling("other", 11.4, 11.4, 1, 11.0)}
+    out = resolve_claims(GRID, list(far.values()))
+    assert out["urgent"].free_m == 0.0 and out["urgent"].blocked_by == "other"
+    assert out["other"].free_m == 0.0 and out["other"].blocked_by == "urgent"
+    # rolling apart, nobody brakes for it
+    apart = [rolling("urgent", 10.0, 10.0, 0, 9.6), rolling("other", 11.4, 11.4, 1, 11.8)]
+    assert all(res.blocked_by is None for res in resolve_claims(GRID, apart).values())
+
+
+def test_a_robot_is_carried_where_braking_strays_from_its_path_by_more_than_the_claim_margin():
+    path = resample_path(np.array([[0.0, 0.0], [3.0, 0.0]]))
+    braking_m = 0.32  # a TIAGo from 0.8 m/s
+    along = _carried_to(0.8, 0.0, path, braking_m)
+    assert along is None  # its path covers it
+    # 39 degrees off its path (the old rule carried beyond 45 only): 0.21 m off where its path goes
+    off = math.radians(39.0)
+    carried = _carried_to(0.8 * math.cos(off), 0.8 * math.sin(off), path, braking_m)
+    assert carried is not None and math.hypot(*carried) == pytest.approx(braking_m)
+    assert _carried_to(0.8 * math.cos(0.1), 0.8 * math.sin(0.1), path, braking_m) is None  # 3 cm off
+    # slower than CARRY_MIN_SPEED_MPS, or with nothing left to brake: never
+    assert _carried_to(0.05, 0.05, np.zeros((0, 2)), 0.01) is None
