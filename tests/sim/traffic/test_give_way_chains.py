@@ -217,3 +217,39 @@ def test_a_robot_making_way_has_one_less_urgent_than_the_robot_it_makes_way_for_
         stage._clear_the_way_out("idle", "third", e.sim_time_s, rows, ranks, lambda _name: None)
         gw = stage.giving.get("third")
         assert (gw is not None and gw.for_robot == "idle") is asked
+
+
+def test_the_robot_given_way_to_is_asked_to_make_room_in_turn_only_once_it_stands(tmp_path):
+    """From an AWS soak (seed 20261240, #12): a p3 TIAGo on its way out of a p4 TIAGo's way was
+    blocked by that very robot, which drove on at 0.9 m/s and waited for it; the p4 was told to
+    give way to the p3 in turn, turned onto a way out of its own at speed while the p3 drove
+    towards it, and they touched. The robot it gives way to makes it room (priority inheritance,
+    after PIBT) only once it stands."""
+    robots = [robot("urgent", "tiago_base", 20.0, 19.25, 0.0), robot("low", "tiago_base", 21.6, 19.25, math.pi)]
+    tasks = [task("urgent", "north_east_end", 4), task("low", "north_west_end", 3)]
+    e = Engine(load_scenario(write_scenario(tmp_path, "way_out_into_the_urgent", robots, tasks, max_sim_time=60)),
+               seed=0, traffic_rules=True)
+    try:
+        e.step(0.05)
+        stage = e.traffic
+        for r in stage.robots.values():
+            if r.machine.state in (RobotState.YIELD, RobotState.PASS):
+                r.machine.clear()
+        stage.giving.clear()
+        rows = stage._poses().tolist()
+        ranks = stage._ranks(rows)
+        stage.giving["low"] = GivingWay("urgent", GiveWayAction.YIELD, e.sim_time_s, (),
+                                        (*ranks["urgent"][:2], -1.0, ranks["urgent"][3]), (21.6, 19.25))
+        stage.robots["low"].nav.mode = NavMode.SIDESTEP
+        stage.waits_for = {"urgent": "low"}
+        urgent = stage.robots["urgent"]
+        urgent.nav.velocity = Velocity(0.9, 0.0, 0.0)
+        ranks = stage._ranks(rows)
+        assert ranks["urgent"] > ranks["low"]  # the one on its way out goes first
+        stage._clear_the_way_out("low", "urgent", e.sim_time_s, rows, ranks, lambda _name: None)
+        assert "urgent" not in stage.giving and urgent.machine.state == RobotState.NAVIGATE_TO_GOAL
+        urgent.nav.velocity = Velocity()  # it stands: now it makes room
+        stage._clear_the_way_out("low", "urgent", e.sim_time_s, rows, ranks, lambda _name: None)
+        assert stage.giving["urgent"].for_robot == "low"
+    finally:
+        e.physics.close()
