@@ -21,8 +21,7 @@ from sim.traffic.geometry import distances_to_polyline
 REFUGE_GAP_M = 0.25  # room between the refuge's footprint and other robots' [m]
 REFUGE_ARRIVAL_M = 0.1  # a robot stops within this of its refuge (the followers' arrival tolerance) [m]
 REFUGE_RING_STEP_M = 0.3
-REFUGE_NEAR_M = 3.0  # spots this near are tried in a straight line ...
-REFUGE_FAR_M = 8.0  # ... those up to this far through the planner
+REFUGE_FAR_M = 8.0  # spots up to this far: in a straight line where one is free, else through the planner
 REFUGE_PLANNED_TRIES = 16
 REFUGE_FAILED_M = 0.6  # a spot this near one the robot just failed to reach is not tried again [m]
 REFUGE_DETOUR_FACTOR = 3.0  # a planned route to a spot may be this much longer than the straight line
@@ -54,7 +53,12 @@ def find_refuge(grid: OccupancyGrid, planner: GridPlanner, start_xy: tuple[float
     candidates = spot_candidates(grid, sx, sy, spot_r, keepouts, robots, failed)
     planned = 0
     for r, x, y in candidates:
-        if r <= REFUGE_NEAR_M and straight_free(grid, sx, sy, x, y, radius_m, avoid):
+        # a spot in a straight line is taken however far (within REFUGE_FAR_M), without a planner
+        # search: with straight lines only up to 3 m, the 16 searches went on spots behind the
+        # walls of a 1.9 m corridor (rooms a door away, 10 m round), and two Ridgebacks head-on in
+        # it stood 500 s, each told in turn to back out with no refuge, 4.6 m from a free stretch
+        # of their own corridor (random floor 4, soak 20261241 #16)
+        if straight_free(grid, sx, sy, x, y, radius_m, avoid):
             return np.array([[sx, sy], [x, y]])
         if planned < REFUGE_PLANNED_TRIES and r > REFUGE_RING_STEP_M:
             planned += 1

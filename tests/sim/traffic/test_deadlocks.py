@@ -199,3 +199,27 @@ def test_a_robot_steps_past_the_other_s_body_only_along_the_step_not_along_its_n
         assert stage._stepping_from("idle") is None
     finally:
         e.physics.close()
+
+
+def test_two_ridgebacks_head_on_in_a_corridor_too_narrow_to_pass_get_through(random_floor, tmp_path):
+    """From a soak of a random floor nobody drew (`random_floor.py --seed 4`, soak seed 20261241
+    #16): two Ridgebacks head-on in its 1.9 m corridor, where they cannot pass. The p1 yielded and
+    found no refuge: its 16 planner searches went on spots behind the corridor's walls (rooms a
+    door away, 10 m round), and a spot farther than 3 m was tried through the planner only. As a
+    deadlock each was told in turn to back out, with no refuge either, for 500 s; 4.6 m behind
+    the p1 its own corridor is free. A spot in a straight line is taken however far (up to 8 m)."""
+    robots = [robot("ridgeback_3", "ridgeback", 1.73, 25.83, -2.111),
+              robot("ridgeback_4", "ridgeback", 23.68, 13.83, -2.049)]
+    tasks = [task("ridgeback_3", "ward_9", 1, at=22.01, wait_time=3.08),
+             task("ridgeback_3", "lab_1", 0, at=57.05, wait_time=2.23),
+             task("ridgeback_4", "ward_7", 2, at=38.83, wait_time=0.15)]
+    path = write_scenario(tmp_path, "two_in_a_1_9_m_corridor", robots, tasks, map_name=str(random_floor(4)),
+                          stations=[], traffic_rules=True, max_sim_time=300)
+    e = Engine(load_scenario(path))
+    try:
+        e.run()
+        assert [t.status.value for t in e.fleet.manager.tasks()] == ["completed"] * 3
+        assert e.sim_time_s < 240.0  # 204 s: the p2's task done at 91 s, the p1's two at 133 s and 204 s
+        assert e.robot_robot_collisions == 0
+    finally:
+        e.close()

@@ -3,12 +3,10 @@
 from __future__ import annotations
 
 import math
-from pathlib import Path
 
 import numpy as np
 import pytest
 
-from benchmarks import random_floor
 from sim.engine.engine import Engine
 from sim.robots.footprint import Footprint
 from sim.traffic.giving_way import GiveWayAction, GivingWay
@@ -185,14 +183,7 @@ def _status(e: Engine, robot_name: str) -> str | None:
     return tasks[0] if tasks else None
 
 
-@pytest.fixture(scope="module")
-def random_floor_1(tmp_path_factory) -> Path:
-    directory = tmp_path_factory.mktemp("floor_1")
-    random_floor.make_floor(1, directory, out_label="DIR")
-    return directory
-
-
-def test_two_p9_ridgebacks_head_on_do_not_take_turns_giving_way(random_floor_1, tmp_path):
+def test_two_p9_ridgebacks_head_on_do_not_take_turns_giving_way(random_floor, tmp_path):
     """From a soak of a random floor nobody drew (`random_floor.py --seed 1`, soak seed 20261236
     #9): two p9 Ridgebacks head-on in its 2.0 m corridor. ridgeback_1 pulled over 1.64 m beside
     ridgeback_2's way and went on at 32.5 s while ridgeback_2 still came towards it (the keep-out
@@ -203,7 +194,7 @@ def test_two_p9_ridgebacks_head_on_do_not_take_turns_giving_way(random_floor_1, 
         robot("ridgeback_1", "ridgeback", 39.62, 6.43, 2.486), robot("ridgeback_2", "ridgeback", 21.62, 11.33, -1.477)],
         [task("ridgeback_1", "ward_1", 9, at=8.25, wait_time=3.75),
          task("ridgeback_2", "elevator_1", 9, at=1.11, wait_time=4.97)],
-        map_name=str(random_floor_1), stations=[], traffic_rules=True)
+        map_name=str(random_floor(1)), stations=[], traffic_rules=True)
     e = Engine(load_scenario(path))
     try:
         while e.sim_time_s < 70.0 and _status(e, "ridgeback_2") != "completed":
