@@ -11,7 +11,7 @@ from benchmarks import random_floor as floor_generator
 
 
 @pytest.fixture(scope="session")
-def random_floor(tmp_path_factory) -> Callable[[int], Path]:
+def random_floor(tmp_path_factory: pytest.TempPathFactory) -> Callable[[int], Path]:
     """A floor nobody drew: `benchmarks/random_floor.py --seed S`, made once per seed and session."""
     made: dict[int, Path] = {}
 
