@@ -254,14 +254,15 @@ class TrafficStage:
         # may have a p2 in its way out make room (hospital soak 20261228 #111: the p2 waited in
         # PASS for the idle Ridgeback, which could not step apart from it, to the end of the run)
         inherited = _urgency(other) if other is not None else -math.inf
+        given_way_to = b == ga.for_robot
         # The robot it gives way to, only once at rest: one still driving, told to give way to the
         # robot that gives way to it, turned onto its own way out at 0.9 m/s while that one was
         # on its way out towards it, and both braked too late (AWS soak 20261240 #12, two TIAGos)
         if self.robots[a].nav.mode is NavMode.SIDESTEP and ranks[b] > ranks[a] and b not in self.giving \
-                and ((b == ga.for_robot and self.robots[b].nav.velocity.speed_mps <= AT_REST_MPS)
-                     or _urgency(self.robots[b]) <= _urgency(self.robots[a])
+                and (not given_way_to or self.robots[b].nav.velocity.speed_mps <= AT_REST_MPS) \
+                and (given_way_to or _urgency(self.robots[b]) <= _urgency(self.robots[a])
                      or _urgency(self.robots[b]) < inherited) \
-                and not (ga.backs_out and b == ga.for_robot):
+                and not (ga.backs_out and given_way_to):
             self._clear_the_way(a, b, now_s, rows, ranks, on_decided)
 
     def _held_by(self, r: SimRobot, rows: Rows) -> str | None:

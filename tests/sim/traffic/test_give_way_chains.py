@@ -219,14 +219,15 @@ def test_a_robot_making_way_has_one_less_urgent_than_the_robot_it_makes_way_for_
         assert (gw is not None and gw.for_robot == "idle") is asked
 
 
-def test_the_robot_given_way_to_is_asked_to_make_room_in_turn_only_once_it_stands(tmp_path):
+@pytest.mark.parametrize("low_priority", [3, 4])
+def test_the_robot_given_way_to_is_asked_to_make_room_in_turn_only_once_it_stands(tmp_path, low_priority):
     """From an AWS soak (seed 20261240, #12): a p3 TIAGo on its way out of a p4 TIAGo's way was
     blocked by that very robot, which drove on at 0.9 m/s and waited for it; the p4 was told to
     give way to the p3 in turn, turned onto a way out of its own at speed while the p3 drove
     towards it, and they touched. The robot it gives way to makes it room (priority inheritance,
-    after PIBT) only once it stands."""
+    after PIBT) only once it stands; at equal priority too."""
     robots = [robot("urgent", "tiago_base", 20.0, 19.25, 0.0), robot("low", "tiago_base", 21.6, 19.25, math.pi)]
-    tasks = [task("urgent", "north_east_end", 4), task("low", "north_west_end", 3)]
+    tasks = [task("urgent", "north_east_end", 4), task("low", "north_west_end", low_priority)]
     e = Engine(load_scenario(write_scenario(tmp_path, "way_out_into_the_urgent", robots, tasks, max_sim_time=60)),
                seed=0, traffic_rules=True)
     try:
