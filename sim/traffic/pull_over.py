@@ -147,7 +147,7 @@ def may_go_on_beside(x_m: float, y_m: float, keepout: Keepout) -> bool:
     reach = keepout.clearance_m + PULLED_OVER_PASSED_M
     if d < reach:
         return False
-    if d >= reach + PULLED_OVER_APART_M or len(pts) == 0:
+    if d >= reach + PULLED_OVER_APART_M:  # (an empty path is infinitely far)
         return True
     return d >= math.hypot(x_m - pts[0][0], y_m - pts[0][1]) - GONE_BY_TOLERANCE_M
 

@@ -67,8 +67,8 @@ def claim_request(grid: ClaimGrid, r: SimRobot, pose: Sequence[float], rank: tup
         max(fp.half_width_m, fp.extent(nav.motion_yaw((x, y, yaw)) - yaw)[0])
     stop_m = stopping_distance_m(nav.velocity.speed_mps, nav.model.max_decel_mps2)
     body = grid.body_cells(fp, x, y, yaw)
-    # discs of the bounding circle the body also covers: where its corners swing while it turns on
-    # the spot, and where it rolls while it brakes (the latter also apart: see ClaimRequest)
+    # discs of the bounding circle: where its corners swing while it turns on the spot (with its
+    # body), and where it rolls while it brakes off its path (apart: ClaimRequest.carried_cells)
     reach = fp.bounding_radius_m + CLAIM_MARGIN_M
     if _turning(r):
         cells = grid.cells_of_points(np.array([(x, y)]), reach)
