@@ -73,7 +73,10 @@ class RunMetrics:
         not a stand)."""
         best_m, since_s, seen_s = self._stands.get(task_id, (math.inf, now_s, now_s))
         if now_s - seen_s > STAND_GAP_S or goal_m < best_m - PROGRESS_STEP_M:
-            best_m, since_s = min(goal_m, best_m), now_s
+            # after a gap, measured afresh from where it is: a task preempted near its station and
+            # resumed 140 m round from it kept the best of its first stretch, and its 100 s drive
+            # back, nearer all the way, counted as a stand (random floor 4, soak 20261241 #7)
+            best_m, since_s = goal_m, now_s
         self._stands[task_id] = (best_m, since_s, now_s)
         stand_s = now_s - since_s
         if stand_s > self.task_longest_stand_s.get(task_id, 0.0):

@@ -39,6 +39,15 @@ def test_time_not_under_way_is_not_a_stand():
     assert m.task_longest_stand_s[1] == pytest.approx(2.9, abs=0.11)
 
 
+def test_a_task_resumed_farther_away_is_measured_from_where_it_resumes():
+    """A task preempted 10 m from its station, and resumed 140 m round from it after the other
+    task, gets nearer all the way back: no stand (random floor 4, soak 20261241 #7: 108 s)."""
+    m = RunMetrics(("r",))
+    t = feed(m, 1, 0.0, [(3.0, 10.0)])
+    feed(m, 1, t + 100.0, [(1.0, 140.0 - 5.0 * k) for k in range(20)])
+    assert m.task_longest_stand_s[1] == pytest.approx(2.9, abs=0.11)  # the first stretch's
+
+
 def run(tmp_path, pause_s: float | None) -> Engine:
     path = write_scenario(tmp_path, "trip", [robot("r", "tiago_base", 14.0, NORTH_CORRIDOR_Y)],
                           [task("r", "north_x40", 5)])
