@@ -18,12 +18,8 @@ FILES = ("floor_plan.yaml", "stations.yaml", "README.md")
 
 
 @pytest.fixture(scope="module")
-def floors(tmp_path_factory) -> dict[int, tuple[Path, dict]]:
-    out = {}
-    for seed in SEEDS:
-        directory = tmp_path_factory.mktemp(f"floor_{seed}")
-        out[seed] = directory, random_floor.make_floor(seed, directory, out_label="DIR")
-    return out
+def floors(random_floor_made) -> dict[int, tuple[Path, dict]]:
+    return {seed: random_floor_made(seed) for seed in SEEDS}
 
 
 @pytest.mark.parametrize("seed", SEEDS)
