@@ -2,11 +2,12 @@
 
 from __future__ import annotations
 
-from collections.abc import Iterator
+from collections.abc import Iterator, Sequence
 from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
+from fsm.robot_states import RobotState
 from sim.engine.engine import Engine
 from sim.world.scenario import load_scenario
 from tests.sim.scenario_factory import write_scenario
@@ -14,10 +15,11 @@ from tests.sim.scenario_factory import write_scenario
 
 @contextmanager
 def after_one_step(tmp_path: Path, name: str, robots: list[dict[str, Any]], tasks: list[dict[str, Any]],
-                   map_name: str = "aws_hospital") -> Iterator[Engine]:
-    """The engine of these robots and tasks on the map's own stations (rules on), one step in,
-    its tasks started and no robot giving way yet."""
-    e = Engine(load_scenario(write_scenario(tmp_path, name, robots, tasks, map_name=map_name, stations=[])),
+                   map_name: str = "aws_hospital", stations: Sequence[dict[str, Any]] = ()) -> Iterator[Engine]:
+    """The engine of these robots and tasks on the map's own stations and `stations` (rules on),
+    one step in, its tasks started and no robot giving way yet."""
+    e = Engine(load_scenario(write_scenario(tmp_path, name, robots, tasks, map_name=map_name,
+                                            stations=list(stations))),
                seed=0, traffic_rules=True)
     try:
         e.step(0.05)
@@ -25,3 +27,12 @@ def after_one_step(tmp_path: Path, name: str, robots: list[dict[str, Any]], task
         yield e
     finally:
         e.physics.close()
+
+
+def no_one_giving_way(e: Engine) -> None:
+    """Whatever the first step decided: every robot out of YIELD and PASS, and nobody giving way
+    (the test sets up who gives way to whom itself)."""
+    for r in e.traffic.robots.values():
+        if r.machine.state in (RobotState.YIELD, RobotState.PASS):
+            r.machine.clear()
+    e.traffic.giving.clear()

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -226,19 +227,16 @@ def test_where_two_robots_roll_while_braking_meets_both_brake_whatever_their_pre
     way drove 39 degrees off its new route at 0.8 m/s and touched the one it made way for). Those
     cells are claimed right after the bodies, and where they meet another robot's body or its own
     such cells, both robots brake, the more urgent one too."""
-    def rolling(name: str, x: float, to_x: float, rank: float, carried_to_x: float) -> ClaimRequest:
-        req = request(name, x, 5.0, to_x, rank, speed=0.8)
+    def rolling(name: str, x: float, rank: float, carried_to_x: float) -> ClaimRequest:
         carried = GRID.cells_of_points(np.array([[carried_to_x, 5.0]]), 0.27 + 0.06).ravel()
-        return ClaimRequest(req.name, req.rank, req.body_cells, req.path_xy, req.half_width_m, req.committed_m,
-                            carried_cells=carried)
+        return dataclasses.replace(request(name, x, 5.0, x, rank, speed=0.8), carried_cells=carried)
     # paths that lead apart (north-west and north-east, as samples along y = 5 would not), bodies
     # 1.4 m apart, each rolling 0.4 m towards the other
-    far = {"urgent": rolling("urgent", 10.0, 10.0, 0, 10.4), "other": rolling("other", 11.4, 11.4, 1, 11.0)}
-    out = resolve_claims(GRID, list(far.values()))
+    out = resolve_claims(GRID, [rolling("urgent", 10.0, 0, 10.4), rolling("other", 11.4, 1, 11.0)])
     assert out["urgent"].free_m == 0.0 and out["urgent"].blocked_by == "other"
     assert out["other"].free_m == 0.0 and out["other"].blocked_by == "urgent"
     # rolling apart, nobody brakes for it
-    apart = [rolling("urgent", 10.0, 10.0, 0, 9.6), rolling("other", 11.4, 11.4, 1, 11.8)]
+    apart = [rolling("urgent", 10.0, 0, 9.6), rolling("other", 11.4, 1, 11.8)]
     assert all(res.blocked_by is None for res in resolve_claims(GRID, apart).values())
 
 

@@ -12,8 +12,8 @@ from sim.engine.engine import Engine
 from sim.motion.navigation import NavMode, Velocity
 from sim.traffic.giving_way import GiveWayAction, GivingWay
 from sim.world.scenario import load_scenario
-from tests.sim.scenario_factory import CROSS_CORRIDOR_X, robot, task, write_scenario
-from tests.sim.traffic.stage_setup import after_one_step
+from tests.sim.scenario_factory import CORRIDOR_STATIONS, CROSS_CORRIDOR_X, robot, task, write_scenario
+from tests.sim.traffic.stage_setup import after_one_step, no_one_giving_way
 
 pytestmark = pytest.mark.slow
 
@@ -28,11 +28,8 @@ def standing_aside_chain(tmp_path) -> Engine:
     tasks = [task("urgent", "lab", 9), task("mid", "ward_a", 7), task("low", "ward_c", 7)]
     e = Engine(load_scenario(write_scenario(tmp_path, "chain", robots, tasks, stations=[], max_sim_time=300)))
     e.step(0.05)
+    no_one_giving_way(e)  # the chain is set up below
     stage = e.traffic
-    for r in stage.robots.values():  # whatever the first step decided, the chain is set up below
-        if r.machine.state in (RobotState.YIELD, RobotState.PASS):
-            r.machine.clear()
-    stage.giving.clear()
     rows = stage._poses().tolist()
     for b, a in (("mid", "urgent"), ("low", "mid")):  # each stands aside where it is
         stage._give_way(b, a, e.sim_time_s, rows, stage._ranks(rows), (stage._keepout(a, b, rows),),
@@ -202,10 +199,8 @@ def test_a_robot_making_way_has_one_less_urgent_than_the_robot_it_makes_way_for_
               robot("third", "ridgeback", 17.35, 8.67, -3.13)]
     tasks = [task("p3", "ward_d", 3), task("third", "ward_d", third)]
     with after_one_step(tmp_path, "making_way_out", robots, tasks, map_name="hospital") as e:
+        no_one_giving_way(e)
         stage = e.traffic
-        for r in stage.robots.values():
-            if r.machine.state in (RobotState.YIELD, RobotState.PASS):
-                r.machine.clear()
         rows = stage._poses().tolist()
         # the precedence it borrows, just before the p3's (as if the p3 had 100 m left: ahead of
         # the third robot by rank in both cases, so only the urgency rule decides)
@@ -228,15 +223,10 @@ def test_the_robot_given_way_to_is_asked_to_make_room_in_turn_only_once_it_stand
     after PIBT) only once it stands; at equal priority too."""
     robots = [robot("urgent", "tiago_base", 20.0, 19.25, 0.0), robot("low", "tiago_base", 21.6, 19.25, math.pi)]
     tasks = [task("urgent", "north_east_end", 4), task("low", "north_west_end", low_priority)]
-    e = Engine(load_scenario(write_scenario(tmp_path, "way_out_into_the_urgent", robots, tasks, max_sim_time=60)),
-               seed=0, traffic_rules=True)
-    try:
-        e.step(0.05)
+    with after_one_step(tmp_path, "way_out_into_the_urgent", robots, tasks, map_name="hospital",
+                        stations=CORRIDOR_STATIONS) as e:
+        no_one_giving_way(e)
         stage = e.traffic
-        for r in stage.robots.values():
-            if r.machine.state in (RobotState.YIELD, RobotState.PASS):
-                r.machine.clear()
-        stage.giving.clear()
         rows = stage._poses().tolist()
         ranks = stage._ranks(rows)
         stage.giving["low"] = GivingWay("urgent", GiveWayAction.YIELD, e.sim_time_s, (),
@@ -252,5 +242,3 @@ def test_the_robot_given_way_to_is_asked_to_make_room_in_turn_only_once_it_stand
         urgent.nav.velocity = Velocity()  # it stands: now it makes room
         stage._clear_the_way_out("low", "urgent", e.sim_time_s, rows, ranks, lambda _name: None)
         assert stage.giving["urgent"].for_robot == "low"
-    finally:
-        e.physics.close()

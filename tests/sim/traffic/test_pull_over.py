@@ -9,6 +9,7 @@ import pytest
 
 from sim.engine.engine import Engine
 from sim.robots.footprint import Footprint
+from sim.traffic.claims import resample_path
 from sim.traffic.giving_way import GiveWayAction, GivingWay
 from sim.traffic.pull_over import _keeps_off, may_go_on_beside, pass_by_circles, pull_over
 from sim.traffic.refuge import Keepout
@@ -159,9 +160,8 @@ def test_a_robot_does_not_pull_over_abreast_of_another_standing_aside_for_the_sa
 
 
 def _corridor_ahead(x0: float, x1: float, y: float = 6.5) -> np.ndarray:
-    """The other robot's path ahead: from x0 to x1 along y, a sample every 0.1 m."""
-    n = round(abs(x1 - x0) / 0.1) + 1
-    return np.column_stack([np.linspace(x0, x1, n), np.full(n, y)])
+    """The other robot's path ahead: from x0 to x1 along y, sampled as the claims sample paths."""
+    return resample_path(np.array([[x0, y], [x1, y]]), math.inf)
 
 
 def test_a_robot_pulled_over_beside_a_path_goes_on_once_the_other_has_gone_by_it_not_while_it_comes():
@@ -179,7 +179,7 @@ def test_a_robot_pulled_over_beside_a_path_goes_on_once_the_other_has_gone_by_it
 
 def _status(e: Engine, robot_name: str) -> str | None:
     """The status of the robot's one task (None before it is assigned)."""
-    tasks = [t.status.value for t in e.fleet.manager.tasks() if t.robot_name == robot_name]
+    tasks = [t.status.value for t in e.all_tasks() if t.robot_name == robot_name]
     return tasks[0] if tasks else None
 
 
