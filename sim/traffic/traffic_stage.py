@@ -775,7 +775,14 @@ class TrafficStage:
             r = self.robots[name]
             state = r.machine.state
             if gw.action in (GiveWayAction.YIELD, GiveWayAction.QUEUE) and state != RobotState.YIELD:
-                del self.giving[name]  # left YIELD some other way (task ended, paused, ...)
+                if r.machine.resume_state == RobotState.YIELD:
+                    # paused or stopped while giving way: its machine returns to YIELD, and the
+                    # record goes on with it (dropped, the robot came back to a YIELD nothing
+                    # released: operator soak 1 #0, a TIAGo stood in YIELD 470 s, three robots
+                    # waiting behind it); its way out is timed afresh then
+                    gw.stuck_since_s = None
+                    continue
+                del self.giving[name]  # left YIELD some other way (task ended, cancelled, ...)
                 continue
             if gw.action is GiveWayAction.MAKE_WAY and state != RobotState.WAIT_FOR_GOAL:
                 del self.giving[name]
@@ -821,6 +828,13 @@ class TrafficStage:
             elif r.nav.mode is NavMode.SIDESTEP:
                 r.nav.hold()
         for r in self._order:
+            if r.machine.state == RobotState.YIELD and r.name not in self.giving and r.name not in self.yield_blocked:
+                # a YIELD with no record here has nothing to release it: it ends now (the rules
+                # give way again next tick where it is still in the way)
+                log.warning("%s: in YIELD with no give-way record; cleared", r.name)
+                r.machine.clear()
+                on_decided(r.name)
+                continue
             if r.machine.state != RobotState.PASS:
                 continue
             other = r.machine.giving_way_to

@@ -1,0 +1,46 @@
+"""Operator commands in the middle of an encounter: the give-way goes on where it left off."""
+
+from __future__ import annotations
+
+from importlib.resources import files
+
+import pytest
+
+from fsm.robot_states import RobotState
+from sim.contract import commands as cmds
+from sim.engine.engine import Engine
+from sim.world.scenario import load_scenario
+
+
+def _until_someone_yields(e: Engine) -> str:
+    while not e.timed_out:
+        e.step(0.1)
+        yielding = [n for n, r in sorted(e.robots.items()) if r.machine.state == RobotState.YIELD]
+        if yielding:
+            return yielding[0]
+    raise AssertionError("nobody yielded in paper.yaml")
+
+
+@pytest.mark.parametrize("hold", ["pause", "emergency_stop"])
+def test_a_robot_held_while_it_yields_is_released_once_it_runs_again(hold):
+    # operator soak 1 #0: a TIAGo e-stopped in YIELD came back to YIELD with nothing left to
+    # release it, and stood there 470 s with three robots waiting behind it
+    e = Engine(load_scenario(files("resources.scenarios") / "paper.yaml"))
+    name = _until_someone_yields(e)
+    e.step(0.3)  # into its way out
+    e.submit(cmds.PauseRobot(name) if hold == "pause" else cmds.EmergencyStop())
+    e.step(5.0)
+    assert e.robots[name].machine.state == (RobotState.PAUSED if hold == "pause" else RobotState.EMERGENCY_STOP)
+    if hold == "emergency_stop":
+        e.submit(cmds.ReleaseEmergencyStop("test: all clear"))
+        for other in e.robots:
+            e.submit(cmds.ResumeRobot(other))
+    else:
+        e.submit(cmds.ResumeRobot(name))
+    e.step(0.2)
+    assert e.robots[name].machine.state == RobotState.YIELD  # back where it was ...
+    e.run()
+    assert e.finished  # ... and released from there: every task arrives
+    assert [t.status.value for t in e.all_tasks()] == ["completed"] * 6
+    assert e.robot_robot_collisions == 0
+    e.close()
