@@ -10,6 +10,8 @@ from fsm.robot_states import RobotState
 from sim.contract import commands as cmds
 from sim.engine.engine import Engine
 from sim.world.scenario import load_scenario
+from tests.sim.scenario_factory import robot, task
+from tests.sim.traffic.stage_setup import after_one_step, no_one_giving_way
 
 
 def _until_someone_yields(e: Engine) -> str:
@@ -44,3 +46,15 @@ def test_a_robot_held_while_it_yields_is_released_once_it_runs_again(hold):
     assert [t.status.value for t in e.all_tasks()] == ["completed"] * 6
     assert e.robot_robot_collisions == 0
     e.close()
+
+
+def test_a_yield_the_rules_have_no_record_of_ends_at_the_next_tick(tmp_path):
+    robots = [robot("ridgeback", "ridgeback", 5.25, -8.81, -0.03), robot("tiago", "tiago_base", 5.74, -10.10, 0.1)]
+    tasks = [task("ridgeback", "ward_e1", 8), task("tiago", "ward_e1", 2)]
+    with after_one_step(tmp_path, "orphan", robots, tasks) as e:
+        no_one_giving_way(e)
+        tiago = e.robots["tiago"]
+        tiago.machine.yield_to("ridgeback", 8)
+        assert tiago.machine.state == RobotState.YIELD and "tiago" not in e.traffic.giving
+        e.traffic.apply(e.physics.pose_array(), e.sim_time_s, lambda _name: None)
+        assert tiago.machine.state == RobotState.NAVIGATE_TO_GOAL
