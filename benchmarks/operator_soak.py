@@ -44,11 +44,9 @@ from typing import Any
 import numpy as np
 import yaml
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
-from soak import ScenarioMaker, reason_class
-
+from benchmarks.soak import ScenarioMaker, reason_class
 from fsm.config.errors import TaskRejected
 from fsm.task import TaskStatus
 from sim.contract import commands as cmds
