@@ -14,11 +14,12 @@ def who(name: str, priority: int | None) -> str:
 
 def waiting_reason(name: str, giving: GivingWay | None, chain: Sequence[str],
                    priorities: Mapping[str, int | None], queues: Mapping[str, GivingWay],
-                   ahead: Mapping[str, str]) -> str | None:
+                   ahead: Mapping[str, str], held: Mapping[str, str] | None = None) -> str | None:
     """The reason for `name` (None: it does not wait): the station it queues for, the robot it gives
     way to, or its wait-for `chain` ("waiting for tiago_2 (p8), which waits for station lab ...").
     `queues`: the robots queueing for a station (their give-ways); `ahead`: the robot each of them
-    waits for there now."""
+    waits for there now; `held`: robots the operator holds, and how ("paused", "stopped by the
+    emergency stop"): a chain that ends at one says so, for only the operator can end that wait."""
     if giving is not None and giving.station is not None:
         return _station_wait(name, giving.station, giving.for_robot, queues, ahead)
     if giving is not None:
@@ -31,6 +32,8 @@ def waiting_reason(name: str, giving: GivingWay | None, chain: Sequence[str],
     last = queues.get(chain[-1])
     if last is not None and last.station is not None:
         text += f", which waits for station {last.station}"
+    elif held and chain[-1] in held:
+        text += f", which is {held[chain[-1]]}"
     return text
 
 

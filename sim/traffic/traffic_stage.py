@@ -61,6 +61,9 @@ from sim.traffic.way_out import KEEPOUT_QUANTUM_M, corridor_keepout, in_corridor
 
 log = logging.getLogger(__name__)
 
+# how the console names a robot the operator holds, at the end of a wait-for chain
+_HELD_BY = {RobotState.PAUSED: "paused by the operator", RobotState.EMERGENCY_STOP: "stopped by the emergency stop"}
+
 Ranks = dict[str, tuple[float, ...]]  # precedence by robot: the smallest claims first
 
 
@@ -766,8 +769,10 @@ class TrafficStage:
     def reason(self, name: str) -> str | None:
         """Why the robot waits, in words (None: it does not)."""
         queues = {n: gw for n, gw in self.giving.items() if gw.station is not None}
+        held = {n: _HELD_BY[r.machine.state] for n, r in self.robots.items() if r.machine.state in _HELD_BY}
         return waiting_reason(name, self.giving.get(name), self.waiting_chain(name) if name in self.waits_for else [],
-                              {n: r.machine.priority for n, r in self.robots.items()}, queues, self.queue_waits)
+                              {n: r.machine.priority for n, r in self.robots.items()}, queues, self.queue_waits,
+                              held)
 
     # ---- releases --------------------------------------------------------------------------------
     def _release(self, now_s: float, rows: Rows, on_decided: Callable[[str], None]) -> None:

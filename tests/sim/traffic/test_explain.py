@@ -38,3 +38,11 @@ def test_giving_way_names_the_robot_and_its_priority():
     making_way = GivingWay("tiago_2", GiveWayAction.MAKE_WAY, 0.0, (), (0.0,), (0.0, 0.0))
     assert waiting_reason("idle", yielding, [], PRIORITIES, {}, {}) == "yielding to tiago_2 (p8)"
     assert waiting_reason("idle", making_way, [], PRIORITIES, {}, {}) == "making way for tiago_2 (p8)"
+
+
+def test_a_chain_that_ends_at_a_robot_the_operator_holds_says_so():
+    held = {"tiago_5": "paused by the operator"}
+    assert waiting_reason("tiago_1", None, ["tiago_1", "tiago_2", "tiago_5"], PRIORITIES, {}, {}, held) == \
+        "waiting for tiago_2 (p8), which waits for tiago_5 (p4), which is paused by the operator"
+    assert waiting_reason("tiago_1", None, ["tiago_1", "tiago_2"], PRIORITIES, {}, {}, held) == \
+        "waiting for tiago_2 (p8)"  # held further down nobody's chain: not named

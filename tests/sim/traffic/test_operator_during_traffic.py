@@ -58,3 +58,14 @@ def test_a_yield_the_rules_have_no_record_of_ends_at_the_next_tick(tmp_path):
         assert tiago.machine.state == RobotState.YIELD and "tiago" not in e.traffic.giving
         e.traffic.apply(e.physics.pose_array(), e.sim_time_s, lambda _name: None)
         assert tiago.machine.state == RobotState.NAVIGATE_TO_GOAL
+
+
+@pytest.mark.parametrize(("hold", "words"), [("pause", "paused by the operator"),
+                                             ("emergency_stop", "stopped by the emergency stop")])
+def test_a_robot_waiting_for_one_the_operator_holds_says_so(tmp_path, hold, words):
+    robots = [robot("ridgeback", "ridgeback", 5.25, -8.81, -0.03), robot("tiago", "tiago_base", 5.74, -10.10, 0.1)]
+    with after_one_step(tmp_path, "held", robots, [task("ridgeback", "ward_e1", 8), task("tiago", "ward_e1", 2)]) as e:
+        no_one_giving_way(e)
+        getattr(e.robots["ridgeback"].machine, hold)()
+        e.traffic.waits_for = {"tiago": "ridgeback"}
+        assert e.traffic.reason("tiago") == f"waiting for ridgeback (p8), which is {words}"
