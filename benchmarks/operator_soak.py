@@ -14,8 +14,9 @@ out-of-service ends within `HOLD_S`.
 
 The JSON (stdout; progress lines on stderr):
 
-* ``actions``: per kind, how many were applied and how many the task manager refused (a refusal
-  is the operator's mistake told in one line, e.g. cancelling a task that has just completed);
+* ``actions``: per kind, how many were applied and how many the task manager refused, and why (a
+  refusal is the operator's mistake told in one line, e.g. cancelling a task that has just
+  completed);
 * ``command_errors``: commands that raised anything but `TaskRejected` (a bug), with the error;
 * ``crashes``: runs whose engine raised (a bug), with the error;
 * ``tasks``: accepted tasks by final status, ``open`` (not final when the run ended: lost, unless
@@ -55,7 +56,7 @@ from sim.world.scenario import load_scenario
 
 ACTIONS = (4, 10)  # operator actions per scenario, LO-HI
 ACTION_WINDOW_S = (3.0, 120.0)  # when they come [s]
-HOLD_S = (3.0, 30.0)  # how long a pause, an emergency stop or an out-of-service lasts [s]
+HOLD_S = (3.0, 120.0)  # how long a pause, an emergency stop or an out-of-service lasts [s]
 STEP_S = 0.5  # the run is stepped this much between looks at the clock [s]
 KINDS = ("reprioritise", "cancel", "pause", "out_of_service", "emergency_stop", "assign", "reassign")
 RELEASE_REASON = "operator soak: released"
@@ -183,6 +184,7 @@ def run_scenario(maker: ScenarioMaker, seed: int, index: int, out: Path | None) 
 def _tally(engine: Engine, operator: Operator, wall_s: float) -> dict[str, Any]:
     applied: Counter[str] = Counter()
     refused: Counter[str] = Counter()
+    refusals: Counter[str] = Counter()
     errors = []
     for kind, future, command in operator.futures:
         if not future.done():
@@ -192,6 +194,7 @@ def _tally(engine: Engine, operator: Operator, wall_s: float) -> dict[str, Any]:
             applied[kind] += 1
         elif isinstance(exc, TaskRejected):
             refused[kind] += 1
+            refusals[f"{kind}: {reason_class(exc.problem)}"] += 1
         else:
             errors.append(f"{command!r}: {type(exc).__name__}: {exc}")
     tasks = engine.all_tasks()
@@ -203,7 +206,8 @@ def _tally(engine: Engine, operator: Operator, wall_s: float) -> dict[str, Any]:
     m = engine.metrics
     return {"sim_time_s": round(engine.sim_time_s, 2), "wall_s": round(wall_s, 2),
             "out_of_time": bool(engine.timed_out and not engine.finished),
-            "applied": dict(applied), "refused": dict(refused), "command_errors": errors,
+            "applied": dict(applied), "refused": dict(refused), "refused_by_reason": dict(refusals),
+            "command_errors": errors,
             "tasks": dict(status), "open": sum(1 for t in tasks if not t.status.is_final),
             "failed_by_reason": dict(failed), "cancelled_unasked": unasked,
             "robot_robot": m.robot_robot_collisions, "robot_wall": m.robot_wall_collisions,
@@ -220,7 +224,8 @@ def aggregate(runs: list[dict[str, Any]], *, map_name: str, seed: int) -> dict[s
     stands = sorted(r["longest_stand_s"] for r in runs)
     return {
         "map": map_name, "seed": seed, "scenarios": len(runs),
-        "actions": {"applied": total("applied"), "refused": total("refused")},
+        "actions": {"applied": total("applied"), "refused": total("refused"),
+                    "refused_by_reason": total("refused_by_reason")},
         "command_errors": [e for r in runs for e in r["command_errors"]],
         "crashes": [f"{r['scenario']}: {r['crash']}" for r in runs if r["crash"]],
         "tasks": {**total("tasks"), "open": sum(r["open"] for r in runs),
