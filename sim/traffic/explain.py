@@ -19,13 +19,15 @@ def waiting_reason(name: str, giving: GivingWay | None, chain: Sequence[str],
     way to, or its wait-for `chain` ("waiting for tiago_2 (p8), which waits for station lab ...").
     `queues`: the robots queueing for a station (their give-ways); `ahead`: the robot each of them
     waits for there now; `held`: robots the operator holds, and how ("paused", "stopped by the
-    emergency stop"): a chain that ends at one says so, for only the operator can end that wait."""
+    emergency stop"): a chain that ends at one, or a give-way for one, says so, for only the operator
+    can end that wait."""
     if giving is not None and giving.station is not None:
         return _station_wait(name, giving.station, giving.for_robot, queues, ahead)
     if giving is not None:
         verb = {GiveWayAction.YIELD: "yielding to", GiveWayAction.MAKE_WAY: "making way for"}.get(giving.action,
                                                                                                   "giving way to")
-        return f"{verb} {who(giving.for_robot, priorities.get(giving.for_robot))}"
+        text = f"{verb} {who(giving.for_robot, priorities.get(giving.for_robot))}"
+        return text + (f", which is {held[giving.for_robot]}" if held and giving.for_robot in held else "")
     if len(chain) < 2:
         return None
     text = "waiting for " + ", which waits for ".join(who(n, priorities.get(n)) for n in chain[1:])

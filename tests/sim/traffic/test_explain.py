@@ -46,3 +46,6 @@ def test_a_chain_that_ends_at_a_robot_the_operator_holds_says_so():
         "waiting for tiago_2 (p8), which waits for tiago_5 (p4), which is paused by the operator"
     assert waiting_reason("tiago_1", None, ["tiago_1", "tiago_2"], PRIORITIES, {}, {}, held) == \
         "waiting for tiago_2 (p8)"  # held further down nobody's chain: not named
+    yielding = GivingWay("tiago_5", GiveWayAction.YIELD, 0.0, (), (0.0,), (0.0, 0.0))
+    assert waiting_reason("tiago_1", yielding, [], PRIORITIES, {}, {}, held) == \
+        "yielding to tiago_5 (p4), which is paused by the operator"
