@@ -8,7 +8,7 @@ from collections.abc import Callable
 from typing import Any
 
 import pyqtgraph as pg
-from PySide6.QtCore import QPointF, QRectF
+from PySide6.QtCore import QPointF, QRectF, Qt
 from PySide6.QtGui import QBrush, QColor, QFont, QFontMetricsF, QPainter, QPen, QPolygonF
 
 from console.label_layout import place_labels
@@ -19,6 +19,8 @@ from sim.contract.snapshot import RobotSnapshot
 
 MIN_ROBOT_PX = 12.0
 """A robot is drawn at least this wide on screen, whatever the zoom, so its state colour shows."""
+WAIT_ARROW_COLOR = QColor("#e65100")
+"""The dashed arrow from a robot that waits to the robot it waits for (the robot tab's "Why" line)."""
 NAME_LAYOUT_INTERVAL_S = 0.2
 """How often robot names are placed again (between placements each moves with its robot) [s]."""
 
@@ -47,6 +49,7 @@ class FleetItem(pg.GraphicsObject):  # type: ignore[misc]  # pyqtgraph is untype
         self._font.setBold(True)
         self.show_names = True
         self.placed_names: list[str] = []  # robot names drawn in the last frame (tests)
+        self.wait_arrows: list[tuple[str, str]] = []  # (robot, the robot it waits for) drawn in the last frame
         self.plot_area_px: Callable[[], QRectF] | None = None  # the data area in viewport pixels (names stay inside)
         self._name_spots: dict[str, QRectF | None] = {}  # robot -> its label relative to it [px]
         self._placed_at = -1.0
@@ -73,6 +76,7 @@ class FleetItem(pg.GraphicsObject):  # type: ignore[misc]  # pyqtgraph is untype
         nose_pen.setCosmetic(True)
         t = painter.transform()
         px_per_m = math.hypot(t.m11(), t.m12()) or 1.0
+        self._draw_waits(painter, px_per_m)
         for r in self._robots:
             fp = footprint_of(r.footprint)
             painter.save()
@@ -98,6 +102,35 @@ class FleetItem(pg.GraphicsObject):  # type: ignore[misc]  # pyqtgraph is untype
             painter.restore()
         if self.show_names and self._robots:
             self._draw_names(painter, widget)
+
+    def _draw_waits(self, painter: QPainter, px_per_m: float) -> None:
+        """The wait-for chains: a dashed arrow from each robot that waits to the robot it waits for
+        (under the footprints, from centre to the other's outline), where the map's give-way line
+        (a robot in YIELD or PASS to the robot it gives way to) does not join them already."""
+        by_name = {r.name: r for r in self._robots}
+        arrows = [(r, by_name[r.waiting_for]) for r in self._robots
+                  if r.waiting_for is not None and r.waiting_for in by_name and r.waiting_for != r.name
+                  and r.waiting_for != r.giving_way_to]
+        self.wait_arrows = [(a.name, b.name) for a, b in arrows]
+        if not arrows:
+            return
+        pen = QPen(WAIT_ARROW_COLOR, 2.0, Qt.PenStyle.DashLine)
+        pen.setCosmetic(True)
+        painter.setPen(pen)
+        painter.setBrush(QBrush(WAIT_ARROW_COLOR))
+        head_m = 8.0 / px_per_m  # the arrowhead is 8 px long at any zoom
+        for a, b in arrows:
+            dx, dy = b.x_m - a.x_m, b.y_m - a.y_m
+            d = math.hypot(dx, dy)
+            end_m = d - footprint_of(b.footprint).inscribed_radius_m * footprint_scale(b.footprint, px_per_m)
+            if end_m <= head_m:
+                continue  # touching: the footprints show it
+            ux, uy = dx / d, dy / d
+            tip = QPointF(a.x_m + ux * end_m, a.y_m + uy * end_m)
+            painter.drawLine(QPointF(a.x_m, a.y_m), tip)
+            bx, by = tip.x() - ux * head_m, tip.y() - uy * head_m
+            painter.drawPolygon(QPolygonF([tip, QPointF(bx - uy * head_m * 0.5, by + ux * head_m * 0.5),
+                                           QPointF(bx + uy * head_m * 0.5, by - ux * head_m * 0.5)]))
 
     def _draw_names(self, painter: QPainter, widget: Any) -> None:
         """Robot names: the followed robot's first, then in fleet order; one that would cover

@@ -58,6 +58,26 @@ def _format_duration(seconds: float) -> str:
     return f"{m} min {s:02d} s"
 
 
+def _custody_words(robot: RobotSnapshot) -> bool:
+    """Whether the robot's waiting reason is its secure task's (shown in the custody line)."""
+    return bool(robot.waiting_reason) and (robot.awaiting_recipient or "drawer locked" in (robot.waiting_reason or ""))
+
+
+def why_line(robot: RobotSnapshot) -> str:
+    """The traffic layer's reason the robot waits, for the tab's "Why" line: "" where it has none,
+    where it is the custody line's, or where it says only what the giving-way line says already
+    ("yielding to tiago_2 (p8)" beside "Yielding to tiago_2 (priority 8)")."""
+    reason = robot.waiting_reason
+    if not reason or _custody_words(robot):
+        return ""
+    if robot.state in (RobotState.YIELD, RobotState.PASS) and robot.giving_way_to is not None:
+        other = robot.giving_way_to if robot.giving_way_priority is None else \
+            f"{robot.giving_way_to} (p{robot.giving_way_priority})"
+        if reason in (f"yielding to {other}", f"waiting for {other}"):
+            return ""
+    return f"Why: {reason}"
+
+
 class RobotTab(QWidget):
     """Everything about one robot."""
 
@@ -97,6 +117,9 @@ class RobotTab(QWidget):
         self.service_button.setCheckable(True)
         self.service_button.setToolTip(f"{name} takes no new task; its queued tasks are offered to the other robots")
         self._out_of_service = False
+        self.waiting_label = self._named(QLabel(self), "robotWaitingLabel")
+        self.waiting_label.setWordWrap(True)
+        self.waiting_label.setStyleSheet("color: #e65100;")
         self.custody_label = self._named(QLabel(self), "robotCustodyLabel")
         self.custody_label.setWordWrap(True)
         self.custody_label.setStyleSheet("color: #6a1b9a; font-weight: bold;")
@@ -111,7 +134,8 @@ class RobotTab(QWidget):
         grid.addWidget(self.state_time_label, 1, 0)
         grid.addWidget(self.motion_label, 1, 1)
         grid.addWidget(self.giving_way_label, 2, 0, 1, 2)
-        grid.addWidget(self.custody_label, 3, 0, 1, 2)
+        grid.addWidget(self.waiting_label, 3, 0, 1, 2)
+        grid.addWidget(self.custody_label, 4, 0, 1, 2)
         grid.setColumnStretch(1, 1)
         ongoing_box = QGroupBox("Ongoing task", self)
         ongoing_layout = QVBoxLayout(ongoing_box)
@@ -251,14 +275,16 @@ class RobotTab(QWidget):
             self.giving_way_label.setText(f"{verb} <b>{robot.giving_way_to}</b>{prio}")
         else:
             self.giving_way_label.setText("")
+        why = why_line(robot)
+        if self.waiting_label.text() != why:
+            self.waiting_label.setText(why)
         self._show_custody(robot)
         self._show_ongoing()
         self._refresh_queue()
 
     def _show_custody(self, robot: RobotSnapshot) -> None:
         """A secure task: awaiting its recipient (the PIN button is live), or going back locked."""
-        text = robot.waiting_reason if robot.waiting_reason and (
-            robot.awaiting_recipient or "drawer locked" in robot.waiting_reason) else ""
+        text = (robot.waiting_reason or "") if _custody_words(robot) else ""
         if self.custody_label.text() != text:
             self.custody_label.setText(text)
         self.pin_button.setEnabled(robot.awaiting_recipient)

@@ -38,6 +38,7 @@ class RobotSnapshot:
     lidar_ranges_m: tuple[float, ...] | None = None  # only when asked for
     lidar_angles_rad: tuple[float, ...] | None = None  # robot frame, same length as ranges
     waiting_reason: str | None = None  # why it waits, e.g. "waiting for tiago_2 (p8), which waits for ..."
+    waiting_for: str | None = None  # the robot it waits for now, the first link of that chain (the map's arrow)
     awaiting_recipient: bool = False  # at the station of a secure task, waiting for the PIN (fsm.custody)
     task_eta_s: float | None = None  # when its ongoing task will be done, absolute sim time [s] (inf: cannot)
     queue_etas_s: tuple[float, ...] = ()  # the same for each of `queue_ids` (nan: not estimated yet)

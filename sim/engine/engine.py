@@ -205,7 +205,7 @@ class Engine:
         robots = robot_snapshots(list(self.robots.values()), self.physics.pose_array(), self.fleet.manager,
                                  self.sensing, self.metrics,
                                  self.traffic.reason if self.traffic.enabled else lambda _name: None,
-                                 self.etas.etas_s)
+                                 self.etas.etas_s, self.traffic.waits_on if self.traffic.enabled else None)
         return build_snapshot(sim_time_s=self.sim_time_s, step_index=self.step_index, robots=robots,
                               emergency_stop=self.emergency_stop, metrics=self.metrics, finished=self.finished,
                               out_of_service=self.fleet.manager.out_of_service_robots,

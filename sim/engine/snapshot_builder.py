@@ -20,7 +20,10 @@ from sim.physics.lidar import angles as lidar_angles
 def robot_snapshots(robots: Sequence[SimRobot], poses: np.ndarray, manager: TaskManager,
                     sensing: ObstacleSensing, metrics: RunMetrics,
                     reason: Callable[[str], str | None],
-                    etas_s: Mapping[int, float] | None = None) -> tuple[RobotSnapshot, ...]:
+                    etas_s: Mapping[int, float] | None = None,
+                    waits_on: Callable[[str], str | None] | None = None) -> tuple[RobotSnapshot, ...]:
+    """Every robot as the snapshot shows it; `reason` and `waits_on` (the traffic layer's: why it
+    waits, and for which robot) by name."""
     etas = etas_s or {}
     lidar_names = sensing.shown
     out = []
@@ -47,6 +50,7 @@ def robot_snapshots(robots: Sequence[SimRobot], poses: np.ndarray, manager: Task
             path_length_m=metrics.path_length_m[r.name], queue_ids=queue_ids,
             lidar_ranges_m=ranges, lidar_angles_rad=angles, waiting_reason=machine.custody_status or reason(r.name),
             awaiting_recipient=machine.awaiting_recipient,
+            waiting_for=None if waits_on is None or machine.custody_status else waits_on(r.name),
             task_eta_s=etas.get(task.id) if task else None,
             queue_etas_s=tuple(etas.get(i, math.nan) for i in queue_ids)))
     return tuple(out)

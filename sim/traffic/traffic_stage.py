@@ -898,6 +898,14 @@ class TrafficStage:
         if gw is not None and gw.action is not GiveWayAction.MAKE_WAY:
             del self.giving[name]
 
+    def waits_on(self, name: str) -> str | None:
+        """The robot `name` waits for now, the first link of its `reason` (None: it does not wait):
+        the one it gives way to, the one ahead of it at its station, or its wait-for edge."""
+        gw = self.giving.get(name)
+        if gw is not None:
+            return self.queue_waits.get(name, gw.for_robot) if gw.station is not None else gw.for_robot
+        return self.waits_for.get(name)
+
     def making_way_for(self, name: str) -> str | None:
         gw = self.giving.get(name)
         return gw.for_robot if gw is not None and gw.action is GiveWayAction.MAKE_WAY else None

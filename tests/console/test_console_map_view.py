@@ -95,6 +95,21 @@ def test_paths_and_give_way_lines(panel):
     assert view.give_way_segments() == 1
 
 
+def test_a_robot_that_waits_for_another_has_an_arrow_to_it_unless_a_give_way_line_joins_them(panel):
+    view = panel.view
+    view.set_snapshot(snapshot([
+        robot_snapshot("tiago_1", x_m=10.0, y_m=10.0, state="YIELD", giving_way_to="ridgeback", giving_way_priority=9,
+                       waiting_for="ridgeback"),
+        robot_snapshot("tiago_2", x_m=6.0, y_m=10.0, state="NAVIGATE_TO_GOAL", waiting_for="tiago_1",
+                       waiting_reason="waiting for tiago_1 (p2), which waits for ridgeback (p9)"),
+        robot_snapshot("ridgeback", x_m=13.0, y_m=10.0, footprint=("rect", 0.96, 0.79), state="NAVIGATE_TO_GOAL"),
+    ]))
+    view.render_latest()
+    view.grab()  # paints
+    assert view.fleet_item().wait_arrows == [("tiago_2", "tiago_1")]
+    assert view.give_way_segments() == 1  # tiago_1 -> ridgeback
+
+
 def test_the_timer_paints_at_a_bounded_rate(qtbot, panel):
     view = panel.view
     view.set_snapshot(_fleet_snapshot())

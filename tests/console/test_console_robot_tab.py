@@ -140,3 +140,21 @@ def test_the_wait_time_left_counts_down_while_the_robot_waits(tab, model):
     assert "waiting: 18 s of 30 s left" in tab.ongoing_label.text()
     tab.update_robot(robot_snapshot(state="EXECUTING_GOAL", task_id=1, goal_id="S2"), 41.0)
     assert "waiting: 0 s of 30 s left" in tab.ongoing_label.text()
+
+
+def test_the_why_line_shows_the_wait_for_chain_and_not_what_the_giving_way_line_says(tab):
+    chain = "waiting for tiago_2 (p8), which waits for station lab"
+    tab.update_robot(robot_snapshot(state="NAVIGATE_TO_GOAL", task_id=1, waiting_reason=chain,
+                                    waiting_for="tiago_2"), 1.0)
+    assert tab.waiting_label.text() == f"Why: {chain}"
+    tab.update_robot(robot_snapshot(state="YIELD", task_id=1, giving_way_to="tiago_2", giving_way_priority=8,
+                                    waiting_reason="yielding to tiago_2 (p8)", waiting_for="tiago_2"), 1.5)
+    assert tab.waiting_label.text() == ""  # the giving-way line says it: "Yielding to tiago_2 (priority 8)"
+    held = "yielding to tiago_2 (p8), which is paused by the operator"
+    tab.update_robot(robot_snapshot(state="YIELD", task_id=1, giving_way_to="tiago_2", giving_way_priority=8,
+                                    waiting_reason=held, waiting_for="tiago_2"), 2.0)
+    assert tab.waiting_label.text() == f"Why: {held}"
+    tab.update_robot(robot_snapshot(state="EXECUTING_GOAL", task_id=1, awaiting_recipient=True,
+                                    waiting_reason="awaiting recipient (task 1, 60 s left)"), 2.5)
+    assert tab.waiting_label.text() == ""  # the custody line's
+    assert tab.custody_label.text() == "awaiting recipient (task 1, 60 s left)"

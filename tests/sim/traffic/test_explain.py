@@ -2,8 +2,11 @@
 
 from __future__ import annotations
 
+from sim.contract.snapshot import Snapshot
 from sim.traffic.explain import waiting_reason
 from sim.traffic.giving_way import GiveWayAction, GivingWay
+from tests.sim.scenario_factory import robot, task
+from tests.sim.traffic.stage_setup import after_one_step, no_one_giving_way
 
 PRIORITIES = {"tiago_1": 4, "tiago_2": 8, "tiago_5": 4, "tiago_8": 4, "idle": None}
 
@@ -49,3 +52,16 @@ def test_a_chain_that_ends_at_a_robot_the_operator_holds_says_so():
     yielding = GivingWay("tiago_5", GiveWayAction.YIELD, 0.0, (), (0.0,), (0.0, 0.0))
     assert waiting_reason("tiago_1", yielding, [], PRIORITIES, {}, {}, held) == \
         "yielding to tiago_5 (p4), which is paused by the operator"
+
+
+def test_the_snapshot_names_the_robot_each_one_waits_for(tmp_path):
+    robots = [robot("ridgeback", "ridgeback", 5.25, -8.81, -0.03), robot("tiago", "tiago_base", 5.74, -10.10, 0.1)]
+    with after_one_step(tmp_path, "waits", robots, [task("ridgeback", "ward_e1", 8), task("tiago", "ward_e1", 2)]) as e:
+        no_one_giving_way(e)
+        e.traffic.waits_for = {"tiago": "ridgeback"}
+        snap: Snapshot = e.snapshot()
+        assert snap.robot("tiago").waiting_for == "ridgeback"
+        assert snap.robot("tiago").waiting_reason == "waiting for ridgeback (p8)"
+        assert snap.robot("ridgeback").waiting_for is None
+        e.traffic.giving["ridgeback"] = GivingWay("tiago", GiveWayAction.YIELD, 0.0, (), (0.0,), (5.25, -8.81))
+        assert e.snapshot().robot("ridgeback").waiting_for == "tiago"  # giving way comes first
