@@ -227,7 +227,7 @@ class TaskManager:
     def assign(self, robot: str | None, station: str, priority: int, task_type: str,
                wait_time: float | None = None, *, travel_s: TravelTime | None = None,
                schedule: Schedule | None = None, deadline_s: float | None = None,
-               secure: bool | None = None, pin: str | None = None) -> Task:
+               secure: bool | None = None, pin: str | None = None, note: str | None = None) -> Task:
         """Create a pending task for `robot` to go to `station` (paper Sect. 3); returns a copy.
 
         `robot=None` is "any robot": the in-service robot that would finish it soonest
@@ -238,7 +238,9 @@ class TaskManager:
 
 
         `secure` (None: as its task type says) hands the item over only for the recipient `pin`
-        (4-8 digits, set by the sender; only its salted hash is kept): see `fsm.custody`."""
+        (4-8 digits, set by the sender; only its salted hash is kept): see `fsm.custody`.
+        `note`: why the task goes where it goes, put before the dispatch's reason in the
+        "assigned" event's detail."""
         with self._lock:
             station = check_station(self._config, station)
             priority = check_priority(priority)
@@ -254,6 +256,7 @@ class TaskManager:
                 robot, detail = choice.robot, choice.explanation()
                 logger.info("task for %s: %s", station, detail)
             robot = check_in_service(self._out_of_service, check_robot(self._config, robot))
+            detail = "; ".join(d for d in (note, detail) if d) or None
             check_reachable(self._reach_check, robot, station)
             change = (self._command_change() if schedule is None  # a schedule's run: allowed when it was added
                       else TaskChange(self._clock(), f"schedule {schedule.id}"))

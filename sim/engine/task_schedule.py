@@ -59,8 +59,9 @@ class TaskSchedule:
 
     def release_due(self, now_s: float, manager: TaskManager,
                     travel_s: TravelTime | None = None) -> list[tuple[ScheduledTask, str]]:
-        """Assign every task whose release time has come (`robot: any` through `travel_s`); returns
-        the ones refused (no robot can take it, or the robot does not fit to its station) and why.
+        """Assign every task whose release time has come (`robot: any` through `travel_s`, and so a
+        task for a robot out of service); returns the ones refused (no robot can take it, or the
+        robot does not fit to its station) and why.
         A refused task is not an invalid scenario: the run goes on. Then every schedule run due at
         `now_s` is made (a run that cannot be assigned is skipped and audited by the manager). A task's `deadline`
         counts from its release."""
@@ -68,10 +69,16 @@ class TaskSchedule:
         while self._due and self._due[0][0] <= now_s + 1e-9:
             _, _, t = self._due.pop(0)
             deadline = None if t.deadline_s is None else manager.now_s + t.deadline_s
+            robot, note = t.robot, None
+            if robot is not None and robot in manager.out_of_service_robots and travel_s is not None:
+                # the timetable's robot is out of service: the task goes to the robot that would
+                # finish it soonest, as that robot's queued tasks did (refused, a ward's order was
+                # lost: operator soak 2 #1)
+                robot, note = None, f"{t.robot} out of service"
             try:  # the scenario's timetable, not the console's user, makes these (a priority 9 is allowed)
                 with manager.acting_as(SCENARIO_ACTOR, Role.SUPERVISOR):
-                    manager.assign(t.robot, t.goal, t.priority, t.task_type, t.wait_time_s, travel_s=travel_s,
-                                   deadline_s=deadline, secure=t.secure, pin=t.pin)
+                    manager.assign(robot, t.goal, t.priority, t.task_type, t.wait_time_s, travel_s=travel_s,
+                                   deadline_s=deadline, secure=t.secure, pin=t.pin, note=note)
             except TaskRejected as exc:
                 log.warning("scheduled task to %s (line %s) rejected: %s", t.goal, t.line, exc.problem)
                 refused.append((t, exc.problem))

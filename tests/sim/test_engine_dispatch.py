@@ -46,3 +46,19 @@ def test_out_of_service_command_moves_the_queue_and_is_logged(tmp_path):
     e.step(0.0)
     assert ack.result() == e.fleet.manager.operator
     assert e.fleet.manager.audit_rows()[-1].action == "acknowledged"
+
+
+def test_a_timetabled_task_for_a_robot_out_of_service_goes_to_the_fleet_and_the_event_says_why(tmp_path):
+    # operator soak 2 #1: a scenario's task for a robot the operator had taken out of service was
+    # refused, and that ward's order was lost
+    e = two_robots(tmp_path, [task("east", "north_east_end", 5, at=2.0)])
+    out = e.submit(cmds.SetOutOfService("east", True))
+    e.step(0.05)
+    out.result()
+    assert "east" in e.fleet.manager.out_of_service_robots
+    e.step(2.5)
+    (made,) = e.fleet.manager.tasks()
+    assert made.robot_name == "west"
+    assigned = [ev for ev in e.events_log if ev.get("kind") == "assigned"]
+    assert assigned[-1]["detail"].startswith("east out of service; any robot: west")
+    assert not [ev for ev in e.events_log if ev.get("event") == "task_rejected"]
