@@ -38,7 +38,7 @@ from sim.traffic.claims import (
     ClaimResult,
     resolve_claims,
 )
-from sim.traffic.deadlock_watch import DeadlockKind, DeadlockWatch, RobotView
+from sim.traffic.deadlock_watch import PAIR_DEADLOCK_RETRY_S, DeadlockKind, DeadlockWatch, RobotView
 from sim.traffic.explain import waiting_reason
 from sim.traffic.following import follows
 from sim.traffic.geometry import Rows, distance_to_polyline
@@ -67,6 +67,9 @@ _HELD_BY = {RobotState.PAUSED: "paused by the operator", RobotState.EMERGENCY_ST
 Ranks = dict[str, tuple[float, ...]]  # precedence by robot: the smallest claims first
 
 
+# A jammed pair with no room to step apart twice within this (the deadlock watch retries every
+# PAIR_DEADLOCK_RETRY_S): the more urgent robot backs out instead [s]
+NO_STEP_ROOM_AGAIN_S = 2.0 * PAIR_DEADLOCK_RETRY_S
 WAIT_FREE_M = 0.35  # a robot that may drive less than this along its path is waiting [m]
 GIVE_WAY_TIMEOUT_S = 60.0  # a robot gives way at most this long, then tries again
 GIVE_WAY_STUCK_S = 2.0  # a robot whose way out is blocked this long looks for another
@@ -130,6 +133,8 @@ class TrafficStage:
         self._deadlocks = DeadlockWatch()
         # robot stepping apart -> the one it steps away from, and the step (the route it drives)
         self._stepping: dict[str, tuple[str, np.ndarray]] = {}
+        # jammed pairs that had no room to step apart, and when (the next time, the other backs out)
+        self._no_step_room: dict[tuple[str, ...], float] = {}
         # spots a robot failed at lately: (spot, until when, whether it stood there pulled over)
         self._failed_refuges: dict[str, list[tuple[tuple[float, float], float, bool]]] = {}
         self._now_s = 0.0
@@ -699,6 +704,16 @@ class TrafficStage:
         step = step_apart_route(self._grid, rl, rows[rl.index], rw, rows[rw.index], others)
         if step is None:
             self._emit(DeadlockEvent(now_s, tuple(pair), loser, "has no room to step apart"))
+            key = tuple(sorted(pair))
+            if now_s - self._no_step_room.get(key, -math.inf) <= NO_STEP_ROOM_AGAIN_S:
+                # no room the time before either: the more urgent one backs out, as for a pair
+                # whose less urgent robot has nowhere to go (AWS operator soak 3 #27: an idle
+                # Ridgeback making way for a p0 in a door's lobby, its way out through the door a
+                # p1 TIAGo stood in, waiting for it; 470 s, to the end of the run)
+                del self._no_step_room[key]
+                self._back_out_for_the_less_urgent(pair, now_s, rows, ranks, on_decided)
+            else:
+                self._no_step_room[key] = now_s
             return
         if loser not in self.giving:
             self._give_way(loser, winner, now_s, rows, ranks, (self._keepout(winner, loser, rows),), on_decided)
@@ -864,7 +879,12 @@ class TrafficStage:
         if other is None or (other.machine.state not in (RobotState.NAVIGATE_TO_GOAL, RobotState.PASS,
                                                          RobotState.YIELD, RobotState.PAUSED)
                              and gw.for_robot not in self.giving  # (an idle robot making way still moves,
-                             and other.nav.mode is NavMode.HOLD):  # and so does one going home)
+                             and other.nav.mode is NavMode.HOLD  # and so does one going home)
+                             # ... but one backed out for stands only while it is told where to go
+                             # next: released then, this one drove back into the door it had backed
+                             # out of, and the idle Ridgeback it backed out for could never leave
+                             # (AWS operator soak 3 #27)
+                             and not (gw.backs_out and other.machine.state == RobotState.WAIT_FOR_GOAL)):
             return True
         back = self.giving.get(gw.for_robot)
         if back is not None and back.for_robot == name:  # the other gives way to this one in turn

@@ -6,6 +6,8 @@ from importlib.resources import files
 
 import pytest
 
+from benchmarks import operator_soak
+from benchmarks.soak import ScenarioMaker
 from fsm.robot_states import RobotState
 from sim.contract import commands as cmds
 from sim.engine.engine import Engine
@@ -69,3 +71,17 @@ def test_a_robot_waiting_for_one_the_operator_holds_says_so(tmp_path, hold, word
         getattr(e.robots["ridgeback"].machine, hold)()
         e.traffic.waits_for = {"tiago": "ridgeback"}
         assert e.traffic.reason("tiago") == f"waiting for ridgeback (p8), which is {words}"
+
+
+@pytest.mark.slow
+def test_a_jam_in_a_door_lobby_that_has_no_room_to_step_apart_is_resolved_by_the_more_urgent_robot_backing_out():
+    # AWS operator soak 3 #27 (a pause and an out-of-service earlier in the run): an idle Ridgeback
+    # making way for a p0 TIAGo stood in the lobby inside a door, its way out through the door, in
+    # which a p1 TIAGo stood waiting for it. The pair had no room to step apart, every 10 s for
+    # 470 s; now the p1 backs out after the second try, and is not sent back into the door while
+    # the Ridgeback is told where to go next
+    maker = ScenarioMaker("aws_hospital", (2, 8), (1, 4))
+    run = operator_soak.run_scenario(maker, 3, 27, None)
+    assert run["open"] == 0 and not run["out_of_time"] and run["failed_by_reason"] == {}
+    assert run["longest_stand_s"] < 60.0
+    assert run["robot_robot"] == 0 and run["robot_wall"] == 0
