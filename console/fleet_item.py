@@ -111,7 +111,7 @@ class FleetItem(pg.GraphicsObject):  # type: ignore[misc]  # pyqtgraph is untype
         arrows = [(r, by_name[r.waiting_for]) for r in self._robots
                   if r.waiting_for is not None and r.waiting_for in by_name and r.waiting_for != r.name
                   and r.waiting_for != r.giving_way_to]
-        self.wait_arrows = [(a.name, b.name) for a, b in arrows]
+        self.wait_arrows = []
         if not arrows:
             return
         pen = QPen(WAIT_ARROW_COLOR, 2.0, Qt.PenStyle.DashLine)
@@ -125,6 +125,7 @@ class FleetItem(pg.GraphicsObject):  # type: ignore[misc]  # pyqtgraph is untype
             end_m = d - footprint_of(b.footprint).inscribed_radius_m * footprint_scale(b.footprint, px_per_m)
             if end_m <= head_m:
                 continue  # touching: the footprints show it
+            self.wait_arrows.append((a.name, b.name))
             ux, uy = dx / d, dy / d
             tip = QPointF(a.x_m + ux * end_m, a.y_m + uy * end_m)
             painter.drawLine(QPointF(a.x_m, a.y_m), tip)
