@@ -10,7 +10,10 @@ from typing import Any
 from fsm.robot_states import RobotState
 from sim.engine.engine import Engine
 from sim.world.scenario import load_scenario
-from tests.sim.scenario_factory import write_scenario
+from tests.sim.scenario_factory import robot, write_scenario
+
+# AWS soak 20261223 #59's pair at a double door: a Ridgeback (the first) and a TIAGo beside it
+DOOR_PAIR = [robot("ridgeback", "ridgeback", 5.25, -8.81, -0.03), robot("tiago", "tiago_base", 5.74, -10.10, 0.1)]
 
 
 @contextmanager

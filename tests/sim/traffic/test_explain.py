@@ -5,8 +5,8 @@ from __future__ import annotations
 from sim.contract.snapshot import Snapshot
 from sim.traffic.explain import waiting_reason
 from sim.traffic.giving_way import GiveWayAction, GivingWay
-from tests.sim.scenario_factory import robot, task
-from tests.sim.traffic.stage_setup import after_one_step, no_one_giving_way
+from tests.sim.scenario_factory import task
+from tests.sim.traffic.stage_setup import DOOR_PAIR, after_one_step, no_one_giving_way
 
 PRIORITIES = {"tiago_1": 4, "tiago_2": 8, "tiago_5": 4, "tiago_8": 4, "idle": None}
 
@@ -55,8 +55,8 @@ def test_a_chain_that_ends_at_a_robot_the_operator_holds_says_so():
 
 
 def test_the_snapshot_names_the_robot_each_one_waits_for(tmp_path):
-    robots = [robot("ridgeback", "ridgeback", 5.25, -8.81, -0.03), robot("tiago", "tiago_base", 5.74, -10.10, 0.1)]
-    with after_one_step(tmp_path, "waits", robots, [task("ridgeback", "ward_e1", 8), task("tiago", "ward_e1", 2)]) as e:
+    tasks = [task("ridgeback", "ward_e1", 8), task("tiago", "ward_e1", 2)]
+    with after_one_step(tmp_path, "waits", DOOR_PAIR, tasks) as e:
         no_one_giving_way(e)
         e.traffic.waits_for = {"tiago": "ridgeback"}
         snap: Snapshot = e.snapshot()

@@ -13,7 +13,7 @@ from sim.motion.navigation import NavMode, Velocity
 from sim.traffic.giving_way import GiveWayAction, GivingWay
 from sim.world.scenario import load_scenario
 from tests.sim.scenario_factory import CORRIDOR_STATIONS, CROSS_CORRIDOR_X, robot, task, write_scenario
-from tests.sim.traffic.stage_setup import after_one_step, no_one_giving_way
+from tests.sim.traffic.stage_setup import DOOR_PAIR, after_one_step, no_one_giving_way
 
 pytestmark = pytest.mark.slow
 
@@ -171,9 +171,8 @@ def test_a_yield_is_not_over_while_the_robot_yielded_to_still_waits_for_it(tmp_p
     stood, because the Ridgeback's path no longer came by where it had left its way, it went on,
     was told to yield again, and shuttled between two spots 0.3 m apart for 550 s while the
     Ridgeback waited for it. A yield is over only once the robot yielded to no longer waits for it."""
-    robots = [robot("ridgeback", "ridgeback", 5.25, -8.81, -0.03), robot("tiago", "tiago_base", 5.74, -10.10, 0.1)]
     tasks = [task("ridgeback", "ward_e1", 8)]
-    with after_one_step(tmp_path, "door_pair", robots, tasks) as e:
+    with after_one_step(tmp_path, "door_pair", DOOR_PAIR, tasks) as e:
         stage = e.traffic
         tiago = e.robots["tiago"]
         tiago.nav.hold()

@@ -12,8 +12,8 @@ from fsm.robot_states import RobotState
 from sim.contract import commands as cmds
 from sim.engine.engine import Engine
 from sim.world.scenario import load_scenario
-from tests.sim.scenario_factory import robot, task
-from tests.sim.traffic.stage_setup import after_one_step, no_one_giving_way
+from tests.sim.scenario_factory import task
+from tests.sim.traffic.stage_setup import DOOR_PAIR, after_one_step, no_one_giving_way
 
 
 def _until_someone_yields(e: Engine) -> str:
@@ -51,9 +51,8 @@ def test_a_robot_held_while_it_yields_is_released_once_it_runs_again(hold):
 
 
 def test_a_yield_the_rules_have_no_record_of_ends_at_the_next_tick(tmp_path):
-    robots = [robot("ridgeback", "ridgeback", 5.25, -8.81, -0.03), robot("tiago", "tiago_base", 5.74, -10.10, 0.1)]
     tasks = [task("ridgeback", "ward_e1", 8), task("tiago", "ward_e1", 2)]
-    with after_one_step(tmp_path, "orphan", robots, tasks) as e:
+    with after_one_step(tmp_path, "orphan", DOOR_PAIR, tasks) as e:
         no_one_giving_way(e)
         tiago = e.robots["tiago"]
         tiago.machine.yield_to("ridgeback", 8)
@@ -65,8 +64,8 @@ def test_a_yield_the_rules_have_no_record_of_ends_at_the_next_tick(tmp_path):
 @pytest.mark.parametrize(("hold", "words"), [("pause", "paused by the operator"),
                                              ("emergency_stop", "stopped by the emergency stop")])
 def test_a_robot_waiting_for_one_the_operator_holds_says_so(tmp_path, hold, words):
-    robots = [robot("ridgeback", "ridgeback", 5.25, -8.81, -0.03), robot("tiago", "tiago_base", 5.74, -10.10, 0.1)]
-    with after_one_step(tmp_path, "held", robots, [task("ridgeback", "ward_e1", 8), task("tiago", "ward_e1", 2)]) as e:
+    tasks = [task("ridgeback", "ward_e1", 8), task("tiago", "ward_e1", 2)]
+    with after_one_step(tmp_path, "held", DOOR_PAIR, tasks) as e:
         no_one_giving_way(e)
         getattr(e.robots["ridgeback"].machine, hold)()
         e.traffic.waits_for = {"tiago": "ridgeback"}
