@@ -97,6 +97,10 @@ class Operator:
         self.cancelled: set[int] = set()  # task ids the operator cancelled
         self.futures: list[tuple[str, Future[Any], cmds.Command]] = []
 
+    def _robot_of(self, action: Action) -> str:
+        """The robot `action` (and its undo) aims at."""
+        return self.robots[int(action.pick * len(self.robots))]
+
     def _submit(self, kind: str, command: cmds.Command, action: Action) -> Future[Any]:
         future = self.engine.submit(command)
         self.futures.append((kind, future, command))
@@ -107,7 +111,7 @@ class Operator:
         """Submit `action`'s commands, aimed at what the run holds now."""
         live = [t for t in self.engine.all_tasks() if not t.status.is_final]
         pending = [t for t in live if t.status is TaskStatus.PENDING]
-        robot = self.robots[int(action.pick * len(self.robots))]
+        robot = self._robot_of(action)
         if action.kind == "reprioritise" and live:
             task = live[int(action.pick * len(live))]
             new = action.value % 10
@@ -138,7 +142,7 @@ class Operator:
 
     def undo(self, action: Action) -> None:
         """End a pause, an out-of-service or an emergency stop (a release holds every robot: resume them)."""
-        robot = self.robots[int(action.pick * len(self.robots))]
+        robot = self._robot_of(action)
         if action.kind == "pause":
             self._submit("resume", cmds.ResumeRobot(robot), action)
         elif action.kind == "out_of_service":
@@ -201,9 +205,8 @@ def _tally(engine: Engine, operator: Operator, wall_s: float) -> dict[str, Any]:
     status = Counter(t.status.value for t in tasks)
     failed = Counter(reason_class(t.reason) for t in tasks if t.status is TaskStatus.FAILED)
     unasked = [t.id for t in tasks if t.status is TaskStatus.CANCELLED and t.id not in operator.cancelled]
-    stands = engine.metrics.task_longest_stand_s
-    longest = max(stands.values(), default=0.0)
     m = engine.metrics
+    longest = max(m.task_longest_stand_s.values(), default=0.0)
     return {"sim_time_s": round(engine.sim_time_s, 2), "wall_s": round(wall_s, 2),
             "out_of_time": bool(engine.timed_out and not engine.finished),
             "applied": dict(applied), "refused": dict(refused), "refused_by_reason": dict(refusals),

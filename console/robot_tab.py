@@ -44,6 +44,7 @@ from fsm.robot_states import RobotState
 from fsm.task import Task, TaskStatus
 from sim.contract.commands import CancelTask, PauseRobot, Reprioritise, ResumeRobot, SetOutOfService
 from sim.contract.snapshot import RobotSnapshot
+from sim.traffic.explain import who
 
 QUEUE_COLUMNS = ("#", "ID", "Station", "Type", "Priority", "Wait (s)", "Assigned", "ETA")
 _FINAL = tuple(s for s in TaskStatus if s.is_final)
@@ -71,8 +72,7 @@ def why_line(robot: RobotSnapshot) -> str:
     if not reason or _custody_words(robot):
         return ""
     if robot.state in (RobotState.YIELD, RobotState.PASS) and robot.giving_way_to is not None:
-        other = robot.giving_way_to if robot.giving_way_priority is None else \
-            f"{robot.giving_way_to} (p{robot.giving_way_priority})"
+        other = who(robot.giving_way_to, robot.giving_way_priority)
         if reason in (f"yielding to {other}", f"waiting for {other}"):
             return ""
     return f"Why: {reason}"

@@ -876,15 +876,7 @@ class TrafficStage:
         if now_s - gw.since_s >= GIVE_WAY_TIMEOUT_S:
             return True
         other = self.robots.get(gw.for_robot)
-        if other is None or (other.machine.state not in (RobotState.NAVIGATE_TO_GOAL, RobotState.PASS,
-                                                         RobotState.YIELD, RobotState.PAUSED)
-                             and gw.for_robot not in self.giving  # (an idle robot making way still moves,
-                             and other.nav.mode is NavMode.HOLD  # and so does one going home)
-                             # ... but one backed out for stands only while it is told where to go
-                             # next: released then, this one drove back into the door it had backed
-                             # out of, and the idle Ridgeback it backed out for could never leave
-                             # (AWS operator soak 3 #27)
-                             and not (gw.backs_out and other.machine.state == RobotState.WAIT_FOR_GOAL)):
+        if other is None or self._done_with_its_way(gw, other):
             return True
         back = self.giving.get(gw.for_robot)
         if back is not None and back.for_robot == name:  # the other gives way to this one in turn
@@ -910,6 +902,17 @@ class TrafficStage:
             return may_go_on_beside(p[0], p[1], ko)
         # the other has gone by the point where this one left its way (paper Sect. 4.2, rule 1)
         return distance_to_polyline(gw.leave_xy[0], gw.leave_xy[1], ko.path_xy) >= ko.clearance_m
+
+    def _done_with_its_way(self, gw: GivingWay, other: SimRobot) -> bool:
+        """Whether the robot given way to stands with nowhere to go: not under way to a station
+        (nor paused on the way), not giving way itself (an idle robot making way still moves, and
+        so does one going home), holding. An idle one a robot backed out for is not: it stands only
+        while it is told where to go next (released then, the robot drove back into the door it had
+        backed out of, and the idle Ridgeback could never leave: AWS operator soak 3 #27)."""
+        state = other.machine.state
+        return (state not in (RobotState.NAVIGATE_TO_GOAL, RobotState.PASS, RobotState.YIELD, RobotState.PAUSED)
+                and other.name not in self.giving and other.nav.mode is NavMode.HOLD
+                and not (gw.backs_out and state == RobotState.WAIT_FOR_GOAL))
 
     # ---- questions from the other stages ---------------------------------------------------------
     def forget(self, name: str) -> None:
